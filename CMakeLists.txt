@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(selfcharge VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(SELFCHARGE_WERROR "Treat warnings as errors" OFF)
+option(SELFCHARGE_SANITIZE "Build with ASan+UBSan" OFF)
+option(SELFCHARGE_BUILD_BENCH "Build Google Benchmark executables" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Warnings as an INTERFACE target linked PRIVATE by every module (CLI11/fmt style).
+add_library(selfcharge_warnings INTERFACE)
+target_compile_options(selfcharge_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  $<$<BOOL:${SELFCHARGE_WERROR}>:-Werror>)
+if(SELFCHARGE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenMP REQUIRED)
+
+# Git revision for --version, taken at configure time.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SELFCHARGE_GIT_REV
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SELFCHARGE_GIT_REV)
+  set(SELFCHARGE_GIT_REV "unknown")
+endif()
+
+# Modules, bottom-up. Each is one static library with a narrow public header
+# in <module>/include/selfcharge/<module>/ and its dependencies PRIVATE.
+foreach(module core io imaging fit sim/turing sim/dem compare app)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+enable_testing()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_subdirectory(tests)
+if(SELFCHARGE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,31 @@
+# selfcharge — the two commands of CONTRACT.md.
+#   make demo   install missing Debian packages, build, run the chain on sample_data/ -> out/demo/
+#   make test   install missing Debian packages, build, run the whole ctest suite
+BUILD ?= build
+JOBS  ?= $(shell nproc)
+export CCACHE_BASEDIR := $(CURDIR)
+
+.PHONY: all deps configure build demo test bench clean
+
+all: build
+
+deps:
+	bash scripts/setup-deps.sh
+
+configure: deps
+	cmake --preset release -B $(BUILD) >/dev/null
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	bash scripts/demo.sh $(BUILD)/bin/selfcharge out/demo
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+
+bench: build
+	bash scripts/bench.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD) out

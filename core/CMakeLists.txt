@@ -1,0 +1,7 @@
+# selfcharge_core: errors, progress, atomic output files, physical constants.
+# No third-party dependencies, so every module may link it.
+add_library(selfcharge_core STATIC src/error.cpp src/progress.cpp src/atomic_file.cpp src/output_dir.cpp)
+target_include_directories(selfcharge_core PUBLIC include)
+target_link_libraries(selfcharge_core PRIVATE selfcharge_warnings)
+target_compile_definitions(selfcharge_core PRIVATE
+  SELFCHARGE_VERSION="${PROJECT_VERSION}" SELFCHARGE_GIT_REV="${SELFCHARGE_GIT_REV}")

@@ -1,0 +1,55 @@
+#pragma once
+// Outputs never appear half-written under their final name (CONTRACT.md):
+// writers write to a hidden temporary beside the target and commit() renames
+// it into place; a destroyed, uncommitted AtomicFile removes its temporary.
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace selfcharge {
+
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path final_path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  AtomicFile(AtomicFile&&) noexcept;
+
+  // Where the writer should write (the temporary).
+  const std::filesystem::path& tmp_path() const { return tmp_; }
+  const std::filesystem::path& final_path() const { return final_; }
+  // Renames the temporary onto the final name. Throws RuntimeError on failure.
+  void commit();
+
+ private:
+  std::filesystem::path final_, tmp_;
+  bool committed_ = false;
+};
+
+// Writes `content` to `path` atomically; throws RuntimeError (with the path)
+// when the write or the rename fails (disk full, permissions).
+void write_text_atomic(const std::filesystem::path& path, std::string_view content);
+
+// An output directory for one `--out DIR` run.
+//  - refuses (InputError) when DIR already holds `marker` (summary.json) and !force,
+//  - refuses (InputError) when DIR cannot be created or written,
+//  - removes DIR again on destruction when it created DIR and commit() was not called,
+//    so a failed run leaves nothing behind.
+class OutputDir {
+ public:
+  OutputDir(std::filesystem::path dir, bool force, std::string marker = "summary.json");
+  ~OutputDir();
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
+
+  std::filesystem::path file(std::string_view name) const { return dir_ / name; }
+  const std::filesystem::path& path() const { return dir_; }
+  void commit() { committed_ = true; }
+
+ private:
+  std::filesystem::path dir_;
+  bool created_ = false, committed_ = false;
+};
+
+}  // namespace selfcharge

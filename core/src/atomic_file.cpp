@@ -1,0 +1,66 @@
+#include "selfcharge/core/atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include "selfcharge/core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace selfcharge {
+
+namespace {
+std::string unique_suffix() {
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ".tmp-%d-%llx", static_cast<int>(getpid()),
+                static_cast<unsigned long long>(rng() & 0xffffffffULL));
+  return buf;
+}
+}  // namespace
+
+AtomicFile::AtomicFile(fs::path final_path) : final_(std::move(final_path)) {
+  fs::path dir = final_.parent_path();
+  tmp_ = dir / ("." + final_.filename().string() + unique_suffix());
+}
+
+AtomicFile::AtomicFile(AtomicFile&& o) noexcept
+    : final_(std::move(o.final_)), tmp_(std::move(o.tmp_)), committed_(o.committed_) {
+  o.committed_ = true;
+}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove(tmp_, ec);
+  }
+}
+
+void AtomicFile::commit() {
+  std::error_code ec;
+  fs::rename(tmp_, final_, ec);
+  if (ec)
+    throw RuntimeError("cannot move " + tmp_.string() + " to " + final_.string() + ": " +
+                       ec.message());
+  committed_ = true;
+}
+
+void write_text_atomic(const fs::path& path, std::string_view content) {
+  AtomicFile f(path);
+  std::FILE* fp = std::fopen(f.tmp_path().c_str(), "wb");
+  if (!fp)
+    throw RuntimeError("cannot write " + path.string() + ": " + std::strerror(errno));
+  size_t n = std::fwrite(content.data(), 1, content.size(), fp);
+  int flush_err = std::fflush(fp);
+  int close_err = std::fclose(fp);
+  if (n != content.size() || flush_err != 0 || close_err != 0)
+    throw RuntimeError("cannot write " + path.string() + " (disk full?): " +
+                       std::strerror(errno));
+  f.commit();
+}
+
+}  // namespace selfcharge

@@ -1,0 +1,7 @@
+# selfcharge_imaging: frames in, heights out. OpenCV is private to this module.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+file(GLOB IMAGING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(selfcharge_imaging STATIC ${IMAGING_SOURCES})
+target_include_directories(selfcharge_imaging PUBLIC include)
+target_include_directories(selfcharge_imaging SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(selfcharge_imaging PUBLIC selfcharge_core PRIVATE ${OpenCV_LIBS} selfcharge_warnings)

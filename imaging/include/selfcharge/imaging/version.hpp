@@ -1,0 +1,5 @@
+#pragma once
+#include <string>
+namespace selfcharge::imaging {
+std::string opencv_version();
+}

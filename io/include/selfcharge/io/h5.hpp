@@ -1,0 +1,96 @@
+#pragma once
+// A narrow HDF5 writer/reader. HDF5 stays private to this module: callers see
+// spans, dims and attribute values only. Every dataset written through
+// `write` carries `units` and `long_name` attributes (h5py/xarray read them).
+//
+// Files are written through an AtomicFile: H5Writer writes a temporary and
+// `close()` renames it into place; a writer destroyed without close() (an
+// exception on the way) removes the temporary.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace selfcharge::io {
+
+using AttrValue = std::variant<std::string, double, std::int64_t, std::vector<double>>;
+
+struct DatasetMeta {
+  std::string units;      // "px", "mm", "s", "1" for dimensionless, "gray" for gray levels
+  std::string long_name;  // human description
+};
+
+class H5Writer {
+ public:
+  // Creates `final_path` (via a temporary). Throws RuntimeError on failure.
+  explicit H5Writer(const std::filesystem::path& final_path);
+  ~H5Writer();
+  H5Writer(const H5Writer&) = delete;
+  H5Writer& operator=(const H5Writer&) = delete;
+
+  // Groups are created on demand for every path ("a/b/c").
+  void write(const std::string& path, std::span<const double> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  void write(const std::string& path, std::span<const float> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  void write(const std::string& path, std::span<const std::int64_t> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  void write(const std::string& path, std::span<const std::int32_t> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  void write(const std::string& path, std::span<const std::uint8_t> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  void write(const std::string& path, std::span<const std::uint16_t> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  // Variable-length string dataset (1-D).
+  void write_strings(const std::string& path, const std::vector<std::string>& data);
+
+  // Appendable datasets (first dimension unlimited), e.g. H5MD time series.
+  // `row_dims` are the dims of one row (empty for scalars per row).
+  void create_appendable(const std::string& path, const std::vector<std::size_t>& row_dims,
+                         const DatasetMeta& meta, bool is_integer = false);
+  void append(const std::string& path, std::span<const double> row);
+  void append(const std::string& path, std::span<const std::int64_t> row);
+
+  void create_group(const std::string& path);
+  // Attribute on a group or dataset ("/" for the root).
+  void set_attr(const std::string& obj_path, const std::string& key, const AttrValue& value);
+
+  // Soft link: `link_path` -> `target_path` (H5MD shares time datasets this way).
+  void hard_link(const std::string& target_path, const std::string& link_path);
+
+  // Flushes, closes and renames into place. Throws RuntimeError on failure.
+  void close();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// Read-back (tests, resume, compare).
+struct Dataset {
+  std::vector<double> data;  // converted to double
+  std::vector<std::size_t> dims;
+};
+class H5Reader {
+ public:
+  explicit H5Reader(const std::filesystem::path& path);  // InputError if unreadable
+  ~H5Reader();
+  H5Reader(const H5Reader&) = delete;
+  H5Reader& operator=(const H5Reader&) = delete;
+  bool exists(const std::string& path) const;
+  Dataset read(const std::string& path) const;
+  std::string attr_string(const std::string& obj_path, const std::string& key) const;
+  double attr_double(const std::string& obj_path, const std::string& key) const;
+
+ private:
+  std::int64_t file_;
+  std::filesystem::path path_;
+};
+
+std::string hdf5_version();
+
+}  // namespace selfcharge::io

@@ -1,0 +1,26 @@
+#pragma once
+// PNG plots through gnuplot (Debian's gnuplot-nox, pngcairo terminal). Chosen
+// over a plotting library of our own: gnuplot is packaged, scriptable and its
+// scripts stay readable for a user who wants to restyle a figure. Data goes
+// inline as datablocks, so one script file reproduces one figure.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace selfcharge::io {
+
+// "$name << EOD ... EOD" with one row per index; columns must have equal length.
+std::string datablock(const std::string& name, const std::vector<std::vector<double>>& columns);
+
+struct PlotSize {
+  int width_px = 1000;
+  int height_px = 700;
+};
+
+// Runs `script` with the terminal and output set to a temporary PNG, then
+// renames it to `png`. Also writes the script beside it (`png` with .gp) so
+// the figure can be regenerated. Returns false (and prints one warning line on
+// stderr) when gnuplot is missing or fails: a missing plot never fails a run.
+bool render_png(const std::string& script, const std::filesystem::path& png, PlotSize size = {});
+
+}  // namespace selfcharge::io

@@ -1,0 +1,304 @@
+#include "selfcharge/io/h5.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+
+namespace selfcharge::io {
+
+namespace {
+
+// RAII for HDF5 ids.
+struct Id {
+  hid_t id = -1;
+  herr_t (*closer)(hid_t) = nullptr;
+  Id(hid_t i, herr_t (*c)(hid_t)) : id(i), closer(c) {}
+  ~Id() {
+    if (id >= 0 && closer) closer(id);
+  }
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  operator hid_t() const { return id; }
+};
+
+[[noreturn]] void fail(const std::string& what, const std::string& where) {
+  throw RuntimeError("HDF5: cannot " + what + " " + where + " (disk full or unwritable?)");
+}
+
+void check(herr_t st, const std::string& what, const std::string& where) {
+  if (st < 0) fail(what, where);
+}
+
+std::vector<hsize_t> to_h(const std::vector<std::size_t>& d) {
+  return std::vector<hsize_t>(d.begin(), d.end());
+}
+
+std::size_t product(const std::vector<std::size_t>& d) {
+  std::size_t n = 1;
+  for (auto x : d) n *= x;
+  return n;
+}
+
+hid_t lcpl() {
+  static hid_t p = [] {
+    hid_t q = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(q, 1);
+    return q;
+  }();
+  return p;
+}
+
+struct Silence {
+  Silence() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+};
+const Silence silence_hdf5_stack_printing;
+
+}  // namespace
+
+struct H5Writer::Impl {
+  AtomicFile file;
+  hid_t fid = -1;
+  explicit Impl(const std::filesystem::path& p) : file(p) {}
+  ~Impl() {
+    if (fid >= 0) H5Fclose(fid);
+  }
+
+  void set_meta(hid_t obj, const DatasetMeta& m, const std::string& path, H5Writer& w) {
+    (void)obj;
+    w.set_attr(path, "units", m.units);
+    w.set_attr(path, "long_name", m.long_name);
+  }
+
+  template <class T>
+  void write(H5Writer& w, const std::string& path, std::span<const T> data,
+             const std::vector<std::size_t>& dims, const DatasetMeta& meta, hid_t mem_type,
+             hid_t file_type) {
+    if (product(dims) != data.size())
+      throw RuntimeError("internal: dataset " + path + " dims do not match data size");
+    auto hd = to_h(dims);
+    Id space(H5Screate_simple(static_cast<int>(hd.size()), hd.data(), nullptr), H5Sclose);
+    Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    // Chunk + deflate large datasets (superpositions); small ones stay contiguous.
+    if (data.size() > 4096 && !hd.empty()) {
+      std::vector<hsize_t> chunk = hd;
+      chunk[0] = 1;
+      if (hd.size() == 1) chunk[0] = std::min<hsize_t>(hd[0], 65536);
+      H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+      H5Pset_deflate(dcpl, 4);
+    }
+    Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
+    if (ds < 0) fail("create dataset", path);
+    if (!data.empty())
+      check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "write", path);
+    set_meta(ds, meta, path, w);
+  }
+};
+
+H5Writer::H5Writer(const std::filesystem::path& final_path)
+    : impl_(std::make_unique<Impl>(final_path)) {
+  impl_->fid = H5Fcreate(impl_->file.tmp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (impl_->fid < 0) fail("create file", final_path.string());
+}
+
+H5Writer::~H5Writer() = default;
+
+void H5Writer::write(const std::string& p, std::span<const double> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE);
+}
+void H5Writer::write(const std::string& p, std::span<const float> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+}
+void H5Writer::write(const std::string& p, std::span<const std::int64_t> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_INT64, H5T_STD_I64LE);
+}
+void H5Writer::write(const std::string& p, std::span<const std::int32_t> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_INT32, H5T_STD_I32LE);
+}
+void H5Writer::write(const std::string& p, std::span<const std::uint8_t> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_UINT8, H5T_STD_U8LE);
+}
+void H5Writer::write(const std::string& p, std::span<const std::uint16_t> d,
+                     const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write(*this, p, d, dims, m, H5T_NATIVE_UINT16, H5T_STD_U16LE);
+}
+
+void H5Writer::write_strings(const std::string& path, const std::vector<std::string>& data) {
+  std::vector<const char*> ptrs;
+  for (auto& s : data) ptrs.push_back(s.c_str());
+  hsize_t n = data.size();
+  Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Id type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  Id ds(H5Dcreate2(impl_->fid, path.c_str(), type, space, lcpl(), H5P_DEFAULT, H5P_DEFAULT),
+        H5Dclose);
+  if (ds < 0) fail("create dataset", path);
+  if (n) check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "write", path);
+}
+
+void H5Writer::create_appendable(const std::string& path, const std::vector<std::size_t>& row,
+                                 const DatasetMeta& meta, bool is_integer) {
+  std::vector<hsize_t> dims{0}, maxd{H5S_UNLIMITED}, chunk{64};
+  for (auto r : row) {
+    dims.push_back(r);
+    maxd.push_back(r);
+    chunk.push_back(r);
+  }
+  std::size_t rowsize = product(row);
+  if (rowsize > 1024) chunk[0] = 1;
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxd.data()), H5Sclose);
+  Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  if (rowsize > 1024) H5Pset_deflate(dcpl, 4);
+  Id ds(H5Dcreate2(impl_->fid, path.c_str(), is_integer ? H5T_STD_I64LE : H5T_IEEE_F64LE, space,
+                   lcpl(), dcpl, H5P_DEFAULT),
+        H5Dclose);
+  if (ds < 0) fail("create dataset", path);
+  set_attr(path, "units", meta.units);
+  set_attr(path, "long_name", meta.long_name);
+}
+
+namespace {
+template <class T>
+void append_row(hid_t fid, const std::string& path, std::span<const T> row, hid_t mem_type) {
+  Id ds(H5Dopen2(fid, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (ds < 0) fail("open dataset", path);
+  Id space(H5Dget_space(ds), H5Sclose);
+  int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  hsize_t rowsize = 1;
+  for (int i = 1; i < rank; ++i) rowsize *= dims[i];
+  if (rowsize != row.size()) throw RuntimeError("internal: append to " + path + " wrong row size");
+  std::vector<hsize_t> newd = dims;
+  newd[0] += 1;
+  check(H5Dset_extent(ds, newd.data()), "extend", path);
+  Id fspace(H5Dget_space(ds), H5Sclose);
+  std::vector<hsize_t> start(rank, 0), count = newd;
+  start[0] = dims[0];
+  count[0] = 1;
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  Id mspace(H5Screate_simple(rank, count.data(), nullptr), H5Sclose);
+  check(H5Dwrite(ds, mem_type, mspace, fspace, H5P_DEFAULT, row.data()), "append", path);
+}
+}  // namespace
+
+void H5Writer::append(const std::string& path, std::span<const double> row) {
+  append_row(impl_->fid, path, row, H5T_NATIVE_DOUBLE);
+}
+void H5Writer::append(const std::string& path, std::span<const std::int64_t> row) {
+  append_row(impl_->fid, path, row, H5T_NATIVE_INT64);
+}
+
+void H5Writer::create_group(const std::string& path) {
+  if (H5Lexists(impl_->fid, path.c_str(), H5P_DEFAULT) > 0) return;
+  Id g(H5Gcreate2(impl_->fid, path.c_str(), lcpl(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (g < 0) fail("create group", path);
+}
+
+void H5Writer::set_attr(const std::string& obj, const std::string& key, const AttrValue& v) {
+  if (obj != "/" && H5Lexists(impl_->fid, obj.c_str(), H5P_DEFAULT) <= 0) create_group(obj);
+  Id o(H5Oopen(impl_->fid, obj.c_str(), H5P_DEFAULT), H5Oclose);
+  if (o < 0) fail("open object", obj);
+  if (H5Aexists(o, key.c_str()) > 0) H5Adelete(o, key.c_str());
+  if (auto* s = std::get_if<std::string>(&v)) {
+    Id type(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(type, s->empty() ? 1 : s->size());
+    H5Tset_cset(type, H5T_CSET_UTF8);
+    Id space(H5Screate(H5S_SCALAR), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    if (a < 0) fail("create attribute", obj + "@" + key);
+    std::string buf = s->empty() ? std::string(1, '\0') : *s;
+    check(H5Awrite(a, type, buf.data()), "write attribute", obj + "@" + key);
+  } else if (auto* d = std::get_if<double>(&v)) {
+    Id space(H5Screate(H5S_SCALAR), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    check(H5Awrite(a, H5T_NATIVE_DOUBLE, d), "write attribute", obj + "@" + key);
+  } else if (auto* i = std::get_if<std::int64_t>(&v)) {
+    Id space(H5Screate(H5S_SCALAR), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    check(H5Awrite(a, H5T_NATIVE_INT64, i), "write attribute", obj + "@" + key);
+  } else {
+    auto& vec = std::get<std::vector<double>>(v);
+    hsize_t n = vec.size();
+    Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    check(H5Awrite(a, H5T_NATIVE_DOUBLE, vec.data()), "write attribute", obj + "@" + key);
+  }
+}
+
+void H5Writer::hard_link(const std::string& target, const std::string& link) {
+  check(H5Lcreate_hard(impl_->fid, target.c_str(), impl_->fid, link.c_str(), lcpl(), H5P_DEFAULT),
+        "link", link);
+}
+
+void H5Writer::close() {
+  if (impl_->fid >= 0) {
+    herr_t st = H5Fflush(impl_->fid, H5F_SCOPE_GLOBAL);
+    herr_t st2 = H5Fclose(impl_->fid);
+    impl_->fid = -1;
+    if (st < 0 || st2 < 0) fail("write", impl_->file.final_path().string());
+  }
+  impl_->file.commit();
+}
+
+H5Reader::H5Reader(const std::filesystem::path& p) : path_(p) {
+  file_ = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file_ < 0) throw InputError("cannot open HDF5 file " + p.string());
+}
+H5Reader::~H5Reader() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+bool H5Reader::exists(const std::string& path) const {
+  return H5Lexists(file_, path.c_str(), H5P_DEFAULT) > 0;
+}
+Dataset H5Reader::read(const std::string& path) const {
+  if (!exists(path)) throw InputError(path_.string() + " has no dataset " + path);
+  Id ds(H5Dopen2(file_, path.c_str(), H5P_DEFAULT), H5Dclose);
+  Id space(H5Dget_space(ds), H5Sclose);
+  int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> d(rank > 0 ? rank : 0);
+  if (rank > 0) H5Sget_simple_extent_dims(space, d.data(), nullptr);
+  Dataset out;
+  out.dims.assign(d.begin(), d.end());
+  out.data.resize(product(out.dims));
+  if (!out.data.empty() &&
+      H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data.data()) < 0)
+    throw InputError("cannot read " + path + " from " + path_.string());
+  return out;
+}
+std::string H5Reader::attr_string(const std::string& obj, const std::string& key) const {
+  Id a(H5Aopen_by_name(file_, obj.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a < 0) throw InputError(path_.string() + ": no attribute " + obj + "@" + key);
+  Id type(H5Aget_type(a), H5Tclose);
+  std::size_t n = H5Tget_size(type);
+  std::string s(n, '\0');
+  H5Aread(a, type, s.data());
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+double H5Reader::attr_double(const std::string& obj, const std::string& key) const {
+  Id a(H5Aopen_by_name(file_, obj.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a < 0) throw InputError(path_.string() + ": no attribute " + obj + "@" + key);
+  double v = 0;
+  H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+  return v;
+}
+
+std::string hdf5_version() {
+  unsigned maj = 0, min = 0, rel = 0;
+  H5get_libversion(&maj, &min, &rel);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%u.%u.%u", maj, min, rel);
+  return buf;
+}
+
+}  // namespace selfcharge::io

@@ -1,0 +1,92 @@
+#include "selfcharge/io/table.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+
+namespace selfcharge::io {
+
+namespace {
+std::string trim(const std::string& s) {
+  auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
+}
+}  // namespace
+
+bool Table::has(const std::string& name) const {
+  for (auto& n : names)
+    if (n == name) return true;
+  return false;
+}
+
+const std::vector<double>& Table::column(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return columns[i];
+  std::string avail;
+  for (auto& n : names) avail += (avail.empty() ? "" : ", ") + n;
+  throw InputError("no column '" + name + "' (columns: " + avail + ")");
+}
+
+Table read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot open " + path.string() + ": no such file or unreadable");
+  Table t;
+  std::string line;
+  std::size_t lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    std::string s = trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    auto cells = split(s);
+    if (t.names.empty()) {
+      t.names = cells;
+      t.columns.resize(cells.size());
+      continue;
+    }
+    if (cells.size() != t.names.size())
+      throw InputError(path.string() + ":" + std::to_string(lineno) + ": expected " +
+                       std::to_string(t.names.size()) + " cells, found " +
+                       std::to_string(cells.size()));
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const char* c = cells[i].c_str();
+      char* end = nullptr;
+      errno = 0;
+      double v = std::strtod(c, &end);
+      if (cells[i].empty() || end == c || *end != '\0')
+        throw InputError(path.string() + ":" + std::to_string(lineno) + ": '" + cells[i] +
+                         "' in column '" + t.names[i] + "' is not a number");
+      t.columns[i].push_back(v);
+    }
+  }
+  if (t.names.empty()) throw InputError(path.string() + " is empty (expected a CSV header)");
+  return t;
+}
+
+void write_csv(const std::filesystem::path& path, const Table& t) {
+  std::ostringstream os;
+  os.precision(17);
+  for (std::size_t i = 0; i < t.names.size(); ++i) os << (i ? "," : "") << t.names[i];
+  os << '\n';
+  std::size_t n = t.columns.empty() ? 0 : t.columns[0].size();
+  for (std::size_t r = 0; r < n; ++r) {
+    for (std::size_t i = 0; i < t.columns.size(); ++i) os << (i ? "," : "") << t.columns[i][r];
+    os << '\n';
+  }
+  write_text_atomic(path, os.str());
+}
+
+}  // namespace selfcharge::io

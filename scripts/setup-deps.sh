@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages selfcharge needs. Idempotent: packages
+# already present are not touched, and apt is not called at all when nothing
+# is missing. Uses sudo when not root.
+set -euo pipefail
+
+PKGS=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libopencv-dev          # imaging: video/image decode, superposition
+  libceres-dev           # fit: nonlinear least squares
+  libeigen3-dev          # fit, sim: small dense linear algebra
+  libhdf5-dev            # io: analysis.h5, H5MD
+  libcli11-dev           # app: command line
+  libtomlplusplus-dev    # app/sim: TOML configs
+  nlohmann-json3-dev     # io: summary.json
+  libfmt-dev             # formatting of messages
+  libfftw3-dev           # sim/turing: FFT/DCT exact solver
+  libgtest-dev libgmock-dev libbenchmark-dev
+  gnuplot-nox            # plots (PNG via pngcairo)
+  ffmpeg                 # synth: H.264 test videos; OpenCV's FFmpeg backend
+  python3-numpy python3-h5py python3-scipy  # validation tests (/usr/bin/python3)
+)
+
+missing=()
+for p in "${PKGS[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup-deps: all ${#PKGS[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "setup-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
