@@ -23,6 +23,9 @@ endif()
 add_library(selfcharge_warnings INTERFACE)
 target_compile_options(selfcharge_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  # GCC 12 reports false -Wrestrict positives inside libstdc++ string concatenation
+  # at -O3 (GCC bug 105329); they are not in our code.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${SELFCHARGE_WERROR}>:-Werror>)
 if(SELFCHARGE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -11,6 +11,11 @@ std::vector<CommandEntry>& command_registry() {
   return r;
 }
 
+std::string& invocation() {
+  static std::string s;
+  return s;
+}
+
 void add_out_options(CLI::App* sub, OutOptions& o) {
   sub->add_option("--out", o.out, "output directory (summary.json, HDF5, plots)")->required();
   sub->add_flag("--force", o.force, "overwrite an existing output in --out");

@@ -21,6 +21,9 @@ void require_positive(const std::string& name, double v);
 void require_finite(const std::string& name, double v);
 void require_nonnegative(const std::string& name, double v);
 
+// The command line of this run (set by main), recorded in output files.
+std::string& invocation();
+
 // "selfcharge <version> (git <rev>)\n  OpenCV x, Ceres y, HDF5 z, Eigen w"
 std::string version_text();
 

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", [] { return app::version_text(); });
   bool quiet = false;
   app.add_flag("--quiet,-q", quiet, "no progress output on stderr");
+  for (int i = 0; i < argc; ++i) app::invocation() += (i ? " " : "") + std::string(argv[i]);
   auto& reg = app::command_registry();
   std::sort(reg.begin(), reg.end(),
             [](const auto& a, const auto& b) { return a.order < b.order; });

@@ -36,7 +36,7 @@ AtomicFile::AtomicFile(AtomicFile&& o) noexcept
 AtomicFile::~AtomicFile() {
   if (!committed_) {
     std::error_code ec;
-    fs::remove(tmp_, ec);
+    fs::remove_all(tmp_, ec);  // a temporary may be a frame directory
   }
 }
 

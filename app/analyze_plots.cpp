@@ -1,0 +1,72 @@
+#include "analyze_plots.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "selfcharge/io/plot.hpp"
+
+namespace selfcharge::app {
+
+void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
+                   const imaging::LevelChoice& level, double to_unit, const std::string& unit,
+                   const std::vector<double>& t) {
+  std::ostringstream gp;
+  std::vector<double> height = p.height_px;
+  for (auto& v : height) v *= to_unit;
+  double gmax = level.background;
+  for (auto& prof : p.profile) gmax = std::max(gmax, *std::max_element(prof.begin(), prof.end()));
+  for (std::size_t k = 0; k < p.profile.size(); ++k)
+    gp << io::datablock("p" + std::to_string(k), {p.profile[k], height});
+  gp << "set title 'Row profiles of the superpositions (mean over ROI columns)'\n"
+     << "set xlabel 'gray level'\nset ylabel 'height above plate [" << unit << "]'\n"
+     << "set key outside right\nset grid\n"
+     << "set xrange [" << level.background - 0.05 * (gmax - level.background) << ":"
+     << gmax * 1.02 << "]\n"
+     << "set object 1 rect from " << level.background - 1e6 << ",graph 0 to " << level.noise_floor
+     << ",graph 1 fc rgb '#dddddd' fs solid 0.6 noborder behind\n"
+     << "set label 1 'noisy region (excluded)' at " << level.noise_floor << ",graph 0.95 right offset -0.5,0\n"
+     << "set arrow 1 from " << level.value << ",graph 0 to " << level.value
+     << ",graph 1 nohead dt 2 lw 2 lc rgb 'black'\n"
+     << "set label 2 sprintf('level %.4g (" << level.mode << ")', " << level.value << ") at "
+     << level.value << ",graph 0.88 left offset 0.5,0\n"
+     << "set palette defined (0 '#1b9e77', 1 '#d95f02')\nset cbrange [" << t.front() << ":"
+     << t.back() << "]\nset cblabel 't [s]'\n";
+  gp << "plot ";
+  for (std::size_t k = 0; k < p.profile.size(); ++k)
+    gp << (k ? ", " : "") << "$p" << k << " using 1:2:(" << t[k]
+       << ") with lines lw 1.5 lc palette notitle";
+  gp << "\n";
+  io::render_png(gp.str(), png);
+}
+
+void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
+                     const std::vector<double>& h, const std::vector<double>& herr,
+                     const fit::ExpDecayResult& fr, const std::string& unit) {
+  std::vector<double> tm, hm, lo, hi;
+  for (int i = 0; i <= 200; ++i) {
+    double tt = t.front() + (t.back() - t.front()) * i / 200.0;
+    double m = fr.model(tt), s = fr.model_stderr(tt);
+    tm.push_back(tt);
+    hm.push_back(m);
+    lo.push_back(m - 1.96 * s);
+    hi.push_back(m + 1.96 * s);
+  }
+  std::vector<double> res = fr.residuals;
+  if (res.size() != t.size()) res.assign(t.size(), 0.0);
+  std::ostringstream gp;
+  gp << io::datablock("d", {t, h, herr, res}) << io::datablock("m", {tm, hm, lo, hi});
+  gp << "set multiplot layout 2,1 margins 0.1,0.97,0.1,0.93 spacing 0,0.08\n"
+     << "set title sprintf('h(t) = h0 + h1 e^{-a t}:  a = %.4g {/Symbol \\261} %.2g s^{-1} (95%% CI %.4g..%.4g), r^2 = %.4f', "
+     << fr.a_per_s << "," << fr.a_stderr << "," << fr.a_ci95[0] << "," << fr.a_ci95[1] << "," << fr.r2 << ")\n"
+     << "set ylabel 'bed height [" << unit << "]'\nset grid\nset key top right\n"
+     << "set size 1,0.65\n"
+     << "plot $m using 1:3:4 with filledcurves fc rgb '#c6dbef' title '95% band of the fit', "
+     << "$m using 1:2 with lines lw 2 lc rgb '#08519c' title 'fit', "
+     << "$d using 1:2:3 with yerrorbars pt 7 ps 0.8 lc rgb 'black' title 'heights'\n"
+     << "set title ''\nset xlabel 't [s]'\nset ylabel 'residual [" << unit << "]'\nset size 1,0.3\n"
+     << "plot $d using 1:4:3 with yerrorbars pt 7 ps 0.6 lc rgb 'black' notitle, 0 with lines lc rgb 'gray' notitle\n"
+     << "unset multiplot\n";
+  io::render_png(gp.str(), png);
+}
+
+}  // namespace selfcharge::app

@@ -1,0 +1,135 @@
+#pragma once
+// Drop-tower frames in, bed heights out (DESIGN.md §3, paper Fig. 7a–c).
+// Pixels exist only in this module; OpenCV is private to it. Heights leave in
+// px above the plate; the caller converts to mm with a calibration.
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace selfcharge::imaging {
+
+// A grayscale image in the input's own gray units (0..255 for 8-bit,
+// 0..65535 for 16-bit), row-major, row 0 at the top.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> pixels;
+  float at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
+};
+
+enum class Combine { Mean, Max, Sum };
+Combine parse_combine(const std::string& s);  // "mean"|"max"|"sum", InputError otherwise
+const char* to_string(Combine c);
+
+struct SuperpositionOptions {
+  // Window length W in seconds; the paper's time-lapse images are 200 ms (22 frames at 110 fps).
+  double window_s = 0.2;
+  // Start of window 0, seconds on the input's clock. Frames before it are skipped.
+  double t0_s = 0.0;
+  Combine combine = Combine::Mean;
+  // Nominal frame rate. 0: use the container's timestamps (videos). Required
+  // for image sequences, which carry no time. When given for a video it
+  // overrides the container's clock (t = i / fps).
+  double fps = 0.0;
+  // A video that ends before the frame count its container announces is an
+  // input error unless this is set (then the frames that decode are used).
+  bool allow_truncated = false;
+  bool IsValid(std::string* error) const;
+};
+
+// Superpositions over windows [t0 + kW, t0 + (k+1)W).
+struct SuperpositionSet {
+  std::vector<Image> images;
+  std::vector<double> t_start_s, t_mid_s;  // t_mid: mean timestamp of the frames in the window
+  std::vector<int> frame_count;            // frames in each window
+  int frames_read = 0;                     // all frames decoded
+  int frames_used = 0;                     // frames inside complete windows
+  double fps = 0;                          // nominal or derived from timestamps
+  std::string time_source;                 // "container" | "nominal"
+  std::string input_kind;                  // "video" | "directory" | "pattern"
+  int bit_depth = 8;
+  double gray_max = 255;
+  int dropped_partial_windows = 0;
+  std::vector<std::string> notes;          // things the user should know (dropped windows, ...)
+};
+
+// Reads `input` (video file, directory of frames, or printf pattern such as
+// "frames/img_%05d.png") sequentially — never seeking, never trusting the
+// container's frame count for reading — and superposes. `on_frame(n)` is
+// called after each decoded frame (progress). Throws InputError on unreadable
+// or empty input.
+SuperpositionSet superpose(const std::string& input, const SuperpositionOptions& options,
+                           const std::function<void(int)>& on_frame = {});
+
+// Region of interest in pixel coordinates; w == 0 or h == 0 means the whole frame.
+struct Roi {
+  int x = 0, y = 0, w = 0, h = 0;
+};
+Roi parse_roi(const std::string& s);  // "x,y,w,h"
+// Clamps/validates against an image size; InputError when outside.
+Roi resolve_roi(const Roi& roi, int width, int height);
+
+// Plate row: the strongest horizontal edge of the row-mean profile of `img`
+// inside the ROI, in the lower part of the frame, to sub-pixel precision
+// (parabola through the gradient peak). The plate's top surface is at this row.
+double detect_plate_row(const Image& img, const Roi& roi);
+
+// Row profiles (paper Fig. 7b): for each superposition, the mean over the ROI
+// columns (ImageJ's row average: independent of ROI width) of each row above
+// the plate, indexed by height above the plate: height_px[j] = plate_row - row_j.
+struct RowProfiles {
+  std::vector<double> height_px;             // ascending, > 0
+  std::vector<std::vector<double>> profile;  // [superposition][j]
+};
+RowProfiles row_profiles(const SuperpositionSet& s, const Roi& roi, double plate_row);
+
+// Height at which a profile first falls through `level` going up from the
+// dense bed, linearly interpolated between rows, with an uncertainty
+// sigma_p / |dp/dh| where sigma_p is the local profile noise (second
+// differences, which vanish for a straight line: var = 6 sigma^2).
+struct CrossingHeight {
+  bool found = false;
+  double height_px = 0;
+  double stderr_px = 0;
+  double slope_per_px = 0;  // dp/dh at the crossing (negative)
+};
+// `start` is the index from which to search upward (the dense-bed peak).
+CrossingHeight crossing_height(std::span<const double> height_px, std::span<const double> profile,
+                               double level, std::size_t start);
+std::size_t bed_peak_index(std::span<const double> profile);
+
+// Automatic gray level (DESIGN.md §3 reading of "just beyond the noisy
+// region... little noise but the largest height discrimination"):
+//  - background b and noise sigma from the top 15% of rows of all profiles
+//    (median and MAD of first differences / sqrt 2);
+//  - the noisy region is every gray level below b + noise_k * sigma_tail,
+//    where sigma_tail is the spread of the profiles over the high-flyer
+//    region (their row-to-row scatter there);
+//  - among levels above it and below 90% of the weakest bed peak, take the one
+//    that maximises discrimination = std over superpositions of the crossing
+//    heights divided by their RMS uncertainty.
+struct LevelChoice {
+  double value = 0;
+  std::string mode;  // "auto" | "manual"
+  double background = 0, noise_floor = 0, upper_limit = 0;
+  double score = 0;
+  std::vector<double> candidates, scores;
+};
+struct LevelOptions {
+  double noise_k = 5.0;  // noisy region: below background + noise_k * sigma
+  int candidates = 60;
+};
+LevelChoice choose_level(const RowProfiles& p, const LevelOptions& options = {});
+LevelChoice manual_level(const RowProfiles& p, double value);
+
+// Crossing heights of every superposition at `level`.
+std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level);
+
+// A strip of superpositions side by side (paper Fig. 7a) as an 8-bit PNG, with
+// the plate row (blue) and each crossing height (red) drawn; written atomically.
+void write_superposition_strip(const SuperpositionSet& s, double plate_row,
+                               const std::vector<CrossingHeight>& heights,
+                               const std::string& png_path, int max_panels = 12);
+
+}  // namespace selfcharge::imaging

@@ -1,0 +1,58 @@
+// The superposition strip (paper Fig. 7a) with plate and crossing heights.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/imaging/imaging.hpp"
+
+namespace selfcharge::imaging {
+
+void write_superposition_strip(const SuperpositionSet& s, double plate_row,
+                               const std::vector<CrossingHeight>& heights,
+                               const std::string& png_path, int max_panels) {
+  if (s.images.empty()) return;
+  int n = static_cast<int>(s.images.size());
+  int panels = std::min(n, std::max(1, max_panels));
+  const Image& first = s.images.front();
+  // Panels scaled to a common height of at most 360 px so the strip stays viewable.
+  double scale = std::min(1.0, 360.0 / first.height);
+  int pw = std::max(1, static_cast<int>(std::lround(first.width * scale)));
+  int ph = std::max(1, static_cast<int>(std::lround(first.height * scale)));
+  // Common gray scaling over the whole set: 1st..99.9th percentile of panel 0.
+  std::vector<float> sample = first.pixels;
+  std::sort(sample.begin(), sample.end());
+  float lo = sample[sample.size() / 100], hi = sample[sample.size() * 999 / 1000];
+  if (!(hi > lo)) hi = lo + 1;
+  const int gap = 4, label = 22;
+  cv::Mat strip(ph + label, panels * pw + (panels - 1) * gap, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int p = 0; p < panels; ++p) {
+    int k = panels == 1 ? 0 : static_cast<int>(std::lround(p * (n - 1.0) / (panels - 1.0)));
+    const Image& im = s.images[static_cast<std::size_t>(k)];
+    cv::Mat f(im.height, im.width, CV_32F, const_cast<float*>(im.pixels.data()));
+    cv::Mat g8, small, bgr;
+    f.convertTo(g8, CV_8U, 255.0 / (hi - lo), -255.0 * lo / (hi - lo));
+    cv::resize(g8, small, cv::Size(pw, ph), 0, 0, cv::INTER_AREA);
+    cv::cvtColor(small, bgr, cv::COLOR_GRAY2BGR);
+    int x0 = p * (pw + gap);
+    int yplate = static_cast<int>(std::lround(plate_row * scale));
+    cv::line(bgr, {0, yplate}, {pw - 1, yplate}, cv::Scalar(255, 128, 0), 1);
+    if (static_cast<std::size_t>(k) < heights.size() && heights[static_cast<std::size_t>(k)].found) {
+      int yh = static_cast<int>(std::lround((plate_row - heights[static_cast<std::size_t>(k)].height_px) * scale));
+      cv::line(bgr, {0, yh}, {pw - 1, yh}, cv::Scalar(0, 0, 255), 1);
+    }
+    bgr.copyTo(strip(cv::Rect(x0, label, pw, ph)));
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "t=%.1fs", s.t_start_s[static_cast<std::size_t>(k)]);
+    cv::putText(strip, buf, {x0 + 2, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+  }
+  std::vector<unsigned char> buf;
+  if (!cv::imencode(".png", strip, buf)) throw RuntimeError("cannot encode " + png_path);
+  write_text_atomic(png_path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
+}
+
+}  // namespace selfcharge::imaging
