@@ -88,7 +88,7 @@ RowProfiles row_profiles(const SuperpositionSet& s, const Roi& roi, double plate
                      std::to_string(r.y) + ".." + std::to_string(r.y + r.h));
   RowProfiles p;
   // Rows whose centre lies above the plate, nearest first.
-  int last = static_cast<int>(std::ceil(plate_row - 0.5)) - 1;
+  int last = static_cast<int>(std::ceil(plate_row)) - 1;
   last = std::min(last, r.y + r.h - 1);
   for (int row = last; row >= r.y; --row) p.height_px.push_back(plate_row - row);
   if (p.height_px.size() < 8) throw InputError("fewer than 8 rows above the plate inside the ROI");
@@ -128,7 +128,9 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
         ++n;
       }
       double sigma_p = n > 0 ? std::sqrt(s2 / (6.0 * n)) : 0.0;
-      c.stderr_px = sigma_p / std::abs(c.slope_per_px);
+      // h = h[j-1] + f (h[j]-h[j-1]) with independent noise on p[j-1] and p[j]:
+      // var(h) = sigma_p^2 ((1-f)^2 + f^2) / slope^2 (first-order propagation).
+      c.stderr_px = sigma_p * std::sqrt((1 - f) * (1 - f) + f * f) / std::abs(c.slope_per_px);
       return c;
     }
   }

@@ -86,8 +86,9 @@ RowProfiles row_profiles(const SuperpositionSet& s, const Roi& roi, double plate
 
 // Height at which a profile first falls through `level` going up from the
 // dense bed, linearly interpolated between rows, with an uncertainty
-// sigma_p / |dp/dh| where sigma_p is the local profile noise (second
-// differences, which vanish for a straight line: var = 6 sigma^2).
+// sigma_p sqrt((1-f)^2 + f^2) / |dp/dh| (f: the interpolation fraction) where
+// sigma_p is the local profile noise (second differences, which vanish for a
+// straight line: var = 6 sigma^2).
 struct CrossingHeight {
   bool found = false;
   double height_px = 0;
