@@ -1,0 +1,48 @@
+#pragma once
+// Rate map over (A, A − B), the paper's Fig. 6c: at every point the exact
+// discrete dispersion rate (cheap) and, optionally, the rate fitted to C̄(t)
+// of an exact-solver run, with the predicted no-growth region (onset false)
+// marked. Stored as rate_map.h5 (dataset names in docs/turing.md); this is
+// what `selfcharge compare` reads.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "selfcharge/turing/model.hpp"
+#include "selfcharge/turing/solvers.hpp"
+
+namespace selfcharge::turing {
+
+struct RateMapOptions {
+  // A values: n_A points evenly from A_min to A_max. Default 0 … 0.001,
+  // the scale of the paper's pattern runs (Fig. 5b, c: A = 0.0005).
+  double A_min = 0.0;
+  double A_max = 0.001;
+  int n_A = 11;
+  // A − B values, n_AmB points from AmB_min to AmB_max (default −0.001 … 0).
+  double AmB_min = -0.001;
+  double AmB_max = 0.0;
+  int n_AmB = 11;
+  // Also run the exact solver at every point and fit C̄(t) (as the paper's
+  // map does with Euler); otherwise dispersion only.
+  bool fit_runs = false;
+  RunOptions run;      // t_end, n_out of those runs
+  RateFitOptions fit;  // growth-rate fit of C̄
+  std::uint64_t seed = 1;
+  bool IsValid(std::string* error) const;
+};
+
+struct RateMap {
+  std::vector<double> A, AmB;  // axes
+  // Row-major [n_AmB][n_A] (A fastest). NaN where B = A − (A − B) < 0.
+  std::vector<double> rate_dispersion_ln;   // Dispersion::rate, per time unit
+  std::vector<double> rate_nontrivial_ln;   // Dispersion::rate_nontrivial
+  std::vector<double> rate_dispersion_log10;
+  std::vector<std::uint8_t> onset;          // onset_predicate (1 grows, 0 the violet region)
+  std::vector<std::uint8_t> onset_discrete;
+  std::vector<double> rate_fit_log10;       // NaN unless fit_runs and a linear region was found
+};
+
+RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o);
+
+}  // namespace selfcharge::turing

@@ -1,0 +1,84 @@
+#include "selfcharge/turing/rate_map.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/core/progress.hpp"
+#include "selfcharge/turing/dispersion.hpp"
+
+namespace selfcharge::turing {
+
+bool RateMapOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  for (double v : {A_min, A_max, AmB_min, AmB_max})
+    if (!std::isfinite(v)) return fail("rate map bounds must be finite");
+  if (A_min < 0) return fail("rate map A_min must be >= 0");
+  if (A_max < A_min || AmB_max < AmB_min) return fail("rate map bounds must be ordered lo <= hi");
+  if (n_A < 1 || n_AmB < 1 || n_A > 1000 || n_AmB > 1000)
+    return fail("rate map needs 1..1000 points per axis");
+  if (n_A == 1 && A_min != A_max) return fail("rate map: n_A = 1 needs A_min == A_max");
+  if (n_AmB == 1 && AmB_min != AmB_max) return fail("rate map: n_AmB = 1 needs AmB_min == AmB_max");
+  std::string e;
+  if (fit_runs && !run.IsValid(&e)) return fail(e);
+  if (!fit.IsValid(&e)) return fail(e);
+  return true;
+}
+
+RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o) {
+  std::string e;
+  if (!o.IsValid(&e)) throw InputError(e);
+  if (!g.IsValid(&e)) throw InputError(e);
+  if (!base.IsValid(&e)) throw InputError(e);
+  RateMap m;
+  auto axis = [](double lo, double hi, int n) {
+    std::vector<double> v;
+    for (int i = 0; i < n; ++i) v.push_back(n == 1 ? lo : lo + (hi - lo) * i / (n - 1));
+    return v;
+  };
+  m.A = axis(o.A_min, o.A_max, o.n_A);
+  m.AmB = axis(o.AmB_min, o.AmB_max, o.n_AmB);
+  const std::size_t n = m.A.size() * m.AmB.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  m.rate_dispersion_ln.assign(n, nan);
+  m.rate_nontrivial_ln.assign(n, nan);
+  m.rate_dispersion_log10.assign(n, nan);
+  m.onset.assign(n, 0);
+  m.onset_discrete.assign(n, 0);
+  m.rate_fit_log10.assign(n, nan);
+  Fields init;
+  if (o.fit_runs) init = random_initial_fields(g, o.seed);
+  Progress prog("turing rate map", n, "points", o.run.quiet);
+  for (std::size_t j = 0; j < m.AmB.size(); ++j)
+    for (std::size_t i = 0; i < m.A.size(); ++i) {
+      const std::size_t k = j * m.A.size() + i;
+      Parameters p = base;
+      p.A = m.A[i];
+      p.B = m.A[i] - m.AmB[j];
+      if (p.B < 0) continue;  // outside the model's parameter range
+      const Dispersion d = dispersion(p, g);
+      m.rate_dispersion_ln[k] = d.rate;
+      m.rate_nontrivial_ln[k] = d.rate_nontrivial;
+      m.rate_dispersion_log10[k] = d.rate / constants::ln10;
+      m.onset[k] = d.onset_paper ? 1 : 0;
+      m.onset_discrete[k] = d.onset_discrete ? 1 : 0;
+      if (o.fit_runs) {
+        RunOptions ro = o.run;
+        ro.quiet = true;
+        ro.snapshot_times = {ro.t_end};
+        const RunResult r = run_exact(p, g, init, ro);
+        const RateFit f = fit_rate(r.series, o.fit);
+        if (f.found) m.rate_fit_log10[k] = f.rate_log10;
+      }
+      prog.update(k + 1);
+    }
+  prog.finish();
+  return m;
+}
+
+}  // namespace selfcharge::turing
