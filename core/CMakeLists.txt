@@ -3,5 +3,6 @@
 add_library(selfcharge_core STATIC src/error.cpp src/progress.cpp src/atomic_file.cpp src/output_dir.cpp)
 target_include_directories(selfcharge_core PUBLIC include)
 target_link_libraries(selfcharge_core PRIVATE selfcharge_warnings)
-target_compile_definitions(selfcharge_core PRIVATE
-  SELFCHARGE_VERSION="${PROJECT_VERSION}" SELFCHARGE_GIT_REV="${SELFCHARGE_GIT_REV}")
+# Only error.cpp sees the revision, so a new commit rebuilds one file.
+set_source_files_properties(src/error.cpp PROPERTIES COMPILE_DEFINITIONS
+  "SELFCHARGE_VERSION=\"${PROJECT_VERSION}\";SELFCHARGE_GIT_REV=\"${SELFCHARGE_GIT_REV}\"")

@@ -210,14 +210,15 @@ void H5Writer::set_attr(const std::string& obj, const std::string& key, const At
   if (o < 0) fail("open object", obj);
   if (H5Aexists(o, key.c_str()) > 0) H5Adelete(o, key.c_str());
   if (auto* s = std::get_if<std::string>(&v)) {
+    // Variable-length UTF-8: h5py returns these as str (fixed-length ones come back as bytes).
     Id type(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(type, s->empty() ? 1 : s->size());
+    H5Tset_size(type, H5T_VARIABLE);
     H5Tset_cset(type, H5T_CSET_UTF8);
     Id space(H5Screate(H5S_SCALAR), H5Sclose);
     Id a(H5Acreate2(o, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
     if (a < 0) fail("create attribute", obj + "@" + key);
-    std::string buf = s->empty() ? std::string(1, '\0') : *s;
-    check(H5Awrite(a, type, buf.data()), "write attribute", obj + "@" + key);
+    const char* ptr = s->c_str();
+    check(H5Awrite(a, type, &ptr), "write attribute", obj + "@" + key);
   } else if (auto* d = std::get_if<double>(&v)) {
     Id space(H5Screate(H5S_SCALAR), H5Sclose);
     Id a(H5Acreate2(o, key.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
@@ -279,6 +280,16 @@ std::string H5Reader::attr_string(const std::string& obj, const std::string& key
   Id a(H5Aopen_by_name(file_, obj.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (a < 0) throw InputError(path_.string() + ": no attribute " + obj + "@" + key);
   Id type(H5Aget_type(a), H5Tclose);
+  if (H5Tis_variable_str(type) > 0) {
+    char* p = nullptr;
+    Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, H5Tget_cset(type));
+    if (H5Aread(a, mt, &p) < 0 || !p) throw InputError(path_.string() + ": unreadable " + obj + "@" + key);
+    std::string s(p);
+    H5free_memory(p);
+    return s;
+  }
   std::size_t n = H5Tget_size(type);
   std::string s(n, '\0');
   H5Aread(a, type, s.data());
