@@ -1,22 +1,63 @@
 #pragma once
 // Fit of h(t) = h0 + h1 * exp(-a t), a >= 0 in 1/s (natural log), DESIGN.md §4.
 // Ceres and Eigen stay private to this module.
+//
+// Method (varpro.hpp): variable projection eliminates h0, h1; a log-spaced
+// grid over a brackets the global minimum of the projected residual, Brent
+// refines it, Ceres LM polishes (a, h0, h1) with the bound a >= 0 and gives
+// the Jacobian. Time is measured from t_ref = min(t) inside the fit so large
+// offsets (t starting at 1e4 s) neither underflow e^{-a t} nor make h1 huge;
+// h1 is reported at t = 0 as the contract asks, and also at t_ref.
 #include <array>
+#include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "selfcharge/fit/varpro.hpp"
+
 namespace selfcharge::fit {
 
+// Residual block bootstrap (moving blocks, circular; Künsch, Ann. Stat. 17,
+// 1217 (1989); Politis & Romano 1992): refit on fitted + resampled residual
+// blocks and take the spread of a. Keeps its coverage with autocorrelated
+// residuals, where the covariance (which assumes independent noise) does not.
+struct BootstrapOptions {
+  bool enabled = false;
+  // Number of bootstrap refits. 400 gives the 2.5/97.5% percentiles to about
+  // ±0.01 in probability.
+  int replicates = 400;
+  // Block length in points; 0 = automatic from the lag-1 autocorrelation ρ of
+  // the residuals, l = (3N/2)^{1/3} (2ρ/(1−ρ²))^{2/3} (Carlstein, Ann. Stat. 14,
+  // 1171 (1986), AR(1) optimum), at least 1 and at most N/3.
+  int block_length = 0;
+  std::uint64_t seed = 1;  // results are a deterministic function of the seed
+  bool IsValid(std::string* error) const;
+};
+
 struct ExpDecayOptions {
-  // Bootstrap, robust losses etc. are added by the fit-engine issue.
   bool use_weights = true;  // weight by 1/h_stderr^2 when h_stderr is given
+  // Robust loss on the (weighted) residuals; scale in units of h (or of
+  // standard errors when weighted). See varpro.hpp.
+  LossOptions loss;
+  // Polish path: Ceres LM (default, the reference) or Gauss–Newton in Eigen.
+  Polish polish = Polish::kCeres;
+  // Optional user start (a, h0, h1); only a matters to the global search,
+  // which always runs as well.
+  std::optional<std::array<double, 3>> initial;
+  // Profile-likelihood interval for a (cheap: the projected objective is the profile).
+  bool profile_ci = true;
+  BootstrapOptions bootstrap;
   bool IsValid(std::string* error) const;
 };
 
 struct ExpDecayResult {
   bool converged = false;
   double a_per_s = 0, a_stderr = 0;
+  // 95% interval for a reported in the contract's "a_ci95": the Wald interval
+  // a ± t_{0.975,dof}·a_stderr, or the bootstrap percentile interval when the
+  // bootstrap is on (a_ci95_method says which).
   std::array<double, 2> a_ci95{0, 0};
   double h0 = 0, h1 = 0, h0_stderr = 0, h1_stderr = 0;
   double rss = 0, r2 = 0;
@@ -29,6 +70,30 @@ struct ExpDecayResult {
   double model_stderr(double t) const;
   std::array<double, 9> covariance{};  // (a, h0, h1) row-major, scaled by s^2
   std::string BriefReport() const;
+
+  // ---- beyond the first contract keys ----
+  std::string a_ci95_method = "wald_t";       // "wald_t" | "block_bootstrap"
+  std::array<double, 2> a_ci95_wald{0, 0};     // a ± t·stderr
+  // Profile-likelihood 95% interval: {a : RSS_p(a) ≤ RSS_min (1 + t²_{0.975,ν}/ν)}
+  // (Bates & Watts 1988, §6.1; F(1,ν) = t²). lo = 0 / hi = inf when unbounded.
+  std::array<double, 2> a_ci95_profile{0, 0};
+  double s = 0;         // residual standard deviation sqrt(2 cost / dof)
+  double aicc = 0;      // N ln(RSS/N) + 2k + 2k(k+1)/(N−k−1), k = 4 (a, h0, h1, σ²)
+  double lag1_autocorrelation = 0;
+  int n = 0;
+  double t_ref = 0;        // time origin used inside the fit (min t)
+  double h1_at_t_ref = 0;  // h1 e^{-a t_ref}: the amplitude at the first sample
+  std::array<double, 9> covariance_ref{};  // (a, h0, h1_at_t_ref), scaled by s^2
+  std::string loss = "squared";
+  double loss_scale = 0;
+  std::string polish = "ceres";
+  int iterations = 0;
+  bool weighted = false;
+  // Bootstrap (when enabled): stderr of a and percentile interval.
+  bool bootstrap = false;
+  int bootstrap_replicates = 0, bootstrap_block_length = 0;
+  double a_stderr_bootstrap = 0;
+  std::array<double, 2> a_ci95_bootstrap{0, 0};
 };
 
 // Throws InputError on bad input (size mismatch, N < 4, NaN/Inf, constant data).

@@ -13,6 +13,18 @@ struct GrowthRateOptions {
   // line for a region to count as linear.
   double tolerance_log10 = 0.02;
   std::size_t min_points = 5;
+  // The window must change log10 y by at least this much (|slope|·duration),
+  // so a long flat saturation plateau, itself a straight line, is not taken
+  // for the growth region. Default: ten times the tolerance.
+  double min_change_log10 = 0.2;
+  // Which sign of slope qualifies: growth (> 0), decay (< 0) or either.
+  enum class Direction { kAny, kGrowth, kDecay };
+  Direction direction = Direction::kAny;
+  // Windows up to this fraction shorter than the longest valid one compete on
+  // RMS: the longest window may include a point or two of the transient or
+  // the plateau that lie just within the tolerance and bias the slope; a
+  // slightly shorter, straighter window then wins.
+  double length_slack = 0.1;
   bool IsValid(std::string* error) const;
 };
 
@@ -27,6 +39,13 @@ struct GrowthRate {
   double rms_log10 = 0;
 };
 
+// Method: every window [i, j) is fitted by least squares in O(1) from prefix
+// sums; the longest window whose RMS deviation is within the tolerance and
+// whose change passes min_change_log10 sets L; among windows of length
+// ≥ (1 − length_slack)·L the one with the lowest RMS wins (RMS differences
+// below 0.1% of the tolerance favour the longer window). The
+// transient before and the saturation after it fail the tolerance and fall
+// outside. O(N²) windows in the worst case (1e4 points: ~0.1 s).
 // `log10_y` must be finite. Throws InputError on size mismatch or too few points.
 GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
                            const GrowthRateOptions& options = {});

@@ -1,0 +1,92 @@
+// selfcharge fit CSV [--json]: h(t) = h0 + h1 exp(-a t) from a CSV table
+// (CONTRACT.md "selfcharge fit"), printed as a table or the JSON fit object.
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "cli_util.hpp"
+#include "command.hpp"
+#include "fit_json.hpp"
+#include "selfcharge/fit/exp_decay.hpp"
+#include "selfcharge/io/table.hpp"
+
+namespace selfcharge::app {
+namespace {
+
+struct FitArgs {
+  std::string csv;
+  bool json = false;
+  std::string t_col = "t", h_col = "h", h_err_col = "h_stderr";
+  bool no_weights = false;
+  std::string loss = "squared";
+  double loss_scale = 1.0;
+  std::string polish = "ceres";
+  bool bootstrap = false;
+  int replicates = 400;
+  int block_length = 0;
+  std::uint64_t seed = 1;
+  double a_start = 0;
+};
+
+void run_fit(const FitArgs& a) {
+  const io::Table table = io::read_csv(a.csv);
+  const auto& t = table.column(a.t_col);
+  const auto& h = table.column(a.h_col);
+  std::vector<double> herr;
+  if (table.has(a.h_err_col)) herr = table.column(a.h_err_col);
+  fit::ExpDecayOptions o;
+  o.use_weights = !a.no_weights;
+  static const std::map<std::string, fit::Loss> losses{
+      {"squared", fit::Loss::kSquared}, {"huber", fit::Loss::kHuber}, {"cauchy", fit::Loss::kCauchy}};
+  o.loss.kind = losses.at(a.loss);
+  o.loss.scale = a.loss_scale;
+  o.polish = a.polish == "ceres" ? fit::Polish::kCeres : fit::Polish::kGaussNewton;
+  o.bootstrap.enabled = a.bootstrap;
+  o.bootstrap.replicates = a.replicates;
+  o.bootstrap.block_length = a.block_length;
+  o.bootstrap.seed = a.seed;
+  if (a.a_start > 0) o.initial = std::array<double, 3>{a.a_start, 0.0, 0.0};
+  try {
+    const fit::ExpDecayResult r = fit::fit_exp_decay(t, h, herr, o);
+    if (a.json) {
+      std::cout << fit_to_json(r).dump(2) << "\n";
+    } else {
+      std::cout << r.BriefReport() << "\n";
+    }
+  } catch (const InputError& e) {
+    throw InputError(a.csv + ": " + e.what());
+  }
+}
+
+const RegisterCommand reg{"fit", 40, [](CLI::App& app) {
+  auto args = std::make_shared<FitArgs>();
+  auto* sub = app.add_subcommand("fit", "fit h(t) = h0 + h1*exp(-a t) to a CSV table (columns t, h[, h_stderr])");
+  sub->add_option("csv", args->csv, "CSV file with a header row")->required();
+  sub->add_flag("--json", args->json, "print the JSON fit object instead of a table");
+  sub->add_option("--t-col", args->t_col, "time column (s)")->capture_default_str();
+  sub->add_option("--h-col", args->h_col, "height column")->capture_default_str();
+  sub->add_option("--h-err-col", args->h_err_col,
+                  "standard-error column; used as weights 1/err^2 when present")->capture_default_str();
+  sub->add_flag("--no-weights", args->no_weights, "ignore the standard-error column");
+  sub->add_option("--loss", args->loss, "squared | huber | cauchy")
+      ->check(CLI::IsMember({"squared", "huber", "cauchy"}))->capture_default_str();
+  sub->add_option("--loss-scale", args->loss_scale,
+                  "robust loss scale, in units of h (of standard errors when weighted)")
+      ->capture_default_str();
+  sub->add_option("--polish", args->polish, "ceres (LM, default) | gauss-newton (Eigen, faster)")
+      ->check(CLI::IsMember({"ceres", "gauss-newton"}))->capture_default_str();
+  sub->add_flag("--bootstrap", args->bootstrap,
+                "residual block bootstrap for a's interval (for autocorrelated residuals)");
+  sub->add_option("--bootstrap-replicates", args->replicates, "bootstrap refits")->capture_default_str();
+  sub->add_option("--block-length", args->block_length, "bootstrap block length in points, 0 = auto")
+      ->capture_default_str();
+  sub->add_option("--seed", args->seed, "bootstrap seed")->capture_default_str();
+  sub->add_option("--a-start", args->a_start, "optional starting guess for a (1/s); the global search runs anyway");
+  sub->callback([args] {
+    require_positive("--loss-scale", args->loss_scale);
+    run_fit(*args);
+  });
+}};
+
+}  // namespace
+}  // namespace selfcharge::app

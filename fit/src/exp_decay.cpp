@@ -1,0 +1,361 @@
+// h(t) = h0 + h1 e^{-a t}: input checks, the VarPro/Ceres fit (varpro.cpp) and
+// the statistics of the fit object (CONTRACT.md), DESIGN.md §4.
+#include "selfcharge/fit/exp_decay.hpp"
+
+#include <ceres/version.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/fit/stats.hpp"
+
+namespace selfcharge::fit {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string fmt_g(double v, int prec = 4) {
+  std::ostringstream os;
+  os.precision(prec);
+  os << v;
+  return os.str();
+}
+
+// splitmix64 (Steele, Lea & Flood, OOPSLA 2014): a tiny counter-style generator
+// whose stream is the same on every platform, unlike std distributions.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, n) from the top 53 bits (bias < n / 2^53, negligible).
+  std::size_t below(std::size_t n) {
+    const double u = static_cast<double>(next() >> 11) * 0x1.0p-53;
+    return std::min(n - 1, static_cast<std::size_t>(u * static_cast<double>(n)));
+  }
+};
+
+// Percentile by linear interpolation between order statistics (Hyndman–Fan type 7).
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double h = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+}  // namespace
+
+bool BootstrapOptions::IsValid(std::string* error) const {
+  if (enabled && replicates < 20) {
+    if (error) *error = "bootstrap replicates must be >= 20";
+    return false;
+  }
+  if (block_length < 0) {
+    if (error) *error = "bootstrap block length must be >= 0 (0 = automatic)";
+    return false;
+  }
+  return true;
+}
+
+bool ExpDecayOptions::IsValid(std::string* error) const {
+  if (!loss.IsValid(error)) return false;
+  if (initial) {
+    for (double v : *initial)
+      if (!std::isfinite(v)) {
+        if (error) *error = "initial (a, h0, h1) must be finite";
+        return false;
+      }
+  }
+  return bootstrap.IsValid(error);
+}
+
+double ExpDecayResult::model(double t) const {
+  return h0 + h1_at_t_ref * std::exp(-a_per_s * (t - t_ref));
+}
+
+double ExpDecayResult::model_stderr(double t) const {
+  // Delta method with the covariance of (a, h0, h1_ref): var = gᵀ C g.
+  const double e = std::exp(-a_per_s * (t - t_ref));
+  const std::array<double, 3> g{-h1_at_t_ref * (t - t_ref) * e, 1.0, e};
+  double v = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) v += g[i] * covariance_ref[i * 3 + j] * g[j];
+  return v >= 0 ? std::sqrt(v) : kNaN;
+}
+
+std::string ExpDecayResult::BriefReport() const {
+  std::ostringstream os;
+  os.precision(6);
+  os << "h(t) = h0 + h1 exp(-a t): " << (converged ? "converged" : "NOT converged") << ", N = " << n
+     << ", dof = " << dof << "\n";
+  os << "  a  = " << a_per_s << " +/- " << a_stderr << " 1/s, 95% CI [" << a_ci95[0] << ", "
+     << a_ci95[1] << "] (" << a_ci95_method << "), profile [" << a_ci95_profile[0] << ", "
+     << a_ci95_profile[1] << "]\n";
+  os << "  h0 = " << h0 << " +/- " << h0_stderr << ", h1 = " << h1 << " +/- " << h1_stderr << "\n";
+  os << "  rss = " << rss << ", s = " << s << ", r2 = " << r2 << ", AICc = " << aicc
+     << ", Durbin-Watson = " << durbin_watson;
+  for (const auto& w : warnings) os << "\n  warning: " << w;
+  return os.str();
+}
+
+ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> h,
+                             std::span<const double> h_stderr, const ExpDecayOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throw InputError("fit options: " + err);
+  const std::size_t n = t.size();
+  if (h.size() != n)
+    throw InputError("t and h differ in length (" + std::to_string(n) + " vs " +
+                     std::to_string(h.size()) + ")");
+  if (!h_stderr.empty() && h_stderr.size() != n)
+    throw InputError("h_stderr has " + std::to_string(h_stderr.size()) + " values, t has " +
+                     std::to_string(n));
+  if (n < 4)
+    throw InputError("need at least 4 points to fit h0 + h1 exp(-a t) (got " + std::to_string(n) +
+                     ")");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(t[i]))
+      throw InputError("t[" + std::to_string(i) + "] is not finite (" + fmt_g(t[i]) +
+                       "): remove or fix that row");
+    if (!std::isfinite(h[i]))
+      throw InputError("h[" + std::to_string(i) + "] is not finite (" + fmt_g(h[i]) +
+                       "): remove or fix that row");
+    if (!h_stderr.empty() && !(std::isfinite(h_stderr[i]) && h_stderr[i] > 0))
+      throw InputError("h_stderr[" + std::to_string(i) + "] must be finite and > 0 (got " +
+                       fmt_g(h_stderr[i]) + ")");
+  }
+  // Time order (Durbin–Watson, block bootstrap and the sampling checks need it).
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
+  const double t_min = t[order.front()], t_max = t[order.back()];
+  const double span = t_max - t_min;
+  if (!(span > 0)) throw InputError("all t are equal (" + fmt_g(t_min) + "): no time axis to fit");
+  {
+    const auto [mn, mx] = std::minmax_element(h.begin(), h.end());
+    const double scale = std::max(std::fabs(*mn), std::fabs(*mx));
+    if (*mx - *mn <= 4 * std::numeric_limits<double>::epsilon() * scale)
+      throw InputError("h is constant (" + fmt_g(*mn, 8) +
+                       "): an exponential decay cannot be fitted to constant data");
+  }
+
+  const bool weighted = options.use_weights && !h_stderr.empty();
+  std::vector<double> x(n), y(n), w(weighted ? n : 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = t[order[i]] - t_min;
+    y[i] = h[order[i]];
+    if (weighted) w[i] = 1.0 / h_stderr[order[i]];
+  }
+  double dt_min = kInf, dt_first = kInf;
+  for (std::size_t i = 1; i < n; ++i) {
+    const double d = x[i] - x[i - 1];
+    if (d > 0) {
+      dt_min = std::min(dt_min, d);
+      if (!std::isfinite(dt_first)) dt_first = d;
+    }
+  }
+
+  // Grid over a: from a·T = 1e-4 (indistinguishable from a straight line)
+  // to a·dt = 200 (the decay is complete within one sample).
+  SeparableFitOptions so;
+  so.theta_grid_min = 1e-4 / span;
+  so.theta_grid_max = 200.0 / dt_min;
+  so.theta_lower_bound = 0.0;
+  so.loss = options.loss;
+  so.polish = options.polish;
+  if (options.initial && (*options.initial)[0] > 0) so.theta_start = (*options.initial)[0];
+  const ExpDecayBasis basis;
+  const SeparableFitResult fr = fit_separable(basis, x, y, w, so);
+
+  ExpDecayResult r;
+  r.n = static_cast<int>(n);
+  r.weighted = weighted;
+  r.loss = to_string(options.loss.kind);
+  r.loss_scale = options.loss.kind == Loss::kSquared ? 0.0 : options.loss.scale;
+  r.polish = to_string(options.polish);
+  r.iterations = fr.iterations;
+  r.converged = fr.converged;
+  r.dof = fr.dof;
+  r.t_ref = t_min;
+  r.a_per_s = fr.theta;
+  r.h0 = fr.linear[0];
+  r.h1_at_t_ref = fr.linear[1];
+  r.h1 = r.h1_at_t_ref * std::exp(r.a_per_s * t_min);
+  for (std::size_t k = 0; k < 9; ++k) r.covariance_ref[k] = fr.covariance[k];
+  // Covariance of (a, h0, h1 = h1_ref e^{a t_ref}) by the Jacobian G of that map.
+  {
+    const double e = std::exp(r.a_per_s * t_min);
+    const double G[3][3] = {{1, 0, 0}, {0, 1, 0}, {t_min * r.h1, 0, e}};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        double v = 0;
+        for (int k = 0; k < 3; ++k)
+          for (int l = 0; l < 3; ++l) v += G[i][k] * r.covariance_ref[k * 3 + l] * G[j][l];
+        r.covariance[i * 3 + j] = v;
+      }
+  }
+  r.a_stderr = std::sqrt(r.covariance[0]);
+  r.h0_stderr = std::sqrt(r.covariance[4]);
+  r.h1_stderr = std::sqrt(r.covariance[8]);
+  r.rss = fr.rss;
+  r.s = std::sqrt(fr.s2);
+  r.residuals.resize(n);
+  for (std::size_t i = 0; i < n; ++i) r.residuals[order[i]] = fr.residuals[i];
+
+  // Weighted residuals in time order for r², DW and autocorrelation.
+  std::vector<double> ew(n);
+  double sw = 0, swy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double wi = weighted ? w[i] : 1.0;
+    ew[i] = wi * fr.residuals[i];
+    sw += wi * wi;
+    swy += wi * wi * y[i];
+  }
+  const double ybar = swy / sw;
+  double tss = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double wi = weighted ? w[i] : 1.0;
+    tss += wi * wi * (y[i] - ybar) * (y[i] - ybar);
+  }
+  r.r2 = 1.0 - r.rss / tss;
+  r.durbin_watson = durbin_watson(ew);
+  r.lag1_autocorrelation = lag1_autocorrelation(ew);
+  {
+    const double N = static_cast<double>(n), k = 4.0;
+    r.aicc = N - k - 1 > 0 ? N * std::log(r.rss / N) + 2 * k + 2 * k * (k + 1) / (N - k - 1) : kNaN;
+  }
+
+  const double tq = r.dof > 0 ? student_t_quantile(0.975, r.dof) : kNaN;
+  r.a_ci95_wald = {std::max(0.0, r.a_per_s - tq * r.a_stderr), r.a_per_s + tq * r.a_stderr};
+  r.a_ci95 = r.a_ci95_wald;
+
+  // Profile-likelihood interval: the projected objective is the profile of
+  // the RSS over (h0, h1) at fixed a, so the interval is its sub-level set.
+  if (options.profile_ci && r.dof > 0 && std::isfinite(tq)) {
+    const double f_min = projected_objective(basis, x, y, w, r.a_per_s, options.loss);
+    const double f_cut = f_min * (1.0 + tq * tq / r.dof);
+    auto f = [&](double a) { return projected_objective(basis, x, y, w, a, options.loss); };
+    auto bisect = [&](double inside, double outside) {
+      // log-space bisection between a point inside and one outside the set.
+      double li = std::log(inside), lo = std::log(outside);
+      for (int it = 0; it < 60; ++it) {
+        const double m = 0.5 * (li + lo);
+        (f(std::exp(m)) <= f_cut ? li : lo) = m;
+      }
+      return std::exp(0.5 * (li + lo));
+    };
+    const double a_hat = std::max(r.a_per_s, so.theta_grid_min);
+    // Lower end: a → 0+ is the straight-line limit; evaluate just above it.
+    const double a_floor = 1e-6 * so.theta_grid_min;
+    const double lo = f(a_floor) <= f_cut ? 0.0 : bisect(a_hat, a_floor);
+    double hi = kInf;
+    for (double a = a_hat * 2; a <= so.theta_grid_max * 1e3; a *= 2)
+      if (f(a) > f_cut) {
+        hi = bisect(a_hat, a);
+        break;
+      }
+    r.a_ci95_profile = {lo, hi};
+  } else {
+    r.a_ci95_profile = {kNaN, kNaN};
+  }
+
+  // Residual block bootstrap.
+  if (options.bootstrap.enabled && r.dof > 0) {
+    const auto& bo = options.bootstrap;
+    int l = bo.block_length;
+    if (l == 0) {
+      const double rho = std::clamp(r.lag1_autocorrelation, 0.0, 0.95);
+      const double N = static_cast<double>(n);
+      l = rho > 0 ? static_cast<int>(std::lround(std::cbrt(1.5 * N) *
+                                                 std::pow(2 * rho / (1 - rho * rho), 2.0 / 3.0)))
+                  : 1;
+    }
+    l = std::clamp(l, 1, std::max(1, static_cast<int>(n) / 3));
+    // Residuals rescaled by sqrt(N/dof) so their variance is that of the noise
+    // (Davison & Hinkley, Bootstrap Methods, 1997, §6.2.3), and centred.
+    double mean = 0;
+    for (double e : ew) mean += e;
+    mean /= static_cast<double>(n);
+    const double infl = std::sqrt(static_cast<double>(n) / r.dof);
+    std::vector<double> e0(n), fitted(n), yb(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      e0[i] = (ew[i] - mean) * infl;
+      fitted[i] = y[i] - fr.residuals[i];
+    }
+    SeparableFitOptions bso = so;
+    bso.polish = Polish::kGaussNewton;
+    bso.compute_covariance = false;
+    bso.theta_start = r.a_per_s > 0 ? std::optional<double>(r.a_per_s) : std::nullopt;
+    SplitMix64 rng{bo.seed};
+    std::vector<double> as;
+    as.reserve(static_cast<std::size_t>(bo.replicates));
+    for (int b = 0; b < bo.replicates; ++b) {
+      for (std::size_t i = 0; i < n;) {
+        const std::size_t s0 = rng.below(n);
+        for (int j = 0; j < l && i < n; ++j, ++i) {
+          const double wi = weighted ? w[i] : 1.0;
+          yb[i] = fitted[i] + e0[(s0 + static_cast<std::size_t>(j)) % n] / wi;
+        }
+      }
+      const SeparableFitResult br = fit_separable(basis, x, yb, w, bso);
+      if (br.converged && std::isfinite(br.theta)) as.push_back(br.theta);
+    }
+    if (as.size() >= 10) {
+      double m = 0, v = 0;
+      for (double a : as) m += a;
+      m /= static_cast<double>(as.size());
+      for (double a : as) v += (a - m) * (a - m);
+      r.bootstrap = true;
+      r.bootstrap_replicates = static_cast<int>(as.size());
+      r.bootstrap_block_length = l;
+      r.a_stderr_bootstrap = std::sqrt(v / static_cast<double>(as.size() - 1));
+      r.a_ci95_bootstrap = {percentile(as, 0.025), percentile(as, 0.975)};
+      r.a_ci95 = r.a_ci95_bootstrap;
+      r.a_ci95_method = "block_bootstrap";
+    } else {
+      r.warnings.push_back("bootstrap failed: fewer than 10 of " +
+                           std::to_string(bo.replicates) + " refits converged");
+    }
+  }
+
+  // Warnings (DESIGN.md §4 hard cases).
+  if (!r.converged) r.warnings.push_back("fit did not converge: " + fr.message);
+  const double aT = r.a_per_s * span;
+  if (fr.status == SeparableStatus::kRankDeficient || fr.theta_at_grid_min || aT < 0.05 ||
+      !(r.a_stderr < r.a_per_s))
+    r.warnings.push_back("a is not identifiable: the decay is too slow for the time span (a*T = " +
+                         fmt_g(aT) + "), h0 and h1 are nearly collinear; a_stderr is >= a");
+  if (fr.theta_at_grid_max || r.a_per_s * dt_first > 5.0)
+    r.warnings.push_back("decay faster than the sampling: a*dt = " + fmt_g(r.a_per_s * dt_first) +
+                         " (the decay is over within the first sample interval); a is a lower bound");
+  if (std::isfinite(r.lag1_autocorrelation) &&
+      std::fabs(r.lag1_autocorrelation) > 1.96 / std::sqrt(static_cast<double>(n)))
+    r.warnings.push_back("residuals are autocorrelated (lag-1 r = " + fmt_g(r.lag1_autocorrelation, 3) +
+                         ", Durbin-Watson " + fmt_g(r.durbin_watson, 3) +
+                         "): the covariance understates the uncertainty; use the bootstrap");
+  if (!std::isfinite(r.h1))
+    r.warnings.push_back("h1 at t = 0 overflows (t starts at " + fmt_g(t_min) +
+                         " s); use h1_at_t_ref, the amplitude at t_ref");
+  if (r.dof <= 2)
+    r.warnings.push_back("only " + std::to_string(n) + " points (dof = " + std::to_string(r.dof) +
+                         "): the intervals are wide and rest on the normality of the noise");
+  return r;
+}
+
+std::string ceres_version() { return CERES_VERSION_STRING; }
+
+std::string eigen_version() {
+  return std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+         std::to_string(EIGEN_MINOR_VERSION);
+}
+
+}  // namespace selfcharge::fit

@@ -1,0 +1,132 @@
+// Longest linear region of log10 y(t); see growth_rate.hpp.
+#include "selfcharge/fit/growth_rate.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include "selfcharge/core/error.hpp"
+
+namespace selfcharge::fit {
+
+bool GrowthRateOptions::IsValid(std::string* error) const {
+  if (!(std::isfinite(tolerance_log10) && tolerance_log10 > 0)) {
+    if (error) *error = "tolerance_log10 must be finite and > 0";
+    return false;
+  }
+  if (min_points < 3) {
+    if (error) *error = "min_points must be >= 3";
+    return false;
+  }
+  if (!(length_slack >= 0 && length_slack < 1)) {
+    if (error) *error = "length_slack must be in [0, 1)";
+    return false;
+  }
+  if (!(std::isfinite(min_change_log10) && min_change_log10 >= 0)) {
+    if (error) *error = "min_change_log10 must be finite and >= 0";
+    return false;
+  }
+  return true;
+}
+
+GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
+                           const GrowthRateOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throw InputError("growth-rate options: " + err);
+  const std::size_t n = t.size();
+  if (log10_y.size() != n)
+    throw InputError("growth rate: t and log10 y differ in length (" + std::to_string(n) + " vs " +
+                     std::to_string(log10_y.size()) + ")");
+  if (n < options.min_points)
+    throw InputError("growth rate: need at least " + std::to_string(options.min_points) +
+                     " points (got " + std::to_string(n) + ")");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(t[i]) || !std::isfinite(log10_y[i]))
+      throw InputError("growth rate: point " + std::to_string(i) +
+                       " is not finite (log10 of a zero or negative value?)");
+    if (i > 0 && !(t[i] > t[i - 1]))
+      throw InputError("growth rate: t must increase strictly (t[" + std::to_string(i) + "])");
+  }
+  // Prefix sums of centred time (t − t0) for numerical stability of the
+  // window regressions; y is centred on its first value likewise.
+  const double t0 = t[0], y0 = log10_y[0];
+  std::vector<double> S1(n + 1, 0), St(n + 1, 0), Sy(n + 1, 0), Stt(n + 1, 0), Sty(n + 1, 0),
+      Syy(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = t[i] - t0, v = log10_y[i] - y0;
+    S1[i + 1] = S1[i] + 1;
+    St[i + 1] = St[i] + u;
+    Sy[i + 1] = Sy[i] + v;
+    Stt[i + 1] = Stt[i] + u * u;
+    Sty[i + 1] = Sty[i] + u * v;
+    Syy[i + 1] = Syy[i] + v * v;
+  }
+  const double tol2 = options.tolerance_log10 * options.tolerance_log10;
+  // Window [i, j) statistics from the prefix sums; false when it does not qualify.
+  struct Win {
+    double slope, intercept, ms, r2;
+  };
+  auto window = [&](std::size_t i, std::size_t j, Win* w) {
+    const double m = S1[j] - S1[i];
+    // Window means and central moments (differences of prefix sums; the
+    // centring above keeps the cancellation small).
+    const double mt = (St[j] - St[i]) / m, my = (Sy[j] - Sy[i]) / m;
+    const double ctt = (Stt[j] - Stt[i]) - m * mt * mt;
+    const double cty = (Sty[j] - Sty[i]) - m * mt * my;
+    const double cyy = (Syy[j] - Syy[i]) - m * my * my;
+    if (!(ctt > 0)) return false;
+    const double slope = cty / ctt;
+    const double rss = std::max(0.0, cyy - slope * cty);
+    const double ms = rss / m;
+    if (ms > tol2) return false;
+    if (std::fabs(slope) * (t[j - 1] - t[i]) < options.min_change_log10) return false;
+    if (options.direction == GrowthRateOptions::Direction::kGrowth && !(slope > 0)) return false;
+    if (options.direction == GrowthRateOptions::Direction::kDecay && !(slope < 0)) return false;
+    w->slope = slope;
+    w->intercept = (y0 + my) - slope * (mt + t0);
+    w->ms = ms;
+    w->r2 = cyy > 0 ? 1.0 - rss / cyy : 1.0;
+    return true;
+  };
+  // Longest qualifying length L.
+  std::size_t L = 0;
+  for (std::size_t len = n; len >= options.min_points && L == 0; --len) {
+    Win w;
+    for (std::size_t i = 0; i + len <= n; ++i)
+      if (window(i, i + len, &w)) {
+        L = len;
+        break;
+      }
+  }
+  GrowthRate best;
+  if (L == 0) return best;
+  const auto L_min = std::max<std::size_t>(
+      options.min_points,
+      static_cast<std::size_t>(std::ceil((1.0 - options.length_slack) * static_cast<double>(L))));
+  const double rms_eps = 1e-3 * options.tolerance_log10;
+  double best_rms = std::numeric_limits<double>::infinity();
+  for (std::size_t len = L; len >= L_min; --len) {
+    for (std::size_t i = 0; i + len <= n; ++i) {
+      Win w;
+      if (!window(i, i + len, &w)) continue;
+      const double rms = std::sqrt(w.ms);
+      if (!(rms < best_rms - rms_eps) && best.found) continue;
+      best_rms = rms;
+      best.found = true;
+      best.rate_log10 = w.slope;
+      best.rate_ln = w.slope * std::numbers::ln10;
+      best.intercept_log10 = w.intercept;
+      best.t_begin = t[i];
+      best.t_end = t[i + len - 1];
+      best.i_begin = i;
+      best.i_end = i + len;
+      best.r2 = w.r2;
+      best.rms_log10 = rms;
+    }
+    if (len == 0) break;
+  }
+  return best;
+}
+
+}  // namespace selfcharge::fit

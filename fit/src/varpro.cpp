@@ -1,0 +1,628 @@
+// Variable projection with one nonlinear parameter; see varpro.hpp for the method.
+#include "selfcharge/fit/varpro.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace selfcharge::fit {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+void ExpDecayBasis::Basis(std::span<const double> x, double theta, double* phi,
+                          double* dphi) const {
+  const std::size_t n = x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = std::exp(-theta * x[i]);
+    phi[i] = 1.0;
+    phi[n + i] = e;
+    if (dphi) {
+      dphi[i] = 0.0;
+      dphi[n + i] = -x[i] * e;
+    }
+  }
+}
+
+void ExpRiseBasis::Basis(std::span<const double> x, double theta, double* phi,
+                         double* dphi) const {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    // 1 − e^{−θx} as −expm1(−θx): no cancellation for small θx.
+    phi[i] = -std::expm1(-theta * x[i]);
+    if (dphi) dphi[i] = x[i] * std::exp(-theta * x[i]);
+  }
+}
+
+const char* to_string(Loss loss) {
+  switch (loss) {
+    case Loss::kSquared: return "squared";
+    case Loss::kHuber: return "huber";
+    case Loss::kCauchy: return "cauchy";
+  }
+  return "?";
+}
+
+const char* to_string(Polish polish) {
+  return polish == Polish::kCeres ? "ceres" : "gauss-newton";
+}
+
+bool LossOptions::IsValid(std::string* error) const {
+  if (kind != Loss::kSquared && !(std::isfinite(scale) && scale > 0)) {
+    if (error) *error = "loss scale must be finite and > 0";
+    return false;
+  }
+  return true;
+}
+
+bool SeparableFitOptions::IsValid(std::string* error) const {
+  if (!(theta_grid_min > 0 && theta_grid_max > theta_grid_min && std::isfinite(theta_grid_max))) {
+    if (error) *error = "theta grid must satisfy 0 < min < max < inf";
+    return false;
+  }
+  if (grid_points_per_decade < 1) {
+    if (error) *error = "grid_points_per_decade must be >= 1";
+    return false;
+  }
+  if (max_iterations < 1) {
+    if (error) *error = "max_iterations must be >= 1";
+    return false;
+  }
+  if (theta_start && !std::isfinite(*theta_start)) {
+    if (error) *error = "theta_start must be finite";
+    return false;
+  }
+  return loss.IsValid(error);
+}
+
+namespace {
+
+// ρ(s) and ρ'(s) of the loss (Ceres' convention, s = r²).
+inline void loss_eval(const LossOptions& l, double s, double* rho, double* drho) {
+  switch (l.kind) {
+    case Loss::kSquared:
+      *rho = s;
+      *drho = 1.0;
+      return;
+    case Loss::kHuber: {
+      const double b = l.scale * l.scale;
+      if (s <= b) {
+        *rho = s;
+        *drho = 1.0;
+      } else {
+        const double r = std::sqrt(s);
+        *rho = 2.0 * l.scale * r - b;
+        *drho = l.scale / r;
+      }
+      return;
+    }
+    case Loss::kCauchy: {
+      const double b = l.scale * l.scale;
+      *rho = b * std::log1p(s / b);
+      *drho = 1.0 / (1.0 + s / b);
+      return;
+    }
+  }
+}
+
+// Workspace for the projected objective: the basis, the weighted design and a
+// small Gram–Schmidt solve. K is 1–3 in practice, so classical Gram–Schmidt
+// applied twice ("twice is enough", Giraud et al., Numer. Math. 101, 87 (2005))
+// is as accurate as Householder QR here and several times faster than a
+// general dynamic QR for a 30 × 2 matrix.
+struct Workspace {
+  const SeparableModel& model;
+  std::span<const double> x, y, w;
+  LossOptions loss;
+  int n, K;
+  std::vector<double> phi, dphi, a, q, r, c, u, rhs, resid;
+  int evaluations = 0;
+
+  Workspace(const SeparableModel& m, std::span<const double> xx, std::span<const double> yy,
+            std::span<const double> ww, const LossOptions& l)
+      : model(m), x(xx), y(yy), w(ww), loss(l), n(static_cast<int>(xx.size())),
+        K(m.num_linear()), phi(std::size_t(n) * K), dphi(std::size_t(n) * K),
+        a(std::size_t(n) * K), q(std::size_t(n) * K), r(std::size_t(K) * K), c(K), u(n),
+        rhs(n), resid(n) {}
+
+  double weight(int i) const { return w.empty() ? 1.0 : w[i]; }
+
+  // Least squares min ||sqrt(u)·(wy − wΦ c)|| for the current phi; fills c and
+  // resid (= wy − wΦc, unscaled by u). Columns that are numerically dependent
+  // on earlier ones get c = 0 (a basic solution; the projection is unchanged).
+  void solve_linear(bool use_u) {
+    const std::size_t N = std::size_t(n);
+    for (int k = 0; k < K; ++k)
+      for (int i = 0; i < n; ++i) {
+        const double s = use_u ? std::sqrt(u[i]) : 1.0;
+        a[k * N + i] = s * weight(i) * phi[k * N + i];
+      }
+    for (int i = 0; i < n; ++i) rhs[i] = (use_u ? std::sqrt(u[i]) : 1.0) * weight(i) * y[i];
+    std::fill(r.begin(), r.end(), 0.0);
+    std::vector<bool> keep(K, true);
+    for (int k = 0; k < K; ++k) {
+      double* qk = &q[k * N];
+      const double* ak = &a[k * N];
+      double norm0 = 0;
+      for (int i = 0; i < n; ++i) {
+        qk[i] = ak[i];
+        norm0 += ak[i] * ak[i];
+      }
+      norm0 = std::sqrt(norm0);
+      for (int pass = 0; pass < 2; ++pass)
+        for (int j = 0; j < k; ++j) {
+          if (!keep[j]) continue;
+          const double* qj = &q[j * N];
+          double d = 0;
+          for (int i = 0; i < n; ++i) d += qj[i] * qk[i];
+          for (int i = 0; i < n; ++i) qk[i] -= d * qj[i];
+          r[j * K + k] += d;
+        }
+      double nk = 0;
+      for (int i = 0; i < n; ++i) nk += qk[i] * qk[i];
+      nk = std::sqrt(nk);
+      if (!(nk > 1e-13 * norm0) || norm0 == 0) {
+        keep[k] = false;
+        r[k * K + k] = 0;
+        continue;
+      }
+      for (int i = 0; i < n; ++i) qk[i] /= nk;
+      r[k * K + k] = nk;
+    }
+    // c = R^{-1} Qᵀ rhs (dropped columns: c = 0, their R entries ignored).
+    std::vector<double> qtb(K, 0.0);
+    for (int k = 0; k < K; ++k) {
+      if (!keep[k]) continue;
+      double d = 0;
+      for (int i = 0; i < n; ++i) d += q[k * N + i] * rhs[i];
+      qtb[k] = d;
+    }
+    for (int k = K - 1; k >= 0; --k) {
+      if (!keep[k]) {
+        c[k] = 0;
+        continue;
+      }
+      double s = qtb[k];
+      for (int j = k + 1; j < K; ++j)
+        if (keep[j]) s -= r[k * K + j] * c[j];
+      c[k] = s / r[k * K + k];
+    }
+    for (int i = 0; i < n; ++i) {
+      double m = 0;
+      for (int k = 0; k < K; ++k) m += phi[k * N + i] * c[k];
+      resid[i] = weight(i) * (y[i] - m);
+    }
+  }
+
+  double objective_from_resid() {
+    double f = 0, rho = 0, drho = 0;
+    for (int i = 0; i < n; ++i) {
+      loss_eval(loss, resid[i] * resid[i], &rho, &drho);
+      f += rho;
+    }
+    return f;
+  }
+
+  // f(θ) of varpro.hpp.
+  double objective(double theta) {
+    ++evaluations;
+    if (!std::isfinite(theta)) return std::numeric_limits<double>::infinity();
+    model.Basis(x, theta, phi.data(), nullptr);
+    solve_linear(false);
+    double f = objective_from_resid();
+    if (loss.kind == Loss::kSquared) return std::isfinite(f) ? f : std::numeric_limits<double>::infinity();
+    // IRLS (Holland & Welsch, Commun. Stat. A6, 813 (1977)): weights ρ'(r²);
+    // each step does not increase Σρ for these concave-in-s losses.
+    for (int it = 0; it < 30; ++it) {
+      double rho = 0, drho = 0;
+      for (int i = 0; i < n; ++i) {
+        loss_eval(loss, resid[i] * resid[i], &rho, &drho);
+        u[i] = drho;
+      }
+      solve_linear(true);
+      const double fn = objective_from_resid();
+      const bool done = std::fabs(f - fn) <= 1e-13 * std::fmax(f, 1e-300);
+      f = fn;
+      if (done) break;
+    }
+    return std::isfinite(f) ? f : std::numeric_limits<double>::infinity();
+  }
+};
+
+// Brent's localmin on [lo, hi] (Brent 1973, ch. 5; NR3 §10.3). Returns the
+// abscissa; fx receives f there.
+template <class F>
+double brent_minimize(F&& f, double lo, double hi, double tol, double* fx_out) {
+  constexpr double kGold = 0.3819660112501051;
+  double a = lo, b = hi;
+  double x = a + kGold * (b - a), w = x, v = x;
+  double fx = f(x), fw = fx, fv = fx;
+  double d = 0, e = 0;
+  for (int it = 0; it < 100; ++it) {
+    const double xm = 0.5 * (a + b);
+    const double tol1 = tol * std::fabs(x) + 1e-12, tol2 = 2 * tol1;
+    if (std::fabs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+    bool golden = true;
+    if (std::fabs(e) > tol1) {
+      double r = (x - w) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - w) * r;
+      q = 2 * (q - r);
+      if (q > 0) p = -p;
+      q = std::fabs(q);
+      const double etemp = e;
+      e = d;
+      if (!(std::fabs(p) >= std::fabs(0.5 * q * etemp) || p <= q * (a - x) || p >= q * (b - x))) {
+        d = p / q;
+        const double uu = x + d;
+        if (uu - a < tol2 || b - uu < tol2) d = xm - x >= 0 ? tol1 : -tol1;
+        golden = false;
+      }
+    }
+    if (golden) {
+      e = (x >= xm) ? a - x : b - x;
+      d = kGold * e;
+    }
+    const double uu = std::fabs(d) >= tol1 ? x + d : x + (d >= 0 ? tol1 : -tol1);
+    const double fu = f(uu);
+    if (fu <= fx) {
+      if (uu >= x)
+        a = x;
+      else
+        b = x;
+      v = w; fv = fw;
+      w = x; fw = fx;
+      x = uu; fx = fu;
+    } else {
+      if (uu < x)
+        a = uu;
+      else
+        b = uu;
+      if (fu <= fw || w == x) {
+        v = w; fv = fw;
+        w = uu; fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = uu; fv = fu;
+      }
+    }
+  }
+  *fx_out = fx;
+  return x;
+}
+
+// Ceres cost: residuals w_i (Σ c_k φ_k(x_i; θ) − y_i), blocks θ (1) and c (K).
+class SeparableCost final : public ceres::CostFunction {
+ public:
+  explicit SeparableCost(Workspace& ws) : ws_(ws) {
+    set_num_residuals(ws.n);
+    mutable_parameter_block_sizes()->push_back(1);
+    mutable_parameter_block_sizes()->push_back(ws.K);
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jac) const override {
+    const double theta = params[0][0];
+    const double* c = params[1];
+    const int n = ws_.n, K = ws_.K;
+    const std::size_t N = std::size_t(n);
+    const bool need_d = jac && jac[0];
+    ws_.model.Basis(ws_.x, theta, ws_.phi.data(), need_d ? ws_.dphi.data() : nullptr);
+    for (int i = 0; i < n; ++i) {
+      const double wi = ws_.weight(i);
+      double m = 0, dm = 0;
+      for (int k = 0; k < K; ++k) {
+        m += c[k] * ws_.phi[k * N + i];
+        if (need_d) dm += c[k] * ws_.dphi[k * N + i];
+      }
+      residuals[i] = wi * (m - ws_.y[i]);
+      if (!std::isfinite(residuals[i])) return false;
+      if (need_d) jac[0][i] = wi * dm;
+      if (jac && jac[1])
+        for (int k = 0; k < K; ++k) jac[1][i * K + k] = wi * ws_.phi[k * N + i];
+    }
+    return true;
+  }
+
+ private:
+  Workspace& ws_;
+};
+
+// Residuals r = w(model − y) and Jacobian (n × (K+1)) at p = (θ, c).
+void residual_jacobian(Workspace& ws, const Eigen::VectorXd& p, Eigen::VectorXd& r,
+                       Eigen::MatrixXd* J) {
+  const int n = ws.n, K = ws.K;
+  const std::size_t N = std::size_t(n);
+  ws.model.Basis(ws.x, p[0], ws.phi.data(), J ? ws.dphi.data() : nullptr);
+  r.resize(n);
+  if (J) J->resize(n, K + 1);
+  for (int i = 0; i < n; ++i) {
+    const double wi = ws.weight(i);
+    double m = 0, dm = 0;
+    for (int k = 0; k < K; ++k) {
+      m += p[1 + k] * ws.phi[k * N + i];
+      if (J) dm += p[1 + k] * ws.dphi[k * N + i];
+    }
+    r[i] = wi * (m - ws.y[i]);
+    if (J) {
+      (*J)(i, 0) = wi * dm;
+      for (int k = 0; k < K; ++k) (*J)(i, 1 + k) = wi * ws.phi[k * N + i];
+    }
+  }
+}
+
+// Robust IRLS row weights sqrt(ρ'(r²)) applied to r and J (no second-order
+// correction): the Gauss–Newton model of a robust loss.
+void robust_rows(const LossOptions& loss, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+  if (loss.kind == Loss::kSquared) return;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    double rho = 0, drho = 0;
+    loss_eval(loss, r[i] * r[i], &rho, &drho);
+    const double s = std::sqrt(drho);
+    r[i] *= s;
+    if (J) J->row(i) *= s;
+  }
+}
+
+double cost_of(const LossOptions& loss, const Eigen::VectorXd& r) {
+  double f = 0, rho = 0, drho = 0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    loss_eval(loss, r[i] * r[i], &rho, &drho);
+    f += rho;
+  }
+  return 0.5 * f;
+}
+
+// (JᵀJ)^{-1} from the QR factor of the column-equilibrated J: the condition
+// number enters once, not squared as in the normal equations. Returns false
+// when J is numerically rank-deficient.
+bool unscaled_covariance_qr(const Eigen::MatrixXd& J, Eigen::MatrixXd* cov) {
+  const Eigen::Index p = J.cols();
+  Eigen::VectorXd d = J.colwise().norm().transpose();
+  for (Eigen::Index j = 0; j < p; ++j)
+    if (!(d[j] > 0) || !std::isfinite(d[j])) return false;
+  const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Js);
+  qr.setThreshold(1e-12);
+  if (qr.rank() < p) return false;
+  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd Rinv =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd cp = Rinv * Rinv.transpose();
+  const auto& P = qr.colsPermutation();
+  const Eigen::MatrixXd cs = P * cp * P.transpose();
+  *cov = d.cwiseInverse().asDiagonal() * cs * d.cwiseInverse().asDiagonal();
+  return true;
+}
+
+}  // namespace
+
+double projected_objective(const SeparableModel& model, std::span<const double> x,
+                           std::span<const double> y, std::span<const double> weights,
+                           double theta, const LossOptions& loss, std::vector<double>* linear) {
+  Workspace ws(model, x, y, weights, loss);
+  const double f = ws.objective(theta);
+  if (linear) *linear = ws.c;
+  return f;
+}
+
+SeparableFitResult fit_separable(const SeparableModel& model, std::span<const double> x,
+                                 std::span<const double> y, std::span<const double> weights,
+                                 const SeparableFitOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throw std::invalid_argument("fit_separable: " + err);
+  const int K = model.num_linear();
+  const std::size_t n = x.size();
+  if (y.size() != n || (!weights.empty() && weights.size() != n) || K < 1 ||
+      n < std::size_t(K) + 2)
+    throw std::invalid_argument("fit_separable: sizes do not match or N < K + 2");
+
+  Workspace ws(model, x, y, weights, options.loss);
+  SeparableFitResult res;
+  res.dof = static_cast<int>(n) - K - 1;
+
+  // 1. Global grid over u = log θ.
+  const double u0 = std::log(options.theta_grid_min), u1 = std::log(options.theta_grid_max);
+  const double decades = (u1 - u0) / std::log(10.0);
+  const int m = std::max(3, static_cast<int>(std::ceil(decades * options.grid_points_per_decade)) + 1);
+  std::vector<double> gu(m), gf(m);
+  for (int j = 0; j < m; ++j) {
+    gu[j] = u0 + (u1 - u0) * j / (m - 1);
+    gf[j] = ws.objective(std::exp(gu[j]));
+  }
+  if (options.theta_start && *options.theta_start > 0) {
+    const double us = std::log(*options.theta_start);
+    auto it = std::lower_bound(gu.begin(), gu.end(), us);
+    const auto pos = it - gu.begin();
+    gu.insert(it, us);
+    gf.insert(gf.begin() + pos, ws.objective(*options.theta_start));
+  }
+  const int mm = static_cast<int>(gu.size());
+  int jbest = static_cast<int>(std::min_element(gf.begin(), gf.end()) - gf.begin());
+  // Candidates: the best grid point and any other local minimum of the grid
+  // within 10% of it (two basins of nearly equal depth: refine both).
+  std::vector<int> cand{jbest};
+  for (int j = 0; j < mm; ++j) {
+    if (j == jbest) continue;
+    const bool left = j == 0 || gf[j] < gf[j - 1];
+    const bool right = j == mm - 1 || gf[j] <= gf[j + 1];
+    if (left && right && gf[j] <= 1.1 * gf[jbest] && cand.size() < 3) cand.push_back(j);
+  }
+  // 2. Brent in each bracket [u_{j−1}, u_{j+1}].
+  double best_u = gu[jbest], best_f = gf[jbest];
+  int best_j = jbest;
+  for (int j : cand) {
+    const double lo = gu[std::max(0, j - 1)], hi = gu[std::min(mm - 1, j + 1)];
+    double fu;
+    const double uu = brent_minimize([&](double v) { return ws.objective(std::exp(v)); }, lo, hi,
+                                     1e-10, &fu);
+    if (fu < best_f || j == jbest) {
+      if (fu <= best_f) {
+        best_u = uu;
+        best_f = fu;
+        best_j = j;
+      }
+    }
+  }
+  const double grid_step = (u1 - u0) / (m - 1);
+  res.theta_at_grid_min = best_j == 0 && best_u - gu.front() < 0.05 * grid_step;
+  res.theta_at_grid_max = best_j == mm - 1 && gu.back() - best_u < 0.05 * grid_step;
+  res.objective_evaluations = ws.evaluations;
+
+  double theta = std::max(std::exp(best_u), options.theta_lower_bound);
+  ws.objective(theta);
+  std::vector<double> c = ws.c;
+
+  // 3. Polish all K+1 parameters.
+  Eigen::MatrixXd cov_unscaled;
+  bool cov_ok = false;
+  if (options.polish == Polish::kCeres) {
+    double th = theta;
+    SeparableCost cost(ws);
+    ceres::Problem::Options popt;
+    popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(popt);
+    ceres::HuberLoss huber(options.loss.scale);
+    ceres::CauchyLoss cauchy(options.loss.scale);
+    ceres::LossFunction* lf = options.loss.kind == Loss::kHuber    ? &huber
+                              : options.loss.kind == Loss::kCauchy ? static_cast<ceres::LossFunction*>(&cauchy)
+                                                                   : nullptr;
+    problem.AddResidualBlock(&cost, lf, &th, c.data());
+    problem.SetParameterLowerBound(&th, 0, options.theta_lower_bound);
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    so.max_num_iterations = options.max_iterations;
+    // Tight tolerances: the start is at the VarPro optimum, so these cost one
+    // or two iterations and give the last digits NIST certifies.
+    so.function_tolerance = 1e-15;
+    so.parameter_tolerance = 1e-14;
+    so.gradient_tolerance = 1e-20;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    res.converged = summary.termination_type == ceres::CONVERGENCE;
+    res.iterations = static_cast<int>(summary.iterations.size());
+    res.message = summary.message;
+    theta = th;
+    if (options.compute_covariance) {
+      ceres::Covariance::Options co;
+      co.algorithm_type = ceres::DENSE_SVD;
+      co.num_threads = 1;
+      ceres::Covariance covariance(co);
+      std::vector<std::pair<const double*, const double*>> blocks{
+          {&th, &th}, {&th, c.data()}, {c.data(), c.data()}};
+      if (covariance.Compute(blocks, &problem)) {
+        cov_unscaled.resize(K + 1, K + 1);
+        double tt;
+        std::vector<double> tc(K), cc(std::size_t(K) * K);
+        covariance.GetCovarianceBlock(&th, &th, &tt);
+        covariance.GetCovarianceBlock(&th, c.data(), tc.data());
+        covariance.GetCovarianceBlock(c.data(), c.data(), cc.data());
+        cov_unscaled(0, 0) = tt;
+        for (int k = 0; k < K; ++k) {
+          cov_unscaled(0, 1 + k) = cov_unscaled(1 + k, 0) = tc[k];
+          for (int l = 0; l < K; ++l) cov_unscaled(1 + k, 1 + l) = cc[k * K + l];
+        }
+        cov_ok = true;
+      }
+    }
+  } else {
+    // Gauss–Newton with step halving; the projected minimum is already the
+    // optimum to ~1e-10 in log θ, so this converges in one to three steps.
+    Eigen::VectorXd p(K + 1), r, rt;
+    p[0] = theta;
+    for (int k = 0; k < K; ++k) p[1 + k] = c[k];
+    Eigen::MatrixXd J;
+    residual_jacobian(ws, p, r, nullptr);
+    double f = cost_of(options.loss, r);
+    res.converged = false;
+    res.message = "gauss-newton: iteration limit";
+    int it = 0;
+    for (; it < options.max_iterations; ++it) {
+      residual_jacobian(ws, p, r, &J);
+      robust_rows(options.loss, r, &J);
+      Eigen::VectorXd d = J.colwise().norm().transpose();
+      for (Eigen::Index j = 0; j < d.size(); ++j)
+        if (!(d[j] > 0)) d[j] = 1;
+      const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
+      const Eigen::VectorXd step = -(Js.colPivHouseholderQr().solve(r)).cwiseQuotient(d);
+      double lambda = 1.0;
+      bool improved = false;
+      Eigen::VectorXd pt;
+      double ft = f;
+      for (int h = 0; h < 30; ++h) {
+        pt = p + lambda * step;
+        pt[0] = std::max(pt[0], options.theta_lower_bound);
+        residual_jacobian(ws, pt, rt, nullptr);
+        ft = cost_of(options.loss, rt);
+        if (std::isfinite(ft) && ft <= f) {
+          improved = true;
+          break;
+        }
+        lambda *= 0.5;
+      }
+      const bool small_step =
+          ((pt - p).cwiseAbs().array() <= 1e-13 * (p.cwiseAbs().array() + 1e-300)).all();
+      if (!improved) {
+        res.converged = true;  // no descent along GN direction: at the minimum to rounding
+        res.message = "gauss-newton: no further decrease";
+        break;
+      }
+      const double df = f - ft;
+      p = pt;
+      f = ft;
+      if (small_step || df <= 1e-15 * f) {
+        res.converged = true;
+        res.message = "gauss-newton: converged";
+        ++it;
+        break;
+      }
+    }
+    res.iterations = it;
+    theta = p[0];
+    for (int k = 0; k < K; ++k) c[k] = p[1 + k];
+    if (options.compute_covariance) {
+      residual_jacobian(ws, p, r, &J);
+      robust_rows(options.loss, r, &J);
+      cov_ok = unscaled_covariance_qr(J, &cov_unscaled);
+    }
+  }
+
+  // 4. Statistics at the solution.
+  res.theta = theta;
+  res.linear = c;
+  Eigen::VectorXd p(K + 1), r;
+  p[0] = theta;
+  for (int k = 0; k < K; ++k) p[1 + k] = c[k];
+  residual_jacobian(ws, p, r, nullptr);
+  res.rss = r.squaredNorm();
+  res.cost = cost_of(options.loss, r);
+  res.s2 = res.dof > 0 ? 2.0 * res.cost / res.dof : kNaN;
+  res.residuals.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double wi = ws.weight(static_cast<int>(i));
+    res.residuals[i] = -r[static_cast<Eigen::Index>(i)] / wi;
+  }
+  const std::size_t P = std::size_t(K) + 1;
+  res.covariance.assign(P * P, kNaN);
+  if (cov_ok)
+    for (std::size_t a = 0; a < P; ++a)
+      for (std::size_t b = 0; b < P; ++b)
+        res.covariance[a * P + b] =
+            cov_unscaled(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) * res.s2;
+  if (!res.converged)
+    res.status = SeparableStatus::kNoConvergence;
+  else if (options.compute_covariance && !cov_ok)
+    res.status = SeparableStatus::kRankDeficient;
+  else
+    res.status = SeparableStatus::kConverged;
+  return res;
+}
+
+}  // namespace selfcharge::fit

@@ -1,0 +1,72 @@
+// fit_growth_rate on series whose linear region is known by construction.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/fit/growth_rate.hpp"
+
+namespace selfcharge::fit {
+namespace {
+
+// log10 q(t): a curved transient that relaxes to -3 at t1, then exact
+// exponential growth at `rate` decades/s until t2, then a hard plateau.
+struct Series {
+  std::vector<double> t, y;
+};
+Series transient_growth_plateau(double rate, double t1, double t2, double t_end, double dt) {
+  Series s;
+  const int n = static_cast<int>(std::lround(t_end / dt)) + 1;
+  for (int i = 0; i < n; ++i) {
+    const double t = i * dt;
+    double y;
+    if (t < t1)
+      y = -3.0 + 0.5 * (1 - t / t1) * (1 - t / t1);
+    else if (t <= t2)
+      y = -3.0 + rate * (t - t1);
+    else
+      y = -3.0 + rate * (t2 - t1);
+    s.t.push_back(t);
+    s.y.push_back(y);
+  }
+  return s;
+}
+
+TEST(GrowthRate, ExactExponentialWithTransientAndPlateau) {
+  const double rate = 0.35, t1 = 2.0, t2 = 12.0;
+  const auto s = transient_growth_plateau(rate, t1, t2, 20.0, 0.05);
+  const auto g = fit_growth_rate(s.t, s.y);
+  ASSERT_TRUE(g.found);
+  EXPECT_NEAR(g.rate_log10, rate, 1e-9);
+  EXPECT_NEAR(g.rate_ln, rate * std::numbers::ln10, 1e-9);
+  EXPECT_NEAR(g.r2, 1.0, 1e-9);
+  // The window is the exact-growth region, possibly extended by a point or
+  // so where the transient/plateau happen to lie within the tolerance.
+  EXPECT_NEAR(g.t_begin, t1, 0.3);
+  EXPECT_NEAR(g.t_end, t2, 0.3);
+  EXPECT_LT(g.rms_log10, 0.02);
+}
+
+TEST(GrowthRate, PlateauAloneIsNotAGrowthRegion) {
+  std::vector<double> t, y;
+  for (int i = 0; i < 100; ++i) {
+    t.push_back(0.1 * i);
+    y.push_back(i < 20 ? -2.0 + 0.1 * i : 0.0);  // short growth (2 decades), long plateau
+  }
+  const auto g = fit_growth_rate(t, y);
+  ASSERT_TRUE(g.found);
+  EXPECT_NEAR(g.rate_log10, 1.0, 1e-9);  // 0.1 decade per 0.1 s
+}
+
+TEST(GrowthRate, BadInputIsAnInputError) {
+  EXPECT_THROW(fit_growth_rate(std::vector<double>{0, 1, 2}, std::vector<double>{0, 1, 2}), InputError);
+  std::vector<double> t{0, 1, 2, 3, 4, 5}, y{0, 1, NAN, 3, 4, 5};
+  EXPECT_THROW(fit_growth_rate(t, y), InputError);
+  std::vector<double> tb{0, 1, 1, 3, 4, 5}, yb{0, 1, 2, 3, 4, 5};
+  EXPECT_THROW(fit_growth_rate(tb, yb), InputError);
+}
+
+}  // namespace
+}  // namespace selfcharge::fit
