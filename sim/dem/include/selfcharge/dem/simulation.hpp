@@ -1,0 +1,173 @@
+#pragma once
+// The DEM of the paper's Methods: polydisperse spheres with orientation,
+// Walton–Braun + Cundall–Strack contacts, periodic x/y, bottom wall with kicks,
+// gravity, velocity Verlet. See docs/dem.md and ARCHITECTURE notes there.
+//
+// Data: GrainState (structure of arrays, input order = index order, never
+// reordered). Execution: Simulation::Step() = half kick, drift, neighbour
+// update, forces (contacts, then every ForceTerm), half kick, wall kick.
+// Adding a force: derive from ForceTerm and AddForceTerm() it; adding what
+// happens at first touch (charge neutralisation, next issue): ContactHook.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "selfcharge/dem/config.hpp"
+#include "selfcharge/dem/contact.hpp"
+#include "selfcharge/dem/vec3.hpp"
+
+namespace selfcharge::dem {
+
+inline constexpr std::uint32_t kWall = 0xFFFFFFFFu;  // "j" of a grain–wall contact
+
+struct GrainState {
+  std::vector<Vec3> position_m, velocity_m_s, angular_velocity_rad_s;
+  std::vector<Quat> orientation;  // body -> space
+  std::vector<double> radius_m, mass_kg;
+  // Six permanent charge domains at ±R_d along the body axes, in the order
+  // +x −x +y −y +z −z (paper Fig. 8). Carried and rotated with the grain now;
+  // the charge model of the next issue changes them.
+  std::vector<std::array<double, 6>> charges_C;
+  // Forces and torques of the last evaluation (needed by the next half kick).
+  std::vector<Vec3> force_N, torque_Nm;
+  std::size_t size() const { return radius_m.size(); }
+  void resize(std::size_t n);
+};
+
+// A contact that began in this step (first geometric touch). j == kWall for
+// the bottom wall. `normal` points from i to j.
+struct ContactEvent {
+  std::uint32_t i, j;
+  Vec3 normal;
+};
+
+// Extra forces (electrostatics next): called every step after the contact
+// forces, single-threaded entry, must add to force/torque deterministically
+// (fixed summation order per grain) so results stay thread-count independent.
+class ForceTerm {
+ public:
+  virtual ~ForceTerm() = default;
+  virtual void AddForces(const GrainState& state, double t_s, std::span<Vec3> force_N,
+                         std::span<Vec3> torque_Nm) = 0;
+  // Potential energy of this term (for energy accounting), J.
+  virtual double Energy(const GrainState& state) const = 0;
+};
+
+// Called once per step with all first touches of the step, sorted by (i, j);
+// this is where the paper's neutralisation at "the moment when two grains first
+// touch" plugs in. It may change charges; it must not move grains.
+class ContactHook {
+ public:
+  virtual ~ContactHook() = default;
+  virtual void OnFirstTouch(std::span<const ContactEvent> events, GrainState& state,
+                            std::uint64_t step) = 0;
+};
+
+// A touching pair and its history (for checkpoints and tests).
+struct PairContact {
+  std::uint32_t i = 0, j = 0;  // i < j, or j == kWall
+  ContactHistory history;
+};
+
+struct StepStats {
+  std::int64_t contacts = 0;          // touching grain–grain pairs now
+  std::int64_t wall_contacts = 0;     // grains touching the wall now
+  std::int64_t new_contacts = 0;      // grain–grain first touches in the last step
+  std::int64_t new_wall_contacts = 0; // grain–wall first touches in the last step
+  std::int64_t kicks = 0;             // kicks applied in the last step
+  double max_overlap_rel = 0.0;       // max δ / min(R_i, R_j) over contacts now
+};
+
+class Simulation {
+ public:
+  // Builds grains from cfg.grains (explicit scene) or generates the bed.
+  // Throws InputError for an invalid config or a dt that is too large.
+  explicit Simulation(const DemConfig& cfg);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // One velocity-Verlet step. Throws RuntimeError when the overlap guard trips.
+  void Step();
+
+  void AddForceTerm(std::unique_ptr<ForceTerm> term);
+  void SetContactHook(std::unique_ptr<ContactHook> hook);
+
+  // Kicks on/off (the settling phase runs without them).
+  void set_kicks_enabled(bool on) { kicks_enabled_ = on; }
+  bool kicks_enabled() const { return kicks_enabled_; }
+
+  const GrainState& state() const { return state_; }
+  GrainState& mutable_state() { return state_; }  // tests, resume; call Reinitialise() after
+  // Recomputes forces for the current state (after an external state change)
+  // without advancing time; first touches found here raise no events.
+  void Reinitialise();
+
+  const DemConfig& config() const { return cfg_; }
+  double dt_s() const { return dt_; }
+  double time_s() const { return t_; }
+  std::uint64_t step() const { return step_; }
+  double kick_speed_m_s() const { return kick_speed_; }
+  double radius_mean_m() const { return radius_mean_; }
+  // Duration of a collision of the lightest pair and of the wall with the
+  // lightest grain (s), and the steps they take at dt.
+  double min_contact_duration_s() const { return min_contact_duration_; }
+  const StepStats& stats() const { return stats_; }
+  std::int64_t total_contacts() const { return total_contacts_; }
+  std::int64_t total_wall_contacts() const { return total_wall_contacts_; }
+  std::int64_t neighbour_rebuilds() const { return rebuilds_; }
+
+  // Energies (J): translational + rotational kinetic, gravitational (relative
+  // to z = 0), recoverable elastic energy in contacts (normal + tangential).
+  double KineticEnergy() const;
+  double RotationalEnergy() const;
+  double GravitationalEnergy() const;
+  double ContactEnergy() const;
+  double ExtraEnergy() const;
+
+  // Contacts touching now, sorted (i, j), wall contacts with j == kWall.
+  std::vector<PairContact> Contacts() const;
+  // Restores a checkpointed state: time, step, contact history. Forces are
+  // recomputed from these (bit-identical to the uninterrupted run's).
+  void Restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
+               std::int64_t total_wall_contacts, const std::vector<PairContact>& contacts);
+
+  struct Impl;
+
+ private:
+  void ComputeForces(bool raise_events);
+  DemConfig cfg_;
+  GrainState state_;
+  double dt_ = 0, t_ = 0, kick_speed_ = 0, radius_mean_ = 0, min_contact_duration_ = 0;
+  std::uint64_t step_ = 0;
+  bool kicks_enabled_ = false;
+  StepStats stats_;
+  std::int64_t total_contacts_ = 0, total_wall_contacts_ = 0, rebuilds_ = 0;
+  std::unique_ptr<Impl> impl_;
+  std::vector<std::unique_ptr<ForceTerm>> terms_;
+  std::unique_ptr<ContactHook> hook_;
+};
+
+// Counter-based random numbers (SplitMix64 finaliser of a key): the value for
+// (seed, stream, index, counter) does not depend on call order or threads.
+double UniformRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+                     std::uint64_t counter);
+double NormalRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+                    std::uint64_t counter);
+
+// Bed diagnostics.
+// Height below which 95% of the grain tops (z_i + R_i) lie: robust to a few
+// grains flying high above an agitated bed.
+double BedHeight(const GrainState& s, double quantile = 0.95);
+double CentreOfMassHeight(const GrainState& s);
+// Δz = ⟨|z_c − z_i|⟩ with z_c the centre-of-mass height.
+double MeanAbsHeightSpread(const GrainState& s);
+// Solid fraction of the horizontal slab z_lo..z_hi of a box lx × ly
+// (exact sphere–slab intersection volumes).
+double PackingFraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi);
+double MaxSpeed(const GrainState& s);
+
+}  // namespace selfcharge::dem

@@ -1,0 +1,148 @@
+// IsValid() of the DEM options: one line per problem, naming the TOML key.
+#include <cmath>
+#include <sstream>
+
+#include "selfcharge/dem/config.hpp"
+
+namespace selfcharge::dem {
+
+namespace {
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+bool fail(std::string* error, const std::string& msg) {
+  if (error) *error = msg;
+  return false;
+}
+bool positive(double v) { return std::isfinite(v) && v > 0; }
+}  // namespace
+
+const char* ToString(BoxReading r) {
+  switch (r) {
+    case BoxReading::kDiameters: return "diameters";
+    case BoxReading::kRadiiLiteral: return "radii_literal";
+    case BoxReading::kExplicit: return "explicit";
+  }
+  return "?";
+}
+
+const char* ToString(KickMode m) {
+  switch (m) {
+    case KickMode::kSetOnTouch: return "set_on_touch";
+    case KickMode::kMaxOnRelease: return "max_on_release";
+  }
+  return "?";
+}
+
+bool BoxOptions::IsValid(std::string* error) const {
+  if (!positive(lx_m)) return fail(error, "[box] lx_m must be > 0 (got " + num(lx_m) + ")");
+  if (!positive(ly_m)) return fail(error, "[box] ly_m must be > 0 (got " + num(ly_m) + ")");
+  return true;
+}
+
+bool BedOptions::IsValid(std::string* error) const {
+  if (grains < 1) return fail(error, "[bed] grains must be >= 1 (got " + std::to_string(grains) + ")");
+  if (!positive(radius_mean_m))
+    return fail(error, "[bed] radius_mean_m must be > 0 (got " + num(radius_mean_m) + ")");
+  if (!(std::isfinite(radius_sd_rel) && radius_sd_rel >= 0 && radius_sd_rel <= 0.5))
+    return fail(error, "[bed] radius_sd_rel must be in [0, 0.5] (got " + num(radius_sd_rel) + ")");
+  if (!positive(density_kg_m3))
+    return fail(error, "[bed] density_kg_m3 must be > 0 (got " + num(density_kg_m3) + ")");
+  if (!(std::isfinite(lattice_spacing_rel) && lattice_spacing_rel >= 1.0))
+    return fail(error, "[bed] lattice_spacing_rel must be >= 1 (got " + num(lattice_spacing_rel) + ")");
+  return true;
+}
+
+double ContactOptions::restitution() const { return std::sqrt(k_load_N_m / k_unload_N_m); }
+
+bool ContactOptions::IsValid(std::string* error) const {
+  if (!positive(k_load_N_m))
+    return fail(error, "[contact] k_load_N_m must be > 0 (got " + num(k_load_N_m) + ")");
+  if (!positive(k_unload_N_m))
+    return fail(error, "[contact] k_unload_N_m must be > 0 (got " + num(k_unload_N_m) + ")");
+  if (k_load_N_m > k_unload_N_m)
+    return fail(error, "[contact] k_load_N_m = " + num(k_load_N_m) + " > k_unload_N_m = " +
+                           num(k_unload_N_m) + " implies restitution sqrt(k_l/k_u) = " +
+                           num(restitution()) + " > 1 (energy gain); need k_load_N_m <= k_unload_N_m");
+  if (!(std::isfinite(friction) && friction >= 0))
+    return fail(error, "[contact] friction must be >= 0 (got " + num(friction) + ")");
+  if (!positive(kt_over_kl))
+    return fail(error, "[contact] kt_over_kl must be > 0 (got " + num(kt_over_kl) + ")");
+  if (!(std::isfinite(tangential_damping_ratio) && tangential_damping_ratio >= 0 &&
+        tangential_damping_ratio <= 1))
+    return fail(error, "[contact] tangential_damping_ratio must be in [0, 1] (got " +
+                           num(tangential_damping_ratio) + ")");
+  return true;
+}
+
+bool RunOptions::IsValid(std::string* error) const {
+  if (!(std::isfinite(t_end_s) && t_end_s >= 0))
+    return fail(error, "[run] t_end_s must be >= 0 (got " + num(t_end_s) + ")");
+  if (!(std::isfinite(gravity_m_s2.x) && std::isfinite(gravity_m_s2.y) &&
+        std::isfinite(gravity_m_s2.z)))
+    return fail(error, "[run] gravity_m_s2 must be finite");
+  if (gravity_m_s2.x != 0.0 || gravity_m_s2.y != 0.0)
+    return fail(error, "[run] gravity_m_s2 must point along z (the bottom wall is horizontal)");
+  if (!(std::isfinite(dt_s) && dt_s >= 0))
+    return fail(error, "[run] dt_s must be >= 0 (0: automatic; got " + num(dt_s) + ")");
+  if (min_steps_per_collision < 1)
+    return fail(error, "[run] min_steps_per_collision must be >= 1");
+  if (!(std::isfinite(settle_max_s) && settle_max_s >= 0))
+    return fail(error, "[run] settle_max_s must be >= 0 (got " + num(settle_max_s) + ")");
+  if (!(std::isfinite(settle_speed_ratio) && settle_speed_ratio >= 0))
+    return fail(error, "[run] settle_speed_ratio must be >= 0");
+  if (!positive(settle_check_interval_s))
+    return fail(error, "[run] settle_check_interval_s must be > 0");
+  if (!(std::isfinite(kick_factor) && kick_factor >= 0))
+    return fail(error, "[run] kick_factor must be >= 0 (got " + num(kick_factor) + ")");
+  if (!(std::isfinite(kick_speed_m_s) && kick_speed_m_s >= 0))
+    return fail(error, "[run] kick_speed_m_s must be >= 0 (got " + num(kick_speed_m_s) + ")");
+  if (!(std::isfinite(overlap_guard_rel) && overlap_guard_rel > 0 && overlap_guard_rel < 1))
+    return fail(error, "[run] overlap_guard_rel must be in (0, 1) (got " + num(overlap_guard_rel) + ")");
+  return true;
+}
+
+bool NeighbourOptions::IsValid(std::string* error) const {
+  if (!positive(skin_rel)) return fail(error, "[neighbour] skin_rel must be > 0 (got " + num(skin_rel) + ")");
+  return true;
+}
+
+bool OutputOptions::IsValid(std::string* error) const {
+  if (!positive(sample_interval_s)) return fail(error, "[output] sample_interval_s must be > 0");
+  if (!positive(snapshot_interval_s)) return fail(error, "[output] snapshot_interval_s must be > 0");
+  if (!positive(checkpoint_interval_s)) return fail(error, "[output] checkpoint_interval_s must be > 0");
+  return true;
+}
+
+bool ChargingOptions::IsValid(std::string* error) const {
+  if (!(std::isfinite(chi_e) && chi_e >= 0 && chi_e <= 1))
+    return fail(error, "[charging] chi_e must be in [0, 1] (got " + num(chi_e) + ")");
+  if (!(std::isfinite(eta) && eta >= 0 && eta <= 1))
+    return fail(error, "[charging] eta must be in [0, 1] (got " + num(eta) + ")");
+  return true;
+}
+
+bool DemConfig::IsValid(std::string* error) const {
+  if (!box.IsValid(error) || !bed.IsValid(error) || !contact.IsValid(error) ||
+      !run.IsValid(error) || !neighbour.IsValid(error) || !output.IsValid(error) ||
+      !charging.IsValid(error))
+    return false;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const GrainSpec& g = grains[i];
+    const std::string where = "[[grain]] #" + std::to_string(i + 1);
+    if (!positive(g.radius_m))
+      return fail(error, where + " radius_m must be > 0 (got " + num(g.radius_m) + ")");
+    for (double v : {g.position_m.x, g.position_m.y, g.position_m.z, g.velocity_m_s.x,
+                     g.velocity_m_s.y, g.velocity_m_s.z, g.angular_velocity_rad_s.x,
+                     g.angular_velocity_rad_s.y, g.angular_velocity_rad_s.z})
+      if (!std::isfinite(v)) return fail(error, where + " has a non-finite position or velocity");
+    for (double q : g.charges_pC)
+      if (!std::isfinite(q)) return fail(error, where + " charges_pC must be finite");
+  }
+  return true;
+}
+
+}  // namespace selfcharge::dem

@@ -1,0 +1,248 @@
+// TOML -> DemConfig. The only translation unit that includes toml++.
+// Every key is checked: an unknown key, a wrong type or an invalid value is an
+// InputError naming the key, so a typo never silently falls back to a default.
+#include <toml++/toml.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/config.hpp"
+
+namespace selfcharge::dem {
+
+namespace {
+
+class Table {
+ public:
+  Table(const toml::table* t, std::string name, std::string source)
+      : t_(t), name_(std::move(name)), source_(std::move(source)) {}
+
+  const toml::node* get(const std::string& key) {
+    used_.insert(key);
+    return t_ ? t_->get(key) : nullptr;
+  }
+  bool has(const std::string& key) const { return t_ && t_->contains(key); }
+
+  [[noreturn]] void bad(const std::string& key, const std::string& what) const {
+    throw InputError(source_ + ": " + name_ + " " + key + " " + what);
+  }
+
+  void number(const std::string& key, double& out) {
+    const toml::node* n = get(key);
+    if (!n) return;
+    if (auto i = n->as_integer()) out = static_cast<double>(i->get());
+    else if (auto f = n->as_floating_point()) out = f->get();
+    else bad(key, "must be a number");
+  }
+  void integer(const std::string& key, int& out) {
+    const toml::node* n = get(key);
+    if (!n) return;
+    auto i = n->as_integer();
+    if (!i) bad(key, "must be an integer");
+    if (i->get() < 0 || i->get() > 2000000000) bad(key, "is out of range");
+    out = static_cast<int>(i->get());
+  }
+  void uint64(const std::string& key, std::uint64_t& out) {
+    const toml::node* n = get(key);
+    if (!n) return;
+    auto i = n->as_integer();
+    if (!i || i->get() < 0) bad(key, "must be a non-negative integer");
+    out = static_cast<std::uint64_t>(i->get());
+  }
+  void boolean(const std::string& key, bool& out) {
+    const toml::node* n = get(key);
+    if (!n) return;
+    auto b = n->as_boolean();
+    if (!b) bad(key, "must be true or false");
+    out = b->get();
+  }
+  bool string(const std::string& key, std::string& out) {
+    const toml::node* n = get(key);
+    if (!n) return false;
+    auto s = n->as_string();
+    if (!s) bad(key, "must be a string");
+    out = s->get();
+    return true;
+  }
+  template <std::size_t N>
+  void numbers(const std::string& key, std::array<double, N>& out) {
+    const toml::node* n = get(key);
+    if (!n) return;
+    auto a = n->as_array();
+    if (!a || a->size() != N) bad(key, "must be an array of " + std::to_string(N) + " numbers");
+    for (std::size_t k = 0; k < N; ++k) {
+      const toml::node& e = *a->get(k);
+      if (auto i = e.as_integer()) out[k] = static_cast<double>(i->get());
+      else if (auto f = e.as_floating_point()) out[k] = f->get();
+      else bad(key, "must be an array of " + std::to_string(N) + " numbers");
+    }
+  }
+  void vec3(const std::string& key, Vec3& out) {
+    std::array<double, 3> a{out.x, out.y, out.z};
+    numbers(key, a);
+    out = {a[0], a[1], a[2]};
+  }
+  // Throws on the first key that was never asked for.
+  void finish() const {
+    if (!t_) return;
+    for (const auto& [k, v] : *t_) {
+      (void)v;
+      const std::string key(k.str());
+      if (!used_.count(key))
+        throw InputError(source_ + ": unknown key " + name_ + " " + key +
+                         " (see docs/dem.md for the accepted keys)");
+    }
+  }
+
+ private:
+  const toml::table* t_;
+  std::string name_, source_;
+  std::set<std::string> used_;
+};
+
+}  // namespace
+
+DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
+  const std::string source(source_view);
+  toml::table root;
+  try {
+    root = toml::parse(text, source_view);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << source << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": TOML syntax error: " << e.description();
+    throw InputError(os.str());
+  }
+  DemConfig c;
+  c.source_text = std::string(text);
+  static const std::set<std::string> kSections{"box", "run", "bed", "contact", "neighbour",
+                                               "output", "charging", "grain"};
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (!kSections.count(key))
+      throw InputError(source + ": unknown key or section '" + key +
+                       "' (sections: [box] [run] [bed] [contact] [neighbour] [output] "
+                       "[charging] [[grain]])");
+    if (key == "grain" ? !v.is_array_of_tables() : !v.is_table())
+      throw InputError(source + ": '" + key + "' must be " +
+                       (key == "grain" ? "an array of tables [[grain]]" : "a table [" + key + "]"));
+  }
+  auto section = [&](const char* name) {
+    return Table(root[name].as_table(), std::string("[") + name + "]", source);
+  };
+
+  {  // [bed] first: the box reading needs R̄.
+    Table t = section("bed");
+    t.integer("grains", c.bed.grains);
+    t.number("radius_mean_m", c.bed.radius_mean_m);
+    t.number("radius_sd_rel", c.bed.radius_sd_rel);
+    t.number("density_kg_m3", c.bed.density_kg_m3);
+    t.number("lattice_spacing_rel", c.bed.lattice_spacing_rel);
+    t.finish();
+  }
+  {
+    Table t = section("box");
+    std::string reading;
+    const bool has_reading = t.string("reading", reading);
+    const bool has_len = t.has("lx_m") || t.has("ly_m");
+    if (has_reading && has_len)
+      t.bad("reading", "cannot be combined with lx_m/ly_m (give one or the other)");
+    if (has_len) {
+      c.box.reading = BoxReading::kExplicit;
+      t.number("lx_m", c.box.lx_m);
+      c.box.ly_m = c.box.lx_m;
+      t.number("ly_m", c.box.ly_m);
+    } else {
+      // DESIGN.md §6: "10 R̄ × 10 R̄" read as 10 D̄ × 10 D̄ by default.
+      if (!has_reading || reading == "diameters") c.box.reading = BoxReading::kDiameters;
+      else if (reading == "radii_literal") c.box.reading = BoxReading::kRadiiLiteral;
+      else t.bad("reading", "must be \"diameters\" or \"radii_literal\" (got \"" + reading + "\")");
+      const double side = (c.box.reading == BoxReading::kDiameters ? 20.0 : 10.0) * c.bed.radius_mean_m;
+      c.box.lx_m = c.box.ly_m = side;
+    }
+    t.boolean("bottom_wall", c.box.bottom_wall);
+    t.finish();
+  }
+  {
+    Table t = section("run");
+    t.boolean("settle", c.run.settle);
+    t.boolean("kick", c.run.kick);
+    t.number("t_end_s", c.run.t_end_s);
+    t.vec3("gravity_m_s2", c.run.gravity_m_s2);
+    t.uint64("seed", c.run.seed);
+    t.number("dt_s", c.run.dt_s);
+    t.integer("min_steps_per_collision", c.run.min_steps_per_collision);
+    t.number("settle_max_s", c.run.settle_max_s);
+    t.number("settle_speed_ratio", c.run.settle_speed_ratio);
+    t.number("settle_check_interval_s", c.run.settle_check_interval_s);
+    std::string mode;
+    if (t.string("kick_mode", mode)) {
+      if (mode == "set_on_touch") c.run.kick_mode = KickMode::kSetOnTouch;
+      else if (mode == "max_on_release") c.run.kick_mode = KickMode::kMaxOnRelease;
+      else t.bad("kick_mode", "must be \"set_on_touch\" or \"max_on_release\" (got \"" + mode + "\")");
+    }
+    t.number("kick_factor", c.run.kick_factor);
+    t.number("kick_speed_m_s", c.run.kick_speed_m_s);
+    t.number("overlap_guard_rel", c.run.overlap_guard_rel);
+    t.finish();
+  }
+  {
+    Table t = section("contact");
+    t.number("k_load_N_m", c.contact.k_load_N_m);
+    t.number("k_unload_N_m", c.contact.k_unload_N_m);
+    t.number("friction", c.contact.friction);
+    t.number("kt_over_kl", c.contact.kt_over_kl);
+    t.number("tangential_damping_ratio", c.contact.tangential_damping_ratio);
+    t.finish();
+  }
+  {
+    Table t = section("neighbour");
+    t.number("skin_rel", c.neighbour.skin_rel);
+    t.finish();
+  }
+  {
+    Table t = section("output");
+    t.number("sample_interval_s", c.output.sample_interval_s);
+    t.number("snapshot_interval_s", c.output.snapshot_interval_s);
+    t.number("checkpoint_interval_s", c.output.checkpoint_interval_s);
+    t.finish();
+  }
+  {
+    Table t = section("charging");
+    t.number("chi_e", c.charging.chi_e);
+    t.number("eta", c.charging.eta);
+    t.finish();
+  }
+  if (const toml::array* grains = root["grain"].as_array()) {
+    std::size_t k = 0;
+    for (const toml::node& node : *grains) {
+      ++k;
+      Table t(node.as_table(), "[[grain]] #" + std::to_string(k), source);
+      GrainSpec g;
+      g.radius_m = c.bed.radius_mean_m;  // a scene grain defaults to R̄
+      if (!t.has("position_m")) t.bad("position_m", "is required");
+      t.vec3("position_m", g.position_m);
+      t.vec3("velocity_m_s", g.velocity_m_s);
+      t.vec3("angular_velocity_rad_s", g.angular_velocity_rad_s);
+      t.number("radius_m", g.radius_m);
+      t.numbers("charges_pC", g.charges_pC);
+      t.finish();
+      c.grains.push_back(g);
+    }
+  }
+  std::string err;
+  if (!c.IsValid(&err)) throw InputError(source + ": " + err);
+  return c;
+}
+
+DemConfig LoadDemConfig(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read DEM config " + path.string() + " (check the path)");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ParseDemConfig(ss.str(), path.string());
+}
+
+}  // namespace selfcharge::dem

@@ -1,0 +1,725 @@
+// The force loop and integrator of the DEM (see simulation.hpp for the data
+// and execution model). Determinism for any thread count: every pair is
+// evaluated once, by exactly the same arithmetic, into its own slot; each grain
+// then sums the slots of its pairs in increasing pair order (pairs are sorted
+// by (i, j)), so no floating-point sum depends on the thread schedule.
+#include "selfcharge/dem/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
+
+namespace selfcharge::dem {
+
+void GrainState::resize(std::size_t n) {
+  position_m.resize(n);
+  velocity_m_s.resize(n);
+  angular_velocity_rad_s.resize(n);
+  orientation.resize(n);
+  radius_m.resize(n);
+  mass_kg.resize(n);
+  charges_C.resize(n);
+  force_N.resize(n);
+  torque_Nm.resize(n);
+}
+
+// ---------------------------------------------------------------- random
+namespace {
+std::uint64_t splitmix(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+}  // namespace
+
+double UniformRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+                     std::uint64_t counter) {
+  std::uint64_t h = splitmix(seed);
+  h = splitmix(h ^ stream);
+  h = splitmix(h ^ index);
+  h = splitmix(h ^ counter);
+  // 53 random bits -> (0, 1): never exactly 0, so logs are safe.
+  return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+double NormalRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+                    std::uint64_t counter) {
+  // Box–Muller from two counter-based uniforms.
+  const double u1 = UniformRandom(seed, stream, index, 2 * counter);
+  const double u2 = UniformRandom(seed, stream, index, 2 * counter + 1);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * constants::pi * u2);
+}
+
+// ---------------------------------------------------------------- impl
+struct Simulation::Impl {
+  // Parameters.
+  WaltonBraunNormal normal;
+  double k_t = 0, zeta_t = 0, mu = 0;
+  double lx = 0, ly = 0, skin = 0, r_max = 0;
+  bool wall = true;
+  KickMode kick_mode = KickMode::kSetOnTouch;
+  double guard = 0.25;
+  std::vector<double> inv_mass, inv_inertia;
+
+  // Half neighbour list (i < j, sorted) with per-pair history and output slots.
+  std::vector<std::uint32_t> pi, pj;
+  std::vector<ContactHistory> hist;
+  std::vector<Vec3> pair_force;  // force on i
+  std::vector<Vec3> pair_nxft;   // n × F_t (torque_i = R_i n×F_t, torque_j = R_j n×F_t)
+  std::vector<std::uint8_t> pair_new;
+  std::vector<double> pair_overlap_rel;
+  // CSR incidence: grain -> its pair slots in increasing order (slot*2 + side).
+  std::vector<std::uint32_t> inc_offset, inc;
+  // Wall contacts (one per grain).
+  std::vector<ContactHistory> wall_hist;
+  std::vector<std::uint8_t> wall_new, wall_released;
+  std::vector<Vec3> ref_pos;  // positions at the last rebuild
+
+  Vec3 min_image(Vec3 d) const {
+    d.x -= lx * std::nearbyint(d.x / lx);
+    d.y -= ly * std::nearbyint(d.y / ly);
+    return d;
+  }
+
+  CundallStrackTangential tangential(double m_eff) const {
+    CundallStrackTangential t;
+    t.k_t = k_t;
+    t.mu = mu;
+    t.gamma_t = zeta_t > 0 ? 2.0 * zeta_t * std::sqrt(k_t * m_eff) : 0.0;
+    return t;
+  }
+
+  void Rebuild(const GrainState& s);
+};
+
+void Simulation::Impl::Rebuild(const GrainState& s) {
+  const std::size_t n = s.size();
+  const double cs = 2.0 * r_max + skin;
+  const int nx = std::max(1, static_cast<int>(std::floor(lx / cs)));
+  const int ny = std::max(1, static_cast<int>(std::floor(ly / cs)));
+  double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+  for (const auto& p : s.position_m) {
+    zmin = std::min(zmin, p.z);
+    zmax = std::max(zmax, p.z);
+  }
+  if (n == 0) zmin = zmax = 0;
+  // Free top: grains may fly far up; cap the z cells (the top cell then holds
+  // everything above it, still correct since every pair is distance-checked).
+  const long nz_cap = std::max<long>(8, static_cast<long>(64 * n / (nx * ny) + 8));
+  const int nz = static_cast<int>(
+      std::clamp<long>(static_cast<long>(std::floor((zmax - zmin) / cs)) + 1, 1, nz_cap));
+  const double cwx = lx / nx, cwy = ly / ny;
+  const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
+  std::vector<std::uint32_t> cell_of(n), start(ncell + 1, 0), items(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& p = s.position_m[i];
+    int cx = std::clamp(static_cast<int>(std::floor(p.x / cwx)), 0, nx - 1);
+    int cy = std::clamp(static_cast<int>(std::floor(p.y / cwy)), 0, ny - 1);
+    int cz = std::clamp(static_cast<int>(std::floor((p.z - zmin) / cs)), 0, nz - 1);
+    cell_of[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(cz) * ny + cy) * nx + cx);
+    start[cell_of[i] + 1]++;
+  }
+  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  auto for_candidates = [&](std::size_t i, auto&& emit) {
+    const std::uint32_t c = cell_of[i];
+    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+              cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+    std::uint32_t cells[27];
+    int nc = 0;
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= nz) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = ((cy + dy) % ny + ny) % ny;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = ((cx + dx) % nx + nx) % nx;
+          const auto id = static_cast<std::uint32_t>((static_cast<std::size_t>(z) * ny + y) * nx + x);
+          bool dup = false;
+          for (int k = 0; k < nc; ++k) dup = dup || cells[k] == id;
+          if (!dup) cells[nc++] = id;
+        }
+      }
+    }
+    const Vec3 xi = s.position_m[i];
+    const double ri = s.radius_m[i];
+    for (int k = 0; k < nc; ++k) {
+      for (std::uint32_t a = start[cells[k]]; a < start[cells[k] + 1]; ++a) {
+        const std::uint32_t j = items[a];
+        if (j <= i) continue;
+        const Vec3 d = min_image(s.position_m[j] - xi);
+        const double cut = ri + s.radius_m[j] + skin;
+        if (dot(d, d) < cut * cut) emit(j);
+      }
+    }
+  };
+
+  // Two passes (count, fill) so the list is built in parallel yet laid out in
+  // (i, j) order whatever the thread count.
+  std::vector<std::uint32_t> count(n + 1, 0);
+  const long ln = static_cast<long>(n);
+#pragma omp parallel for schedule(static)
+  for (long i = 0; i < ln; ++i) {
+    std::uint32_t c = 0;
+    for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
+    count[static_cast<std::size_t>(i) + 1] = c;
+  }
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  const std::size_t np = count[n];
+  std::vector<std::uint32_t> new_i(np), new_j(np);
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    std::uint32_t w = count[i];
+    for_candidates(i, [&](std::uint32_t j) {
+      new_i[w] = static_cast<std::uint32_t>(i);
+      new_j[w++] = j;
+    });
+    std::sort(new_j.begin() + count[i], new_j.begin() + count[i + 1]);
+  }
+
+  // Carry the history of touching pairs over (merge join of two sorted lists).
+  std::vector<ContactHistory> new_hist(np);
+  std::size_t a = 0, carried = 0, touching_old = 0;
+  for (std::size_t p = 0; p < pi.size(); ++p) touching_old += hist[p].touching;
+  for (std::size_t b = 0; b < np && a < pi.size(); ++b) {
+    while (a < pi.size() && (pi[a] < new_i[b] || (pi[a] == new_i[b] && pj[a] < new_j[b]))) ++a;
+    if (a < pi.size() && pi[a] == new_i[b] && pj[a] == new_j[b]) {
+      new_hist[b] = hist[a];
+      carried += hist[a].touching;
+    }
+  }
+  if (carried != touching_old)
+    throw RuntimeError("internal: neighbour rebuild lost " +
+                       std::to_string(touching_old - carried) + " touching contacts");
+  pi = std::move(new_i);
+  pj = std::move(new_j);
+  hist = std::move(new_hist);
+  pair_force.assign(np, Vec3{});
+  pair_nxft.assign(np, Vec3{});
+  pair_new.assign(np, 0);
+  pair_overlap_rel.assign(np, 0.0);
+
+  inc_offset.assign(n + 1, 0);
+  for (std::size_t p = 0; p < np; ++p) {
+    inc_offset[pi[p] + 1]++;
+    inc_offset[pj[p] + 1]++;
+  }
+  for (std::size_t i = 0; i < n; ++i) inc_offset[i + 1] += inc_offset[i];
+  inc.assign(inc_offset[n], 0);
+  std::vector<std::uint32_t> fill(inc_offset.begin(), inc_offset.end() - 1);
+  for (std::size_t p = 0; p < np; ++p) {
+    inc[fill[pi[p]]++] = static_cast<std::uint32_t>(2 * p);
+    inc[fill[pj[p]]++] = static_cast<std::uint32_t>(2 * p + 1);
+  }
+  ref_pos = s.position_m;
+}
+
+// ---------------------------------------------------------------- setup
+namespace {
+
+// Uniform random rotation (Shoemake 1992) from three counter-based uniforms.
+Quat RandomOrientation(std::uint64_t seed, std::uint64_t i) {
+  const double u1 = UniformRandom(seed, 4, i, 0), u2 = UniformRandom(seed, 4, i, 1),
+               u3 = UniformRandom(seed, 4, i, 2);
+  const double a = std::sqrt(1 - u1), b = std::sqrt(u1), tp = 2 * constants::pi;
+  return {a * std::sin(tp * u2), a * std::cos(tp * u2), b * std::sin(tp * u3),
+          b * std::cos(tp * u3)};
+}
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(4);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique<Impl>()) {
+  std::string err;
+  if (!cfg_.IsValid(&err)) throw InputError("invalid DEM config: " + err);
+  Impl& m = *impl_;
+  m.normal = {cfg_.contact.k_load_N_m, cfg_.contact.k_unload_N_m};
+  m.k_t = cfg_.contact.kt_over_kl * cfg_.contact.k_load_N_m;
+  m.zeta_t = cfg_.contact.tangential_damping_ratio;
+  m.mu = cfg_.contact.friction;
+  m.lx = cfg_.box.lx_m;
+  m.ly = cfg_.box.ly_m;
+  m.wall = cfg_.box.bottom_wall;
+  m.kick_mode = cfg_.run.kick_mode;
+  m.guard = cfg_.run.overlap_guard_rel;
+
+  const double rho = cfg_.bed.density_kg_m3;
+  auto mass_of = [rho](double r) { return rho * 4.0 / 3.0 * constants::pi * r * r * r; };
+  if (!cfg_.grains.empty()) {
+    const std::size_t n = cfg_.grains.size();
+    state_.resize(n);
+    double rsum = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const GrainSpec& g = cfg_.grains[i];
+      Vec3 p = g.position_m;
+      p.x -= m.lx * std::floor(p.x / m.lx);
+      p.y -= m.ly * std::floor(p.y / m.ly);
+      state_.position_m[i] = p;
+      state_.velocity_m_s[i] = g.velocity_m_s;
+      state_.angular_velocity_rad_s[i] = g.angular_velocity_rad_s;
+      state_.orientation[i] = Quat{};
+      state_.radius_m[i] = g.radius_m;
+      for (int k = 0; k < 6; ++k) state_.charges_C[i][k] = g.charges_pC[k] * constants::pC_to_C;
+      rsum += g.radius_m;
+    }
+    radius_mean_ = rsum / static_cast<double>(n);
+  } else {
+    // Generated bed (paper Methods): Gaussian radii, sd 10% of R̄, truncated
+    // to R > 0 by redrawing; dropped from rest from a jittered lattice.
+    const auto n = static_cast<std::size_t>(cfg_.bed.grains);
+    state_.resize(n);
+    const double rbar = cfg_.bed.radius_mean_m, sd = cfg_.bed.radius_sd_rel * rbar;
+    double rmax = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double r = 0;
+      for (std::uint64_t k = 0; r <= 0.0; ++k) r = rbar + sd * NormalRandom(cfg_.run.seed, 1, i, k);
+      state_.radius_m[i] = r;
+      rmax = std::max(rmax, r);
+    }
+    const double a = cfg_.bed.lattice_spacing_rel * 2.0 * rmax;
+    const int nx = std::max(1, static_cast<int>(std::floor(m.lx / a)));
+    const int ny = std::max(1, static_cast<int>(std::floor(m.ly / a)));
+    const double ax = m.lx / nx, ay = m.ly / ny;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t layer = i / static_cast<std::size_t>(nx * ny);
+      const std::size_t in = i % static_cast<std::size_t>(nx * ny);
+      const double gap_x = std::max(0.0, ax - 2 * rmax), gap_y = std::max(0.0, ay - 2 * rmax),
+                   gap_z = std::max(0.0, a - 2 * rmax);
+      auto jit = [&](int c, double gap) {
+        return (UniformRandom(cfg_.run.seed, 2, i, static_cast<std::uint64_t>(c)) - 0.5) * gap;
+      };
+      state_.position_m[i] = {(static_cast<double>(in % nx) + 0.5) * ax + jit(0, gap_x),
+                              (static_cast<double>(in / nx) + 0.5) * ay + jit(1, gap_y),
+                              rmax + 0.5 * gap_z + static_cast<double>(layer) * a + jit(2, gap_z)};
+      state_.orientation[i] = RandomOrientation(cfg_.run.seed, i);
+    }
+    radius_mean_ = rbar;
+  }
+  const std::size_t n = state_.size();
+  m.inv_mass.resize(n);
+  m.inv_inertia.resize(n);
+  m.r_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = state_.radius_m[i];
+    state_.mass_kg[i] = mass_of(r);
+    m.inv_mass[i] = 1.0 / state_.mass_kg[i];
+    m.inv_inertia[i] = 1.0 / (0.4 * state_.mass_kg[i] * r * r);  // solid sphere, 2/5 m R²
+    m.r_max = std::max(m.r_max, r);
+  }
+  m.skin = cfg_.neighbour.skin_rel * radius_mean_;
+  if (2.0 * (2.0 * m.r_max + m.skin) > std::min(m.lx, m.ly))
+    throw InputError("box " + num(m.lx) + " m x " + num(m.ly) +
+                     " m is too small for grains of radius " + num(m.r_max) +
+                     " m: the periodic lengths must be at least 2 (2 R_max + skin); "
+                     "enlarge [box] lx_m/ly_m or lower [neighbour] skin_rel");
+
+  // Time step from the shortest collision (paper: "over 10^2 steps per collision").
+  std::vector<double> masses(state_.mass_kg);
+  std::sort(masses.begin(), masses.end());
+  double dur = std::numeric_limits<double>::infinity();
+  if (n >= 2) dur = m.normal.duration(masses[0] * masses[1] / (masses[0] + masses[1]));
+  if (m.wall && n >= 1) dur = std::min(dur, m.normal.duration(masses[0]));
+  if (!std::isfinite(dur)) dur = m.normal.duration(mass_of(radius_mean_) / 2);
+  min_contact_duration_ = dur;
+  const int nmin = cfg_.run.min_steps_per_collision;
+  if (cfg_.run.dt_s > 0) {
+    dt_ = cfg_.run.dt_s;
+    if (dur / dt_ < nmin)
+      throw InputError("[run] dt_s = " + num(dt_) + " s is too large: the shortest collision (" +
+                       num(dur) + " s) would take " + num(dur / dt_) + " steps, fewer than " +
+                       "min_steps_per_collision = " + std::to_string(nmin) +
+                       "; use dt_s <= " + num(dur / nmin) + " or dt_s = 0 (automatic)");
+  } else {
+    dt_ = dur / (1.02 * nmin);
+  }
+
+  // Kick speed V = 2.7 sqrt(2 g R̄) (paper), g = |gravity| (standard g if zero).
+  double g = norm(cfg_.run.gravity_m_s2);
+  if (g == 0.0) g = constants::g_m_s2;
+  kick_speed_ = cfg_.run.kick_speed_m_s > 0 ? cfg_.run.kick_speed_m_s
+                                            : cfg_.run.kick_factor * std::sqrt(2.0 * g * radius_mean_);
+
+  m.wall_hist.assign(n, ContactHistory{});
+  m.wall_new.assign(n, 0);
+  m.wall_released.assign(n, 0);
+  Reinitialise();
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::AddForceTerm(std::unique_ptr<ForceTerm> term) {
+  terms_.push_back(std::move(term));
+  Reinitialise();
+}
+void Simulation::SetContactHook(std::unique_ptr<ContactHook> hook) { hook_ = std::move(hook); }
+
+void Simulation::Reinitialise() {
+  impl_->Rebuild(state_);
+  ++rebuilds_;
+  ComputeForces(false);
+}
+
+// ---------------------------------------------------------------- forces
+void Simulation::ComputeForces(bool raise_events) {
+  Impl& m = *impl_;
+  GrainState& s = state_;
+  const std::size_t n = s.size();
+  const long np = static_cast<long>(m.pi.size());
+  const double dt = dt_;
+  std::int64_t contacts = 0, fresh = 0;
+  double max_rel = 0.0;
+
+#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
+  for (long lp = 0; lp < np; ++lp) {
+    const auto p = static_cast<std::size_t>(lp);
+    const std::uint32_t i = m.pi[p], j = m.pj[p];
+    ContactHistory& h = m.hist[p];
+    const Vec3 d = m.min_image(s.position_m[j] - s.position_m[i]);
+    const double ri = s.radius_m[i], rj = s.radius_m[j], sum_r = ri + rj;
+    const double d2 = dot(d, d);
+    m.pair_new[p] = 0;
+    if (d2 >= sum_r * sum_r) {
+      h = ContactHistory{};
+      m.pair_overlap_rel[p] = 0.0;
+      continue;
+    }
+    const double dist = std::sqrt(d2);
+    const Vec3 nrm = d * (1.0 / dist);
+    const double delta = sum_r - dist;
+    if (!h.touching) {
+      h = ContactHistory{};
+      m.pair_new[p] = 1;
+      ++fresh;
+    }
+    const double fn = m.normal.evaluate(delta, h.delta_max_m);
+    const Vec3 vrel = s.velocity_m_s[i] - s.velocity_m_s[j] +
+                      cross(ri * s.angular_velocity_rad_s[i] + rj * s.angular_velocity_rad_s[j], nrm);
+    const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
+    const double m_eff = s.mass_kg[i] * s.mass_kg[j] / (s.mass_kg[i] + s.mass_kg[j]);
+    const Vec3 ft = m.tangential(m_eff).evaluate(nrm, vt, fn, dt, h.xi_m);
+    m.pair_force[p] = ft - fn * nrm;
+    m.pair_nxft[p] = cross(nrm, ft);
+    h.touching = 1;
+    h.loaded = fn > 0.0;
+    ++contacts;
+    const double rel = delta / std::min(ri, rj);
+    m.pair_overlap_rel[p] = rel;
+    max_rel = std::max(max_rel, rel);
+  }
+
+  const Vec3 g = cfg_.run.gravity_m_s2;
+  const long ln = static_cast<long>(n);
+  std::int64_t wall_contacts = 0, wall_fresh = 0;
+#pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
+    reduction(max : max_rel)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    const double ri = s.radius_m[i];
+    Vec3 f = s.mass_kg[i] * g, tq{};
+    for (std::uint32_t e = m.inc_offset[i]; e < m.inc_offset[i + 1]; ++e) {
+      const std::uint32_t slot = m.inc[e] >> 1;
+      if (!m.hist[slot].touching) continue;
+      if (m.inc[e] & 1u)
+        f -= m.pair_force[slot];
+      else
+        f += m.pair_force[slot];
+      tq += ri * m.pair_nxft[slot];
+    }
+    m.wall_new[i] = 0;
+    m.wall_released[i] = 0;
+    if (m.wall) {
+      ContactHistory& h = m.wall_hist[i];
+      const double delta = ri - s.position_m[i].z;
+      if (delta > 0.0) {
+        if (!h.touching) {
+          h = ContactHistory{};
+          m.wall_new[i] = 1;
+          ++wall_fresh;
+        }
+        const bool was_loaded = h.loaded;
+        const Vec3 nrm{0.0, 0.0, -1.0};  // from the grain to the wall
+        const double fn = m.normal.evaluate(delta, h.delta_max_m);
+        const Vec3 vrel = s.velocity_m_s[i] + cross(ri * s.angular_velocity_rad_s[i], nrm);
+        const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
+        const Vec3 ft = m.tangential(s.mass_kg[i]).evaluate(nrm, vt, fn, dt, h.xi_m);
+        f += ft - fn * nrm;
+        tq += ri * cross(nrm, ft);
+        h.touching = 1;
+        h.loaded = fn > 0.0;
+        m.wall_released[i] = was_loaded && !h.loaded;
+        ++wall_contacts;
+        max_rel = std::max(max_rel, delta / ri);
+      } else {
+        m.wall_released[i] = h.loaded;
+        h = ContactHistory{};
+      }
+    }
+    s.force_N[i] = f;
+    s.torque_Nm[i] = tq;
+  }
+
+  for (auto& term : terms_) term->AddForces(s, t_, s.force_N, s.torque_Nm);
+
+  stats_.contacts = contacts;
+  stats_.wall_contacts = wall_contacts;
+  stats_.max_overlap_rel = max_rel;
+  if (raise_events) {
+    stats_.new_contacts = fresh;
+    stats_.new_wall_contacts = wall_fresh;
+    total_contacts_ += fresh;
+    total_wall_contacts_ += wall_fresh;
+    if (hook_ && (fresh > 0 || wall_fresh > 0)) {
+      std::vector<ContactEvent> events;
+      for (std::size_t p = 0; p < m.pi.size(); ++p)
+        if (m.pair_new[p]) {
+          const Vec3 d = m.min_image(s.position_m[m.pj[p]] - s.position_m[m.pi[p]]);
+          events.push_back({m.pi[p], m.pj[p], d * (1.0 / norm(d))});
+        }
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.wall_new[i]) events.push_back({static_cast<std::uint32_t>(i), kWall, {0, 0, -1}});
+      std::sort(events.begin(), events.end(), [](const ContactEvent& a, const ContactEvent& b) {
+        return a.i != b.i ? a.i < b.i : a.j < b.j;
+      });
+      hook_->OnFirstTouch(events, s, step_);
+    }
+  } else {
+    stats_.new_contacts = stats_.new_wall_contacts = 0;
+  }
+}
+
+// ---------------------------------------------------------------- step
+void Simulation::Step() {
+  Impl& m = *impl_;
+  GrainState& s = state_;
+  const long ln = static_cast<long>(s.size());
+  const double dt = dt_, hdt = 0.5 * dt_;
+  const double half_skin2 = 0.25 * m.skin * m.skin;
+  int need_rebuild = 0;
+
+  // Velocity Verlet: half kick, drift (positions, orientations), ...
+#pragma omp parallel for schedule(static) reduction(max : need_rebuild)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
+    s.angular_velocity_rad_s[i] += (hdt * m.inv_inertia[i]) * s.torque_Nm[i];
+    Vec3 p = s.position_m[i] + dt * s.velocity_m_s[i];
+    p.x -= m.lx * std::floor(p.x / m.lx);
+    p.y -= m.ly * std::floor(p.y / m.ly);
+    if (p.x >= m.lx) p.x = 0.0;  // floor rounding at the upper edge
+    if (p.y >= m.ly) p.y = 0.0;
+    s.position_m[i] = p;
+    s.orientation[i] = advance(s.orientation[i], s.angular_velocity_rad_s[i], dt);
+    const Vec3 moved = m.min_image(p - m.ref_pos[i]);
+    if (dot(moved, moved) > half_skin2) need_rebuild = 1;
+  }
+  if (need_rebuild) {
+    m.Rebuild(s);
+    ++rebuilds_;
+  }
+  // ... forces at the new positions with the half-step velocities (as LAMMPS) ...
+  ++step_;
+  t_ = static_cast<double>(step_) * dt_;
+  ComputeForces(true);
+
+  // ... second half kick, then the bottom-wall kick rule (simulation.hpp).
+  const double V = kick_speed_;
+  const bool kick = kicks_enabled_ && m.wall;
+  std::int64_t kicks = 0;
+#pragma omp parallel for schedule(static) reduction(+ : kicks)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
+    s.angular_velocity_rad_s[i] += (hdt * m.inv_inertia[i]) * s.torque_Nm[i];
+    if (!kick) continue;
+    if (m.kick_mode == KickMode::kSetOnTouch) {
+      if (m.wall_hist[i].touching && s.velocity_m_s[i].z < V) {
+        s.velocity_m_s[i].z = V;
+        ++kicks;
+      }
+    } else if (m.wall_released[i] && s.velocity_m_s[i].z < V) {
+      s.velocity_m_s[i].z = V;
+      ++kicks;
+    }
+  }
+  stats_.kicks = kicks;
+
+  if (stats_.max_overlap_rel > m.guard) {
+    // Find the worst contact for the message (rare path, serial).
+    std::string where;
+    double worst = 0;
+    for (std::size_t p = 0; p < m.pi.size(); ++p)
+      if (m.pair_overlap_rel[p] > worst) {
+        worst = m.pair_overlap_rel[p];
+        where = "grains " + std::to_string(m.pi[p]) + " and " + std::to_string(m.pj[p]);
+      }
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double rel = (s.radius_m[i] - s.position_m[i].z) / s.radius_m[i];
+      if (m.wall && rel > worst) {
+        worst = rel;
+        where = "grain " + std::to_string(i) + " and the bottom wall";
+      }
+    }
+    throw RuntimeError("overlap guard: " + where + " overlap by " + num(100 * worst) +
+                       "% of the smaller radius at t = " + num(t_) + " s (limit " +
+                       num(100 * m.guard) + "%, [run] overlap_guard_rel); the contacts are too " +
+                       "soft for these speeds: lower the speeds or dt_s, or raise the stiffness");
+  }
+}
+
+// ---------------------------------------------------------------- energies
+double Simulation::KineticEnergy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < state_.size(); ++i)
+    e += 0.5 * state_.mass_kg[i] * dot(state_.velocity_m_s[i], state_.velocity_m_s[i]);
+  return e;
+}
+double Simulation::RotationalEnergy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < state_.size(); ++i)
+    e += 0.5 / impl_->inv_inertia[i] *
+         dot(state_.angular_velocity_rad_s[i], state_.angular_velocity_rad_s[i]);
+  return e;
+}
+double Simulation::GravitationalEnergy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < state_.size(); ++i)
+    e -= state_.mass_kg[i] * dot(cfg_.run.gravity_m_s2, state_.position_m[i]);
+  return e;
+}
+double Simulation::ContactEnergy() const {
+  const Impl& m = *impl_;
+  double e = 0;
+  for (std::size_t p = 0; p < m.pi.size(); ++p) {
+    if (!m.hist[p].touching) continue;
+    const Vec3 d = m.min_image(state_.position_m[m.pj[p]] - state_.position_m[m.pi[p]]);
+    const double delta = state_.radius_m[m.pi[p]] + state_.radius_m[m.pj[p]] - norm(d);
+    e += m.normal.recoverable_energy(delta, m.hist[p].delta_max_m) +
+         0.5 * m.k_t * dot(m.hist[p].xi_m, m.hist[p].xi_m);
+  }
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    const ContactHistory& h = m.wall_hist[i];
+    if (!h.touching) continue;
+    const double delta = state_.radius_m[i] - state_.position_m[i].z;
+    e += m.normal.recoverable_energy(delta, h.delta_max_m) + 0.5 * m.k_t * dot(h.xi_m, h.xi_m);
+  }
+  return e;
+}
+double Simulation::ExtraEnergy() const {
+  double e = 0;
+  for (const auto& t : terms_) e += t->Energy(state_);
+  return e;
+}
+
+// ---------------------------------------------------------------- history I/O
+std::vector<PairContact> Simulation::Contacts() const {
+  const Impl& m = *impl_;
+  std::vector<PairContact> out;
+  for (std::size_t p = 0; p < m.pi.size(); ++p)
+    if (m.hist[p].touching) out.push_back({m.pi[p], m.pj[p], m.hist[p]});
+  for (std::size_t i = 0; i < m.wall_hist.size(); ++i)
+    if (m.wall_hist[i].touching || m.wall_hist[i].loaded)
+      out.push_back({static_cast<std::uint32_t>(i), kWall, m.wall_hist[i]});
+  std::sort(out.begin(), out.end(), [](const PairContact& a, const PairContact& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
+  return out;
+}
+
+void Simulation::Restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
+                         std::int64_t total_wall_contacts,
+                         const std::vector<PairContact>& contacts) {
+  (void)t_s;
+  Impl& m = *impl_;
+  step_ = step;
+  t_ = static_cast<double>(step_) * dt_;
+  total_contacts_ = total_contacts;
+  total_wall_contacts_ = total_wall_contacts;
+  for (auto& h : m.hist) h = ContactHistory{};
+  m.Rebuild(state_);
+  ++rebuilds_;
+  for (auto& h : m.hist) h = ContactHistory{};
+  for (auto& h : m.wall_hist) h = ContactHistory{};
+  std::size_t p = 0;
+  for (const PairContact& c : contacts) {
+    if (c.i >= state_.size()) throw InputError("checkpoint contact refers to grain " + std::to_string(c.i));
+    if (c.j == kWall) {
+      m.wall_hist[c.i] = c.history;
+      continue;
+    }
+    while (p < m.pi.size() && (m.pi[p] < c.i || (m.pi[p] == c.i && m.pj[p] < c.j))) ++p;
+    if (p >= m.pi.size() || m.pi[p] != c.i || m.pj[p] != c.j)
+      throw InputError("checkpoint contact " + std::to_string(c.i) + "-" + std::to_string(c.j) +
+                       " is not a neighbour pair of the checkpointed positions");
+    m.hist[p] = c.history;
+  }
+}
+
+// ---------------------------------------------------------------- diagnostics
+double BedHeight(const GrainState& s, double quantile) {
+  if (s.size() == 0) return 0.0;
+  std::vector<double> tops(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) tops[i] = s.position_m[i].z + s.radius_m[i];
+  const auto k = static_cast<std::size_t>(
+      std::clamp(std::ceil(quantile * static_cast<double>(s.size())) - 1.0, 0.0,
+                 static_cast<double>(s.size() - 1)));
+  std::nth_element(tops.begin(), tops.begin() + static_cast<long>(k), tops.end());
+  return tops[k];
+}
+
+double CentreOfMassHeight(const GrainState& s) {
+  double mz = 0, mt = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    mz += s.mass_kg[i] * s.position_m[i].z;
+    mt += s.mass_kg[i];
+  }
+  return mt > 0 ? mz / mt : 0.0;
+}
+
+double MeanAbsHeightSpread(const GrainState& s) {
+  const double zc = CentreOfMassHeight(s);
+  double acc = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) acc += std::abs(zc - s.position_m[i].z);
+  return s.size() ? acc / static_cast<double>(s.size()) : 0.0;
+}
+
+double PackingFraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi) {
+  if (!(z_hi > z_lo)) return 0.0;
+  // Volume of a sphere of radius r (centre at 0) below height h: π(r+h)²(2r−h)/3.
+  auto below = [](double r, double h) {
+    if (h <= -r) return 0.0;
+    if (h >= r) return 4.0 / 3.0 * constants::pi * r * r * r;
+    return constants::pi * (r + h) * (r + h) * (2 * r - h) / 3.0;
+  };
+  double v = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double r = s.radius_m[i], z = s.position_m[i].z;
+    v += below(r, z_hi - z) - below(r, z_lo - z);
+  }
+  return v / (lx * ly * (z_hi - z_lo));
+}
+
+double MaxSpeed(const GrainState& s) {
+  double v2 = 0;
+  for (const auto& v : s.velocity_m_s) v2 = std::max(v2, dot(v, v));
+  return std::sqrt(v2);
+}
+
+}  // namespace selfcharge::dem
