@@ -65,6 +65,8 @@ bool RateFitOptions::IsValid(std::string* error) const {
   if (!std::isfinite(tolerance_log10) || !(tolerance_log10 > 0))
     return fail(error, "fit tolerance must be > 0 decades (got " + num(tolerance_log10) + ")");
   if (min_points < 3) return fail(error, "fit needs min_points >= 3");
+  if (!std::isfinite(min_change_log10) || min_change_log10 < 0)
+    return fail(error, "fit min_change_log10 must be >= 0 (got " + num(min_change_log10) + ")");
   return true;
 }
 
@@ -371,6 +373,7 @@ RateFit fit_rate(const Series& s, const RateFitOptions& o) {
   fit::GrowthRateOptions fo;
   fo.tolerance_log10 = o.tolerance_log10;
   fo.min_points = o.min_points;
+  fo.min_change_log10 = o.min_change_log10;
   const fit::GrowthRate g = fit::fit_growth_rate(t, ly, fo);
   r.found = g.found;
   r.rate_log10 = g.rate_log10;

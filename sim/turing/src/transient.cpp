@@ -58,13 +58,13 @@ double kreiss_constant(double a, double b, double c, double d, double* re, doubl
     const double x = std::exp(lx);
     return x * resolvent_norm(a, b, c, d, {x, y});
   };
-  const double lx_lo = std::log(scale * 1e-9), lx_hi = std::log(scale * 1e4);
+  const double lx_lo = std::log(scale * 1e-9), lx_hi = std::log(scale * 1e9);
   double best = -1, blx = lx_lo, by = 0;
-  const int nx = 160, ny = 160;
+  const int nx = 240, ny = 200;
   for (int i = 0; i <= nx; ++i) {
     const double lx = lx_lo + (lx_hi - lx_lo) * i / nx;
     for (int j = 0; j <= ny; ++j) {
-      const double y = j == 0 ? 0.0 : scale * std::exp(std::log(1e-9) + std::log(1e13) * (j - 1) / (ny - 1));
+      const double y = j == 0 ? 0.0 : scale * std::exp(std::log(1e-9) + std::log(1e18) * (j - 1) / (ny - 1));
       const double v = f(lx, y);
       if (v > best) best = v, blx = lx, by = y;
     }

@@ -114,6 +114,9 @@ void euler_step(const Parameters& p, const Grid& g, double dt, const Fields& in,
 struct RateFitOptions {
   double tolerance_log10 = 0.02;  // RMS deviation from the line, decades
   std::size_t min_points = 5;
+  // The window must change log10 C̄ by at least this much, so a flat plateau
+  // (no growth) is not reported as a growth region.
+  double min_change_log10 = 0.2;
   bool IsValid(std::string* error) const;
 };
 struct RateFit {
