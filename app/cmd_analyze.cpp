@@ -40,6 +40,8 @@ void run_analyze(const AnalyzeArgs& a) {
   imaging::SuperpositionOptions sp = a.sp;
   sp.combine = imaging::parse_combine(a.combine);
   imaging::Roi roi = a.roi.empty() ? imaging::Roi{} : imaging::parse_roi(a.roi);
+  sp.roi_x = roi.x;
+  sp.roi_w = roi.w;
   double level_value = 0;
   bool level_auto = a.level == "auto";
   if (!level_auto) {

@@ -173,6 +173,10 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
                      std::to_string(1.0 / fps) + " s)");
 
   cv::Mat acc;
+  // Per-frame row means over the ROI columns: sums and sums of squares per window.
+  std::vector<double> rsum, rsum2;
+  std::vector<float> frows;
+  cv::Mat rowmean;
   int in_window = 0;
   long current = -1;  // window index being accumulated
   double tsum = 0;
@@ -194,6 +198,18 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
     out.t_mid_s.push_back(tsum / in_window);
     out.frame_count.push_back(in_window);
     out.frames_used += in_window;
+    if (opt.combine != Combine::Max) {
+      std::vector<double> se(rsum.size());
+      double n = in_window;
+      for (std::size_t y = 0; y < se.size(); ++y) {
+        double mean = rsum[y] / n;
+        double var = n > 1 ? std::max(0.0, (rsum2[y] - n * mean * mean) / (n - 1)) : 0.0;
+        se[y] = std::sqrt(var / n) * (opt.combine == Combine::Sum ? n : 1.0);
+      }
+      out.row_stderr.push_back(std::move(se));
+    }
+    if (opt.combine == Combine::Mean) out.frame_rows.push_back(std::move(frows));
+    frows.clear();
     in_window = 0;
     tsum = 0;
   };
@@ -237,6 +253,19 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
       flush(current);
       current = k;
       acc = cv::Mat::zeros(size, CV_32F);
+      rsum.assign(static_cast<std::size_t>(size.height), 0.0);
+      rsum2.assign(static_cast<std::size_t>(size.height), 0.0);
+    }
+    if (opt.combine != Combine::Max) {
+      int rx = opt.roi_w > 0 ? opt.roi_x : 0, rw = opt.roi_w > 0 ? opt.roi_w : size.width;
+      if (rx + rw > size.width) throw InputError("--roi reaches outside the frame");
+      cv::reduce(f.colRange(rx, rx + rw), rowmean, 1, cv::REDUCE_AVG, CV_64F);
+      for (int y = 0; y < size.height; ++y) {
+        double v = rowmean.at<double>(y, 0);
+        rsum[static_cast<std::size_t>(y)] += v;
+        rsum2[static_cast<std::size_t>(y)] += v * v;
+        if (opt.combine == Combine::Mean) frows.push_back(static_cast<float>(v));
+      }
     }
     if (opt.combine == Combine::Max) {
       cv::Mat f32;
@@ -283,6 +312,7 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
     if (last_t + dt >= end - 1e-6 * dt) {
       flush(current);
     } else {
+      frows.clear();
       ++out.dropped_partial_windows;
       char buf[200];
       std::snprintf(buf, sizeof buf,

@@ -99,6 +99,20 @@ RowProfiles row_profiles(const SuperpositionSet& s, const Roi& roi, double plate
     for (int row = last; row >= r.y; --row) prof.push_back(m[static_cast<std::size_t>(row - r.y)]);
     p.profile.push_back(std::move(prof));
   }
+  for (const auto& se : s.row_stderr) {
+    std::vector<double> e;
+    for (int row = last; row >= r.y; --row) e.push_back(se[static_cast<std::size_t>(row)]);
+    p.stderr_.push_back(std::move(e));
+  }
+  const std::size_t H = static_cast<std::size_t>(first.height);
+  for (const auto& fr : s.frame_rows) {
+    std::size_t nf = fr.size() / H;
+    std::vector<float> e;
+    e.reserve(nf * p.height_px.size());
+    for (std::size_t i = 0; i < nf; ++i)
+      for (int row = last; row >= r.y; --row) e.push_back(fr[i * H + static_cast<std::size_t>(row)]);
+    p.frames.push_back(std::move(e));
+  }
   return p;
 }
 
@@ -110,37 +124,129 @@ std::size_t bed_peak_index(std::span<const double> profile) {
 }
 
 CrossingHeight crossing_height(std::span<const double> h, std::span<const double> p, double level,
-                               std::size_t start) {
+                               std::size_t start, std::span<const double> perr,
+                               const CrossingOptions& o) {
   CrossingHeight c;
-  for (std::size_t j = start + 1; j < p.size(); ++j) {
-    if (p[j - 1] >= level && p[j] < level) {
-      double f = (p[j - 1] - level) / (p[j - 1] - p[j]);
-      c.found = true;
-      c.height_px = h[j - 1] + f * (h[j] - h[j - 1]);
-      c.slope_per_px = (p[j] - p[j - 1]) / (h[j] - h[j - 1]);
-      // Local profile noise from second differences in a +-6 row window.
-      std::size_t a = j >= 7 ? j - 6 : 1, b = std::min(p.size() - 1, j + 6);
-      double s2 = 0;
-      int n = 0;
-      for (std::size_t i = a; i < b; ++i) {
-        double d2 = p[i + 1] - 2 * p[i] + p[i - 1];
-        s2 += d2 * d2;
-        ++n;
+  const std::size_t n = p.size();
+  std::size_t j = start + 1;
+  for (; j < n; ++j)
+    if (p[j - 1] >= level && p[j] < level) break;
+  if (j >= n) return c;
+
+  // Per-row noise: given, or from second differences in a +-6 row window.
+  std::vector<double> sig(n);
+  if (perr.size() == n) {
+    for (std::size_t i = 0; i < n; ++i) sig[i] = perr[i];
+  } else {
+    std::size_t a = j >= 7 ? j - 6 : 1, b = std::min(n - 1, j + 6);
+    double s2 = 0;
+    int m = 0;
+    for (std::size_t i = a; i < b; ++i) {
+      double d2 = p[i + 1] - 2 * p[i] + p[i - 1];
+      s2 += d2 * d2;
+      ++m;
+    }
+    std::fill(sig.begin(), sig.end(), m > 0 ? std::sqrt(s2 / (6.0 * m)) : 0.0);
+  }
+
+  double f = (p[j - 1] - level) / (p[j - 1] - p[j]);
+  double h_lin = h[j - 1] + f * (h[j] - h[j - 1]);
+  double slope = (p[j] - p[j - 1]) / (h[j] - h[j - 1]);
+  double var_h = ((1 - f) * (1 - f) * sig[j - 1] * sig[j - 1] + f * f * sig[j] * sig[j]) /
+                 (slope * slope);
+  double height = h_lin;
+
+  if (o.fit_rows > 0) {
+    // Weighted line p = b0 + b1 (h - h_lin) over rows j-m .. j+m-1.
+    std::size_t m = static_cast<std::size_t>(o.fit_rows);
+    std::size_t a = j >= m ? j - m : 0, b = std::min(n, j + m);
+    double S = 0, Sx = 0, Sxx = 0, Sy = 0, Sxy = 0;
+    for (std::size_t i = a; i < b; ++i) {
+      double w = sig[i] > 0 ? 1.0 / (sig[i] * sig[i]) : 1.0;
+      double x = h[i] - h_lin;
+      S += w;
+      Sx += w * x;
+      Sxx += w * x * x;
+      Sy += w * p[i];
+      Sxy += w * x * p[i];
+    }
+    double det = S * Sxx - Sx * Sx;
+    if (det > 0) {
+      double b1 = (S * Sxy - Sx * Sy) / det, b0 = (Sxx * Sy - Sx * Sxy) / det;
+      if (b1 < 0) {
+        double x = (level - b0) / b1;
+        // Only accept a solution inside the fitted rows (else keep the interpolation).
+        if (std::abs(x) <= static_cast<double>(m)) {
+          bool weighted = sig[j] > 0;
+          double scale = 1.0;
+          if (!weighted) {
+            // Unknown noise: scale the covariance by the residual variance.
+            double rss = 0;
+            for (std::size_t i = a; i < b; ++i) {
+              double r = p[i] - b0 - b1 * (h[i] - h_lin);
+              rss += r * r;
+            }
+            scale = (b - a) > 2 ? rss / static_cast<double>(b - a - 2) : 0.0;
+          }
+          double v00 = scale * Sxx / det, v11 = scale * S / det, v01 = -scale * Sx / det;
+          // x = (L - b0) / b1: delta method.
+          double dx0 = -1.0 / b1, dx1 = -x / b1;
+          var_h = dx0 * dx0 * v00 + dx1 * dx1 * v11 + 2 * dx0 * dx1 * v01;
+          height = h_lin + x;
+          slope = b1;
+        }
       }
-      double sigma_p = n > 0 ? std::sqrt(s2 / (6.0 * n)) : 0.0;
-      // h = h[j-1] + f (h[j]-h[j-1]) with independent noise on p[j-1] and p[j]:
-      // var(h) = sigma_p^2 ((1-f)^2 + f^2) / slope^2 (first-order propagation).
-      c.stderr_px = sigma_p * std::sqrt((1 - f) * (1 - f) + f * f) / std::abs(c.slope_per_px);
-      return c;
     }
   }
+
+  // Repeated crossings just above the first one: the noisy profile wanders
+  // back over the level; their spread is an uncertainty of its own.
+  double last = h_lin;
+  std::size_t lim = std::min(n, j + static_cast<std::size_t>(std::max(0, o.ambiguity_rows)));
+  for (std::size_t i = j + 1; i < lim; ++i)
+    if (p[i - 1] >= level && p[i] < level) {
+      double g = (p[i - 1] - level) / (p[i - 1] - p[i]);
+      last = h[i - 1] + g * (h[i] - h[i - 1]);
+    }
+  c.ambiguity_px = last - h_lin;
+  c.found = true;
+  c.height_px = height;
+  c.slope_per_px = slope;
+  c.stderr_px = std::sqrt(std::max(0.0, var_h) + c.ambiguity_px * c.ambiguity_px / 12.0);
   return c;
 }
 
-std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level) {
+std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
+                                             const CrossingOptions& o) {
   std::vector<CrossingHeight> out;
-  for (const auto& prof : p.profile)
-    out.push_back(crossing_height(p.height_px, prof, level, bed_peak_index(prof)));
+  const std::size_t nh = p.height_px.size();
+  std::vector<double> loo(nh);
+  for (std::size_t k = 0; k < p.profile.size(); ++k) {
+    std::span<const double> e;
+    if (k < p.stderr_.size()) e = p.stderr_[k];
+    const std::size_t start = bed_peak_index(p.profile[k]);
+    auto c = crossing_height(p.height_px, p.profile[k], level, start, e, o);
+    std::size_t nf = k < p.frames.size() ? p.frames[k].size() / nh : 0;
+    if (c.found && nf >= 3) {
+      const auto& fr = p.frames[k];
+      const auto& mean = p.profile[k];
+      double n = static_cast<double>(nf), s1 = 0, s2 = 0;
+      std::size_t ok = 0;
+      for (std::size_t i = 0; i < nf; ++i) {
+        for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
+        auto ci = crossing_height(p.height_px, loo, level, start, e, o);
+        if (!ci.found) continue;
+        s1 += ci.height_px;
+        s2 += ci.height_px * ci.height_px;
+        ++ok;
+      }
+      if (ok == nf) {
+        double m = s1 / n;
+        c.stderr_px = std::sqrt(std::max(0.0, (n - 1) / n * (s2 - n * m * m)));
+      }
+    }
+    out.push_back(c);
+  }
   return out;
 }
 
@@ -158,9 +264,21 @@ LevelBounds level_bounds(const RowProfiles& p, double noise_k) {
   double var = 0;
   for (double v : tail) var += (v - b) * (v - b);
   double sd = std::sqrt(var / static_cast<double>(tail.size()));
-  double peak_min = INFINITY;
-  for (const auto& prof : p.profile) peak_min = std::min(peak_min, prof[bed_peak_index(prof)]);
-  return {b, b + noise_k * sd, b + 0.9 * (peak_min - b)};
+  // Upper limit: levels must be crossed above the dense bed, not on its edge.
+  // The bed's top is the steepest drop above the peak; take the profile two
+  // rows above it, the weakest over all superpositions.
+  double above_bed_min = INFINITY;
+  for (const auto& prof : p.profile) {
+    std::size_t pk = bed_peak_index(prof), edge = pk;
+    double steep = 0;
+    for (std::size_t j = pk + 1; j < std::min(n, pk + n / 3); ++j)
+      if (prof[j - 1] - prof[j] > steep) {
+        steep = prof[j - 1] - prof[j];
+        edge = j;
+      }
+    above_bed_min = std::min(above_bed_min, prof[std::min(n - 1, edge + 2)]);
+  }
+  return {b, b + noise_k * sd, b + 0.9 * (above_bed_min - b)};
 }
 }  // namespace
 
@@ -178,7 +296,7 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
   double best = -1;
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
-    auto hs = crossing_heights(p, L);
+    auto hs = crossing_heights(p, L, o.crossing);
     double mean = 0, var = 0, err2 = 0;
     bool ok = true;
     for (auto& h : hs) {

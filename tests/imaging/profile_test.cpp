@@ -72,13 +72,19 @@ TEST(CrossingHeight, InterpolatesLinearlyBetweenRows) {
     h.push_back(j + 0.5);
     p.push_back(100 - 2 * (j + 0.5));
   }
-  auto c = crossing_height(h, p, 51.0, 0);
+  CrossingOptions interp;
+  interp.fit_rows = 0;
+  auto c = crossing_height(h, p, 51.0, 0, {}, interp);
   ASSERT_TRUE(c.found);
   EXPECT_NEAR(c.height_px, 24.5, 1e-12);
   EXPECT_NEAR(c.slope_per_px, -2.0, 1e-12);
   EXPECT_NEAR(c.stderr_px, 0.0, 1e-12);  // a straight line has no second differences
-  auto c2 = crossing_height(h, p, 50.2, 0);
+  auto c2 = crossing_height(h, p, 50.2, 0, {}, interp);
   EXPECT_NEAR(c2.height_px, 24.9, 1e-12);
+  // The local line fit reproduces a straight profile exactly.
+  auto c3 = crossing_height(h, p, 50.2, 0);
+  EXPECT_NEAR(c3.height_px, 24.9, 1e-10);
+  EXPECT_NEAR(c3.slope_per_px, -2.0, 1e-10);
   EXPECT_FALSE(crossing_height(h, p, 150.0, 0).found);
 }
 
@@ -91,10 +97,15 @@ TEST(CrossingHeight, FirstCrossingAboveTheBedIgnoresOutlierBumpsHigherUp) {
     h.push_back(hh);
     p.push_back(100 * std::exp(-hh / 10.0) + (std::abs(hh - 40) < 2 ? 50.0 : 0.0));
   }
-  auto c = crossing_height(h, p, 20.0, bed_peak_index(p));
+  CrossingOptions interp;
+  interp.fit_rows = 0;
+  auto c = crossing_height(h, p, 20.0, bed_peak_index(p), {}, interp);
   ASSERT_TRUE(c.found);
   double exact = 10.0 * std::log(100.0 / 20.0);  // 16.09
   EXPECT_NEAR(c.height_px, exact, 0.05);  // linear interpolation of an exponential over 1 px
+  // Line fit over +-4 rows: bias about m^2 / (6 s) = 0.27 px (see the header).
+  auto cf = crossing_height(h, p, 20.0, bed_peak_index(p));
+  EXPECT_NEAR(cf.height_px, exact, 0.35);
 }
 
 TEST(CrossingHeight, UncertaintyMatchesNoiseOverSlope) {
@@ -112,7 +123,9 @@ TEST(CrossingHeight, UncertaintyMatchesNoiseOverSlope) {
       h.push_back(j + 0.5);
       p.push_back(100 - 2 * (j + 0.5) + N(rng));
     }
-    auto c = crossing_height(h, p, 50.0, 0);
+    CrossingOptions interp;
+    interp.fit_rows = 0;
+    auto c = crossing_height(h, p, 50.0, 0, {}, interp);
     ASSERT_TRUE(c.found);
     sum_err += c.stderr_px;
     sum_h += c.height_px;
@@ -126,6 +139,33 @@ TEST(CrossingHeight, UncertaintyMatchesNoiseOverSlope) {
   EXPECT_LT(sd, 0.177 * 1.4);
   EXPECT_NEAR(mean_err / sd, 1.0, 0.25);
   std::printf("crossing sd %.4f px, mean reported stderr %.4f px\n", sd, mean_err);
+}
+
+TEST(CrossingHeight, LineFitUncertaintyMatchesScatterAndBeatsInterpolation) {
+  // Same noisy straight profile, known per-row sigma given: the 8-row line fit
+  // must report a stderr that matches the scatter it achieves, which is
+  // smaller than the two-row interpolation's.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> N(0.0, 0.5);
+  std::vector<double> perr(60, 0.5);
+  double se = 0, s1 = 0, s2 = 0;
+  const int trials = 4000;
+  for (int k = 0; k < trials; ++k) {
+    std::vector<double> h, p;
+    for (int j = 0; j < 60; ++j) {
+      h.push_back(j + 0.5);
+      p.push_back(100 - 2 * (j + 0.5) + N(rng));
+    }
+    auto c = crossing_height(h, p, 50.0, 0, perr);
+    ASSERT_TRUE(c.found);
+    se += c.stderr_px;
+    s1 += c.height_px;
+    s2 += c.height_px * c.height_px;
+  }
+  double sd = std::sqrt(s2 / trials - (s1 / trials) * (s1 / trials));
+  EXPECT_NEAR(s1 / trials, 25.0, 0.02);  // unbiased
+  EXPECT_LT(sd, 0.15);                   // 2-row interpolation scatters ~0.21 px
+  EXPECT_NEAR(se / trials / sd, 1.0, 0.2);
 }
 
 TEST(AutoLevel, StaysAboveTheNoisyTailAndBelowTheBed) {

@@ -35,6 +35,9 @@ struct SuperpositionOptions {
   // A video that ends before the frame count its container announces is an
   // input error unless this is set (then the frames that decode are used).
   bool allow_truncated = false;
+  // Columns over which per-frame row means are taken for the profile noise
+  // estimate (see SuperpositionSet::row_stderr); w == 0: all columns.
+  int roi_x = 0, roi_w = 0;
   bool IsValid(std::string* error) const;
 };
 
@@ -52,6 +55,18 @@ struct SuperpositionSet {
   double gray_max = 255;
   int dropped_partial_windows = 0;
   std::vector<std::string> notes;          // things the user should know (dropped windows, ...)
+  // Standard error of each window's mean row profile, from the scatter of the
+  // per-frame row means (over the ROI columns) about their window mean:
+  // row_stderr[k][row] = sd_frames / sqrt(n_frames). This is the honest noise
+  // of a profile: it includes the grain-count (shot) noise, which is
+  // correlated over a grain's size and which row-to-row differences miss.
+  // Scaled by n for Sum; empty for Max (no such estimate).
+  std::vector<std::vector<double>> row_stderr;
+  // Per-frame row means over the ROI columns, [k] -> frame_count[k] x height
+  // (row-major, image rows). The window's mean profile is their mean; they let
+  // crossing_heights() estimate each height's uncertainty by a jackknife over
+  // frames, which needs no model of how the noise is correlated. Mean mode only.
+  std::vector<std::vector<float>> frame_rows;
 };
 
 // Reads `input` (video file, directory of frames, or printf pattern such as
@@ -81,23 +96,42 @@ double detect_plate_row(const Image& img, const Roi& roi);
 struct RowProfiles {
   std::vector<double> height_px;             // ascending, > 0
   std::vector<std::vector<double>> profile;  // [superposition][j]
+  std::vector<std::vector<double>> stderr_;  // same shape, or empty (see row_stderr)
+  // Per-frame profiles in the same height order: [k] -> n_k x height_px.size(), or empty.
+  std::vector<std::vector<float>> frames;
 };
 RowProfiles row_profiles(const SuperpositionSet& s, const Roi& roi, double plate_row);
 
 // Height at which a profile first falls through `level` going up from the
-// dense bed, linearly interpolated between rows, with an uncertainty
-// sigma_p sqrt((1-f)^2 + f^2) / |dp/dh| (f: the interpolation fraction) where
-// sigma_p is the local profile noise (second differences, which vanish for a
-// straight line: var = 6 sigma^2).
+// dense bed (the paper's intersection with the dotted line, Fig. 7b inset).
+//  - The first downward crossing row pair (j-1, j) is found scanning up from `start`.
+//  - Sub-pixel position: with fit_rows = 0, linear interpolation between the two
+//    rows; with fit_rows = m > 0, a weighted straight-line fit to the 2m rows
+//    around the crossing, solved for the level. The fit averages the profile
+//    noise over 2m rows instead of two (it biases the height by about
+//    m^2 / (6 s) px on an exponential profile of scale s: 0.2 px at s = 15).
+//  - Uncertainty: first-order propagation of the per-row noise
+//    (`profile_stderr`, or second differences when it is empty: var = 6 sigma^2
+//    for white noise on a straight line), plus, when the noisy profile crosses
+//    the level again within `ambiguity_rows` above the first crossing, the
+//    spread d between first and last of those crossings as a uniform
+//    uncertainty d / sqrt(12): the crossing is not better defined than that.
 struct CrossingHeight {
   bool found = false;
   double height_px = 0;
   double stderr_px = 0;
   double slope_per_px = 0;  // dp/dh at the crossing (negative)
+  double ambiguity_px = 0;  // spread of repeated crossings near the first
 };
-// `start` is the index from which to search upward (the dense-bed peak).
+struct CrossingOptions {
+  int fit_rows = 4;
+  int ambiguity_rows = 20;
+};
+// `profile_stderr` (same length as profile, may be empty) is the per-row noise.
 CrossingHeight crossing_height(std::span<const double> height_px, std::span<const double> profile,
-                               double level, std::size_t start);
+                               double level, std::size_t start,
+                               std::span<const double> profile_stderr = {},
+                               const CrossingOptions& options = {});
 std::size_t bed_peak_index(std::span<const double> profile);
 
 // Automatic gray level (DESIGN.md §3 reading of "just beyond the noisy
@@ -118,14 +152,21 @@ struct LevelChoice {
   std::vector<double> candidates, scores;
 };
 struct LevelOptions {
-  double noise_k = 5.0;  // noisy region: below background + noise_k * sigma
+  double noise_k = 3.0;  // noisy region: below background + noise_k * sigma
   int candidates = 60;
+  CrossingOptions crossing;
 };
 LevelChoice choose_level(const RowProfiles& p, const LevelOptions& options = {});
 LevelChoice manual_level(const RowProfiles& p, double value);
 
-// Crossing heights of every superposition at `level`.
-std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level);
+// Crossing heights of every superposition at `level`. When per-frame
+// profiles are present (mean mode, >= 3 frames per window), each height's
+// stderr is the jackknife over frames: the crossing of each leave-one-frame-out
+// mean profile h_(i), var = (n-1)/n sum (h_(i) - mean)^2. It captures noise
+// correlated between rows (grains span several rows) and the jumps between
+// repeated crossings, which first-order propagation misses.
+std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
+                                             const CrossingOptions& options = {});
 
 // A strip of superpositions side by side (paper Fig. 7a) as an 8-bit PNG, with
 // the plate row (blue) and each crossing height (red) drawn; written atomically.
