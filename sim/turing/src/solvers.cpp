@@ -262,37 +262,64 @@ void euler_step(const Parameters& p, const Grid& g, double dt, const Fields& in,
   // Ghost z neighbours of the first and last layer (model.hpp, ZBoundary).
   const int below0 = cell ? 0 : std::min(1, nz - 1);
   const int above_last = cell ? nz - 1 : std::max(nz - 2, 0);
+  const double* __restrict P = in.P.data();
+  const double* __restrict C = in.C.data();
   for (int ix = 0; ix < nx; ++ix) {
     const int xm = ix == 0 ? nx - 1 : ix - 1, xp = ix == nx - 1 ? 0 : ix + 1;
     for (int iy = 0; iy < ny; ++iy) {
       const int ym = iy == 0 ? ny - 1 : iy - 1, yp = iy == ny - 1 ? 0 : iy + 1;
-      const std::size_t c0 = g.index(ix, iy, 0), cxm = g.index(xm, iy, 0), cxp = g.index(xp, iy, 0),
-                        cym = g.index(ix, ym, 0), cyp = g.index(ix, yp, 0);
-      const double* P = in.P.data();
-      const double* C = in.C.data();
-      double* Pn = out.P.data() + c0;
-      double* Cn = out.C.data() + c0;
+      const std::size_t c0 = g.index(ix, iy, 0);
+      // Columns of the cell and of its four horizontal neighbours (z contiguous).
+      const double* __restrict p0 = P + c0;
+      const double* __restrict c0p = C + c0;
+      const double* __restrict pxm = P + g.index(xm, iy, 0);
+      const double* __restrict pxp = P + g.index(xp, iy, 0);
+      const double* __restrict pym = P + g.index(ix, ym, 0);
+      const double* __restrict pyp = P + g.index(ix, yp, 0);
+      const double* __restrict cxm = C + g.index(xm, iy, 0);
+      const double* __restrict cxp = C + g.index(xp, iy, 0);
+      const double* __restrict cym = C + g.index(ix, ym, 0);
+      const double* __restrict cyp = C + g.index(ix, yp, 0);
+      double* __restrict Pn = out.P.data() + c0;
+      double* __restrict Cn = out.C.data() + c0;
       // Explicit Euler of Eq. (4): u + dt (D ∇²_h u + reaction), the 7-point
-      // ∇²_h = Σ_neighbours (u_nb − u) / dx².
+      // ∇²_h u = Σ_neighbours (u_nb − u) / dx²; zm, zp are the z neighbours
+      // (ghosts at the ends, model.hpp ZBoundary).
       auto update = [&](int iz, int zm, int zp) {
-        const double pc = P[c0 + iz], cc = C[c0 + iz];
-        const double lp = P[cxm + iz] + P[cxp + iz] + P[cym + iz] + P[cyp + iz] + P[c0 + zm] +
-                          P[c0 + zp] - 6.0 * pc;
-        const double lc = C[cxm + iz] + C[cxp + iz] + C[cym + iz] + C[cyp + iz] + C[c0 + zm] +
-                          C[c0 + zp] - 6.0 * cc;
-        const double s = pc + cc;
-        Pn[iz] = pc + dp * lp + ra * s;
-        Cn[iz] = cc + dc * lc - rb * s;
+        const double pc = p0[iz], cc = c0p[iz];
+        const double lp = pxm[iz] + pxp[iz] + pym[iz] + pyp[iz] + p0[zm] + p0[zp] - 6.0 * pc;
+        const double lc = cxm[iz] + cxp[iz] + cym[iz] + cyp[iz] + c0p[zm] + c0p[zp] - 6.0 * cc;
+        const double sum = pc + cc;
+        Pn[iz] = pc + dp * lp + ra * sum;
+        Cn[iz] = cc + dc * lc - rb * sum;
       };
       if (nz == 1) {
         update(0, 0, 0);
         continue;
       }
       update(0, below0, 1);
-      for (int iz = 1; iz < nz - 1; ++iz) update(iz, iz - 1, iz + 1);
+      for (int iz = 1; iz < nz - 1; ++iz) {
+        const double pc = p0[iz], cc = c0p[iz];
+        const double lp = pxm[iz] + pxp[iz] + pym[iz] + pyp[iz] + p0[iz - 1] + p0[iz + 1] - 6.0 * pc;
+        const double lc = cxm[iz] + cxp[iz] + cym[iz] + cyp[iz] + c0p[iz - 1] + c0p[iz + 1] - 6.0 * cc;
+        const double sum = pc + cc;
+        Pn[iz] = pc + dp * lp + ra * sum;
+        Cn[iz] = cc + dc * lc - rb * sum;
+      }
       update(nz - 1, nz - 2, above_last);
     }
   }
+}
+
+void check_euler_step(const Parameters& p, const Grid& g, const EulerOptions& eo) {
+  std::string e;
+  if (!eo.IsValid(&e)) throw InputError(e);
+  const double limit = euler_dt_limit(p, g);
+  if (eo.dt > limit && !eo.allow_unstable)
+    throw InputError("--dt " + num(eo.dt) + " exceeds the explicit-Euler stability limit " + num(limit) +
+                     " of these parameters (reaction and diffusion together: the largest dt with "
+                     "|1 + dt*lambda| <= 1 for every decaying mode); use a smaller --dt, "
+                     "--solver exact, or --allow-unstable");
 }
 
 RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
@@ -308,12 +335,7 @@ RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
   r.dt = eo.dt;
   r.dt_limit = euler_dt_limit(p, g);
   r.euler_stable = eo.dt <= r.dt_limit;
-  if (!r.euler_stable && !eo.allow_unstable)
-    throw InputError("--dt " + num(eo.dt) + " exceeds the explicit-Euler stability limit " +
-                     num(r.dt_limit) +
-                     " of these parameters (reaction and diffusion together: the largest dt with "
-                     "|1 + dt*lambda| <= 1 for every decaying mode); use a smaller --dt, "
-                     "--solver exact, or --allow-unstable");
+  check_euler_step(p, g, eo);
   const double steps_d = std::round(opt.t_end / eo.dt);
   if (steps_d > 1e11)
     throw InputError("--t-end / --dt = " + num(steps_d) + " Euler steps is too many (limit 1e11); use --solver exact");

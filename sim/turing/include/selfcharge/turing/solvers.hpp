@@ -99,13 +99,17 @@ RunResult run_exact(const Parameters& p, const Grid& g, const Fields& initial,
 RunResult run_exact(const Parameters& p, const Grid& g, const Fields& initial,
                     const RunOptions& opt);
 
+// Throws InputError naming the stability limit when eo.dt exceeds
+// euler_dt_limit(p, g) and !eo.allow_unstable (also on an invalid dt).
+void check_euler_step(const Parameters& p, const Grid& g, const EulerOptions& eo);
+
 // The paper's Euler scheme. Throws InputError when dt > dt_limit and
 // !allow_unstable, with the limit in the message.
 RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
                     const EulerOptions& eo, const RunOptions& opt);
 
 // One explicit Euler step out = in + dt (L in + R in) (tests extract the
-// operator from it).
+// operator from it). `in` and `out` must be different objects.
 void euler_step(const Parameters& p, const Grid& g, double dt, const Fields& in, Fields& out);
 
 // Growth rate of C̄(t): slope of log10 C̄ over its longest linear region, by
