@@ -39,6 +39,8 @@ io::Json fit_to_json(const fit::ExpDecayResult& r) {
     j["bootstrap_block_length"] = r.bootstrap_block_length;
     j["a_stderr_bootstrap"] = r.a_stderr_bootstrap;
     j["a_ci95_bootstrap"] = {r.a_ci95_bootstrap[0], r.a_ci95_bootstrap[1]};
+    j["a_ci95_bootstrap_percentile"] = {r.a_ci95_bootstrap_percentile[0],
+                                        r.a_ci95_bootstrap_percentile[1]};
   }
   return j;
 }

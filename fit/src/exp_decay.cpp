@@ -273,9 +273,17 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
     const auto& bo = options.bootstrap;
     int l = bo.block_length;
     if (l == 0) {
-      const double rho = std::clamp(r.lag1_autocorrelation, 0.0, 0.95);
+      // Lag-1 autocorrelation of residuals is biased low by about
+      // (1 + 4ρ)/N (Kendall, Biometrika 41, 403 (1954), AR(1) with an
+      // estimated mean); undo that before choosing the block length.
       const double N = static_cast<double>(n);
-      l = rho > 0 ? static_cast<int>(std::lround(std::cbrt(1.5 * N) *
+      const double rho0 = r.lag1_autocorrelation;
+      const double rho = std::clamp(rho0 + (1 + 4 * rho0) / N, 0.0, 0.95);
+      // Carlstein's AR(1) length, which minimises the MSE of the variance
+      // estimate, times 1.5: at N = 30–100 the MSE optimum is too short for
+      // interval coverage (its downward bias dominates). The factor is a
+      // calibration, from Monte Carlo with AR(1) ρ = 0.5 noise (docs/fit.md).
+      l = rho > 0 ? static_cast<int>(std::lround(1.5 * std::cbrt(1.5 * N) *
                                                  std::pow(2 * rho / (1 - rho * rho), 2.0 / 3.0)))
                   : 1;
     }
@@ -294,7 +302,14 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
     SeparableFitOptions bso = so;
     bso.polish = Polish::kGaussNewton;
     bso.compute_covariance = false;
-    bso.theta_start = r.a_per_s > 0 ? std::optional<double>(r.a_per_s) : std::nullopt;
+    // Bootstrap samples are perturbations of the data: search a ±1.5 decades
+    // around the estimate (the grid's edge flags still catch a run-away).
+    if (r.a_per_s > so.theta_grid_min) {
+      bso.theta_grid_min = std::max(so.theta_grid_min, r.a_per_s / 30.0);
+      bso.theta_grid_max = std::min(so.theta_grid_max, r.a_per_s * 30.0);
+      if (!(bso.theta_grid_max > bso.theta_grid_min)) bso = so;
+    }
+    bso.brent_tolerance = 1e-6;
     SplitMix64 rng{bo.seed};
     std::vector<double> as;
     as.reserve(static_cast<std::size_t>(bo.replicates));
@@ -318,7 +333,15 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
       r.bootstrap_replicates = static_cast<int>(as.size());
       r.bootstrap_block_length = l;
       r.a_stderr_bootstrap = std::sqrt(v / static_cast<double>(as.size() - 1));
-      r.a_ci95_bootstrap = {percentile(as, 0.025), percentile(as, 0.975)};
+      // Interval: a ± t_{0.975, b−1}·sd_boot with b = N/l blocks. The block
+      // variance rests on about b independent blocks, so its t quantile has
+      // b − 1 degrees of freedom, as in the batch-means method (Schmeiser,
+      // Oper. Res. 30, 556 (1982)); the percentile interval is kept too.
+      const int blocks = std::max(2, static_cast<int>(n) / l);
+      const double tb = student_t_quantile(0.975, blocks - 1);
+      r.a_ci95_bootstrap = {std::max(0.0, r.a_per_s - tb * r.a_stderr_bootstrap),
+                            r.a_per_s + tb * r.a_stderr_bootstrap};
+      r.a_ci95_bootstrap_percentile = {percentile(as, 0.025), percentile(as, 0.975)};
       r.a_ci95 = r.a_ci95_bootstrap;
       r.a_ci95_method = "block_bootstrap";
     } else {

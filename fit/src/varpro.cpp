@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace selfcharge::fit {
@@ -18,6 +19,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 void ExpDecayBasis::Basis(std::span<const double> x, double theta, double* phi,
                           double* dphi) const {
   const std::size_t n = x.size();
+  // Uniformly spaced x (the usual case: one superposition every window):
+  // e^{−θx_i} = e^{−θx_0} r^i with r = e^{−θΔ}, two exp calls instead of n.
+  // The product accumulates ≤ n ulps of relative error, far below what the
+  // search and the covariance resolve; the check costs n subtractions.
+  bool uniform = n >= 3;
+  const double dx = n >= 2 ? (x[n - 1] - x[0]) / static_cast<double>(n - 1) : 0.0;
+  const double tol = 1e-12 * (std::fabs(x[0]) + std::fabs(x[n - 1]));
+  for (std::size_t i = 1; uniform && i < n; ++i)
+    uniform = std::fabs(x[i] - (x[0] + dx * static_cast<double>(i))) <= tol;
+  if (uniform) {
+    const double r = std::exp(-theta * dx);
+    double e = std::exp(-theta * x[0]);
+    for (std::size_t i = 0; i < n; ++i, e *= r) {
+      phi[i] = 1.0;
+      phi[n + i] = e;
+      if (dphi) {
+        dphi[i] = 0.0;
+        dphi[n + i] = -x[i] * e;
+      }
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const double e = std::exp(-theta * x[i]);
     phi[i] = 1.0;
@@ -66,6 +89,10 @@ bool SeparableFitOptions::IsValid(std::string* error) const {
   }
   if (grid_points_per_decade < 1) {
     if (error) *error = "grid_points_per_decade must be >= 1";
+    return false;
+  }
+  if (!(brent_tolerance > 0 && brent_tolerance < 0.1)) {
+    if (error) *error = "brent_tolerance must be in (0, 0.1)";
     return false;
   }
   if (max_iterations < 1) {
@@ -119,7 +146,8 @@ struct Workspace {
   std::span<const double> x, y, w;
   LossOptions loss;
   int n, K;
-  std::vector<double> phi, dphi, a, q, r, c, u, rhs, resid;
+  std::vector<double> phi, dphi, a, q, r, c, u, rhs, resid, qtb;
+  std::vector<char> keep;
   int evaluations = 0;
 
   Workspace(const SeparableModel& m, std::span<const double> xx, std::span<const double> yy,
@@ -127,7 +155,7 @@ struct Workspace {
       : model(m), x(xx), y(yy), w(ww), loss(l), n(static_cast<int>(xx.size())),
         K(m.num_linear()), phi(std::size_t(n) * K), dphi(std::size_t(n) * K),
         a(std::size_t(n) * K), q(std::size_t(n) * K), r(std::size_t(K) * K), c(K), u(n),
-        rhs(n), resid(n) {}
+        rhs(n), resid(n), qtb(K), keep(K) {}
 
   double weight(int i) const { return w.empty() ? 1.0 : w[i]; }
 
@@ -143,7 +171,7 @@ struct Workspace {
       }
     for (int i = 0; i < n; ++i) rhs[i] = (use_u ? std::sqrt(u[i]) : 1.0) * weight(i) * y[i];
     std::fill(r.begin(), r.end(), 0.0);
-    std::vector<bool> keep(K, true);
+    std::fill(keep.begin(), keep.end(), char{1});
     for (int k = 0; k < K; ++k) {
       double* qk = &q[k * N];
       const double* ak = &a[k * N];
@@ -166,7 +194,7 @@ struct Workspace {
       for (int i = 0; i < n; ++i) nk += qk[i] * qk[i];
       nk = std::sqrt(nk);
       if (!(nk > 1e-13 * norm0) || norm0 == 0) {
-        keep[k] = false;
+        keep[k] = 0;
         r[k * K + k] = 0;
         continue;
       }
@@ -174,8 +202,8 @@ struct Workspace {
       r[k * K + k] = nk;
     }
     // c = R^{-1} Qᵀ rhs (dropped columns: c = 0, their R entries ignored).
-    std::vector<double> qtb(K, 0.0);
     for (int k = 0; k < K; ++k) {
+      qtb[k] = 0;
       if (!keep[k]) continue;
       double d = 0;
       for (int i = 0; i < n; ++i) d += q[k * N + i] * rhs[i];
@@ -329,6 +357,42 @@ class SeparableCost final : public ceres::CostFunction {
   Workspace& ws_;
 };
 
+// One point's residual, for robust losses: Ceres applies a LossFunction to
+// the squared norm of a whole residual block, so a per-point loss needs one
+// block per point.
+class SeparablePointCost final : public ceres::CostFunction {
+ public:
+  SeparablePointCost(const Workspace& ws, int i) : ws_(ws), i_(i), phi_(ws.K), dphi_(ws.K) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(1);
+    mutable_parameter_block_sizes()->push_back(ws.K);
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jac) const override {
+    const double theta = params[0][0];
+    const double* c = params[1];
+    const bool need_d = jac && jac[0];
+    ws_.model.Basis(ws_.x.subspan(static_cast<std::size_t>(i_), 1), theta, phi_.data(),
+                    need_d ? dphi_.data() : nullptr);
+    const double wi = ws_.weight(i_);
+    double m = 0, dm = 0;
+    for (int k = 0; k < ws_.K; ++k) {
+      m += c[k] * phi_[k];
+      if (need_d) dm += c[k] * dphi_[k];
+    }
+    residuals[0] = wi * (m - ws_.y[i_]);
+    if (!std::isfinite(residuals[0])) return false;
+    if (need_d) jac[0][0] = wi * dm;
+    if (jac && jac[1])
+      for (int k = 0; k < ws_.K; ++k) jac[1][k] = wi * phi_[k];
+    return true;
+  }
+
+ private:
+  const Workspace& ws_;
+  int i_;
+  mutable std::vector<double> phi_, dphi_;
+};
+
 // Residuals r = w(model − y) and Jacobian (n × (K+1)) at p = (θ, c).
 void residual_jacobian(Workspace& ws, const Eigen::VectorXd& p, Eigen::VectorXd& r,
                        Eigen::MatrixXd* J) {
@@ -456,7 +520,7 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     const double lo = gu[std::max(0, j - 1)], hi = gu[std::min(mm - 1, j + 1)];
     double fu;
     const double uu = brent_minimize([&](double v) { return ws.objective(std::exp(v)); }, lo, hi,
-                                     1e-10, &fu);
+                                     options.brent_tolerance, &fu);
     if (fu < best_f || j == jbest) {
       if (fu <= best_f) {
         best_u = uu;
@@ -489,7 +553,15 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     ceres::LossFunction* lf = options.loss.kind == Loss::kHuber    ? &huber
                               : options.loss.kind == Loss::kCauchy ? static_cast<ceres::LossFunction*>(&cauchy)
                                                                    : nullptr;
-    problem.AddResidualBlock(&cost, lf, &th, c.data());
+    std::vector<std::unique_ptr<SeparablePointCost>> point_costs;
+    if (lf) {
+      for (std::size_t i = 0; i < n; ++i) {
+        point_costs.push_back(std::make_unique<SeparablePointCost>(ws, static_cast<int>(i)));
+        problem.AddResidualBlock(point_costs.back().get(), lf, &th, c.data());
+      }
+    } else {
+      problem.AddResidualBlock(&cost, nullptr, &th, c.data());
+    }
     problem.SetParameterLowerBound(&th, 0, options.theta_lower_bound);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;

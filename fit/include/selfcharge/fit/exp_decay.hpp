@@ -29,8 +29,9 @@ struct BootstrapOptions {
   // ±0.01 in probability.
   int replicates = 400;
   // Block length in points; 0 = automatic from the lag-1 autocorrelation ρ of
-  // the residuals, l = (3N/2)^{1/3} (2ρ/(1−ρ²))^{2/3} (Carlstein, Ann. Stat. 14,
-  // 1171 (1986), AR(1) optimum), at least 1 and at most N/3.
+  // the residuals (bias-corrected by (1 + 4ρ)/N): l = 1.5 (3N/2)^{1/3}
+  // (2ρ/(1−ρ²))^{2/3}, i.e. 1.5 × Carlstein's AR(1) optimum for the variance
+  // (Ann. Stat. 14, 1171 (1986)), at least 1 and at most N/3.
   int block_length = 0;
   std::uint64_t seed = 1;  // results are a deterministic function of the seed
   bool IsValid(std::string* error) const;
@@ -89,11 +90,14 @@ struct ExpDecayResult {
   std::string polish = "ceres";
   int iterations = 0;
   bool weighted = false;
-  // Bootstrap (when enabled): stderr of a and percentile interval.
+  // Bootstrap (when enabled): standard deviation of the refitted a, the
+  // interval a ± t_{0.975, N/l − 1}·a_stderr_bootstrap (reported as a_ci95),
+  // and the plain 2.5/97.5% percentile interval of the refits.
   bool bootstrap = false;
   int bootstrap_replicates = 0, bootstrap_block_length = 0;
   double a_stderr_bootstrap = 0;
   std::array<double, 2> a_ci95_bootstrap{0, 0};
+  std::array<double, 2> a_ci95_bootstrap_percentile{0, 0};
 };
 
 // Throws InputError on bad input (size mismatch, N < 4, NaN/Inf, constant data).

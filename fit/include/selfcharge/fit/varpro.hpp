@@ -78,6 +78,9 @@ struct SeparableFitOptions {
   double theta_grid_min = 1e-6;
   double theta_grid_max = 1e6;
   int grid_points_per_decade = 6;
+  // Relative tolerance of Brent's method in θ. The polish converges from any
+  // point of the basin, so a loose value only costs polish iterations.
+  double brent_tolerance = 1e-10;
   // Lower bound of θ in the polish (a ≥ 0 for a decay rate).
   double theta_lower_bound = 0.0;
   // An extra starting candidate (e.g. the user's guess); the global grid is
