@@ -117,6 +117,11 @@ bool OutputOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool ExecutionOptions::IsValid(std::string* error) const {
+  if (parallel_min_grains < 0) return fail(error, "[execution] parallel_min_grains must be >= 0");
+  return true;
+}
+
 bool ChargingOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(chi_e) && chi_e >= 0 && chi_e <= 1))
     return fail(error, "[charging] chi_e must be in [0, 1] (got " + num(chi_e) + ")");
@@ -128,7 +133,7 @@ bool ChargingOptions::IsValid(std::string* error) const {
 bool DemConfig::IsValid(std::string* error) const {
   if (!box.IsValid(error) || !bed.IsValid(error) || !contact.IsValid(error) ||
       !run.IsValid(error) || !neighbour.IsValid(error) || !output.IsValid(error) ||
-      !charging.IsValid(error))
+      !charging.IsValid(error) || !execution.IsValid(error))
     return false;
   for (std::size_t i = 0; i < grains.size(); ++i) {
     const GrainSpec& g = grains[i];

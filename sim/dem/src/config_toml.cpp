@@ -118,13 +118,13 @@ DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
   DemConfig c;
   c.source_text = std::string(text);
   static const std::set<std::string> kSections{"box", "run", "bed", "contact", "neighbour",
-                                               "output", "charging", "grain"};
+                                               "output", "charging", "execution", "grain"};
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (!kSections.count(key))
       throw InputError(source + ": unknown key or section '" + key +
                        "' (sections: [box] [run] [bed] [contact] [neighbour] [output] "
-                       "[charging] [[grain]])");
+                       "[charging] [execution] [[grain]])");
     if (key == "grain" ? !v.is_array_of_tables() : !v.is_table())
       throw InputError(source + ": '" + key + "' must be " +
                        (key == "grain" ? "an array of tables [[grain]]" : "a table [" + key + "]"));
@@ -141,6 +141,8 @@ DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
     t.number("density_kg_m3", c.bed.density_kg_m3);
     t.number("lattice_spacing_rel", c.bed.lattice_spacing_rel);
     t.finish();
+    std::string err;
+    if (!c.bed.IsValid(&err)) throw InputError(source + ": " + err);
   }
   {
     Table t = section("box");
@@ -213,6 +215,11 @@ DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
     Table t = section("charging");
     t.number("chi_e", c.charging.chi_e);
     t.number("eta", c.charging.eta);
+    t.finish();
+  }
+  {
+    Table t = section("execution");
+    t.integer("parallel_min_grains", c.execution.parallel_min_grains);
     t.finish();
   }
   if (const toml::array* grains = root["grain"].as_array()) {

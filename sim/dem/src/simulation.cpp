@@ -66,6 +66,7 @@ struct Simulation::Impl {
   bool wall = true;
   KickMode kick_mode = KickMode::kSetOnTouch;
   double guard = 0.25;
+  bool parallel = true;  // OpenMP on (never changes results)
   std::vector<double> inv_mass, inv_inertia;
 
   // Half neighbour list (i < j, sorted) with per-pair history and output slots.
@@ -169,7 +170,8 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
   // (i, j) order whatever the thread count.
   std::vector<std::uint32_t> count(n + 1, 0);
   const long ln = static_cast<long>(n);
-#pragma omp parallel for schedule(static)
+  const bool par = parallel;
+#pragma omp parallel for schedule(static) if (par)
   for (long i = 0; i < ln; ++i) {
     std::uint32_t c = 0;
     for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
@@ -178,7 +180,7 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
   for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
   const std::size_t np = count[n];
   std::vector<std::uint32_t> new_i(np), new_j(np);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (par)
   for (long li = 0; li < ln; ++li) {
     const auto i = static_cast<std::size_t>(li);
     std::uint32_t w = count[i];
@@ -325,6 +327,7 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
     m.r_max = std::max(m.r_max, r);
   }
   m.skin = cfg_.neighbour.skin_rel * radius_mean_;
+  m.parallel = static_cast<long>(n) >= cfg_.execution.parallel_min_grains;
   if (2.0 * (2.0 * m.r_max + m.skin) > std::min(m.lx, m.ly))
     throw InputError("box " + num(m.lx) + " m x " + num(m.ly) +
                      " m is too small for grains of radius " + num(m.r_max) +
@@ -386,8 +389,10 @@ void Simulation::ComputeForces(bool raise_events) {
   const double dt = dt_;
   std::int64_t contacts = 0, fresh = 0;
   double max_rel = 0.0;
+  const bool par = m.parallel;
 
-#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
+#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel) \
+    if (par)
   for (long lp = 0; lp < np; ++lp) {
     const auto p = static_cast<std::size_t>(lp);
     const std::uint32_t i = m.pi[p], j = m.pj[p];
@@ -429,7 +434,7 @@ void Simulation::ComputeForces(bool raise_events) {
   const long ln = static_cast<long>(n);
   std::int64_t wall_contacts = 0, wall_fresh = 0;
 #pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
-    reduction(max : max_rel)
+    reduction(max : max_rel) if (par)
   for (long li = 0; li < ln; ++li) {
     const auto i = static_cast<std::size_t>(li);
     const double ri = s.radius_m[i];
@@ -512,10 +517,11 @@ void Simulation::Step() {
   const long ln = static_cast<long>(s.size());
   const double dt = dt_, hdt = 0.5 * dt_;
   const double half_skin2 = 0.25 * m.skin * m.skin;
+  const bool par = m.parallel;
   int need_rebuild = 0;
 
   // Velocity Verlet: half kick, drift (positions, orientations), ...
-#pragma omp parallel for schedule(static) reduction(max : need_rebuild)
+#pragma omp parallel for schedule(static) reduction(max : need_rebuild) if (par)
   for (long li = 0; li < ln; ++li) {
     const auto i = static_cast<std::size_t>(li);
     s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
@@ -543,7 +549,7 @@ void Simulation::Step() {
   const double V = kick_speed_;
   const bool kick = kicks_enabled_ && m.wall;
   std::int64_t kicks = 0;
-#pragma omp parallel for schedule(static) reduction(+ : kicks)
+#pragma omp parallel for schedule(static) reduction(+ : kicks) if (par)
   for (long li = 0; li < ln; ++li) {
     const auto i = static_cast<std::size_t>(li);
     s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];

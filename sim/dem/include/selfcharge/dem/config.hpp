@@ -125,6 +125,16 @@ struct OutputOptions {
   bool IsValid(std::string* error) const;
 };
 
+// How the run is executed; never changes results (they are bit-identical for
+// any thread count, see simulation.cpp).
+struct ExecutionOptions {
+  // Loops run on OpenMP threads only for at least this many grains: below it,
+  // fork/join costs more than the work (and on a busy machine a barrier can
+  // wait a whole time slice).
+  int parallel_min_grains = 256;
+  bool IsValid(std::string* error) const;
+};
+
 // Parsed and stored now; the charge model comes with the next issue.
 struct ChargingOptions {
   double chi_e = 1.0;  // polarizability, [0, 1]
@@ -149,6 +159,7 @@ struct DemConfig {
   NeighbourOptions neighbour;
   OutputOptions output;
   ChargingOptions charging;
+  ExecutionOptions execution;
   std::vector<GrainSpec> grains;  // non-empty: explicit scene replaces the bed
   std::string source_text;        // the TOML text (checkpoints check it on resume)
   bool IsValid(std::string* error) const;

@@ -1,0 +1,3 @@
+selfcharge_gtest(dem_tests
+  SOURCES contact_test.cpp bed_test.cpp config_test.cpp
+  LIBS selfcharge_dem selfcharge_io selfcharge_core)

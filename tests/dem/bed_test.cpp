@@ -1,0 +1,165 @@
+// Whole-bed tests: packing fraction of a settled bed, thread-count
+// independence (bit-identical), and resume == uninterrupted (bit-identical),
+// through the library and through the CLI.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/run.hpp"
+#include "selfcharge/io/h5.hpp"
+#include "selfcharge/io/json.hpp"
+
+using namespace selfcharge;
+using namespace selfcharge::dem;
+namespace fs = std::filesystem;
+
+namespace {
+
+DemConfig SmallBed(int grains, double side_m) {
+  DemConfig c;
+  c.bed.grains = grains;
+  c.box.reading = BoxReading::kExplicit;
+  c.box.lx_m = c.box.ly_m = side_m;
+  c.output.sample_interval_s = 2e-3;
+  c.output.snapshot_interval_s = 0.01;
+  c.output.checkpoint_interval_s = 1.0;
+  c.source_text = "test bed " + std::to_string(grains);
+  return c;
+}
+
+void ExpectSameState(const GrainState& a, const GrainState& b) {
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff += !(a.position_m[i] == b.position_m[i]) + !(a.velocity_m_s[i] == b.velocity_m_s[i]) +
+            !(a.angular_velocity_rad_s[i] == b.angular_velocity_rad_s[i]) +
+            !(a.orientation[i] == b.orientation[i]) + !(a.force_N[i] == b.force_N[i]);
+  }
+  EXPECT_EQ(diff, 0u) << "grain states differ (bitwise)";
+}
+
+fs::path Fresh(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("selfcharge_dem_" + name + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(DemBed, SettledBedHasAPackingFractionOfARandomPacking) {
+  // 200 grains, 6 D̄ × 6 D̄: a bed ~5 diameters deep after falling from the
+  // lattice. Random packings of frictional polydisperse spheres lie between
+  // random loose (≈0.55) and random close (≈0.64) packing.
+  DemConfig c = SmallBed(200, 0.009);
+  c.run.settle_max_s = 0.3;
+  c.run.t_end_s = 0.0;
+  DemRun run(c);
+  EXPECT_TRUE(run.Advance(0, {}, nullptr));
+  const double phi = run.packing_fraction_settled();
+  EXPECT_GT(phi, 0.52);
+  EXPECT_LT(phi, 0.66);
+  // At rest the bed is a stack, its top near N V_grain / (φ A) above the floor.
+  const double bed = BedHeight(run.sim().state());
+  EXPECT_GT(bed, 0.005);
+  EXPECT_LT(MaxSpeed(run.sim().state()), 0.05 * run.sim().kick_speed_m_s());
+  std::printf("settled bed: phi = %.4f, height %.2f mm, max speed %.3g m/s (%s at %.3f s)\n", phi,
+              bed * 1e3, MaxSpeed(run.sim().state()), run.Summary()["settle"]["reason"].get<std::string>().c_str(),
+              run.settle_end_s());
+}
+
+TEST(DemBed, OneAndTwoThreadsGiveBitIdenticalAgitatedBeds) {
+  DemConfig c = SmallBed(200, 0.009);
+  c.run.settle = false;  // kicks from the first step: many contacts, rebuilds, kicks
+  c.execution.parallel_min_grains = 0;  // really run the loops on both threads
+  c.run.t_end_s = 0.02;
+  omp_set_num_threads(1);
+  DemRun one(c);
+  one.Advance(0, {}, nullptr);
+  omp_set_num_threads(2);
+  DemRun two(c);
+  two.Advance(0, {}, nullptr);
+  EXPECT_GT(one.sim().total_contacts(), 200);
+  ExpectSameState(one.sim().state(), two.sim().state());
+  EXPECT_EQ(one.series().kinetic_J, two.series().kinetic_J);
+  EXPECT_EQ(one.sim().total_contacts(), two.sim().total_contacts());
+}
+
+TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
+  DemConfig c = SmallBed(120, 0.009);
+  c.run.settle_max_s = 0.03;  // stop inside settling, resume, cross into agitation
+  c.run.t_end_s = 0.03;
+  omp_set_num_threads(2);
+  DemRun whole(c);
+  whole.Advance(0, {}, nullptr);
+
+  const fs::path dir = Fresh("resume");
+  fs::create_directories(dir);
+  const fs::path ckpt = dir / "checkpoint.h5";
+  auto first = std::make_unique<DemRun>(c);
+  const std::uint64_t k = 5000;  // ~14 ms: mid-settling, grains in contact
+  EXPECT_FALSE(first->Advance(k, ckpt, nullptr));
+  EXPECT_GT(first->sim().Contacts().size(), 10u) << "checkpoint should carry contact history";
+  first.reset();  // "killed"
+  auto resumed = DemRun::FromCheckpoint(c, ckpt);
+  EXPECT_EQ(resumed->sim().step(), k);
+  EXPECT_TRUE(resumed->Advance(0, ckpt, nullptr));
+
+  ExpectSameState(whole.sim().state(), resumed->sim().state());
+  EXPECT_EQ(whole.series().kinetic_J, resumed->series().kinetic_J);
+  EXPECT_EQ(whole.series().collisions, resumed->series().collisions);
+  EXPECT_EQ(whole.frames().position_m, resumed->frames().position_m);
+  EXPECT_EQ(whole.settle_end_step(), resumed->settle_end_step());
+  EXPECT_EQ(whole.sim().Contacts().size(), resumed->sim().Contacts().size());
+  fs::remove_all(dir);
+}
+
+TEST(DemResume, ResumeRefusesADifferentConfig) {
+  DemConfig c = SmallBed(50, 0.009);
+  const fs::path dir = Fresh("resume_cfg");
+  fs::create_directories(dir);
+  DemRun run(c);
+  run.Advance(10, dir / "checkpoint.h5", nullptr);
+  DemConfig other = c;
+  other.source_text += " changed";
+  EXPECT_THROW(DemRun::FromCheckpoint(other, dir / "checkpoint.h5"), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
+  const fs::path dir = Fresh("cli");
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "bed.toml") << "[bed]\ngrains = 60\n[box]\nlx_m = 0.009\n"
+                                       "[run]\nsettle_max_s = 0.01\nt_end_s = 0.01\n"
+                                       "[output]\nsnapshot_interval_s = 0.005\n";
+  }
+  const std::string bin = SELFCHARGE_BIN, cfg = (dir / "bed.toml").string();
+  auto sh = [](const std::string& cmd) { return std::system((cmd + " 2>/dev/null").c_str()); };
+  ASSERT_EQ(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "a").string()), 0);
+  ASSERT_EQ(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() +
+               " --max-steps 3000"), 0);
+  EXPECT_FALSE(fs::exists(dir / "b" / "summary.json"));
+  ASSERT_TRUE(fs::exists(dir / "b" / "checkpoint.h5"));
+  ASSERT_EQ(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() + " --resume"), 0);
+  io::H5Reader a(dir / "a" / "dem.h5"), b(dir / "b" / "dem.h5");
+  for (const char* ds : {"/particles/all/position/value", "/particles/all/velocity/value",
+                         "/timeseries/kinetic_energy_J", "/timeseries/collisions"})
+    EXPECT_EQ(a.read(ds).data, b.read(ds).data) << ds;
+  const auto sa = io::read_json(dir / "a" / "summary.json"), sb = io::read_json(dir / "b" / "summary.json");
+  EXPECT_EQ(sa["steps"], sb["steps"]);
+  EXPECT_TRUE(sa["rate_log10_per_s"].is_null());
+  EXPECT_TRUE(sa.contains("notes"));
+  EXPECT_FALSE(sa.contains("final_grains")) << "only for <= 10 grains";
+  // The XDMF names the H5MD datasets ParaView will read.
+  std::ifstream x(dir / "a" / "dem.xdmf");
+  const std::string xdmf((std::istreambuf_iterator<char>(x)), {});
+  EXPECT_NE(xdmf.find("dem.h5:/particles/all/position/value"), std::string::npos);
+  EXPECT_NE(xdmf.find("radius_m"), std::string::npos);
+  // A second --resume of a finished run is refused with exit 2.
+  EXPECT_EQ(WEXITSTATUS(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() + " --resume")), 2);
+  fs::remove_all(dir);
+}
