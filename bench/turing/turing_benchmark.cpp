@@ -18,6 +18,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -50,7 +51,7 @@ const Case& get_case(int i) {
 
 struct Row {
   std::string case_name, solver;
-  double dt = 0, wall_s = 0, max_rel_err_C = 0, rate_log10 = NAN, rate_rel_err = NAN;
+  double dt = 0, wall_s = 0, cpu_s = 0, max_rel_err_C = 0, rate_log10 = NAN, rate_rel_err = NAN;
   std::uint64_t steps = 0;
   bool stable = true;
 };
@@ -94,10 +95,12 @@ void BM_TuringExact(benchmark::State& state) {
   const st::Fields init = st::random_initial_fields(c.g, 1);
   const std::vector<double> times = st::output_times(c.t_end, 200, 0.5);
   st::RunResult r;
-  double best = 1e300;
+  double best = 1e300, best_cpu = 1e300;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     r = st::run_exact(c.p, c.g, init, times, run_options(c));
+    best_cpu = std::min(best_cpu, static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     benchmark::DoNotOptimize(r.series.mean_abs_C.data());
   }
@@ -112,6 +115,7 @@ void BM_TuringExact(benchmark::State& state) {
   row.case_name = c.name;
   row.solver = "exact";
   row.wall_s = best;
+  row.cpu_s = best_cpu;
   if (c.fit_rate) {
     const st::RateFit f = st::fit_rate(r.series);
     row.rate_log10 = f.rate_log10;
@@ -129,10 +133,12 @@ void BM_TuringEuler(benchmark::State& state) {
   eo.dt = dt;
   eo.allow_unstable = true;
   st::RunResult r;
-  double wall = 0;
+  double wall = 0, cpu = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     r = st::run_euler(c.p, c.g, init, eo, run_options(c));
+    cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(r.series.mean_abs_C.data());
   }
@@ -146,6 +152,7 @@ void BM_TuringEuler(benchmark::State& state) {
   row.solver = "euler";
   row.dt = dt;
   row.wall_s = wall;
+  row.cpu_s = cpu;
   row.steps = r.steps;
   row.stable = r.euler_stable;
   for (std::size_t i = 0; i < r.series.t.size(); ++i)
@@ -186,20 +193,20 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   // Markdown table (docs/turing.md). Ratios against the exact solver of the same case.
-  std::map<std::string, double> exact_wall;
+  std::map<std::string, double> exact_cpu;
   for (const Row& r : rows())
-    if (r.solver == "exact") exact_wall[r.case_name] = r.wall_s;
+    if (r.solver == "exact") exact_cpu[r.case_name] = r.cpu_s;
   std::fflush(stdout);
-  std::printf("\n| case | solver | dt | steps | wall time [s] | x exact time | max rel. error of mean|C|(t) | rate (log10/time) | rel. rate error |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\n| case | solver | dt | steps | wall time [s] | CPU time [s] | x exact (CPU) | max rel. error of mean|C|(t) | rate (log10/time) | rel. rate error |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows()) {
-    const double ratio = exact_wall.count(r.case_name) ? r.wall_s / exact_wall[r.case_name] : NAN;
+    const double ratio = exact_cpu.count(r.case_name) ? r.cpu_s / exact_cpu[r.case_name] : NAN;
     const std::string dt = r.solver == "exact" ? "-" : g3(r.dt) + (r.stable ? "" : " (beyond limit)");
     const std::string err = r.solver == "exact" ? "~1e-15 (rounding)" : g3(r.max_rel_err_C);
     const std::string rate = std::isnan(r.rate_log10) ? "-" : g3(r.rate_log10);
     const std::string rerr = std::isnan(r.rate_rel_err) ? "-" : (r.solver == "exact" ? "reference" : g3(r.rate_rel_err));
-    std::printf("| %s | %s | %s | %llu | %.4g | %.3g | %s | %s | %s |\n", r.case_name.c_str(), r.solver.c_str(),
-                dt.c_str(), static_cast<unsigned long long>(r.steps), r.wall_s, ratio, err.c_str(), rate.c_str(),
+    std::printf("| %s | %s | %s | %llu | %.4g | %.4g | %.3g | %s | %s | %s |\n", r.case_name.c_str(), r.solver.c_str(),
+                dt.c_str(), static_cast<unsigned long long>(r.steps), r.wall_s, r.cpu_s, ratio, err.c_str(), rate.c_str(),
                 rerr.c_str());
   }
   return 0;
