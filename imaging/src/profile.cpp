@@ -216,16 +216,43 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
   return c;
 }
 
+namespace {
+// Gaussian smoothing with the kernel renormalised at the ends.
+void smooth(std::span<const double> in, double sigma, std::vector<double>& out) {
+  out.assign(in.begin(), in.end());
+  if (!(sigma > 0)) return;
+  const long n = static_cast<long>(in.size()), R = static_cast<long>(std::ceil(3 * sigma));
+  std::vector<double> w(static_cast<std::size_t>(2 * R + 1));
+  for (long k = -R; k <= R; ++k)
+    w[static_cast<std::size_t>(k + R)] = std::exp(-0.5 * static_cast<double>(k * k) / (sigma * sigma));
+  for (long i = 0; i < n; ++i) {
+    double s = 0, ws = 0;
+    for (long k = std::max(-R, -i); k <= std::min(R, n - 1 - i); ++k) {
+      double wk = w[static_cast<std::size_t>(k + R)];
+      s += wk * in[static_cast<std::size_t>(i + k)];
+      ws += wk;
+    }
+    out[static_cast<std::size_t>(i)] = s / ws;
+  }
+}
+}  // namespace
+
 std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
                                              const CrossingOptions& o) {
   std::vector<CrossingHeight> out;
   const std::size_t nh = p.height_px.size();
-  std::vector<double> loo(nh);
+  std::vector<double> loo(nh), sm(nh);
   for (std::size_t k = 0; k < p.profile.size(); ++k) {
     std::span<const double> e;
-    if (k < p.stderr_.size()) e = p.stderr_[k];
+    if (k < p.stderr_.size()) {
+      // Smoothing averages ~2.5 sigma rows of correlated noise; the per-row
+      // stderr is kept as it is (it only weights the line fit; the jackknife
+      // below gives the reported uncertainty).
+      e = p.stderr_[k];
+    }
     const std::size_t start = bed_peak_index(p.profile[k]);
-    auto c = crossing_height(p.height_px, p.profile[k], level, start, e, o);
+    smooth(p.profile[k], o.smooth_rows, sm);
+    auto c = crossing_height(p.height_px, sm, level, start, e, o);
     std::size_t nf = k < p.frames.size() ? p.frames[k].size() / nh : 0;
     if (c.found && nf >= 3) {
       const auto& fr = p.frames[k];
@@ -234,7 +261,8 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       std::size_t ok = 0;
       for (std::size_t i = 0; i < nf; ++i) {
         for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
-        auto ci = crossing_height(p.height_px, loo, level, start, e, o);
+        smooth(loo, o.smooth_rows, sm);
+        auto ci = crossing_height(p.height_px, sm, level, start, e, o);
         if (!ci.found) continue;
         s1 += ci.height_px;
         s2 += ci.height_px * ci.height_px;

@@ -126,6 +126,13 @@ struct CrossingHeight {
 struct CrossingOptions {
   int fit_rows = 4;
   int ambiguity_rows = 20;
+  // crossing_heights() smooths each profile with a Gaussian of this sigma
+  // (rows) before searching: shot noise of the grains otherwise makes the
+  // *first* crossing come early where the profile is shallow, which biased a
+  // low by ~5% at a = 2/s on the default synthetic video (measured; 1.88 vs
+  // 2.00). On an exponential profile of scale s the smoothing moves the
+  // crossing by sigma^2 / (2 s) px (0.13 px at s = 15). 0 disables it.
+  double smooth_rows = 2.0;
 };
 // `profile_stderr` (same length as profile, may be empty) is the per-row noise.
 CrossingHeight crossing_height(std::span<const double> height_px, std::span<const double> profile,

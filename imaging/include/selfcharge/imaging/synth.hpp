@@ -25,7 +25,7 @@ struct SynthOptions {
   int width = 640, height = 480;
   double plate_top_frac = 0.85;  // plate surface at this fraction of the height
   int bed_px = 12;               // thickness of the dense resting layer
-  double hoppers_per_100px = 250; // hopping grains per 100 px of width at t = 0
+  double hoppers_per_100px = 1000; // hopping grains per 100 px of width at t = 0
   double grain_radius_px = 2.0;
   int outliers_per_frame = 2;
   double noise_gray = 2.0;  // sensor noise, in 8-bit gray levels
