@@ -43,7 +43,7 @@ Eigen2 eigenvalues(const Mat2& m) {
     // (Vieta). This keeps the slow Turing root ~1e−4 accurate next to a fast
     // root ~−4 (relative error ε instead of ε·4/1e−4).
     const double big = mu >= 0 ? mu + s : mu - s;
-    const double small = big != 0 ? m.det / big : 0.0;
+    const double small = big != 0 ? m.det / big + 0.0 : 0.0;  // + 0.0: no "-0" in outputs
     const double l1 = std::max(big, small), l2 = std::min(big, small);
     e.lambda1 = {l1, 0.0};
     e.lambda2 = {l2, 0.0};
