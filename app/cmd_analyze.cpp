@@ -2,6 +2,7 @@
 // (DESIGN.md §1 items 1-4, paper Fig. 7).
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "analyze_plots.hpp"
@@ -29,15 +30,18 @@ struct AnalyzeArgs {
   double px_per_mm = 0;
   std::string level = "auto";
   double noise_k = imaging::LevelOptions{}.noise_k;
+  std::optional<double> fps_arg;  // unset: the container's clock
 };
 
 void run_analyze(const AnalyzeArgs& a) {
   std::string err;
+  if (a.fps_arg) require_positive("--fps", *a.fps_arg);
   if (!a.sp.IsValid(&err)) throw InputError(err);
   if (a.px_per_mm != 0) require_positive("--px-per-mm", a.px_per_mm);
   if (!std::isnan(a.plate_row)) require_positive("--plate-row", a.plate_row);
   require_positive("--noise-k", a.noise_k);
   imaging::SuperpositionOptions sp = a.sp;
+  if (a.fps_arg) sp.fps = *a.fps_arg;
   sp.combine = imaging::parse_combine(a.combine);
   imaging::Roi roi = a.roi.empty() ? imaging::Roi{} : imaging::parse_roi(a.roi);
   sp.roi_x = roi.x;
@@ -58,7 +62,6 @@ void run_analyze(const AnalyzeArgs& a) {
   Progress prog("analyze", 0, "frames", false);
   auto set = imaging::superpose(a.input, sp, [&](int n) { prog.update(static_cast<std::uint64_t>(n)); });
   prog.finish();
-  for (auto& n : set.notes) std::fprintf(stderr, "analyze: note: %s\n", n.c_str());
   const auto& first = set.images.front();
   roi = imaging::resolve_roi(roi, first.width, first.height);
 
@@ -108,7 +111,6 @@ void run_analyze(const AnalyzeArgs& a) {
 
   // 5. Fit.
   auto fr = fit::fit_exp_decay(t, h, herr);
-  for (auto& w : fr.warnings) std::fprintf(stderr, "analyze: fit warning: %s\n", w.c_str());
 
   // Outputs: summary.json, analysis.h5, heights.csv, plots.
   io::Json cfg;
@@ -208,6 +210,10 @@ void run_analyze(const AnalyzeArgs& a) {
   plot_height_fit(out.file("height_fit.png"), t, h, herr, fr, unit);
   io::write_json(out.file("summary.json"), s);
   out.commit();
+  // Logs only once the run has succeeded: a failed run prints its one error line alone.
+  if (Progress::global_quiet()) return;
+  for (auto& n : set.notes) std::fprintf(stderr, "analyze: note: %s\n", n.c_str());
+  for (auto& w : fr.warnings) std::fprintf(stderr, "analyze: fit warning: %s\n", w.c_str());
   std::fprintf(stderr, "analyze: a = %.4g +- %.2g 1/s (95%% CI %.4g..%.4g), r2 = %.4f, %zu heights -> %s\n",
                fr.a_per_s, fr.a_stderr, fr.a_ci95[0], fr.a_ci95[1], fr.r2, h.size(),
                out.path().c_str());
@@ -218,7 +224,7 @@ const RegisterCommand reg{"analyze", 10, [](CLI::App& app) {
   auto* sub = app.add_subcommand("analyze", "video -> superpositions -> row profiles -> h(t) -> fit of a");
   sub->add_option("INPUT", a->input, "video file, directory of frames, or printf pattern (img_%05d.png)")->required();
   add_out_options(sub, a->out);
-  sub->add_option("--fps", a->sp.fps, "nominal frame rate; required for image sequences, overrides a video's clock");
+  sub->add_option("--fps", a->fps_arg, "nominal frame rate; required for image sequences, overrides a video's clock");
   sub->add_option("--window-s", a->sp.window_s, "superposition window [s]")->capture_default_str();
   sub->add_option("--t0-s", a->sp.t0_s, "start of the first window [s]")->capture_default_str();
   sub->add_option("--combine", a->combine, "mean|max|sum over each window")->capture_default_str();

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
@@ -57,6 +58,9 @@ class FrameReader {
  public:
   explicit FrameReader(const std::string& input) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    // FFmpeg's own log (e.g. "[mjpeg] overread" on a truncated file) would break
+    // the one-line error contract; OpenCV passes this level to av_log_set_level.
+    setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
     std::error_code ec;
     if (input.find('%') != std::string::npos) {
       kind_ = "pattern";
