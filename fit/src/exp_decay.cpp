@@ -136,7 +136,9 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
   // Time order (Durbin–Watson, block bootstrap and the sampling checks need it).
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
+  if (!std::is_sorted(t.begin(), t.end()))
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
   const double t_min = t[order.front()], t_max = t[order.back()];
   const double span = t_max - t_min;
   if (!(span > 0)) throw InputError("all t are equal (" + fmt_g(t_min) + "): no time axis to fit");
@@ -164,11 +166,12 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
     }
   }
 
-  // Grid over a: from a·T = 1e-4 (indistinguishable from a straight line)
-  // to a·dt = 200 (the decay is complete within one sample).
+  // Grid over a: from a·T = 1e-3 (a straight line to within 1e-3 of the
+  // decay's amplitude) to a·dt = 50 (e^{−50}: the decay is complete within
+  // the shortest sample interval); beyond both ends f(a) is flat.
   SeparableFitOptions so;
-  so.theta_grid_min = 1e-4 / span;
-  so.theta_grid_max = 200.0 / dt_min;
+  so.theta_grid_min = 1e-3 / span;
+  so.theta_grid_max = 50.0 / dt_min;
   so.theta_lower_bound = 0.0;
   so.loss = options.loss;
   so.polish = options.polish;
@@ -241,17 +244,33 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
   // Profile-likelihood interval: the projected objective is the profile of
   // the RSS over (h0, h1) at fixed a, so the interval is its sub-level set.
   if (options.profile_ci && r.dof > 0 && std::isfinite(tq)) {
-    const double f_min = projected_objective(basis, x, y, w, r.a_per_s, options.loss);
+    ProjectedObjective f(basis, x, y, w, options.loss);
+    const double f_min = f(r.a_per_s);
     const double f_cut = f_min * (1.0 + tq * tq / r.dof);
-    auto f = [&](double a) { return projected_objective(basis, x, y, w, a, options.loss); };
+    // Root of f(a) = f_cut between a point inside the set and one outside,
+    // in log a, by the Illinois variant of regula falsi (Dowell & Jarratt,
+    // BIT 11, 168 (1971)): superlinear, and it never leaves the bracket.
     auto bisect = [&](double inside, double outside) {
-      // log-space bisection between a point inside and one outside the set.
-      double li = std::log(inside), lo = std::log(outside);
-      for (int it = 0; it < 60; ++it) {
-        const double m = 0.5 * (li + lo);
-        (f(std::exp(m)) <= f_cut ? li : lo) = m;
+      double u0 = std::log(inside), u1 = std::log(outside);
+      double g0 = f(inside) - f_cut, g1 = f(outside) - f_cut;
+      int side = 0;
+      for (int it = 0; it < 100 && std::fabs(u1 - u0) > 1e-11; ++it) {
+        const double um = (std::isfinite(g1) && g1 != g0) ? u1 - g1 * (u1 - u0) / (g1 - g0)
+                                                           : 0.5 * (u0 + u1);
+        const double gm = f(std::exp(um)) - f_cut;
+        if ((gm <= 0) == (g0 <= 0)) {
+          u0 = um;
+          g0 = gm;
+          if (side == -1) g1 *= 0.5;
+          side = -1;
+        } else {
+          u1 = um;
+          g1 = gm;
+          if (side == 1) g0 *= 0.5;
+          side = 1;
+        }
       }
-      return std::exp(0.5 * (li + lo));
+      return std::exp(0.5 * (u0 + u1));
     };
     const double a_hat = std::max(r.a_per_s, so.theta_grid_min);
     // Lower end: a → 0+ is the straight-line limit; evaluate just above it.

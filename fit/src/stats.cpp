@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace selfcharge::fit {
 
@@ -59,26 +60,52 @@ double student_t_cdf(double t, double dof) {
   return t > 0 ? 1.0 - tail : tail;
 }
 
+namespace {
+double student_t_pdf(double t, double dof) {
+  const double lc = std::lgamma(0.5 * (dof + 1)) - std::lgamma(0.5 * dof) -
+                    0.5 * std::log(dof * std::numbers::pi);
+  return std::exp(lc - 0.5 * (dof + 1) * std::log1p(t * t / dof));
+}
+}  // namespace
+
 double student_t_quantile(double p, double dof) {
   if (!(p > 0 && p < 1) || !(dof > 0)) return std::numeric_limits<double>::quiet_NaN();
   if (p == 0.5) return 0.0;
   if (p < 0.5) return -student_t_quantile(1.0 - p, dof);
-  // Bracket then bisect/secant on the monotone CDF; 1e-13 absolute is plenty
-  // for confidence intervals and costs ~60 CDF evaluations.
-  double lo = 0.0, hi = 1.0;
-  while (student_t_cdf(hi, dof) < p) {
-    lo = hi;
-    hi *= 2.0;
-    if (hi > 1e300) return std::numeric_limits<double>::infinity();
-  }
-  for (int it = 0; it < 200 && hi - lo > 1e-13 * std::fmax(1.0, hi); ++it) {
-    const double mid = 0.5 * (lo + hi);
-    if (student_t_cdf(mid, dof) < p)
-      lo = mid;
+  // Closed forms for ν = 1 (Cauchy) and ν = 2.
+  if (dof == 1) return std::tan(std::numbers::pi * (p - 0.5));
+  if (dof == 2) return (2 * p - 1) / std::sqrt(2 * p * (1 - p));
+  // Fits ask for the same (p, ν) over and over (Monte Carlo, bootstrap,
+  // repeated analyses): a one-entry cache per thread makes that free.
+  thread_local double cached_p = -1, cached_dof = -1, cached_t = 0;
+  if (p == cached_p && dof == cached_dof) return cached_t;
+  // Start: normal quantile (Abramowitz & Stegun 26.2.23, |error| < 4.5e-4)
+  // carried to t by the Cornish–Fisher expansion (A&S 26.7.5); then Newton
+  // on the CDF, safeguarded by bisection of the bracket [lo, hi].
+  const double q = 1 - p, tt = std::sqrt(-2 * std::log(q));
+  const double z = tt - (2.515517 + 0.802853 * tt + 0.010328 * tt * tt) /
+                            (1 + 1.432788 * tt + 0.189269 * tt * tt + 0.001308 * tt * tt * tt);
+  const double z2 = z * z, z3 = z2 * z, z5 = z3 * z2, z7 = z5 * z2;
+  double t = z + (z3 + z) / (4 * dof) + (5 * z5 + 16 * z3 + 3 * z) / (96 * dof * dof) +
+             (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * dof * dof * dof);
+  double lo = 0, hi = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < 100; ++it) {
+    const double F = student_t_cdf(t, dof);
+    if (F < p)
+      lo = t;
     else
-      hi = mid;
+      hi = t;
+    const double step = (F - p) / student_t_pdf(t, dof);
+    double tn = t - step;
+    if (!(tn > lo && tn < hi)) tn = std::isfinite(hi) ? 0.5 * (lo + hi) : 2 * t;
+    const bool done = std::fabs(tn - t) <= 1e-14 * std::fabs(t);
+    t = tn;
+    if (done) break;
   }
-  return 0.5 * (lo + hi);
+  cached_p = p;
+  cached_dof = dof;
+  cached_t = t;
+  return t;
 }
 
 double durbin_watson(std::span<const double> e) {

@@ -148,6 +148,9 @@ struct Workspace {
   int n, K;
   std::vector<double> phi, dphi, a, q, r, c, u, rhs, resid, qtb;
   std::vector<char> keep;
+  bool constant_first;
+  bool sums_ready = false;
+  double so0 = 0, my0 = 0, syy0 = 0;  // Σω, ȳ, Σω(y − ȳ)² (fixed data sums)
   int evaluations = 0;
 
   Workspace(const SeparableModel& m, std::span<const double> xx, std::span<const double> yy,
@@ -155,7 +158,7 @@ struct Workspace {
       : model(m), x(xx), y(yy), w(ww), loss(l), n(static_cast<int>(xx.size())),
         K(m.num_linear()), phi(std::size_t(n) * K), dphi(std::size_t(n) * K),
         a(std::size_t(n) * K), q(std::size_t(n) * K), r(std::size_t(K) * K), c(K), u(n),
-        rhs(n), resid(n), qtb(K), keep(K) {}
+        rhs(n), resid(n), qtb(K), keep(K), constant_first(m.first_basis_is_constant()) {}
 
   double weight(int i) const { return w.empty() ? 1.0 : w[i]; }
 
@@ -163,6 +166,112 @@ struct Workspace {
   // resid (= wy − wΦc, unscaled by u). Columns that are numerically dependent
   // on earlier ones get c = 0 (a basic solution; the projection is unchanged).
   void solve_linear(bool use_u) {
+    if (K == 1) return solve_one_column(use_u);
+    if (K == 2 && constant_first) return solve_intercept_and_column(use_u);
+    solve_gram_schmidt(use_u);
+  }
+
+  // ω_i = u_i w_i²: the weight of point i in the linear problem.
+  double omega(int i, bool use_u) const {
+    const double wi = weight(i);
+    return (use_u ? u[i] : 1.0) * wi * wi;
+  }
+
+  // K = 1: c = Σω φ y / Σ ω φ² (one column, closed form).
+  void solve_one_column(bool use_u) {
+    double sab = 0, saa = 0;
+    for (int i = 0; i < n; ++i) {
+      const double o = omega(i, use_u);
+      sab += o * phi[i] * y[i];
+      saa += o * phi[i] * phi[i];
+    }
+    c[0] = saa > 0 ? sab / saa : 0.0;
+    for (int i = 0; i < n; ++i) resid[i] = weight(i) * (y[i] - c[0] * phi[i]);
+  }
+
+  // K = 2 with φ_0 ≡ 1: the intercept is eliminated by (weighted) centring,
+  // c_1 = Σω(φ−φ̄)(y−ȳ) / Σω(φ−φ̄)², c_0 = ȳ − c_1 φ̄. The deviations are
+  // formed explicitly (two passes), so the φ_1 → const limit (a → 0) loses no
+  // more than the data themselves resolve; below 1e-13 of φ's scale the
+  // column counts as dependent and c_1 = 0, as in the general path.
+  void solve_intercept_and_column(bool use_u) {
+    const std::size_t N = std::size_t(n);
+    const double* e = &phi[N];
+    double so = 0, se = 0, sy = 0, see0 = 0;
+    for (int i = 0; i < n; ++i) {
+      const double o = omega(i, use_u);
+      so += o;
+      se += o * e[i];
+      sy += o * y[i];
+      see0 += o * e[i] * e[i];
+    }
+    const double me = se / so, my = sy / so;
+    double see = 0, sey = 0;
+    for (int i = 0; i < n; ++i) {
+      const double o = omega(i, use_u), de = e[i] - me;
+      see += o * de * de;
+      sey += o * de * (y[i] - my);
+    }
+    c[1] = see > 1e-26 * see0 && see > 0 ? sey / see : 0.0;
+    c[0] = my - c[1] * me;
+    for (int i = 0; i < n; ++i) resid[i] = weight(i) * (y[i] - c[0] - c[1] * e[i]);
+  }
+
+  // The search's fast path (squared loss, φ = {1, φ_1}): RSS = S_yy − S_ey²/S_ee
+  // from centred sums, without forming residuals; S_yy and ȳ are fixed for
+  // the data and computed once. The subtraction costs digits only where the
+  // fit is extremely good (RSS/S_yy = 1 − r²), ~1e-12 relative at r² = 0.9999,
+  // ample for bracketing and Brent; the polish evaluates residuals directly.
+  double intercept_rss() {
+    if (!sums_ready) {
+      so0 = 0;
+      double sy = 0;
+      for (int i = 0; i < n; ++i) {
+        const double o = omega(i, false);
+        so0 += o;
+        sy += o * y[i];
+      }
+      my0 = sy / so0;
+      syy0 = 0;
+      for (int i = 0; i < n; ++i) syy0 += omega(i, false) * (y[i] - my0) * (y[i] - my0);
+      sums_ready = true;
+    }
+    const double* e = &phi[std::size_t(n)];
+    double se = 0, see0 = 0;
+    if (w.empty()) {
+      for (int i = 0; i < n; ++i) {
+        se += e[i];
+        see0 += e[i] * e[i];
+      }
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const double o = w[i] * w[i];
+        se += o * e[i];
+        see0 += o * e[i] * e[i];
+      }
+    }
+    const double me = se / so0;
+    double see = 0, sey = 0;
+    if (w.empty()) {
+      for (int i = 0; i < n; ++i) {
+        const double de = e[i] - me;
+        see += de * de;
+        sey += de * (y[i] - my0);
+      }
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const double o = w[i] * w[i], de = e[i] - me;
+        see += o * de * de;
+        sey += o * de * (y[i] - my0);
+      }
+    }
+    const bool dependent = !(see > 1e-26 * see0 && see > 0);
+    c[1] = dependent ? 0.0 : sey / see;
+    c[0] = my0 - c[1] * me;
+    return std::max(0.0, syy0 - (dependent ? 0.0 : c[1] * sey));
+  }
+
+  void solve_gram_schmidt(bool use_u) {
     const std::size_t N = std::size_t(n);
     for (int k = 0; k < K; ++k)
       for (int i = 0; i < n; ++i) {
@@ -240,6 +349,10 @@ struct Workspace {
     ++evaluations;
     if (!std::isfinite(theta)) return std::numeric_limits<double>::infinity();
     model.Basis(x, theta, phi.data(), nullptr);
+    if (loss.kind == Loss::kSquared && K == 2 && constant_first) {
+      const double f = intercept_rss();
+      return std::isfinite(f) ? f : std::numeric_limits<double>::infinity();
+    }
     solve_linear(false);
     double f = objective_from_resid();
     if (loss.kind == Loss::kSquared) return std::isfinite(f) ? f : std::numeric_limits<double>::infinity();
@@ -438,17 +551,12 @@ double cost_of(const LossOptions& loss, const Eigen::VectorXd& r) {
   return 0.5 * f;
 }
 
-// (JᵀJ)^{-1} from the QR factor of the column-equilibrated J: the condition
-// number enters once, not squared as in the normal equations. Returns false
-// when J is numerically rank-deficient.
-bool unscaled_covariance_qr(const Eigen::MatrixXd& J, Eigen::MatrixXd* cov) {
-  const Eigen::Index p = J.cols();
-  Eigen::VectorXd d = J.colwise().norm().transpose();
-  for (Eigen::Index j = 0; j < p; ++j)
-    if (!(d[j] > 0) || !std::isfinite(d[j])) return false;
-  const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Js);
-  qr.setThreshold(1e-12);
+// (JᵀJ)^{-1} from the QR factor of the column-equilibrated J·D^{-1}: the
+// condition number enters once, not squared as in the normal equations.
+// Returns false when J is numerically rank-deficient.
+bool covariance_from_qr(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
+                        const Eigen::VectorXd& d, Eigen::MatrixXd* cov) {
+  const Eigen::Index p = d.size();
   if (qr.rank() < p) return false;
   const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
   const Eigen::MatrixXd Rinv =
@@ -457,10 +565,22 @@ bool unscaled_covariance_qr(const Eigen::MatrixXd& J, Eigen::MatrixXd* cov) {
   const auto& P = qr.colsPermutation();
   const Eigen::MatrixXd cs = P * cp * P.transpose();
   *cov = d.cwiseInverse().asDiagonal() * cs * d.cwiseInverse().asDiagonal();
-  return true;
+  return cov->allFinite();
 }
 
 }  // namespace
+
+struct ProjectedObjective::Impl {
+  Workspace ws;
+};
+
+ProjectedObjective::ProjectedObjective(const SeparableModel& model, std::span<const double> x,
+                                       std::span<const double> y,
+                                       std::span<const double> weights, const LossOptions& loss)
+    : impl_(std::make_unique<Impl>(Impl{Workspace(model, x, y, weights, loss)})) {}
+ProjectedObjective::~ProjectedObjective() = default;
+double ProjectedObjective::operator()(double theta) { return impl_->ws.objective(theta); }
+const std::vector<double>& ProjectedObjective::linear() const { return impl_->ws.c; }
 
 double projected_objective(const SeparableModel& model, std::span<const double> x,
                            std::span<const double> y, std::span<const double> weights,
@@ -572,7 +692,7 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     so.max_num_iterations = options.max_iterations;
     // Tight tolerances: the start is at the VarPro optimum, so these cost one
     // or two iterations and give the last digits NIST certifies.
-    so.function_tolerance = 1e-15;
+    so.function_tolerance = 1e-20;
     so.parameter_tolerance = 1e-14;
     so.gradient_tolerance = 1e-20;
     so.num_threads = 1;
@@ -605,29 +725,44 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
       }
     }
   } else {
-    // Gauss–Newton with step halving; the projected minimum is already the
-    // optimum to ~1e-10 in log θ, so this converges in one to three steps.
-    Eigen::VectorXd p(K + 1), r, rt;
+    // Gauss–Newton with step halving on the column-equilibrated Jacobian.
+    // The projected minimum is already the optimum to ~brent_tolerance, so
+    // this takes one or two steps; the QR factor of the last iteration (at a
+    // point that the final step moves by < 1e-10 relative) gives the covariance.
+    Eigen::VectorXd p(K + 1), r, rt, d, pt;
     p[0] = theta;
     for (int k = 0; k < K; ++k) p[1 + k] = c[k];
     Eigen::MatrixXd J;
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(static_cast<Eigen::Index>(n), K + 1);
     residual_jacobian(ws, p, r, nullptr);
     double f = cost_of(options.loss, r);
     res.converged = false;
     res.message = "gauss-newton: iteration limit";
+    bool have_qr = false;
     int it = 0;
     for (; it < options.max_iterations; ++it) {
       residual_jacobian(ws, p, r, &J);
       robust_rows(options.loss, r, &J);
-      Eigen::VectorXd d = J.colwise().norm().transpose();
+      d = J.colwise().norm().transpose();
       for (Eigen::Index j = 0; j < d.size(); ++j)
-        if (!(d[j] > 0)) d[j] = 1;
-      const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
-      const Eigen::VectorXd step = -(Js.colPivHouseholderQr().solve(r)).cwiseQuotient(d);
-      double lambda = 1.0;
+        if (!(d[j] > 0) || !std::isfinite(d[j])) d[j] = 1;
+      J = J * d.cwiseInverse().asDiagonal();
+      qr.setThreshold(1e-12);
+      qr.compute(J);
+      have_qr = true;
+      const Eigen::VectorXd step = -(qr.solve(r)).cwiseQuotient(d);
+      if ((step.cwiseAbs().array() <= 1e-10 * (p.cwiseAbs().array() + 1e-300)).all()) {
+        pt = p + step;
+        pt[0] = std::max(pt[0], options.theta_lower_bound);
+        residual_jacobian(ws, pt, rt, nullptr);
+        if (cost_of(options.loss, rt) <= f) p = pt;
+        res.converged = true;
+        res.message = "gauss-newton: converged (step < 1e-10 relative)";
+        ++it;
+        break;
+      }
+      double lambda = 1.0, ft = f;
       bool improved = false;
-      Eigen::VectorXd pt;
-      double ft = f;
       for (int h = 0; h < 30; ++h) {
         pt = p + lambda * step;
         pt[0] = std::max(pt[0], options.theta_lower_bound);
@@ -639,19 +774,21 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
         }
         lambda *= 0.5;
       }
-      const bool small_step =
-          ((pt - p).cwiseAbs().array() <= 1e-13 * (p.cwiseAbs().array() + 1e-300)).all();
       if (!improved) {
-        res.converged = true;  // no descent along GN direction: at the minimum to rounding
-        res.message = "gauss-newton: no further decrease";
+        // No decrease along the Gauss–Newton direction even for tiny steps:
+        // the cost is at its minimum to rounding.
+        res.converged = true;
+        res.message = "gauss-newton: converged (no further decrease)";
+        ++it;
         break;
       }
       const double df = f - ft;
       p = pt;
       f = ft;
-      if (small_step || df <= 1e-15 * f) {
+      if (df <= 1e-15 * f) {
+        // The cost no longer changes: the remaining steps are rounding.
         res.converged = true;
-        res.message = "gauss-newton: converged";
+        res.message = "gauss-newton: converged (cost change < 1e-15 relative)";
         ++it;
         break;
       }
@@ -659,11 +796,7 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     res.iterations = it;
     theta = p[0];
     for (int k = 0; k < K; ++k) c[k] = p[1 + k];
-    if (options.compute_covariance) {
-      residual_jacobian(ws, p, r, &J);
-      robust_rows(options.loss, r, &J);
-      cov_ok = unscaled_covariance_qr(J, &cov_unscaled);
-    }
+    if (options.compute_covariance && have_qr) cov_ok = covariance_from_qr(qr, d, &cov_unscaled);
   }
 
   // 4. Statistics at the solution.

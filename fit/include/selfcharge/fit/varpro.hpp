@@ -17,6 +17,7 @@
 // h(t) = h0 + h1 e^{−a t} is K = 2 with φ = {1, e^{−θt}}; NIST's BoxBOD and
 // Misra1a, y = b1 (1 − e^{−b2 x}), are K = 1 with φ = {1 − e^{−θx}}: the same code.
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -32,6 +33,9 @@ class SeparableModel {
   // Fills column-major n × K arrays: phi[k*n + i] = φ_k(x_i; θ) and, when
   // dphi is not null, dphi[k*n + i] = ∂φ_k/∂θ (x_i; θ). n = x.size().
   virtual void Basis(std::span<const double> x, double theta, double* phi, double* dphi) const = 0;
+  // True when φ_0 ≡ 1 (an intercept): the linear solve then eliminates it by
+  // centring, which for K = 2 is a closed form (the fast path of the search).
+  virtual bool first_basis_is_constant() const { return false; }
 };
 
 // y = Σ c_k φ_k with φ = {1, e^{−θx}} (exponential decay to an offset).
@@ -39,6 +43,7 @@ class ExpDecayBasis final : public SeparableModel {
  public:
   int num_linear() const override { return 2; }
   void Basis(std::span<const double> x, double theta, double* phi, double* dphi) const override;
+  bool first_basis_is_constant() const override { return true; }
 };
 
 // y = c_0 (1 − e^{−θx}) (NIST StRD Misra1a, BoxBOD).
@@ -80,7 +85,7 @@ struct SeparableFitOptions {
   int grid_points_per_decade = 6;
   // Relative tolerance of Brent's method in θ. The polish converges from any
   // point of the basin, so a loose value only costs polish iterations.
-  double brent_tolerance = 1e-10;
+  double brent_tolerance = 1e-8;
   // Lower bound of θ in the polish (a ≥ 0 for a decay rate).
   double theta_lower_bound = 0.0;
   // An extra starting candidate (e.g. the user's guess); the global grid is
@@ -125,6 +130,24 @@ struct SeparableFitResult {
 SeparableFitResult fit_separable(const SeparableModel& model, std::span<const double> x,
                                  std::span<const double> y, std::span<const double> weights,
                                  const SeparableFitOptions& options);
+
+// The projected objective as a reusable functor (one workspace for many θ,
+// e.g. a profile-likelihood interval). Same definition as below.
+class ProjectedObjective {
+ public:
+  ProjectedObjective(const SeparableModel& model, std::span<const double> x,
+                     std::span<const double> y, std::span<const double> weights,
+                     const LossOptions& loss);
+  ~ProjectedObjective();
+  ProjectedObjective(const ProjectedObjective&) = delete;
+  ProjectedObjective& operator=(const ProjectedObjective&) = delete;
+  double operator()(double theta);
+  const std::vector<double>& linear() const;  // c at the last θ
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // The projected objective f(θ) = min_c Σ ρ(w_i² (y_i − Σ c_k φ_ik)²) (twice
 // Ceres' cost); fills `linear` with the minimising c when not null. For a
