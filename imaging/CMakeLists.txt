@@ -4,4 +4,5 @@ file(GLOB IMAGING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cp
 add_library(selfcharge_imaging STATIC ${IMAGING_SOURCES})
 target_include_directories(selfcharge_imaging PUBLIC include)
 target_include_directories(selfcharge_imaging SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(selfcharge_imaging PUBLIC selfcharge_core PRIVATE ${OpenCV_LIBS} selfcharge_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(selfcharge_imaging PUBLIC selfcharge_core PRIVATE ${OpenCV_LIBS} Threads::Threads selfcharge_warnings)

@@ -1,5 +1,10 @@
 // Frame reading and superposition. The only place frames are decoded.
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -143,6 +148,75 @@ class FrameReader {
   double announced_frames_ = 0, container_fps_ = 0;
 };
 
+// Decodes ahead on a second thread: decoding (FFmpeg/imread + gray) and the
+// window arithmetic then overlap, which lifts analyze from ~60% to near the
+// throughput of decoding alone on two cores (bench/analyze). Frames still
+// arrive strictly in order; an exception in the decoder reaches the caller
+// after the frames decoded before it.
+class Prefetcher {
+ public:
+  explicit Prefetcher(FrameReader& r, std::size_t depth = 8) : r_(r), depth_(depth) {
+    th_ = std::thread([this] { run(); });
+  }
+  ~Prefetcher() {
+    {
+      std::lock_guard<std::mutex> l(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    th_.join();
+  }
+  Prefetcher(const Prefetcher&) = delete;
+  Prefetcher& operator=(const Prefetcher&) = delete;
+
+  cv::Mat next(double* pos_ms) {
+    std::unique_lock<std::mutex> l(m_);
+    cv_.wait(l, [&] { return !q_.empty() || done_; });
+    if (q_.empty()) {
+      if (err_) std::rethrow_exception(err_);
+      return {};
+    }
+    auto item = std::move(q_.front());
+    q_.pop_front();
+    cv_.notify_all();
+    *pos_ms = item.second;
+    return item.first;
+  }
+
+ private:
+  void run() {
+    try {
+      for (;;) {
+        double p;
+        cv::Mat m = r_.next(&p);
+        std::unique_lock<std::mutex> l(m_);
+        cv_.wait(l, [&] { return q_.size() < depth_ || stop_; });
+        if (stop_) return;
+        if (m.empty()) {
+          done_ = true;
+          cv_.notify_all();
+          return;
+        }
+        q_.emplace_back(std::move(m), p);
+        cv_.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> l(m_);
+      err_ = std::current_exception();
+      done_ = true;
+      cv_.notify_all();
+    }
+  }
+  FrameReader& r_;
+  std::size_t depth_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<std::pair<cv::Mat, double>> q_;
+  bool done_ = false, stop_ = false;
+  std::exception_ptr err_;
+  std::thread th_;
+};
+
 Image to_image(const cv::Mat& m32) {
   Image img;
   img.width = m32.cols;
@@ -219,9 +293,10 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   };
 
   bool container_clock_ok = true;
+  Prefetcher prefetch(reader);
   for (;;) {
-    double pos_ms;
-    cv::Mat f = reader.next(&pos_ms);
+    double pos_ms = std::nan("");
+    cv::Mat f = prefetch.next(&pos_ms);
     if (f.empty()) break;
     if (type < 0) {
       type = f.type();
