@@ -197,12 +197,12 @@ int main(int argc, char** argv) {
   for (const Row& r : rows())
     if (r.solver == "exact") exact_cpu[r.case_name] = r.cpu_s;
   std::fflush(stdout);
-  std::printf("\n| case | solver | dt | steps | wall time [s] | CPU time [s] | x exact (CPU) | max rel. error of mean|C|(t) | rate (log10/time) | rel. rate error |\n");
+  std::printf("\n| case | solver | dt | steps | wall time [s] | CPU time [s] | x exact (CPU) | max rel. error of C̄(t) | rate (log10/time) | rel. rate error |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows()) {
     const double ratio = exact_cpu.count(r.case_name) ? r.cpu_s / exact_cpu[r.case_name] : NAN;
     const std::string dt = r.solver == "exact" ? "-" : g3(r.dt) + (r.stable ? "" : " (beyond limit)");
-    const std::string err = r.solver == "exact" ? "~1e-15 (rounding)" : g3(r.max_rel_err_C);
+    const std::string err = r.solver == "exact" ? "rounding (5e-16 vs dense expm)" : g3(r.max_rel_err_C);
     const std::string rate = std::isnan(r.rate_log10) ? "-" : g3(r.rate_log10);
     const std::string rerr = std::isnan(r.rate_rel_err) ? "-" : (r.solver == "exact" ? "reference" : g3(r.rate_rel_err));
     std::printf("| %s | %s | %s | %llu | %.4g | %.4g | %.3g | %s | %s | %s |\n", r.case_name.c_str(), r.solver.c_str(),

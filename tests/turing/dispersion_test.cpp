@@ -17,7 +17,7 @@ namespace {
 
 using Mat2L = Eigen::Matrix<long double, 2, 2>;
 
-TEST(DispersionExpm2, MatchesLongDoublePadeInEveryRegime) {
+TEST(TuringDispersionExpm2, MatchesLongDoublePadeInEveryRegime) {
   struct M {
     const char* name;
     double a, b, c, d;
@@ -48,7 +48,7 @@ TEST(DispersionExpm2, MatchesLongDoublePadeInEveryRegime) {
   std::printf("[ measured ] expm2 max relative error vs long-double Pade: %.3g\n", worst);
 }
 
-TEST(DispersionExpm2, DoesNotOverflowWhereTheCoshFormWould) {
+TEST(TuringDispersionExpm2, DoesNotOverflowWhereTheCoshFormWould) {
   // λ = −2000 and ≈ 1: e^{μt} cosh(st) at t = 1 is 0 · ∞, the result ~e.
   const double a = -2000, b = 1, c = 1, d = 1;
   Mat2L J;
@@ -60,7 +60,7 @@ TEST(DispersionExpm2, DoesNotOverflowWhereTheCoshFormWould) {
   EXPECT_NEAR(e.b, static_cast<double>(E(0, 1)), 1e-11 * std::fabs(static_cast<double>(E(0, 1))));
 }
 
-TEST(DispersionEigen, SlowRootIsAccurateNextToAFastOne) {
+TEST(TuringDispersionEigen, SlowRootIsAccurateNextToAFastOne) {
   // Turing root ~1e−4 next to ~−4: compared with long-double eigenvalues.
   const Parameters p{2.25, 6.25, 1e-5, 4e-5};
   for (double k2 : {0.0, 0.01, 1.0, 11.9}) {
@@ -76,7 +76,7 @@ TEST(DispersionEigen, SlowRootIsAccurateNextToAFastOne) {
   }
 }
 
-TEST(DispersionKappa, GridModesAreTheSpectrumOfTheDenseLaplacian) {
+TEST(TuringDispersionKappa, GridModesAreTheSpectrumOfTheDenseLaplacian) {
   for (ZBoundary zb : {ZBoundary::kCellMirror, ZBoundary::kNodeMirror}) {
     Grid g;
     g.nx = 5;
@@ -101,7 +101,7 @@ TEST(DispersionKappa, GridModesAreTheSpectrumOfTheDenseLaplacian) {
   }
 }
 
-TEST(DispersionRate, FittedRateOfTheExactSolverMatchesTheFastestMode) {
+TEST(TuringDispersionRate, FittedRateOfTheExactSolverMatchesTheFastestMode) {
   // Coarse grid so the fastest κ² class (0.2761) is well ahead of the next
   // (0.2246); after ~20 e-folds of their difference one mode shape remains
   // and C̄ grows exactly like e^{λ t}.
@@ -126,7 +126,7 @@ TEST(DispersionRate, FittedRateOfTheExactSolverMatchesTheFastestMode) {
   EXPECT_LE(rel, 1e-4);
 }
 
-TEST(DispersionRate, PaperGridHomogeneousGrowthIsAMinusB) {
+TEST(TuringDispersionRate, PaperGridHomogeneousGrowthIsAMinusB) {
   // A > B, equal diffusivities: J(κ²) = J(0) − D κ² I, so the fastest mode
   // is k = 0 at A − B and every other mode is D κ² slower.
   const Parameters p{1.0, 0.5, 0.5, 0.5};
@@ -162,7 +162,7 @@ OnsetCase onset_case(double A) {
   return c;
 }
 
-TEST(DispersionOnset, GrowsJustAboveTheBoundary) {
+TEST(TuringDispersionOnset, GrowsJustAboveTheBoundary) {
   const OnsetCase c = onset_case(0.26);
   EXPECT_TRUE(onset_predicate(c.p));
   const Dispersion d = dispersion(c.p, c.g);
@@ -179,7 +179,7 @@ TEST(DispersionOnset, GrowsJustAboveTheBoundary) {
   EXPECT_NEAR(growth / (r.series.t.back() - r.series.t[150]), d.rate, 0.02 * d.rate);
 }
 
-TEST(DispersionOnset, DoesNotGrowJustBelowTheBoundary) {
+TEST(TuringDispersionOnset, DoesNotGrowJustBelowTheBoundary) {
   const OnsetCase c = onset_case(0.24);
   EXPECT_FALSE(onset_predicate(c.p));
   const Dispersion d = dispersion(c.p, c.g);
@@ -199,7 +199,7 @@ TEST(DispersionOnset, DoesNotGrowJustBelowTheBoundary) {
   EXPECT_TRUE(!f.found || f.rate_log10 < 0);
 }
 
-TEST(DispersionOnset, FiniteGridShiftsTheBoundary) {
+TEST(TuringDispersionOnset, FiniteGridShiftsTheBoundary) {
   // Just above the continuum boundary the unstable band κ² < (A Dc − B Dp)/(Dp Dc)
   // is narrower than the smallest κ² of a small box: no growth on that grid.
   Parameters p{0.2505, 1.0, 0.01, 0.04};

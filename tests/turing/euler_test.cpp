@@ -30,7 +30,7 @@ Grid small_grid() {
   return g;
 }
 
-TEST(EulerConvergence, ConvergesAtFirstOrderToTheExactSolution) {
+TEST(TuringEulerConvergence, ConvergesAtFirstOrderToTheExactSolution) {
   // Fig. 5a reaction rates with diffusion that matters: fast (−4) and slow modes.
   const Parameters p{2.25, 6.25, 0.05, 0.2};
   const Grid g = small_grid();
@@ -68,7 +68,7 @@ double dense_euler_limit(const Parameters& p, const Grid& g, Eigen::VectorXcd* e
   return lim;
 }
 
-TEST(EulerStability, LimitMatchesEigenvaluesOfTheDenseOperator) {
+TEST(TuringEulerStability, LimitMatchesEigenvaluesOfTheDenseOperator) {
   const Grid g = small_grid();
   for (const Parameters& p : {Parameters{2.25, 6.25, 0.05, 0.2}, Parameters{1.0, 1.0, 0.5, 0.01},
                               Parameters{0.5, 0.8, 0.05, 0.3}}) {
@@ -88,14 +88,14 @@ TEST(EulerStability, LimitMatchesEigenvaluesOfTheDenseOperator) {
   }
 }
 
-TEST(EulerStability, PaperTransientParametersSitAtTheEdgeForDtHalf) {
+TEST(TuringEulerStability, PaperTransientParametersSitAtTheEdgeForDtHalf) {
   // Diffusion-free: eigenvalues 0 and A − B = −4, limit 2 / (B − A) = 0.5
   // (DESIGN.md §5), i.e. exactly the paper's dt.
   const Parameters p{2.25, 6.25, 0.0, 0.0};
   EXPECT_DOUBLE_EQ(euler_dt_limit(p, Grid{}), 0.5);
 }
 
-TEST(EulerStability, RefusesBeyondTheLimitUnlessAllowed) {
+TEST(TuringEulerStability, RefusesBeyondTheLimitUnlessAllowed) {
   const Parameters p{2.25, 6.25, 1e-5, 4e-5};  // with diffusion the limit drops just below 0.5
   const Grid g = small_grid();
   const double lim = euler_dt_limit(p, g);
@@ -121,7 +121,7 @@ TEST(EulerStability, RefusesBeyondTheLimitUnlessAllowed) {
   EXPECT_DOUBLE_EQ(r.dt_limit, lim);
 }
 
-TEST(EulerConservation, MeanOfBPPlusACIsConservedByBothSolvers) {
+TEST(TuringEulerConservation, MeanOfBPPlusACIsConservedByBothSolvers) {
   // Column sums of the discrete Laplacian vanish (mirror ghosts give zero
   // boundary flux), so d/dt Σ(B P + A C) = Σ(B A − A B)(P + C) = 0.
   for (ZBoundary zb : {ZBoundary::kCellMirror, ZBoundary::kNodeMirror}) {
@@ -148,7 +148,7 @@ TEST(EulerConservation, MeanOfBPPlusACIsConservedByBothSolvers) {
   }
 }
 
-TEST(EulerRate, FittedEulerRateIsTheDiscreteAmplificationFactor) {
+TEST(TuringEulerRate, FittedEulerRateIsTheDiscreteAmplificationFactor) {
   // Euler multiplies each mode by (I + dt J) per step, so its growth rate is
   // ln|1 + dt λ| / dt, not λ: at dt = 0.1 here ≈ 0.2723 instead of 0.2761.
   const Parameters p{0.5, 0.75, 0.05, 1.0};

@@ -74,8 +74,9 @@ struct RunResult {
 std::vector<double> output_times(double t_end, int n_out, double dt);
 
 // The exact solution operator for one initial condition. Construction costs
-// two 3-D transforms; at(t) one 2 × 2 exponential per mode and two inverse
-// transforms.
+// two 3-D transforms; at(t) one 2 × 2 exponential per distinct κ² and two
+// inverse transforms. at() uses the instance's scratch buffers: one instance
+// per thread.
 class SpectralSolver {
  public:
   SpectralSolver(const Parameters& p, const Grid& g, const Fields& initial);
