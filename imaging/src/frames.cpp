@@ -293,6 +293,7 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   };
 
   bool container_clock_ok = true;
+  int repaired_timestamps = 0;
   Prefetcher prefetch(reader);
   for (;;) {
     double pos_ms = std::nan("");
@@ -314,7 +315,15 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
       // The container's presentation time of this frame. OpenCV reports the
       // position after read(); for FFmpeg that is the pts of the frame read.
       t = pos_ms / 1000.0;
-      if (!std::isfinite(t) || (frames > 0 && t <= last_t)) container_clock_ok = false;
+      bool bad = !std::isfinite(t) || (frames > 0 && t <= last_t);
+      if (bad && frames > 0 && container_clock_ok && fps > 0) {
+        // FFmpeg reports 0 for the frames flushed from an H.264 decoder at the
+        // end of a stream: continue the clock by one nominal interval and say so.
+        t = last_t + 1.0 / fps;
+        ++repaired_timestamps;
+      } else if (bad) {
+        container_clock_ok = false;
+      }
       if (!container_clock_ok) {
         if (!(fps > 0))
           throw InputError("video " + input + " has no usable timestamps or frame rate: pass --fps");
@@ -359,6 +368,13 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   (void)prev_t;
   out.frames_read = frames;
   if (frames == 0) throw InputError("no frame could be decoded from " + input);
+  if (container_clock_ok && repaired_timestamps > 0)
+    out.notes.push_back(std::to_string(repaired_timestamps) +
+                        " frame(s) had no increasing container timestamp; their time continues the "
+                        "clock by 1/fps");
+  if (container_clock_ok && repaired_timestamps > frames / 20) {
+    container_clock_ok = false;  // more than 5% repaired: the clock is not the container's
+  }
   if (!container_clock_ok) {
     out.time_source = "nominal";
     out.notes.push_back("container timestamps missing or not increasing; used the container's "
