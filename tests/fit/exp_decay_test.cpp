@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "selfcharge/core/error.hpp"
@@ -68,6 +69,98 @@ TEST(VarProFit, BadInputIsAnInputError) {
   tn[0] = -INFINITY;
   EXPECT_THROW(fit_exp_decay(tn, h), InputError);
   EXPECT_THROW(fit_exp_decay(t, h, std::vector<double>(10, 0.0)), InputError);  // zero stderr
+}
+
+std::vector<double> noisy(const std::vector<double>& t, double sigma, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  auto h = exact(t, 1.31, 20.0, 35.0);
+  for (auto& v : h) v += noise(rng);
+  return h;
+}
+
+TEST(VarProFit, CeresAndGaussNewtonCovariancesAgree) {
+  // Two independent computations of (JᵀJ)^{-1}: ceres::Covariance (DENSE_SVD
+  // of JᵀJ) and the QR factor of the equilibrated J.
+  const auto t = linspace(0, 6, 30);
+  const auto h = noisy(t, 0.5, 11);
+  for (Loss loss : {Loss::kSquared, Loss::kHuber}) {
+    ExpDecayOptions oc, og;
+    oc.loss.kind = og.loss.kind = loss;
+    oc.loss.scale = og.loss.scale = 0.6;
+    og.polish = Polish::kGaussNewton;
+    const auto rc = fit_exp_decay(t, h, {}, oc), rg = fit_exp_decay(t, h, {}, og);
+    SCOPED_TRACE(to_string(loss));
+    EXPECT_NEAR(rc.a_per_s, rg.a_per_s, 1e-9 * rc.a_per_s);
+    for (int k = 0; k < 9; ++k)
+      EXPECT_NEAR(rc.covariance[k], rg.covariance[k], 1e-6 * std::fabs(rc.covariance[k]) + 1e-15)
+          << k;
+  }
+}
+
+TEST(VarProFit, StandardErrorMatchesFiniteDifferenceHessian) {
+  // s² (JᵀJ)^{-1} against the inverse of a finite-difference Hessian of
+  // RSS/2 computed from the model formula alone (small-residual data, where
+  // the Gauss–Newton Hessian JᵀJ and the full Hessian agree closely).
+  const auto t = linspace(0, 6, 30);
+  const auto h = noisy(t, 0.01, 12);
+  const auto r = fit_exp_decay(t, h);
+  auto rss = [&](double a, double h0, double h1) {
+    double s = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) s += std::pow(h[i] - h0 - h1 * std::exp(-a * t[i]), 2);
+    return s;
+  };
+  const double p[3] = {r.a_per_s, r.h0, r.h1};
+  const double step[3] = {1e-4 * p[0], 1e-4 * std::fabs(p[1]), 1e-4 * std::fabs(p[2])};
+  double H[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      auto f = [&](int si, int sj) {
+        double q[3] = {p[0], p[1], p[2]};
+        q[i] += si * step[i];
+        q[j] += sj * step[j];
+        return rss(q[0], q[1], q[2]);
+      };
+      H[i][j] = (f(1, 1) - f(1, -1) - f(-1, 1) + f(-1, -1)) / (4 * step[i] * step[j]) / 2;
+    }
+  // Inverse of the 3×3 by cofactors; covariance = s² H^{-1}.
+  const double det = H[0][0] * (H[1][1] * H[2][2] - H[1][2] * H[2][1]) -
+                     H[0][1] * (H[1][0] * H[2][2] - H[1][2] * H[2][0]) +
+                     H[0][2] * (H[1][0] * H[2][1] - H[1][1] * H[2][0]);
+  const double inv00 = (H[1][1] * H[2][2] - H[1][2] * H[2][1]) / det;
+  const double s2 = r.rss / r.dof;
+  EXPECT_NEAR(r.a_stderr, std::sqrt(s2 * inv00), 1e-3 * r.a_stderr);
+}
+
+TEST(VarProFit, BootstrapIsDeterministicGivenTheSeed) {
+  const auto t = linspace(0, 12, 60);
+  const auto h = noisy(t, 0.5, 13);
+  ExpDecayOptions o;
+  o.bootstrap.enabled = true;
+  o.bootstrap.seed = 42;
+  const auto r1 = fit_exp_decay(t, h, {}, o), r2 = fit_exp_decay(t, h, {}, o);
+  o.bootstrap.seed = 43;
+  const auto r3 = fit_exp_decay(t, h, {}, o);
+  EXPECT_TRUE(r1.bootstrap);
+  EXPECT_EQ(r1.a_stderr_bootstrap, r2.a_stderr_bootstrap);
+  EXPECT_EQ(r1.a_ci95_bootstrap, r2.a_ci95_bootstrap);
+  EXPECT_NE(r1.a_stderr_bootstrap, r3.a_stderr_bootstrap);
+  // With independent noise the bootstrap and the covariance agree to the
+  // bootstrap's own sampling error (~1/sqrt(2·400) ≈ 4%; allow 20%).
+  EXPECT_NEAR(r1.a_stderr_bootstrap / r1.a_stderr, 1.0, 0.2);
+  EXPECT_EQ(r1.a_ci95_method, "block_bootstrap");
+}
+
+TEST(VarProFit, ModelStderrIsTheDeltaMethodBand) {
+  // At t = t_ref the model is h0 + h1_ref, so its variance is
+  // var(h0) + var(h1_ref) + 2 cov(h0, h1_ref).
+  const auto t = linspace(0, 6, 30);
+  const auto h = noisy(t, 0.5, 14);
+  const auto r = fit_exp_decay(t, h);
+  const auto& C = r.covariance_ref;
+  EXPECT_NEAR(r.model_stderr(0.0), std::sqrt(C[4] + C[8] + 2 * C[5]), 1e-12);
+  // Far out the band is that of h0 alone.
+  EXPECT_NEAR(r.model_stderr(1e3), r.h0_stderr, 1e-9);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "selfcharge/core/error.hpp"
@@ -58,6 +59,28 @@ TEST(GrowthRate, PlateauAloneIsNotAGrowthRegion) {
   const auto g = fit_growth_rate(t, y);
   ASSERT_TRUE(g.found);
   EXPECT_NEAR(g.rate_log10, 1.0, 1e-9);  // 0.1 decade per 0.1 s
+}
+
+TEST(GrowthRate, NoisyGrowthWithinItsStatisticalError) {
+  // Growth at 0.5 decades/s for 8 s between a flat start and saturation,
+  // with 0.005-decade noise: the slope error of a least-squares line over
+  // n points spaced dt is σ sqrt(12 / (n (n² − 1))) / dt.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.005);
+  std::vector<double> t, y;
+  for (int i = 0; i <= 400; ++i) {
+    const double ti = 0.05 * i;
+    const double clean = ti < 4 ? -3.0 : ti < 12 ? -3.0 + 0.5 * (ti - 4) : 1.0;
+    t.push_back(ti);
+    y.push_back(clean + noise(rng));
+  }
+  const auto g = fit_growth_rate(t, y);
+  ASSERT_TRUE(g.found);
+  const double n = 160, se = 0.005 * std::sqrt(12 / (n * (n * n - 1))) / 0.05;
+  EXPECT_NEAR(g.rate_log10, 0.5, 4 * se);
+  EXPECT_NEAR(g.t_begin, 4.0, 0.5);
+  EXPECT_NEAR(g.t_end, 12.0, 0.5);
+  EXPECT_GT(g.r2, 0.999);
 }
 
 TEST(GrowthRate, BadInputIsAnInputError) {
