@@ -19,7 +19,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
   int panels = std::min(n, std::max(1, max_panels));
   const Image& first = s.images.front();
   // Panels scaled to a common height of at most 360 px so the strip stays viewable.
-  double scale = std::min(1.0, 360.0 / first.height);
+  double scale = std::min(1.0, 300.0 / first.height);
   int pw = std::max(1, static_cast<int>(std::lround(first.width * scale)));
   int ph = std::max(1, static_cast<int>(std::lround(first.height * scale)));
   // Common gray scaling over the whole set: 1st..99.9th percentile of panel 0.
@@ -28,7 +28,9 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
   float lo = sample[sample.size() / 100], hi = sample[sample.size() * 999 / 1000];
   if (!(hi > lo)) hi = lo + 1;
   const int gap = 4, label = 22;
-  cv::Mat strip(ph + label, panels * pw + (panels - 1) * gap, CV_8UC3, cv::Scalar(255, 255, 255));
+  // Panels in rows of at most 6, so the figure stays about as wide as a page.
+  const int cols = std::min(panels, 6), rows = (panels + cols - 1) / cols;
+  cv::Mat strip(rows * (ph + label), cols * pw + (cols - 1) * gap, CV_8UC3, cv::Scalar(255, 255, 255));
   for (int p = 0; p < panels; ++p) {
     int k = panels == 1 ? 0 : static_cast<int>(std::lround(p * (n - 1.0) / (panels - 1.0)));
     const Image& im = s.images[static_cast<std::size_t>(k)];
@@ -37,17 +39,17 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
     f.convertTo(g8, CV_8U, 255.0 / (hi - lo), -255.0 * lo / (hi - lo));
     cv::resize(g8, small, cv::Size(pw, ph), 0, 0, cv::INTER_AREA);
     cv::cvtColor(small, bgr, cv::COLOR_GRAY2BGR);
-    int x0 = p * (pw + gap);
+    int x0 = (p % cols) * (pw + gap), y0 = (p / cols) * (ph + label);
     int yplate = static_cast<int>(std::lround(plate_row * scale));
-    cv::line(bgr, {0, yplate}, {pw - 1, yplate}, cv::Scalar(255, 128, 0), 1);
+    cv::line(bgr, {0, yplate}, {pw - 1, yplate}, cv::Scalar(255, 128, 0), 2);
     if (static_cast<std::size_t>(k) < heights.size() && heights[static_cast<std::size_t>(k)].found) {
       int yh = static_cast<int>(std::lround((plate_row - heights[static_cast<std::size_t>(k)].height_px) * scale));
-      cv::line(bgr, {0, yh}, {pw - 1, yh}, cv::Scalar(0, 0, 255), 1);
+      cv::line(bgr, {0, yh}, {pw - 1, yh}, cv::Scalar(0, 0, 255), 2);
     }
-    bgr.copyTo(strip(cv::Rect(x0, label, pw, ph)));
+    bgr.copyTo(strip(cv::Rect(x0, y0 + label, pw, ph)));
     char buf[32];
-    std::snprintf(buf, sizeof buf, "t=%.1fs", s.t_start_s[static_cast<std::size_t>(k)]);
-    cv::putText(strip, buf, {x0 + 2, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+    std::snprintf(buf, sizeof buf, "t = %.1f s", s.t_start_s[static_cast<std::size_t>(k)]);
+    cv::putText(strip, buf, {x0 + 2, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
   }
   std::vector<unsigned char> buf;
