@@ -39,14 +39,17 @@ void RunDem(const DemCliOptions& o) {
       throw InputError("--resume: " + ckpt.string() + " does not exist (run without --resume)");
     out = std::make_unique<OutputDir>(dir, true);
     run = dem::DemRun::FromCheckpoint(cfg, ckpt);
-    std::fprintf(stderr, "dem: resuming at step %llu (t = %.6g s)\n",
+    if (!Progress::global_quiet())
+      std::fprintf(stderr, "dem: resuming at step %llu (t = %.6g s)\n",
                  static_cast<unsigned long long>(run->sim().step()), run->sim().time_s());
   } else {
     out = std::make_unique<OutputDir>(dir, o.out.force);
     run = std::make_unique<dem::DemRun>(cfg);
   }
   const auto& sim = run->sim();
-  std::fprintf(stderr,
+  const bool quiet = Progress::global_quiet();
+  if (!quiet)
+    std::fprintf(stderr,
                "dem: %zu grains, box %.4g x %.4g m (%s), dt = %.4g s (%.0f steps per shortest "
                "collision), V = %.4g m/s, %d threads\n",
                sim.state().size(), cfg.box.lx_m, cfg.box.ly_m, dem::ToString(cfg.box.reading),
@@ -58,16 +61,19 @@ void RunDem(const DemCliOptions& o) {
   if (!done) {
     // --max-steps: stopped on purpose; the checkpoint is the result.
     out->commit();
-    std::fprintf(stderr, "dem: stopped at step %llu; continue with --resume\n",
+    if (!quiet)
+      std::fprintf(stderr, "dem: stopped at step %llu; continue with --resume\n",
                  static_cast<unsigned long long>(run->sim().step()));
     return;
   }
   run->WriteOutputs(dir);
   out->commit();
-  std::fprintf(stderr, "dem: settled at %.4g s (%s), packing fraction %.3f; %llu steps, %.4g "
-               "particle-steps/s; wrote %s\n",
-               run->settle_end_s(), cfg.run.settle ? "settling" : "no settling",
-               run->packing_fraction_settled(),
+  if (quiet) return;
+  if (cfg.run.settle)
+    std::fprintf(stderr, "dem: settling ended at %.4g s (%s), bulk packing fraction %.3f\n",
+                 run->settle_end_s(), run->Summary()["settle"]["reason"].get<std::string>().c_str(),
+                 run->packing_fraction_settled());
+  std::fprintf(stderr, "dem: %llu steps, %.4g particle-steps/s; wrote %s\n",
                static_cast<unsigned long long>(run->sim().step()),
                static_cast<double>(run->sim().state().size() * run->sim().step()) /
                    std::max(run->wall_s(), 1e-9),

@@ -235,6 +235,10 @@ void DemRun::WriteCheckpoint(const std::filesystem::path& path) const {
   w.set_attr("/meta", "step", static_cast<std::int64_t>(s.step()));
   w.set_attr("/meta", "time_s", s.time_s());
   w.set_attr("/meta", "dt_s", s.dt_s());
+  w.set_attr("/meta", "box_lx_m", s.config().box.lx_m);
+  w.set_attr("/meta", "box_ly_m", s.config().box.ly_m);
+  w.set_attr("/meta", "kick_speed_m_s", s.kick_speed_m_s());
+  w.set_attr("/meta", "skin_m", s.config().neighbour.skin_rel * s.radius_mean_m());
   w.set_attr("/meta", "phase", static_cast<std::int64_t>(phase_));
   w.set_attr("/meta", "settle_end_s", settle_end_s_);
   w.set_attr("/meta", "settle_end_step", static_cast<std::int64_t>(settle_end_step_));

@@ -61,7 +61,7 @@ double NormalRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t inde
 struct Simulation::Impl {
   // Parameters.
   WaltonBraunNormal normal;
-  double k_t = 0, zeta_t = 0, mu = 0;
+  double k_t = 0, inv_k_t = 0, zeta_t = 0, mu = 0;
   double lx = 0, ly = 0, skin = 0, r_max = 0;
   bool wall = true;
   KickMode kick_mode = KickMode::kSetOnTouch;
@@ -75,7 +75,6 @@ struct Simulation::Impl {
   std::vector<Vec3> pair_force;  // force on i
   std::vector<Vec3> pair_nxft;   // n × F_t (torque_i = R_i n×F_t, torque_j = R_j n×F_t)
   std::vector<std::uint8_t> pair_new;
-  std::vector<double> pair_overlap_rel;
   // CSR incidence: grain -> its pair slots in increasing order (slot*2 + side).
   std::vector<std::uint32_t> inc_offset, inc;
   // Wall contacts (one per grain).
@@ -83,15 +82,20 @@ struct Simulation::Impl {
   std::vector<std::uint8_t> wall_new, wall_released;
   std::vector<Vec3> ref_pos;  // positions at the last rebuild
 
+  // Minimum image for two positions inside [0, L): |d| < L, one shift at most
+  // (branches instead of nearbyint, which is a libm call on x86-64).
   Vec3 min_image(Vec3 d) const {
-    d.x -= lx * std::nearbyint(d.x / lx);
-    d.y -= ly * std::nearbyint(d.y / ly);
+    if (d.x > 0.5 * lx) d.x -= lx;
+    else if (d.x < -0.5 * lx) d.x += lx;
+    if (d.y > 0.5 * ly) d.y -= ly;
+    else if (d.y < -0.5 * ly) d.y += ly;
     return d;
   }
 
   CundallStrackTangential tangential(double m_eff) const {
     CundallStrackTangential t;
     t.k_t = k_t;
+    t.inv_k_t = inv_k_t;
     t.mu = mu;
     t.gamma_t = zeta_t > 0 ? 2.0 * zeta_t * std::sqrt(k_t * m_eff) : 0.0;
     return t;
@@ -211,7 +215,6 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
   pair_force.assign(np, Vec3{});
   pair_nxft.assign(np, Vec3{});
   pair_new.assign(np, 0);
-  pair_overlap_rel.assign(np, 0.0);
 
   inc_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < np; ++p) {
@@ -253,8 +256,9 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   std::string err;
   if (!cfg_.IsValid(&err)) throw InputError("invalid DEM config: " + err);
   Impl& m = *impl_;
-  m.normal = {cfg_.contact.k_load_N_m, cfg_.contact.k_unload_N_m};
+  m.normal = WaltonBraunNormal::Make(cfg_.contact.k_load_N_m, cfg_.contact.k_unload_N_m);
   m.k_t = cfg_.contact.kt_over_kl * cfg_.contact.k_load_N_m;
+  m.inv_k_t = 1.0 / m.k_t;
   m.zeta_t = cfg_.contact.tangential_damping_ratio;
   m.mu = cfg_.contact.friction;
   m.lx = cfg_.box.lx_m;
@@ -389,12 +393,13 @@ void Simulation::ComputeForces(bool raise_events) {
   const double dt = dt_;
   std::int64_t contacts = 0, fresh = 0;
   double max_rel = 0.0;
-  const bool par = m.parallel;
+  const bool par = m.parallel && omp_get_max_threads() > 1;
 
-#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel) \
-    if (par)
-  for (long lp = 0; lp < np; ++lp) {
-    const auto p = static_cast<std::size_t>(lp);
+  // One grain–grain pair: Walton–Braun normal + Cundall–Strack tangential.
+  // Writes the force on i and n × F_t into the pair's slot; returns false when
+  // the pair does not touch (its history is then cleared).
+  auto eval_pair = [&](std::size_t p, std::int64_t& c_contacts, std::int64_t& c_fresh,
+                       double& c_max) __attribute__((always_inline)) {
     const std::uint32_t i = m.pi[p], j = m.pj[p];
     ContactHistory& h = m.hist[p];
     const Vec3 d = m.min_image(s.position_m[j] - s.position_m[i]);
@@ -402,9 +407,8 @@ void Simulation::ComputeForces(bool raise_events) {
     const double d2 = dot(d, d);
     m.pair_new[p] = 0;
     if (d2 >= sum_r * sum_r) {
-      h = ContactHistory{};
-      m.pair_overlap_rel[p] = 0.0;
-      continue;
+      if (h.touching) h = ContactHistory{};
+      return false;
     }
     const double dist = std::sqrt(d2);
     const Vec3 nrm = d * (1.0 / dist);
@@ -412,73 +416,103 @@ void Simulation::ComputeForces(bool raise_events) {
     if (!h.touching) {
       h = ContactHistory{};
       m.pair_new[p] = 1;
-      ++fresh;
+      ++c_fresh;
     }
     const double fn = m.normal.evaluate(delta, h.delta_max_m);
     const Vec3 vrel = s.velocity_m_s[i] - s.velocity_m_s[j] +
                       cross(ri * s.angular_velocity_rad_s[i] + rj * s.angular_velocity_rad_s[j], nrm);
     const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
-    const double m_eff = s.mass_kg[i] * s.mass_kg[j] / (s.mass_kg[i] + s.mass_kg[j]);
+    const double m_eff =
+        m.zeta_t > 0 ? s.mass_kg[i] * s.mass_kg[j] / (s.mass_kg[i] + s.mass_kg[j]) : 0.0;
     const Vec3 ft = m.tangential(m_eff).evaluate(nrm, vt, fn, dt, h.xi_m);
     m.pair_force[p] = ft - fn * nrm;
     m.pair_nxft[p] = cross(nrm, ft);
     h.touching = 1;
     h.loaded = fn > 0.0;
-    ++contacts;
-    const double rel = delta / std::min(ri, rj);
-    m.pair_overlap_rel[p] = rel;
-    max_rel = std::max(max_rel, rel);
-  }
+    ++c_contacts;
+    c_max = std::max(c_max, delta / std::min(ri, rj));
+    return true;
+  };
 
+  // The bottom wall acting on grain i, added to f and tq last.
   const Vec3 g = cfg_.run.gravity_m_s2;
-  const long ln = static_cast<long>(n);
-  std::int64_t wall_contacts = 0, wall_fresh = 0;
-#pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
-    reduction(max : max_rel) if (par)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    const double ri = s.radius_m[i];
-    Vec3 f = s.mass_kg[i] * g, tq{};
-    for (std::uint32_t e = m.inc_offset[i]; e < m.inc_offset[i + 1]; ++e) {
-      const std::uint32_t slot = m.inc[e] >> 1;
-      if (!m.hist[slot].touching) continue;
-      if (m.inc[e] & 1u)
-        f -= m.pair_force[slot];
-      else
-        f += m.pair_force[slot];
-      tq += ri * m.pair_nxft[slot];
-    }
+  auto eval_wall = [&](std::size_t i, Vec3& f, Vec3& tq, std::int64_t& c_contacts,
+                       std::int64_t& c_fresh, double& c_max) {
     m.wall_new[i] = 0;
     m.wall_released[i] = 0;
-    if (m.wall) {
-      ContactHistory& h = m.wall_hist[i];
-      const double delta = ri - s.position_m[i].z;
-      if (delta > 0.0) {
-        if (!h.touching) {
-          h = ContactHistory{};
-          m.wall_new[i] = 1;
-          ++wall_fresh;
-        }
-        const bool was_loaded = h.loaded;
-        const Vec3 nrm{0.0, 0.0, -1.0};  // from the grain to the wall
-        const double fn = m.normal.evaluate(delta, h.delta_max_m);
-        const Vec3 vrel = s.velocity_m_s[i] + cross(ri * s.angular_velocity_rad_s[i], nrm);
-        const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
-        const Vec3 ft = m.tangential(s.mass_kg[i]).evaluate(nrm, vt, fn, dt, h.xi_m);
-        f += ft - fn * nrm;
-        tq += ri * cross(nrm, ft);
-        h.touching = 1;
-        h.loaded = fn > 0.0;
-        m.wall_released[i] = was_loaded && !h.loaded;
-        ++wall_contacts;
-        max_rel = std::max(max_rel, delta / ri);
-      } else {
-        m.wall_released[i] = h.loaded;
+    if (!m.wall) return;
+    const double ri = s.radius_m[i];
+    ContactHistory& h = m.wall_hist[i];
+    const double delta = ri - s.position_m[i].z;
+    if (delta > 0.0) {
+      if (!h.touching) {
         h = ContactHistory{};
+        m.wall_new[i] = 1;
+        ++c_fresh;
       }
+      const bool was_loaded = h.loaded;
+      const Vec3 nrm{0.0, 0.0, -1.0};  // from the grain to the wall
+      const double fn = m.normal.evaluate(delta, h.delta_max_m);
+      const Vec3 vrel = s.velocity_m_s[i] + cross(ri * s.angular_velocity_rad_s[i], nrm);
+      const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
+      const Vec3 ft = m.tangential(s.mass_kg[i]).evaluate(nrm, vt, fn, dt, h.xi_m);
+      f += ft - fn * nrm;
+      tq += ri * cross(nrm, ft);
+      h.touching = 1;
+      h.loaded = fn > 0.0;
+      m.wall_released[i] = was_loaded && !h.loaded;
+      ++c_contacts;
+      c_max = std::max(c_max, delta / ri);
+    } else if (h.touching) {
+      m.wall_released[i] = h.loaded;
+      h = ContactHistory{};
     }
-    s.force_N[i] = f;
-    s.torque_Nm[i] = tq;
+  };
+
+  std::int64_t wall_contacts = 0, wall_fresh = 0;
+  const long ln = static_cast<long>(n);
+  if (!par) {
+    // Serial: evaluate each pair and scatter at once. Grain k receives
+    // m g, then its pairs in increasing pair order, then the wall: exactly
+    // the order of the parallel gather below, so the bits are the same.
+    for (std::size_t i = 0; i < n; ++i) {
+      s.force_N[i] = s.mass_kg[i] * g;
+      s.torque_Nm[i] = Vec3{};
+    }
+    for (std::size_t p = 0; p < m.pi.size(); ++p) {
+      if (!eval_pair(p, contacts, fresh, max_rel)) continue;
+      const std::uint32_t i = m.pi[p], j = m.pj[p];
+      s.force_N[i] += m.pair_force[p];
+      s.torque_Nm[i] += s.radius_m[i] * m.pair_nxft[p];
+      s.force_N[j] -= m.pair_force[p];
+      s.torque_Nm[j] += s.radius_m[j] * m.pair_nxft[p];
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      eval_wall(i, s.force_N[i], s.torque_Nm[i], wall_contacts, wall_fresh, max_rel);
+  } else {
+    // Parallel: every pair into its own slot, then each grain gathers its
+    // slots in increasing pair order (CSR) — no atomics, no thread-dependent sums.
+#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
+    for (long lp = 0; lp < np; ++lp) eval_pair(static_cast<std::size_t>(lp), contacts, fresh, max_rel);
+#pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
+    reduction(max : max_rel)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      const double ri = s.radius_m[i];
+      Vec3 f = s.mass_kg[i] * g, tq{};
+      for (std::uint32_t e = m.inc_offset[i]; e < m.inc_offset[i + 1]; ++e) {
+        const std::uint32_t slot = m.inc[e] >> 1;
+        if (!m.hist[slot].touching) continue;
+        if (m.inc[e] & 1u)
+          f -= m.pair_force[slot];
+        else
+          f += m.pair_force[slot];
+        tq += ri * m.pair_nxft[slot];
+      }
+      eval_wall(i, f, tq, wall_contacts, wall_fresh, max_rel);
+      s.force_N[i] = f;
+      s.torque_Nm[i] = tq;
+    }
   }
 
   for (auto& term : terms_) term->AddForces(s, t_, s.force_N, s.torque_Nm);
@@ -527,9 +561,12 @@ void Simulation::Step() {
     s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
     s.angular_velocity_rad_s[i] += (hdt * m.inv_inertia[i]) * s.torque_Nm[i];
     Vec3 p = s.position_m[i] + dt * s.velocity_m_s[i];
-    p.x -= m.lx * std::floor(p.x / m.lx);
-    p.y -= m.ly * std::floor(p.y / m.ly);
-    if (p.x >= m.lx) p.x = 0.0;  // floor rounding at the upper edge
+    // Wrap into [0, L): a grain moves far less than L per step.
+    if (p.x < 0.0) p.x += m.lx;
+    else if (p.x >= m.lx) p.x -= m.lx;
+    if (p.y < 0.0) p.y += m.ly;
+    else if (p.y >= m.ly) p.y -= m.ly;
+    if (p.x >= m.lx) p.x = 0.0;  // -tiny + L rounds to L
     if (p.y >= m.ly) p.y = 0.0;
     s.position_m[i] = p;
     s.orientation[i] = advance(s.orientation[i], s.angular_velocity_rad_s[i], dt);
@@ -571,11 +608,15 @@ void Simulation::Step() {
     // Find the worst contact for the message (rare path, serial).
     std::string where;
     double worst = 0;
-    for (std::size_t p = 0; p < m.pi.size(); ++p)
-      if (m.pair_overlap_rel[p] > worst) {
-        worst = m.pair_overlap_rel[p];
-        where = "grains " + std::to_string(m.pi[p]) + " and " + std::to_string(m.pj[p]);
+    for (std::size_t p = 0; p < m.pi.size(); ++p) {
+      const std::uint32_t i = m.pi[p], j = m.pj[p];
+      const double dist = norm(m.min_image(s.position_m[j] - s.position_m[i]));
+      const double rel = (s.radius_m[i] + s.radius_m[j] - dist) / std::min(s.radius_m[i], s.radius_m[j]);
+      if (rel > worst) {
+        worst = rel;
+        where = "grains " + std::to_string(i) + " and " + std::to_string(j);
       }
+    }
     for (std::size_t i = 0; i < s.size(); ++i) {
       const double rel = (s.radius_m[i] - s.position_m[i].z) / s.radius_m[i];
       if (m.wall && rel > worst) {

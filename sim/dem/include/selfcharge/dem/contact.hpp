@@ -29,17 +29,18 @@ struct ContactHistory {
 //   duration π/(2ω_l) + π/(2ω_u). Reloading below δ_max is elastic.
 struct WaltonBraunNormal {
   double k_load = 70.0, k_unload = 80.0;
+  double plastic = 1.0 - 70.0 / 80.0;  // 1 − k_l/k_u (set by Make)
+
+  static WaltonBraunNormal Make(double k_l, double k_u) { return {k_l, k_u, 1.0 - k_l / k_u}; }
 
   // Updates delta_max and returns the normal force magnitude (repulsive ≥ 0).
   double evaluate(double delta, double& delta_max) const {
     delta_max = std::max(delta_max, delta);
-    const double delta0 = (1.0 - k_load / k_unload) * delta_max;
-    return std::max(0.0, k_unload * (delta - delta0));
+    return std::max(0.0, k_unload * (delta - plastic * delta_max));
   }
   // Elastic energy the contact would return on unloading: ½ k_u (δ − δ_0)².
   double recoverable_energy(double delta, double delta_max) const {
-    const double delta0 = (1.0 - k_load / k_unload) * delta_max;
-    const double s = std::max(0.0, delta - delta0);
+    const double s = std::max(0.0, delta - plastic * delta_max);
     return 0.5 * k_unload * s * s;
   }
   // Contact duration (force > 0) for reduced mass m*.
@@ -59,6 +60,7 @@ struct WaltonBraunNormal {
 //   stick state being history that the checkpoint carries.
 struct CundallStrackTangential {
   double k_t = 20.0, gamma_t = 0.0, mu = 0.4;
+  double inv_k_t = 1.0 / 20.0;
 
   // n: unit normal (from i to j), v_t: tangential relative velocity of i's
   // contact point w.r.t. j's, f_n: Walton–Braun normal force. Returns the
@@ -75,7 +77,7 @@ struct CundallStrackTangential {
     if (ft2 > cap * cap) {
       if (ft2 > 0.0) {
         ft *= cap / std::sqrt(ft2);
-        xi = -(1.0 / k_t) * (ft + gamma_t * v_t);
+        xi = -inv_k_t * (ft + gamma_t * v_t);
       }
     }
     return ft;

@@ -53,11 +53,22 @@ inline Quat advance(const Quat& q, const Vec3& omega, double dt) {
   const double wn = norm(omega);
   if (wn * dt == 0.0) return q;
   const double half = 0.5 * wn * dt;
-  const double s = std::sin(half) / wn;
-  const Quat dq{std::cos(half), omega.x * s, omega.y * s, omega.z * s};
+  double c, s;
+  if (half < 1e-2) {
+    // Taylor series of cos and sin(h)/h; the first omitted terms (h^6/720,
+    // h^6/5040) are below 2e-15, i.e. at double rounding: no libm call per
+    // grain and step (grains turn < 0.01 rad per step at the paper's speeds).
+    const double h2 = half * half;
+    c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0));
+    s = (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0))) * (0.5 * dt);
+  } else {
+    c = std::cos(half);
+    s = std::sin(half) / wn;
+  }
+  const Quat dq{c, omega.x * s, omega.y * s, omega.z * s};
   Quat r = dq * q;
-  const double n = std::sqrt(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
-  return {r.w / n, r.x / n, r.y / n, r.z / n};
+  const double inv = 1.0 / std::sqrt(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
+  return {r.w * inv, r.x * inv, r.y * inv, r.z * inv};
 }
 
 }  // namespace selfcharge::dem
