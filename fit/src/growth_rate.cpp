@@ -89,44 +89,77 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
     w->r2 = cyy > 0 ? 1.0 - rss / cyy : 1.0;
     return true;
   };
-  // Longest qualifying length L.
-  std::size_t L = 0;
-  for (std::size_t len = n; len >= options.min_points && L == 0; --len) {
-    Win w;
-    for (std::size_t i = 0; i + len <= n; ++i)
-      if (window(i, i + len, &w)) {
-        L = len;
-        break;
-      }
-  }
-  GrowthRate best;
-  if (L == 0) return best;
-  const auto L_min = std::max<std::size_t>(
-      options.min_points,
-      static_cast<std::size_t>(std::ceil((1.0 - options.length_slack) * static_cast<double>(L))));
-  const double rms_eps = 1e-3 * options.tolerance_log10;
-  double best_rms = std::numeric_limits<double>::infinity();
-  for (std::size_t len = L; len >= L_min; --len) {
-    for (std::size_t i = 0; i + len <= n; ++i) {
+  // Search windows [i, i + len) with i in [i_lo, i_hi] and i + len in
+  // [j_lo, j_hi]: first the longest qualifying length L, then the lowest RMS
+  // among lengths ≥ (1 − slack) L.
+  auto search = [&](std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) {
+    GrowthRate best;
+    const std::size_t len_max = j_hi - i_lo;
+    std::size_t L = 0;
+    for (std::size_t len = len_max; len >= options.min_points && L == 0; --len) {
       Win w;
-      if (!window(i, i + len, &w)) continue;
-      const double rms = std::sqrt(w.ms);
-      if (!(rms < best_rms - rms_eps) && best.found) continue;
-      best_rms = rms;
-      best.found = true;
-      best.rate_log10 = w.slope;
-      best.rate_ln = w.slope * std::numbers::ln10;
-      best.intercept_log10 = w.intercept;
-      best.t_begin = t[i];
-      best.t_end = t[i + len - 1];
-      best.i_begin = i;
-      best.i_end = i + len;
-      best.r2 = w.r2;
-      best.rms_log10 = rms;
+      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i)
+        if (i + len >= j_lo && window(i, i + len, &w)) {
+          L = len;
+          break;
+        }
     }
-    if (len == 0) break;
+    if (L == 0) return best;
+    const auto L_min = std::max<std::size_t>(
+        options.min_points,
+        static_cast<std::size_t>(std::ceil((1.0 - options.length_slack) * static_cast<double>(L))));
+    const double rms_eps = 1e-3 * options.tolerance_log10;
+    double best_rms = std::numeric_limits<double>::infinity();
+    for (std::size_t len = L; len >= L_min; --len) {
+      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i) {
+        Win w;
+        if (i + len < j_lo || !window(i, i + len, &w)) continue;
+        const double rms = std::sqrt(w.ms);
+        if (!(rms < best_rms - rms_eps) && best.found) continue;
+        best_rms = rms;
+        best.found = true;
+        best.rate_log10 = w.slope;
+        best.rate_ln = w.slope * std::numbers::ln10;
+        best.intercept_log10 = w.intercept;
+        best.t_begin = t[i];
+        best.t_end = t[i + len - 1];
+        best.i_begin = i;
+        best.i_end = i + len;
+        best.r2 = w.r2;
+        best.rms_log10 = rms;
+      }
+    }
+    return best;
+  };
+
+  // Long series: O(N²) windows get slow beyond a few thousand points, so the
+  // window is first chosen on every k-th point (N/k ≤ 1000), then its ends
+  // are refined at full resolution within ±2k points of the coarse ends.
+  constexpr std::size_t kExactLimit = 3000, kCoarse = 1000;
+  if (n > kExactLimit) {
+    const std::size_t k = (n + kCoarse - 1) / kCoarse;
+    std::vector<double> tc, yc;
+    for (std::size_t i = 0; i < n; i += k) {
+      tc.push_back(t[i]);
+      yc.push_back(log10_y[i]);
+    }
+    GrowthRateOptions oc = options;
+    oc.min_points = std::max<std::size_t>(3, options.min_points / k);
+    const GrowthRate coarse = fit_growth_rate(tc, yc, oc);
+    if (!coarse.found) return coarse;
+    const std::size_t ib = coarse.i_begin * k, ie = (coarse.i_end - 1) * k + 1;
+    const std::size_t i_lo = ib > 2 * k ? ib - 2 * k : 0;
+    const std::size_t i_hi = std::min(n - 1, ib + 2 * k);
+    const std::size_t j_lo = ie > 2 * k ? ie - 2 * k : 0;
+    const std::size_t j_hi = std::min(n, ie + 2 * k);
+    const GrowthRate fine = search(i_lo, i_hi, std::max(j_lo, i_lo + options.min_points), j_hi);
+    if (fine.found) return fine;
+    GrowthRate mapped = coarse;  // indices back on the full series
+    mapped.i_begin = ib;
+    mapped.i_end = ie;
+    return mapped;
   }
-  return best;
+  return search(0, n - options.min_points, options.min_points, n);
 }
 
 }  // namespace selfcharge::fit

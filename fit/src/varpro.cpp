@@ -8,7 +8,9 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <stdexcept>
+#include <string>
+
+#include "selfcharge/core/error.hpp"
 
 namespace selfcharge::fit {
 
@@ -595,12 +597,19 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
                                  std::span<const double> y, std::span<const double> weights,
                                  const SeparableFitOptions& options) {
   std::string err;
-  if (!options.IsValid(&err)) throw std::invalid_argument("fit_separable: " + err);
+  if (!options.IsValid(&err)) throw InputError("separable fit options: " + err);
   const int K = model.num_linear();
   const std::size_t n = x.size();
-  if (y.size() != n || (!weights.empty() && weights.size() != n) || K < 1 ||
-      n < std::size_t(K) + 2)
-    throw std::invalid_argument("fit_separable: sizes do not match or N < K + 2");
+  if (y.size() != n || (!weights.empty() && weights.size() != n))
+    throw InputError("separable fit: x, y (and weights) differ in length");
+  if (K < 1 || n < std::size_t(K) + 2)
+    throw InputError("separable fit: need at least " + std::to_string(K + 2) + " points (got " +
+                     std::to_string(n) + ")");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i]) ||
+        (!weights.empty() && !(std::isfinite(weights[i]) && weights[i] > 0)))
+      throw InputError("separable fit: point " + std::to_string(i) +
+                       " is not finite (or its weight is not > 0)");
 
   Workspace ws(model, x, y, weights, options.loss);
   SeparableFitResult res;

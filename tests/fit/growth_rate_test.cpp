@@ -83,6 +83,24 @@ TEST(GrowthRate, NoisyGrowthWithinItsStatisticalError) {
   EXPECT_GT(g.r2, 0.999);
 }
 
+TEST(GrowthRate, LongSeriesUseCoarseThenFineSearch) {
+  // 20001 points (beyond the exact O(N²) limit): same answer as the short
+  // series, to the resolution of the refined ends.
+  const double rate = 0.35, t1 = 2.0, t2 = 12.0;
+  const auto s = transient_growth_plateau(rate, t1, t2, 20.0, 0.001);
+  ASSERT_EQ(s.t.size(), 20001u);
+  const auto g = fit_growth_rate(s.t, s.y);
+  ASSERT_TRUE(g.found);
+  // At 1 ms sampling, windows that take in a few points of the corners
+  // differ in RMS by less than 0.1% of the tolerance and the longer one
+  // wins (growth_rate.hpp), which biases the slope by ~1e-6 relative.
+  EXPECT_NEAR(g.rate_log10, rate, 1e-6);
+  EXPECT_NEAR(g.t_begin, t1, 0.3);
+  EXPECT_NEAR(g.t_end, t2, 0.3);
+  EXPECT_EQ(s.t[g.i_begin], g.t_begin);
+  EXPECT_EQ(s.t[g.i_end - 1], g.t_end);
+}
+
 TEST(GrowthRate, BadInputIsAnInputError) {
   EXPECT_THROW(fit_growth_rate(std::vector<double>{0, 1, 2}, std::vector<double>{0, 1, 2}), InputError);
   std::vector<double> t{0, 1, 2, 3, 4, 5}, y{0, 1, NAN, 3, 4, 5};

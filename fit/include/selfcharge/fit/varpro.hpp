@@ -125,8 +125,8 @@ struct SeparableFitResult {
 };
 
 // Weights multiply the residuals (w_i = 1/σ_i), empty = all ones.
-// Inputs must be finite and of equal length with N ≥ K + 2 (checked by the
-// caller's InputError path; here a std::invalid_argument).
+// Throws selfcharge::InputError unless the inputs are finite, of equal length,
+// N ≥ K + 2 and the weights > 0. Non-convergence is a status, not an exception.
 SeparableFitResult fit_separable(const SeparableModel& model, std::span<const double> x,
                                  std::span<const double> y, std::span<const double> weights,
                                  const SeparableFitOptions& options);
