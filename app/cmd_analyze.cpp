@@ -31,6 +31,13 @@ struct AnalyzeArgs {
   std::string level = "auto";
   double noise_k = imaging::LevelOptions{}.noise_k;
   std::optional<double> fps_arg;  // unset: the container's clock
+  // Fit options (the fit engine's; see docs/fit.md).
+  std::string loss = "squared";
+  double loss_scale = 1.0;
+  bool bootstrap = false;
+  int replicates = 400;
+  int block_length = 0;
+  std::uint64_t seed = 1;
 };
 
 void run_analyze(const AnalyzeArgs& a) {
@@ -110,7 +117,17 @@ void run_analyze(const AnalyzeArgs& a) {
                      "video or a shorter --window-s");
 
   // 5. Fit.
-  auto fr = fit::fit_exp_decay(t, h, herr);
+  fit::ExpDecayOptions fo;
+  fo.loss.kind = a.loss == "huber" ? fit::Loss::kHuber
+                 : a.loss == "cauchy" ? fit::Loss::kCauchy
+                                      : fit::Loss::kSquared;
+  fo.loss.scale = a.loss_scale;
+  fo.bootstrap.enabled = a.bootstrap;
+  fo.bootstrap.replicates = a.replicates;
+  fo.bootstrap.block_length = a.block_length;
+  fo.bootstrap.seed = a.seed;
+  if (!fo.IsValid(&err)) throw InputError(err);
+  auto fr = fit::fit_exp_decay(t, h, herr, fo);
 
   // Outputs: summary.json, analysis.h5, heights.csv, plots.
   io::Json cfg;
@@ -125,6 +142,12 @@ void run_analyze(const AnalyzeArgs& a) {
   cfg["level"] = a.level;
   cfg["noise_k"] = a.noise_k;
   cfg["allow_truncated"] = sp.allow_truncated;
+  cfg["loss"] = a.loss;
+  cfg["loss_scale"] = a.loss_scale;
+  cfg["bootstrap"] = a.bootstrap;
+  cfg["bootstrap_replicates"] = a.replicates;
+  cfg["block_length"] = a.block_length;
+  cfg["seed"] = a.seed;
 
   io::Json s;
   s["frames"] = set.frames_read;
@@ -234,6 +257,14 @@ const RegisterCommand reg{"analyze", 10, [](CLI::App& app) {
   sub->add_option("--level", a->level, "gray level for the height: auto or a value")->capture_default_str();
   sub->add_option("--noise-k", a->noise_k, "auto level: noisy region below background + k*sigma")->capture_default_str();
   sub->add_flag("--allow-truncated", a->sp.allow_truncated, "analyse the decodable part of a truncated video");
+  sub->add_option("--loss", a->loss, "fit loss: squared | huber | cauchy")
+      ->check(CLI::IsMember({"squared", "huber", "cauchy"}))->capture_default_str();
+  sub->add_option("--loss-scale", a->loss_scale, "robust loss scale (in height stderr units)")->capture_default_str();
+  sub->add_flag("--bootstrap", a->bootstrap,
+                "residual block bootstrap interval for a (consecutive superpositions share noise)");
+  sub->add_option("--bootstrap-replicates", a->replicates, "bootstrap refits")->capture_default_str();
+  sub->add_option("--block-length", a->block_length, "bootstrap block length in points, 0 = auto")->capture_default_str();
+  sub->add_option("--seed", a->seed, "bootstrap seed")->capture_default_str();
   sub->callback([a, &app] {
     (void)app;
     run_analyze(*a);
