@@ -3,7 +3,7 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 selfcharge_gtest(turing_tests
   SOURCES exact_solver_test.cpp euler_test.cpp dispersion_test.cpp transient_test.cpp
-          validation_test.cpp
+          validation_test.cpp rate_map_test.cpp
   LIBS selfcharge_turing Eigen3::Eigen)
 
 # The CLI's contract: exit 2 with one line for bad input, and the summary.json
@@ -17,5 +17,5 @@ if(TARGET selfcharge)
   add_test(NAME TuringCli.ZeroSizeGridExitsWithCode2
     COMMAND sh -c "$<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/zero' --nx 0 2>&1 | grep -q 'at least one cell'; test $? -eq 0 && { $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/zero' --nx 0 2>/dev/null; test $? -eq 2; }")
   add_test(NAME TuringCli.WritesTheContractSummary
-    COMMAND sh -c "rm -rf '${_tdir}/ok' && $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/ok' --solver euler --nx 8 --ny 8 --nz 4 --t-end 2e4 && /usr/bin/python3 -c \"import json,sys; d=json.load(open('${_tdir}/ok/summary.json')); keys=['rate_log10','rate_dispersion','onset','solver','euler_stable','dt_limit']; missing=[k for k in keys if k not in d]; print(missing or 'ok'); sys.exit(1 if missing or d['solver']!='euler' or not d['euler_stable'] else 0)\" && test -s '${_tdir}/ok/turing.h5' && test -s '${_tdir}/ok/summary.json'")
+    COMMAND sh -c "rm -rf '${_tdir}/ok' && $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/ok' --solver euler --nx 8 --ny 8 --nz 4 --t-end 2e4 --map --map-A 0:0.001:3 --map-AmB -0.001:0:3 && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/check_cli_outputs.py' '${_tdir}/ok'")
 endif()

@@ -371,6 +371,7 @@ RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
     observe(step);
     if ((step & 1023) == 0) prog.update(static_cast<std::uint64_t>(step));
   }
+  prog.update(r.steps);
   prog.finish();
   r.wall_s = seconds_since(t0);
   return r;
