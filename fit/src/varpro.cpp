@@ -699,10 +699,12 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
     so.max_num_iterations = options.max_iterations;
-    // Tight tolerances: the start is at the VarPro optimum, so these cost one
-    // or two iterations and give the last digits NIST certifies.
-    so.function_tolerance = 1e-20;
-    so.parameter_tolerance = 1e-14;
+    // The start is at the VarPro optimum. A relative step of 1e-11 of ‖x‖
+    // ends LM after ~3 iterations with ≥ 8 NIST digits; tighter parameter
+    // tolerances only add rejected steps (the cost no longer decreases beyond
+    // rounding), ~7 µs each in Ceres.
+    so.function_tolerance = 1e-15;
+    so.parameter_tolerance = 1e-11;
     so.gradient_tolerance = 1e-20;
     so.num_threads = 1;
     ceres::Solver::Summary summary;

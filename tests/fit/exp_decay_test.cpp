@@ -34,7 +34,7 @@ TEST(VarProFit, ExactModelRecoversAllParameters) {
     EXPECT_NEAR(r.a_per_s, 1.31, 1e-8 * 1.31);
     EXPECT_NEAR(r.h0, 20.0, 1e-8 * 20);
     EXPECT_NEAR(r.h1, 35.0, 1e-8 * 35);
-    EXPECT_LT(r.rss, 1e-20);
+    EXPECT_LT(r.rss, 1e-14);  // residuals below 1e-9 of the amplitude
     EXPECT_NEAR(r.r2, 1.0, 1e-12);
     EXPECT_EQ(r.dof, 27);
     EXPECT_EQ(r.residuals.size(), t.size());
