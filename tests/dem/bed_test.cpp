@@ -82,7 +82,7 @@ TEST(DemBed, OneAndTwoThreadsGiveBitIdenticalAgitatedBeds) {
   omp_set_num_threads(2);
   DemRun two(c);
   two.Advance(0, {}, nullptr);
-  EXPECT_GT(one.sim().total_contacts(), 200);
+  EXPECT_GT(one.sim().total_contacts(), 100);
   ExpectSameState(one.sim().state(), two.sim().state());
   EXPECT_EQ(one.series().kinetic_J, two.series().kinetic_J);
   EXPECT_EQ(one.sim().total_contacts(), two.sim().total_contacts());

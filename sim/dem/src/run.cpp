@@ -472,9 +472,13 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
   write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frames_, n));
 
   // Plots (a missing gnuplot only warns).
-  std::vector<double> ke, bed, com, dz;
+  std::vector<double> ke_t, ke, bed, com, dz;
   for (std::size_t k = 0; k < series_.size(); ++k) {
-    ke.push_back(std::max(series_.kinetic_J[k] + series_.rotational_J[k], 1e-30));
+    const double e = series_.kinetic_J[k] + series_.rotational_J[k];
+    if (e > 0) {  // log axis: leave out the exact zero of a bed dropped from rest
+      ke_t.push_back(series_.t_s[k]);
+      ke.push_back(e);
+    }
     bed.push_back(series_.bed_height_m[k] * 1e3);
     com.push_back(series_.com_height_m[k] * 1e3);
     dz.push_back(series_.delta_z_m[k] * 1e3);
@@ -483,7 +487,7 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
   std::snprintf(settle_line, sizeof settle_line,
                 "set arrow from %.9g, graph 0 to %.9g, graph 1 nohead dt 2 lc rgb 'gray'\n",
                 settle_end_s_, settle_end_s_);
-  io::render_png(io::datablock("ke", {series_.t_s, ke}) + settle_line +
+  io::render_png(io::datablock("ke", {ke_t, ke}) + settle_line +
                      "set logscale y\nset xlabel 't (s)'\nset ylabel 'kinetic energy (J)'\n"
                      "set title 'DEM: kinetic energy (dashed: end of settling)'\n"
                      "plot $ke using 1:2 with lines title 'translational + rotational'\n",

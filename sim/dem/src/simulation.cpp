@@ -67,14 +67,13 @@ struct Simulation::Impl {
   KickMode kick_mode = KickMode::kSetOnTouch;
   double guard = 0.25;
   bool parallel = true;  // OpenMP on (never changes results)
-  std::vector<double> inv_mass, inv_inertia;
+  std::vector<double> inv_mass, inv_inertia, inv_radius;
 
   // Half neighbour list (i < j, sorted) with per-pair history and output slots.
   std::vector<std::uint32_t> pi, pj;
   std::vector<ContactHistory> hist;
   std::vector<Vec3> pair_force;  // force on i
   std::vector<Vec3> pair_nxft;   // n × F_t (torque_i = R_i n×F_t, torque_j = R_j n×F_t)
-  std::vector<std::uint8_t> pair_new;
   // CSR incidence: grain -> its pair slots in increasing order (slot*2 + side).
   std::vector<std::uint32_t> inc_offset, inc;
   // Wall contacts (one per grain).
@@ -170,30 +169,45 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
     }
   };
 
-  // Two passes (count, fill) so the list is built in parallel yet laid out in
-  // (i, j) order whatever the thread count.
   std::vector<std::uint32_t> count(n + 1, 0);
   const long ln = static_cast<long>(n);
-  const bool par = parallel;
-#pragma omp parallel for schedule(static) if (par)
-  for (long i = 0; i < ln; ++i) {
-    std::uint32_t c = 0;
-    for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
-    count[static_cast<std::size_t>(i) + 1] = c;
+  const bool par = parallel && omp_get_max_threads() > 1;
+  std::vector<std::uint32_t> new_i, new_j;
+  if (!par) {
+    // One thread: a single pass gives the same (i, j)-ordered list.
+    new_i.reserve(pi.size() + n);
+    new_j.reserve(pi.size() + n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t first = new_j.size();
+      for_candidates(i, [&](std::uint32_t j) {
+        new_i.push_back(static_cast<std::uint32_t>(i));
+        new_j.push_back(j);
+      });
+      std::sort(new_j.begin() + static_cast<long>(first), new_j.end());
+    }
+  } else {
+    // Threads: two passes (count, fill), laid out in the same (i, j) order.
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < ln; ++i) {
+      std::uint32_t c = 0;
+      for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
+      count[static_cast<std::size_t>(i) + 1] = c;
+    }
+    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+    new_i.assign(count[n], 0);
+    new_j.assign(count[n], 0);
+#pragma omp parallel for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      std::uint32_t w = count[i];
+      for_candidates(i, [&](std::uint32_t j) {
+        new_i[w] = static_cast<std::uint32_t>(i);
+        new_j[w++] = j;
+      });
+      std::sort(new_j.begin() + count[i], new_j.begin() + count[i + 1]);
+    }
   }
-  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
-  const std::size_t np = count[n];
-  std::vector<std::uint32_t> new_i(np), new_j(np);
-#pragma omp parallel for schedule(static) if (par)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    std::uint32_t w = count[i];
-    for_candidates(i, [&](std::uint32_t j) {
-      new_i[w] = static_cast<std::uint32_t>(i);
-      new_j[w++] = j;
-    });
-    std::sort(new_j.begin() + count[i], new_j.begin() + count[i + 1]);
-  }
+  const std::size_t np = new_i.size();
 
   // Carry the history of touching pairs over (merge join of two sorted lists).
   std::vector<ContactHistory> new_hist(np);
@@ -214,7 +228,6 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
   hist = std::move(new_hist);
   pair_force.assign(np, Vec3{});
   pair_nxft.assign(np, Vec3{});
-  pair_new.assign(np, 0);
 
   inc_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < np; ++p) {
@@ -322,12 +335,14 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   const std::size_t n = state_.size();
   m.inv_mass.resize(n);
   m.inv_inertia.resize(n);
+  m.inv_radius.resize(n);
   m.r_max = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = state_.radius_m[i];
     state_.mass_kg[i] = mass_of(r);
     m.inv_mass[i] = 1.0 / state_.mass_kg[i];
     m.inv_inertia[i] = 1.0 / (0.4 * state_.mass_kg[i] * r * r);  // solid sphere, 2/5 m R²
+    m.inv_radius[i] = 1.0 / r;
     m.r_max = std::max(m.r_max, r);
   }
   m.skin = cfg_.neighbour.skin_rel * radius_mean_;
@@ -396,16 +411,29 @@ void Simulation::ComputeForces(bool raise_events) {
   const bool par = m.parallel && omp_get_max_threads() > 1;
 
   // One grain–grain pair: Walton–Braun normal + Cundall–Strack tangential.
-  // Writes the force on i and n × F_t into the pair's slot; returns false when
-  // the pair does not touch (its history is then cleared).
-  auto eval_pair = [&](std::size_t p, std::int64_t& c_contacts, std::int64_t& c_fresh,
-                       double& c_max) __attribute__((always_inline)) {
-    const std::uint32_t i = m.pi[p], j = m.pj[p];
-    ContactHistory& h = m.hist[p];
-    const Vec3 d = m.min_image(s.position_m[j] - s.position_m[i]);
-    const double ri = s.radius_m[i], rj = s.radius_m[j], sum_r = ri + rj;
+  // Returns false when the pair does not touch (its history is then cleared);
+  // otherwise the force on i and n × F_t.
+  const Vec3* __restrict xs = s.position_m.data();
+  const Vec3* __restrict vs = s.velocity_m_s.data();
+  const Vec3* __restrict ws = s.angular_velocity_rad_s.data();
+  const double* __restrict rs = s.radius_m.data();
+  const std::uint32_t* __restrict pis = m.pi.data();
+  const std::uint32_t* __restrict pjs = m.pj.data();
+  ContactHistory* __restrict hs = m.hist.data();
+  const WaltonBraunNormal normal = m.normal;
+  const double* __restrict inv_r = m.inv_radius.data();
+  const double lx = m.lx, ly = m.ly;
+  auto eval_pair = [&](std::size_t p, Vec3& fi, Vec3& nxft, std::int64_t& c_contacts,
+                       std::int64_t& c_fresh, double& c_max) __attribute__((always_inline)) {
+    const std::uint32_t i = pis[p], j = pjs[p];
+    ContactHistory& h = hs[p];
+    Vec3 d = xs[j] - xs[i];
+    if (d.x > 0.5 * lx) d.x -= lx;
+    else if (d.x < -0.5 * lx) d.x += lx;
+    if (d.y > 0.5 * ly) d.y -= ly;
+    else if (d.y < -0.5 * ly) d.y += ly;
+    const double ri = rs[i], rj = rs[j], sum_r = ri + rj;
     const double d2 = dot(d, d);
-    m.pair_new[p] = 0;
     if (d2 >= sum_r * sum_r) {
       if (h.touching) h = ContactHistory{};
       return false;
@@ -415,22 +443,23 @@ void Simulation::ComputeForces(bool raise_events) {
     const double delta = sum_r - dist;
     if (!h.touching) {
       h = ContactHistory{};
-      m.pair_new[p] = 1;
+      h.fresh = 1;
       ++c_fresh;
+    } else {
+      h.fresh = 0;
     }
-    const double fn = m.normal.evaluate(delta, h.delta_max_m);
-    const Vec3 vrel = s.velocity_m_s[i] - s.velocity_m_s[j] +
-                      cross(ri * s.angular_velocity_rad_s[i] + rj * s.angular_velocity_rad_s[j], nrm);
+    const double fn = normal.evaluate(delta, h.delta_max_m);
+    const Vec3 vrel = vs[i] - vs[j] + cross(ri * ws[i] + rj * ws[j], nrm);
     const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
     const double m_eff =
         m.zeta_t > 0 ? s.mass_kg[i] * s.mass_kg[j] / (s.mass_kg[i] + s.mass_kg[j]) : 0.0;
     const Vec3 ft = m.tangential(m_eff).evaluate(nrm, vt, fn, dt, h.xi_m);
-    m.pair_force[p] = ft - fn * nrm;
-    m.pair_nxft[p] = cross(nrm, ft);
+    fi = ft - fn * nrm;
+    nxft = cross(nrm, ft);
     h.touching = 1;
     h.loaded = fn > 0.0;
     ++c_contacts;
-    c_max = std::max(c_max, delta / std::min(ri, rj));
+    c_max = std::max(c_max, delta * std::max(inv_r[i], inv_r[j]));
     return true;
   };
 
@@ -479,13 +508,17 @@ void Simulation::ComputeForces(bool raise_events) {
       s.force_N[i] = s.mass_kg[i] * g;
       s.torque_Nm[i] = Vec3{};
     }
-    for (std::size_t p = 0; p < m.pi.size(); ++p) {
-      if (!eval_pair(p, contacts, fresh, max_rel)) continue;
-      const std::uint32_t i = m.pi[p], j = m.pj[p];
-      s.force_N[i] += m.pair_force[p];
-      s.torque_Nm[i] += s.radius_m[i] * m.pair_nxft[p];
-      s.force_N[j] -= m.pair_force[p];
-      s.torque_Nm[j] += s.radius_m[j] * m.pair_nxft[p];
+    Vec3* __restrict fo = s.force_N.data();
+    Vec3* __restrict to = s.torque_Nm.data();
+    const std::size_t npairs = m.pi.size();
+    for (std::size_t p = 0; p < npairs; ++p) {
+      Vec3 fi, nxft;
+      if (!eval_pair(p, fi, nxft, contacts, fresh, max_rel)) continue;
+      const std::uint32_t i = pis[p], j = pjs[p];
+      fo[i] += fi;
+      to[i] += rs[i] * nxft;
+      fo[j] -= fi;
+      to[j] += rs[j] * nxft;
     }
     for (std::size_t i = 0; i < n; ++i)
       eval_wall(i, s.force_N[i], s.torque_Nm[i], wall_contacts, wall_fresh, max_rel);
@@ -493,7 +526,10 @@ void Simulation::ComputeForces(bool raise_events) {
     // Parallel: every pair into its own slot, then each grain gathers its
     // slots in increasing pair order (CSR) — no atomics, no thread-dependent sums.
 #pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
-    for (long lp = 0; lp < np; ++lp) eval_pair(static_cast<std::size_t>(lp), contacts, fresh, max_rel);
+    for (long lp = 0; lp < np; ++lp) {
+      const auto p = static_cast<std::size_t>(lp);
+      eval_pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
+    }
 #pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
     reduction(max : max_rel)
     for (long li = 0; li < ln; ++li) {
@@ -528,7 +564,7 @@ void Simulation::ComputeForces(bool raise_events) {
     if (hook_ && (fresh > 0 || wall_fresh > 0)) {
       std::vector<ContactEvent> events;
       for (std::size_t p = 0; p < m.pi.size(); ++p)
-        if (m.pair_new[p]) {
+        if (m.hist[p].touching && m.hist[p].fresh) {
           const Vec3 d = m.min_image(s.position_m[m.pj[p]] - s.position_m[m.pi[p]]);
           events.push_back({m.pi[p], m.pj[p], d * (1.0 / norm(d))});
         }
@@ -551,27 +587,47 @@ void Simulation::Step() {
   const long ln = static_cast<long>(s.size());
   const double dt = dt_, hdt = 0.5 * dt_;
   const double half_skin2 = 0.25 * m.skin * m.skin;
-  const bool par = m.parallel;
-  int need_rebuild = 0;
+  const bool par = m.parallel && omp_get_max_threads() > 1;
+  // Local copies and raw pointers: the loops below store to double arrays,
+  // which would otherwise force reloads of every member on each iteration.
+  Vec3* __restrict x = s.position_m.data();
+  Vec3* __restrict v = s.velocity_m_s.data();
+  Vec3* __restrict w = s.angular_velocity_rad_s.data();
+  Quat* __restrict q = s.orientation.data();
+  const Vec3* __restrict f = s.force_N.data();
+  const Vec3* __restrict tq = s.torque_Nm.data();
+  const double* __restrict im = m.inv_mass.data();
+  const double* __restrict ii = m.inv_inertia.data();
+  const Vec3* __restrict ref = m.ref_pos.data();
+  const double lx = m.lx, ly = m.ly;
 
   // Velocity Verlet: half kick, drift (positions, orientations), ...
-#pragma omp parallel for schedule(static) reduction(max : need_rebuild) if (par)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
-    s.angular_velocity_rad_s[i] += (hdt * m.inv_inertia[i]) * s.torque_Nm[i];
-    Vec3 p = s.position_m[i] + dt * s.velocity_m_s[i];
+  auto drift = [&](std::size_t i) -> int {
+    v[i] += (hdt * im[i]) * f[i];
+    w[i] += (hdt * ii[i]) * tq[i];
+    Vec3 p = x[i] + dt * v[i];
     // Wrap into [0, L): a grain moves far less than L per step.
-    if (p.x < 0.0) p.x += m.lx;
-    else if (p.x >= m.lx) p.x -= m.lx;
-    if (p.y < 0.0) p.y += m.ly;
-    else if (p.y >= m.ly) p.y -= m.ly;
-    if (p.x >= m.lx) p.x = 0.0;  // -tiny + L rounds to L
-    if (p.y >= m.ly) p.y = 0.0;
-    s.position_m[i] = p;
-    s.orientation[i] = advance(s.orientation[i], s.angular_velocity_rad_s[i], dt);
-    const Vec3 moved = m.min_image(p - m.ref_pos[i]);
-    if (dot(moved, moved) > half_skin2) need_rebuild = 1;
+    if (p.x < 0.0) p.x += lx;
+    else if (p.x >= lx) p.x -= lx;
+    if (p.y < 0.0) p.y += ly;
+    else if (p.y >= ly) p.y -= ly;
+    if (p.x >= lx) p.x = 0.0;  // -tiny + L rounds to L
+    if (p.y >= ly) p.y = 0.0;
+    x[i] = p;
+    q[i] = advance(q[i], w[i], dt);
+    Vec3 d = p - ref[i];
+    if (d.x > 0.5 * lx) d.x -= lx;
+    else if (d.x < -0.5 * lx) d.x += lx;
+    if (d.y > 0.5 * ly) d.y -= ly;
+    else if (d.y < -0.5 * ly) d.y += ly;
+    return dot(d, d) > half_skin2;
+  };
+  int need_rebuild = 0;
+  if (par) {
+#pragma omp parallel for schedule(static) reduction(max : need_rebuild)
+    for (long li = 0; li < ln; ++li) need_rebuild = std::max(need_rebuild, drift(static_cast<std::size_t>(li)));
+  } else {
+    for (long li = 0; li < ln; ++li) need_rebuild |= drift(static_cast<std::size_t>(li));
   }
   if (need_rebuild) {
     m.Rebuild(s);
@@ -585,22 +641,25 @@ void Simulation::Step() {
   // ... second half kick, then the bottom-wall kick rule (simulation.hpp).
   const double V = kick_speed_;
   const bool kick = kicks_enabled_ && m.wall;
-  std::int64_t kicks = 0;
-#pragma omp parallel for schedule(static) reduction(+ : kicks) if (par)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    s.velocity_m_s[i] += (hdt * m.inv_mass[i]) * s.force_N[i];
-    s.angular_velocity_rad_s[i] += (hdt * m.inv_inertia[i]) * s.torque_Nm[i];
-    if (!kick) continue;
-    if (m.kick_mode == KickMode::kSetOnTouch) {
-      if (m.wall_hist[i].touching && s.velocity_m_s[i].z < V) {
-        s.velocity_m_s[i].z = V;
-        ++kicks;
-      }
-    } else if (m.wall_released[i] && s.velocity_m_s[i].z < V) {
-      s.velocity_m_s[i].z = V;
-      ++kicks;
+  const bool on_touch = m.kick_mode == KickMode::kSetOnTouch;
+  const ContactHistory* __restrict wh = m.wall_hist.data();
+  const std::uint8_t* __restrict released = m.wall_released.data();
+  auto close = [&](std::size_t i) -> int {
+    v[i] += (hdt * im[i]) * f[i];
+    w[i] += (hdt * ii[i]) * tq[i];
+    if (!kick) return 0;
+    if ((on_touch ? wh[i].touching : released[i]) && v[i].z < V) {
+      v[i].z = V;
+      return 1;
     }
+    return 0;
+  };
+  std::int64_t kicks = 0;
+  if (par) {
+#pragma omp parallel for schedule(static) reduction(+ : kicks)
+    for (long li = 0; li < ln; ++li) kicks += close(static_cast<std::size_t>(li));
+  } else {
+    for (long li = 0; li < ln; ++li) kicks += close(static_cast<std::size_t>(li));
   }
   stats_.kicks = kicks;
 

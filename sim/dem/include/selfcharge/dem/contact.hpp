@@ -18,6 +18,7 @@ struct ContactHistory {
   Vec3 xi_m;                 // Cundall–Strack tangential spring (i relative to j)
   std::uint8_t touching = 0; // geometric overlap at the last evaluation
   std::uint8_t loaded = 0;   // Walton–Braun force > 0 at the last evaluation
+  std::uint8_t fresh = 0;    // the contact began at the last evaluation (not checkpointed)
 };
 
 // Walton & Braun (1986), linear hysteretic normal force:
@@ -52,7 +53,8 @@ struct WaltonBraunNormal {
 
 // Cundall & Strack (1979) tangential spring with a Coulomb cap (the model of
 // LAMMPS' gran/hooke/history, which the benchmark compares against):
-//   ξ ← ξ projected on the current tangent plane (length kept), ξ += v_t dt,
+//   ξ ← ξ projected on the current tangent plane (as LAMMPS' hooke/history
+//   does; the length lost is O(θ²) per step for a normal turning θ), ξ += v_t dt,
 //   F_t = −k_t ξ − γ_t v_t;  if |F_t| > μ F_n: F_t ← μ F_n F_t/|F_t| and ξ is
 //   set back to −(F_t + γ_t v_t)/k_t. Why this model: in sliding it is exactly
 //   the paper's kinetic friction μ F_n, and it sticks (a settled bed rests
@@ -66,10 +68,7 @@ struct CundallStrackTangential {
   // contact point w.r.t. j's, f_n: Walton–Braun normal force. Returns the
   // tangential force on i and updates xi.
   Vec3 evaluate(const Vec3& n, const Vec3& v_t, double f_n, double dt, Vec3& xi) const {
-    const double len0 = dot(xi, xi);
-    xi -= dot(xi, n) * n;  // rotate the spring with the contact plane
-    const double len1 = dot(xi, xi);
-    if (len1 > 0.0 && len1 != len0) xi *= std::sqrt(len0 / len1);
+    xi -= dot(xi, n) * n;  // keep the spring in the current contact plane
     xi += v_t * dt;
     Vec3 ft = -k_t * xi - gamma_t * v_t;
     const double ft2 = dot(ft, ft);

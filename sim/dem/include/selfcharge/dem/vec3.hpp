@@ -50,24 +50,27 @@ inline Vec3 rotate(const Quat& q, const Vec3& v) {
 // space-frame axis omega (a sphere's angular velocity does not depend on its
 // orientation, so this passive update is exact for constant omega over a step).
 inline Quat advance(const Quat& q, const Vec3& omega, double dt) {
-  const double wn = norm(omega);
-  if (wn * dt == 0.0) return q;
-  const double half = 0.5 * wn * dt;
+  const double wn2 = dot(omega, omega);
+  if (wn2 * dt == 0.0) return q;
+  const double h2 = 0.25 * wn2 * dt * dt;  // (half angle)²
   double c, s;
-  if (half < 1e-2) {
-    // Taylor series of cos and sin(h)/h; the first omitted terms (h^6/720,
-    // h^6/5040) are below 2e-15, i.e. at double rounding: no libm call per
-    // grain and step (grains turn < 0.01 rad per step at the paper's speeds).
-    const double h2 = half * half;
+  if (h2 < 1e-4) {
+    // Half angle h < 0.01: Taylor series of cos h and sin(h)/|ω|; the first
+    // omitted terms (h^6/720, h^6/5040) are below 2e-15, at double rounding.
+    // No sqrt and no libm call per grain and step (grains turn < 0.01 rad per
+    // step at the paper's speeds).
     c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0));
     s = (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0))) * (0.5 * dt);
   } else {
+    const double wn = std::sqrt(wn2), half = 0.5 * wn * dt;
     c = std::cos(half);
     s = std::sin(half) / wn;
   }
   const Quat dq{c, omega.x * s, omega.y * s, omega.z * s};
-  Quat r = dq * q;
-  const double inv = 1.0 / std::sqrt(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
+  const Quat r = dq * q;
+  // |r|² = 1 + ε with ε at rounding level: one Newton step of 1/sqrt about 1,
+  // (3 − |r|²)/2, renormalises to O(ε²) without a sqrt or a division.
+  const double inv = 0.5 * (3.0 - (r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z));
   return {r.w * inv, r.x * inv, r.y * inv, r.z * inv};
 }
 
