@@ -372,10 +372,17 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
   // Warnings (DESIGN.md §4 hard cases).
   if (!r.converged) r.warnings.push_back("fit did not converge: " + fr.message);
   const double aT = r.a_per_s * span;
+  // a = 0+ (a straight line, h0 and h1 collinear) inside the profile
+  // interval means the data do not show a decay at 95%.
+  const bool zero_in_profile = r.a_ci95_profile[0] == 0.0;
   if (fr.status == SeparableStatus::kRankDeficient || fr.theta_at_grid_min || aT < 0.05 ||
-      !(r.a_stderr < r.a_per_s))
+      zero_in_profile)
     r.warnings.push_back("a is not identifiable: the decay is too slow for the time span (a*T = " +
-                         fmt_g(aT) + "), h0 and h1 are nearly collinear; a_stderr is >= a");
+                         fmt_g(aT) + (zero_in_profile ? ", a = 0 inside the profile interval" : "") +
+                         "), h0 and h1 are nearly collinear");
+  else if (!(r.a_stderr < r.a_per_s))
+    r.warnings.push_back("a is poorly determined: a_stderr (" + fmt_g(r.a_stderr) + ") >= a (" +
+                         fmt_g(r.a_per_s) + "); see a_ci95_profile");
   if (fr.theta_at_grid_max || r.a_per_s * dt_first > 5.0)
     r.warnings.push_back("decay faster than the sampling: a*dt = " + fmt_g(r.a_per_s * dt_first) +
                          " (the decay is over within the first sample interval); a is a lower bound");

@@ -68,5 +68,14 @@ TEST(FitCoverage, BlockBootstrapKeepsCoverageUnderAr1Noise) {
   EXPECT_GE(c.frac(c.boot), 0.90);
 }
 
+TEST(FitCoverage, BlockBootstrapIsNotInflatedUnderIndependentNoise) {
+  // Without autocorrelation the automatic block length is ~1 and the
+  // bootstrap interval must stay near nominal, not buy coverage with width.
+  const auto c = run(300, 30, 0.2, 0.5, 0.0, true, 4242);
+  std::printf("independent noise, 300 datasets: bootstrap %.1f%%\n", 100 * c.frac(c.boot));
+  EXPECT_GE(c.frac(c.boot), 0.91);
+  EXPECT_LE(c.frac(c.boot), 0.99);
+}
+
 }  // namespace
 }  // namespace selfcharge::fit
