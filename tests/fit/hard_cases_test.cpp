@@ -157,6 +157,26 @@ TEST(FitHardCases, TimeStartingAt1e4Seconds) {
   }
 }
 
+TEST(FitHardCases, AutocorrelatedResidualsAreFlagged) {
+  // AR(1) noise with ρ = 0.8 against independent noise, same σ.
+  const auto t = uniform_t(60, 0.2);
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> h_ar(t.size()), h_iid(t.size());
+  double e = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    e = 0.8 * e + 0.3 * std::sqrt(1 - 0.64) * z(rng);
+    const double m = 20 + 35 * std::exp(-1.31 * t[i]);
+    h_ar[i] = m + e;
+    h_iid[i] = m + 0.3 * z(rng);
+  }
+  const auto r_ar = fit_exp_decay(t, h_ar), r_iid = fit_exp_decay(t, h_iid);
+  EXPECT_TRUE(has_warning(r_ar, "autocorrelated")) << r_ar.BriefReport();
+  EXPECT_LT(r_ar.durbin_watson, 1.0);
+  EXPECT_FALSE(has_warning(r_iid, "autocorrelated")) << r_iid.BriefReport();
+  EXPECT_NEAR(r_iid.durbin_watson, 2.0, 0.6);
+}
+
 TEST(FitHardCases, WeightsFromStandardErrors) {
   // Heteroscedastic noise with known σ_i: the weighted fit matches the
   // reference fit of the rescaled problem (both minimise Σ((h−m)/σ)²), here
