@@ -650,12 +650,10 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     double fu;
     const double uu = brent_minimize([&](double v) { return ws.objective(std::exp(v)); }, lo, hi,
                                      options.brent_tolerance, &fu);
-    if (fu < best_f || j == jbest) {
-      if (fu <= best_f) {
-        best_u = uu;
-        best_f = fu;
-        best_j = j;
-      }
+    if (fu <= best_f) {  // Brent never ends above its bracket's best point, except by rounding
+      best_u = uu;
+      best_f = fu;
+      best_j = j;
     }
   }
   const double grid_step = (u1 - u0) / (m - 1);
