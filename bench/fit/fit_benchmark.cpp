@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "reference_fit.hpp"
 #include "selfcharge/fit/exp_decay.hpp"
 
@@ -148,6 +150,8 @@ void BM_Fit(benchmark::State& state) {
 // Records the median aggregate of each benchmark for the closing table.
 class TableReporter : public benchmark::ConsoleReporter {
  public:
+  // Colours only on a terminal (a file of results stays plain text).
+  TableReporter() : ConsoleReporter(isatty(fileno(stdout)) ? OO_Defaults : OO_Tabular) {}
   std::map<int64_t, double> median_us;
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs)
