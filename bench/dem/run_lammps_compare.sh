@@ -31,6 +31,12 @@ for r in $(seq "$reps"); do
     "$build/bin/dem_benchmark" --benchmark_format=json --benchmark_out="$work/ours$r.json" >/dev/null
   (cd "$work" && OMP_NUM_THREADS=1 lmp -log none -screen "lammps$r.out" -in "$here/in.bed.lmp" \
     -var data bed.data -var steps "$steps" -var dt "$dt" -var skin "$skin" -var vkick "$vkick" >/dev/null)
+  # LAMMPS with 2 MPI ranks (domain decomposition), beside our 2 threads.
+  if command -v mpirun >/dev/null 2>&1; then
+    (cd "$work" && OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -np 2 lmp -log none \
+      -screen "lammps2_$r.out" -in "$here/in.bed.lmp" -var data bed.data -var steps "$steps" \
+      -var dt "$dt" -var skin "$skin" -var vkick "$vkick" >/dev/null 2>&1) || rm -f "$work/lammps2_$r.out"
+  fi
 done
 
 /usr/bin/python3 - "$work" "$reps" "$dt" <<'PY'
@@ -38,15 +44,23 @@ done
 # machine the wall numbers follow the load; the CPU-second numbers compare work.
 import json, re, sys
 work, reps, dt = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-lw = lc = 0.0
-for r in range(1, reps + 1):
-    txt = open("%s/lammps%d.out" % (work, r)).read()
-    m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", txt)
-    loop, steps, atoms = float(m.group(1)), int(m.group(3)), int(m.group(4))
-    pct = float(re.search(r"([0-9.]+)% CPU use", txt).group(1))
-    lw = max(lw, atoms * steps / loop)
-    lc = max(lc, atoms * steps / (loop * pct / 100.0))
-    neigh = re.search(r"Ave neighs/atom = ([0-9.]+)", txt).group(1)
+def lammps(prefix):
+    best_w = best_c = 0.0
+    info = None
+    for r in range(1, reps + 1):
+        try:
+            txt = open("%s/%s%d.out" % (work, prefix, r)).read()
+        except OSError:
+            continue
+        m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", txt)
+        loop, procs, steps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4))
+        pct = float(re.search(r"([0-9.]+)% CPU use", txt).group(1))
+        best_w = max(best_w, atoms * steps / loop)
+        best_c = max(best_c, atoms * steps / (loop * pct / 100.0))
+        info = (procs, steps, atoms, re.search(r"Ave neighs/atom = ([0-9.]+)", txt).group(1))
+    return best_w, best_c, info
+lw, lc, (procs, steps, atoms, neigh) = lammps("lammps")
+lw2, lc2, info2 = lammps("lammps2_")
 ours = {}
 for r in range(1, reps + 1):
     for b in json.load(open("%s/ours%d.json" % (work, r)))["benchmarks"]:
@@ -58,9 +72,13 @@ for r in range(1, reps + 1):
 print("| code | threads | steps | particle-steps/s (wall) | per CPU-second | ratio to LAMMPS (wall / CPU) |")
 print("|---|---|---|---|---|---|")
 print("| LAMMPS 29Sep2021 gran/hooke/history + wall/gran | 1 | %d | %.3g | %.3g | 1 / 1 |" % (steps, lw, lc))
+if info2:
+    print("| LAMMPS, 2 MPI ranks | 2 | %d | %.3g | - | %.2f / - |" % (steps, lw2, lw2 / lw))
 for thr, (w, c, cpg, it) in sorted(ours.items()):
     cpu = "%.3g" % c if thr == 1 else "-"
     rc = "%.2f" % (c / lc) if thr == 1 else "-"
     print("| selfcharge dem (%.2f contacts/grain) | %d | %d | %.3g | %s | %.2f / %s |" % (cpg, thr, it, w, cpu, w / lw, rc))
+    if thr == 2 and info2:
+        print("(2 threads vs LAMMPS 2 ranks, wall: %.2f)" % (w / lw2))
 print("best of %d alternating runs; LAMMPS %s neighbours/atom (half list with skin); dt = %s s" % (reps, neigh, dt))
 PY
