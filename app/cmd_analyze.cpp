@@ -2,6 +2,7 @@
 // (DESIGN.md §1 items 1-4, paper Fig. 7).
 #include <cmath>
 #include <filesystem>
+#include <future>
 #include <optional>
 #include <sstream>
 
@@ -173,6 +174,13 @@ void run_analyze(const AnalyzeArgs& a) {
   s["config"] = cfg;
   s["version"] = version_text();
 
+  // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
+  // they only read what is computed above.
+  auto plots = std::async(std::launch::async, [&] {
+    imaging::write_superposition_strip(set, plate_row, hs, out.file("superpositions.png").string());
+    plot_profiles(out.file("profiles.png"), prof, level, to_unit, unit, t);
+    plot_height_fit(out.file("height_fit.png"), t, h, herr, fr, unit);
+  });
   {
     io::H5Writer w(out.file("analysis.h5"));
     std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
@@ -228,9 +236,7 @@ void run_analyze(const AnalyzeArgs& a) {
     w.close();
   }
   io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {t, h, herr}});
-  imaging::write_superposition_strip(set, plate_row, hs, out.file("superpositions.png").string());
-  plot_profiles(out.file("profiles.png"), prof, level, to_unit, unit, t);
-  plot_height_fit(out.file("height_fit.png"), t, h, herr, fr, unit);
+  plots.get();  // rethrows a failure of the figure thread
   io::write_json(out.file("summary.json"), s);
   out.commit();
   // Logs only once the run has succeeded: a failed run prints its one error line alone.

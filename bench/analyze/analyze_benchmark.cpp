@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/videoio.hpp>
 
@@ -33,7 +34,7 @@ struct Cleanup {
     std::error_code ec;
     fs::remove(video(), ec);
   }
-};
+} cleanup_at_exit;
 }  // namespace
 
 static void BM_DecodeOnly(benchmark::State& st) {
@@ -77,9 +78,26 @@ static void BM_ImagingChain(benchmark::State& st) {
       st.SkipWithError("heights do not decay");
     frames += s.frames_read;
   }
-  static Cleanup c;
   st.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ImagingChain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0)->Repetitions(3);
+
+// (4) the whole `selfcharge analyze` command: process start, the chain, the
+// fit, analysis.h5, heights.csv, three PNGs and summary.json.
+static void BM_AnalyzeCommand(benchmark::State& st) {
+  video();
+  fs::path out = fs::temp_directory_path() / ("selfcharge_bench_out_" + std::to_string(getpid()));
+  std::string cmd = std::string(SELFCHARGE_BIN) + " -q analyze " + video() + " --out " + out.string() +
+                    " --force";
+  long frames = 0;
+  for (auto _ : st) {
+    if (std::system(cmd.c_str()) != 0 || !fs::exists(out / "summary.json"))
+      st.SkipWithError("analyze command failed");
+    frames += 440;
+  }
+  fs::remove_all(out);
+  st.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_AnalyzeCommand)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0)->Repetitions(3);
 
 BENCHMARK_MAIN();

@@ -24,8 +24,11 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
   int ph = std::max(1, static_cast<int>(std::lround(first.height * scale)));
   // Common gray scaling over the whole set: 1st..99.9th percentile of panel 0.
   std::vector<float> sample = first.pixels;
-  std::sort(sample.begin(), sample.end());
-  float lo = sample[sample.size() / 100], hi = sample[sample.size() * 999 / 1000];
+  auto pct = [&](std::size_t i) {
+    std::nth_element(sample.begin(), sample.begin() + static_cast<long>(i), sample.end());
+    return sample[i];
+  };
+  float lo = pct(sample.size() / 100), hi = pct(sample.size() * 999 / 1000);
   if (!(hi > lo)) hi = lo + 1;
   const int gap = 4, label = 22;
   // Panels in rows of at most 6, so the figure stays about as wide as a page.

@@ -87,7 +87,10 @@ struct H5Writer::Impl {
       chunk[0] = 1;
       if (hd.size() == 1) chunk[0] = std::min<hsize_t>(hd[0], 65536);
       H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
-      H5Pset_deflate(dcpl, 4);
+      // Shuffle + deflate level 1: most of level 9's gain on float images at a
+      // fraction of the time (analyze writes ~20 frames of 640x480 floats).
+      H5Pset_shuffle(dcpl);
+      H5Pset_deflate(dcpl, 1);
     }
     Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
     if (ds < 0) fail("create dataset", path);
