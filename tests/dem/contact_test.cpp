@@ -234,3 +234,26 @@ TEST(DemKick, GrainTouchingTheBottomLeavesWithTheKickVelocity) {
   }
   EXPECT_NEAR(zmax - r, V * V / (2 * 9.81), 0.02 * V * V / (2 * 9.81));
 }
+
+TEST(DemKick, MaxOnReleaseKicksWhenTheWallCollisionEnds) {
+  // The alternative reading: v_z <- max(v_z, V) when the Walton–Braun force
+  // returns to zero. A slow grain (e·0.1 m/s < V) leaves with exactly V.
+  const double r = 0.00075;
+  DemConfig c = Scene({Grain({0.006, 0.006, r + 1e-5}, {0, 0, -0.1}, r)});
+  c.box.bottom_wall = true;
+  c.run.kick_mode = KickMode::kMaxOnRelease;
+  Simulation sim(c);
+  sim.set_kicks_enabled(true);
+  const double V = sim.kick_speed_m_s();
+  int loaded = 0;
+  for (int k = 0; k < 2000; ++k) {
+    sim.Step();
+    const auto contacts = sim.Contacts();
+    if (!contacts.empty() && contacts[0].history.loaded) {
+      ++loaded;
+      EXPECT_LT(sim.state().velocity_m_s[0].z, V) << "no kick before the collision ends";
+    }
+  }
+  EXPECT_GE(loaded, 100) << "the collision ran its full Walton-Braun course first";
+  EXPECT_DOUBLE_EQ(sim.state().velocity_m_s[0].z, V);
+}

@@ -57,7 +57,8 @@ void DemRun::EndSettling() {
   // bed top (wall layering and the rough surface excluded).
   const double rbar = sim_->radius_mean_m();
   const double top = BedHeight(sim_->state());
-  packing_settled_ = top > 6 * rbar ? PackingFraction(sim_->state(), c.box.lx_m, c.box.ly_m,
+  packing_settled_ = !c.run.settle ? 0.0  // nothing settled: the initial state is not a packing
+                     : top > 6 * rbar ? PackingFraction(sim_->state(), c.box.lx_m, c.box.ly_m,
                                                       2 * rbar, top - 2 * rbar)
                                     : PackingFraction(sim_->state(), c.box.lx_m, c.box.ly_m, 0.0, top);
   sim_->set_kicks_enabled(c.run.kick);
