@@ -163,3 +163,35 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
   EXPECT_EQ(WEXITSTATUS(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() + " --resume")), 2);
   fs::remove_all(dir);
 }
+
+TEST(DemNeighbours, CellVerletListFindsExactlyTheContactsOfABruteForceSearch) {
+  // Second method: all N² pairs with the minimum image, at many steps of a
+  // kicked bed (rebuilds, periodic crossings, flights above the bed).
+  DemConfig c = SmallBed(150, 0.009);
+  c.run.settle = false;
+  c.run.t_end_s = 1.0;
+  Simulation sim(c);
+  sim.set_kicks_enabled(true);
+  const double L = c.box.lx_m;
+  std::size_t checked = 0;
+  for (int k = 1; k <= 50000; ++k) {
+    sim.Step();
+    if (k % 2500) continue;
+    const GrainState& s = sim.state();
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> brute, listed;
+    for (std::uint32_t i = 0; i < s.size(); ++i)
+      for (std::uint32_t j = i + 1; j < s.size(); ++j) {
+        Vec3 d = s.position_m[j] - s.position_m[i];
+        d.x -= L * std::round(d.x / L);
+        d.y -= L * std::round(d.y / L);
+        const double rr = s.radius_m[i] + s.radius_m[j];
+        if (dot(d, d) < rr * rr) brute.push_back({i, j});
+      }
+    for (const auto& pc : sim.Contacts())
+      if (pc.j != kWall) listed.push_back({pc.i, pc.j});
+    EXPECT_EQ(listed, brute) << "at step " << k;
+    checked += brute.size();
+  }
+  EXPECT_GT(checked, 300u);  // ~660 contacts over the 20 checks
+  EXPECT_GT(sim.neighbour_rebuilds(), 20);
+}
