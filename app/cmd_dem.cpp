@@ -27,7 +27,10 @@ void RunDem(const DemCliOptions& o) {
   namespace fs = std::filesystem;
   if (o.threads < 0) throw InputError("--threads must be >= 0 (0: OpenMP default)");
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  const dem::DemConfig cfg = dem::LoadDemConfig(o.config);
+  dem::DemConfig cfg = dem::LoadDemConfig(o.config);
+  // An explicit thread count asks for the threaded loops whatever the bed size
+  // (execution options never change results, so the checkpoint hash ignores them).
+  if (o.threads > 1) cfg.execution.parallel_min_grains = 0;
   const fs::path dir(o.out.out);
   const fs::path ckpt = dir / "checkpoint.h5";
   std::unique_ptr<dem::DemRun> run;
@@ -90,7 +93,9 @@ const RegisterCommand reg{"dem", 60, [](CLI::App& app) {
       ->required();
   add_out_options(sub, opts->out);
   sub->add_flag("--resume", opts->resume, "continue a killed run from DIR/checkpoint.h5");
-  sub->add_option("--threads", opts->threads, "OpenMP threads (0: default); results do not depend on it");
+  sub->add_option("--threads", opts->threads,
+                  "OpenMP threads (0: default; > 1 forces the threaded loops, which by default start "
+                  "at [execution] parallel_min_grains); results do not depend on it");
   sub->add_option("--max-steps", opts->max_steps,
                   "stop after this many steps of this invocation, leaving a checkpoint (0: run to the end)");
   sub->callback([opts] { RunDem(*opts); });

@@ -21,8 +21,14 @@ namespace {
 std::unique_ptr<DemRun> MakeBed() {
   const char* ck = std::getenv("DEM_BENCH_CHECKPOINT");
   const char* cf = std::getenv("DEM_BENCH_CONFIG");
-  if (ck && cf) return DemRun::FromCheckpoint(LoadDemConfig(cf), ck);
+  // Threaded loops whenever more than one thread is set (1 thread: serial path).
+  if (ck && cf) {
+    DemConfig c = LoadDemConfig(cf);
+    c.execution.parallel_min_grains = 0;
+    return DemRun::FromCheckpoint(c, ck);
+  }
   DemConfig c;
+  c.execution.parallel_min_grains = 0;
   c.run.settle = false;
   c.run.t_end_s = 100.0;
   c.source_text = "dem_benchmark";
