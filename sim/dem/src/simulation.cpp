@@ -525,13 +525,16 @@ void Simulation::ComputeForces(bool raise_events) {
   } else {
     // Parallel: every pair into its own slot, then each grain gathers its
     // slots in increasing pair order (CSR) — no atomics, no thread-dependent sums.
-#pragma omp parallel for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
+    // One team for both loops (one fork/join; the implicit barrier of the
+    // first loop orders the slot writes before the gather).
+#pragma omp parallel
+    {
+#pragma omp for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
     for (long lp = 0; lp < np; ++lp) {
       const auto p = static_cast<std::size_t>(lp);
       eval_pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
     }
-#pragma omp parallel for schedule(static) reduction(+ : wall_contacts, wall_fresh) \
-    reduction(max : max_rel)
+#pragma omp for schedule(static) reduction(+ : wall_contacts, wall_fresh) reduction(max : max_rel)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
       const double ri = s.radius_m[i];
@@ -548,6 +551,7 @@ void Simulation::ComputeForces(bool raise_events) {
       eval_wall(i, f, tq, wall_contacts, wall_fresh, max_rel);
       s.force_N[i] = f;
       s.torque_Nm[i] = tq;
+    }
     }
   }
 
