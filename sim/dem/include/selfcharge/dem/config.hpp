@@ -129,10 +129,10 @@ struct OutputOptions {
 // any thread count, see simulation.cpp).
 struct ExecutionOptions {
   // Loops run on OpenMP threads only for at least this many grains. Measured
-  // on the project's 2-core box, 2 threads were slower than 1 at 1000 and at
-  // 4000 grains (fork/join and the gather pass cost more than they save, and a
-  // barrier on a busy machine can wait a whole time slice), so by default the
-  // paper's beds run on one thread; sweeps parallelise over runs instead
+  // on the project's shared 2-core box, 2 threads gave no consistent gain at
+  // 1000 or 4000 grains (0.8× to 1.3× of one thread, depending on the load:
+  // a barrier on a busy machine can wait a whole time slice), so by default
+  // the paper's beds run on one thread; sweeps parallelise over runs instead
   // (DESIGN.md §8). `selfcharge dem --threads N` with N > 1 sets this to 0.
   int parallel_min_grains = 5000;
   bool IsValid(std::string* error) const;
