@@ -230,6 +230,21 @@ void H5Writer::set_attr(const std::string& obj, const std::string& key, const At
     Id space(H5Screate(H5S_SCALAR), H5Sclose);
     Id a(H5Acreate2(o, key.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
     check(H5Awrite(a, H5T_NATIVE_INT64, i), "write attribute", obj + "@" + key);
+  } else if (auto* iv = std::get_if<std::vector<std::int64_t>>(&v)) {
+    hsize_t n = iv->size();
+    Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    check(H5Awrite(a, H5T_NATIVE_INT64, iv->data()), "write attribute", obj + "@" + key);
+  } else if (auto* sv = std::get_if<std::vector<std::string>>(&v)) {
+    std::vector<const char*> ptrs;
+    for (auto& x : *sv) ptrs.push_back(x.c_str());
+    hsize_t n = ptrs.size();
+    Id type(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(type, H5T_VARIABLE);
+    H5Tset_cset(type, H5T_CSET_UTF8);
+    Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    Id a(H5Acreate2(o, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    check(H5Awrite(a, type, ptrs.data()), "write attribute", obj + "@" + key);
   } else {
     auto& vec = std::get<std::vector<double>>(v);
     hsize_t n = vec.size();

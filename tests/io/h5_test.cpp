@@ -39,6 +39,8 @@ TEST(H5Writer, DatasetsAndAttributesOpenInH5py) {
     w.set_attr("/", "config", std::string("{\"x\": 1}"));
     w.set_attr("grp", "scale", 2.0);
     w.set_attr("grp", "n", std::int64_t{7});
+    w.set_attr("grp", "version", std::vector<std::int64_t>{1, 1});
+    w.set_attr("grp", "boundary", std::vector<std::string>{"periodic", "periodic", "none"});
     w.write_strings("names", {"alpha", "beta"});
     w.hard_link("grp/a", "alias");
     EXPECT_FALSE(fs::exists(f));  // nothing under the final name before close()
@@ -56,6 +58,8 @@ assert f['big'][4999] == 4999.0
 assert f['ts/value'].shape == (2, 2) and f['ts/value'][1, 0] == 3.0
 assert json.loads(f.attrs['config'])['x'] == 1
 assert f['grp'].attrs['scale'] == 2.0 and f['grp'].attrs['n'] == 7
+assert list(f['grp'].attrs['version']) == [1, 1] and f['grp'].attrs['version'].dtype.kind == 'i'
+assert [x.decode() if isinstance(x, bytes) else x for x in f['grp'].attrs['boundary']] == ['periodic', 'periodic', 'none']
 assert [s.decode() if isinstance(s, bytes) else s for s in f['names'][:]] == ['alpha', 'beta']
 assert f['alias'][0, 0] == 1.5
 print('h5py-ok')

@@ -433,7 +433,7 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
     write_series(w, "/timeseries", series_);
     // H5MD 1.1 particle group (https://www.nongnu.org/h5md/h5md.html).
     w.create_group("/h5md");
-    w.set_attr("/h5md", "version", std::vector<double>{1.0, 1.0});
+    w.set_attr("/h5md", "version", std::vector<std::int64_t>{1, 1});
     w.create_group("/h5md/author");
     w.set_attr("/h5md/author", "name", std::string("selfcharge"));
     w.create_group("/h5md/creator");
@@ -442,7 +442,8 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
     w.create_group("/particles/all/box");
     w.set_attr("/particles/all/box", "dimension", std::int64_t{3});
     // H5MD wants a string *array* here; io::H5Writer has scalar strings only.
-    w.set_attr("/particles/all/box", "boundary", std::string("periodic periodic none"));
+    w.set_attr("/particles/all/box", "boundary",
+               std::vector<std::string>{"periodic", "periodic", "none"});
     const std::vector<double> edges{c.box.lx_m, c.box.ly_m, std::max(BedHeight(g), 0.0)};
     w.write("/particles/all/box/edges", std::span<const double>(edges), {3},
             {"m", "box lengths (z: bed height, not periodic)"});

@@ -16,7 +16,10 @@
 
 namespace selfcharge::io {
 
-using AttrValue = std::variant<std::string, double, std::int64_t, std::vector<double>>;
+// Attribute values. String arrays are variable-length UTF-8 (h5py: str),
+// integer arrays int64 (H5MD's version = [1, 1] and box/boundary need both).
+using AttrValue = std::variant<std::string, double, std::int64_t, std::vector<double>,
+                               std::vector<std::int64_t>, std::vector<std::string>>;
 
 struct DatasetMeta {
   std::string units;      // "px", "mm", "s", "1" for dimensionless, "gray" for gray levels
