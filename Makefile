@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 export CCACHE_BASEDIR := $(CURDIR)
 
-.PHONY: all deps configure build demo test bench clean
+.PHONY: all deps configure build demo test test-asan bench clean
 
 all: build
 
@@ -23,6 +23,14 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+
+# ASan + UBSan build of everything and the whole suite (not part of CI: a cold
+# sanitizer build takes ~20 min on 2 cores). LeakSanitizer is off because
+# OpenCV/FFmpeg keep process-lifetime allocations.
+test-asan: deps
+	cmake --preset asan -B build-asan >/dev/null
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS) --timeout 1800 -E 'cli_'
 
 bench: build
 	bash scripts/bench.sh $(BUILD)

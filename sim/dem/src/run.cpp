@@ -527,7 +527,7 @@ nlohmann::ordered_json DemRun::Summary() const {
   j["particle_steps_per_s"] =
       wall_s_ > 0 ? static_cast<double>(n) * static_cast<double>(s.step()) / wall_s_ : 0.0;
   j["notes"] =
-      "mechanics only: the charge model (induction, neutralisation) is not implemented yet, so "
+      "mechanics only: the charge model (induction, neutralisation) comes with the charging issue (this is the mechanics issue), so "
       "charges stay as given and there is no charging rate to fit; rate_log10_per_s, "
       "rate_ln_per_s and fit_window_s are null rather than a number that would mean nothing. "
       "q_bar_final_C is (1/N) sum_i |sum_k q_ik| of the carried charges. particle_steps_per_s "
