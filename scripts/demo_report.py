@@ -40,8 +40,10 @@ if t:
     print("- plots: turing/mean_abs_C.png, turing/pattern.png, turing/transient.png, turing/rate_map.png\n")
 if d:
     print("## DEM\n")
-    keys = ["steps", "wall_s", "particle_steps_per_s", "rate_log10_per_s", "notes"]
+    keys = ["steps", "wall_s", "particle_steps_per_s", "rate_log10_per_s"]
     print("- " + ", ".join(f"{k} = {d.get(k)}" for k in keys if k in d))
+    if d.get("notes"):
+        print(f"- note: {str(d['notes']).split(';')[0]}")
     print("- open dem/dem.xdmf in ParaView (see docs/dem.md)\n")
 print("## Conventions\n")
 print("- Experiment: a is the natural-log rate of h(t) = h0 + h1 e^(−a t), in s⁻¹.")
