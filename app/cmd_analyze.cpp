@@ -271,10 +271,7 @@ const RegisterCommand reg{"analyze", 10, [](CLI::App& app) {
   sub->add_option("--bootstrap-replicates", a->replicates, "bootstrap refits")->capture_default_str();
   sub->add_option("--block-length", a->block_length, "bootstrap block length in points, 0 = auto")->capture_default_str();
   sub->add_option("--seed", a->seed, "bootstrap seed")->capture_default_str();
-  sub->callback([a, &app] {
-    (void)app;
-    run_analyze(*a);
-  });
+  sub->callback([a] { run_analyze(*a); });
 }};
 
 }  // namespace

@@ -258,7 +258,7 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   int in_window = 0;
   long current = -1;  // window index being accumulated
   double tsum = 0;
-  double last_t = -1, prev_t = -1;
+  double last_t = -1;
   std::vector<double> frame_dt;
   int frames = 0;
   int type = -1;
@@ -331,7 +331,6 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
       }
     }
     if (frames > 0) frame_dt.push_back(t - last_t);
-    prev_t = last_t;
     last_t = t;
     ++frames;
     if (on_frame) on_frame(frames);
@@ -365,7 +364,6 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
     tsum += t;
     ++in_window;
   }
-  (void)prev_t;
   out.frames_read = frames;
   if (frames == 0) throw InputError("no frame could be decoded from " + input);
   if (container_clock_ok && repaired_timestamps > 0)

@@ -66,8 +66,7 @@ struct H5Writer::Impl {
     if (fid >= 0) H5Fclose(fid);
   }
 
-  void set_meta(hid_t obj, const DatasetMeta& m, const std::string& path, H5Writer& w) {
-    (void)obj;
+  static void set_meta(const DatasetMeta& m, const std::string& path, H5Writer& w) {
     w.set_attr(path, "units", m.units);
     w.set_attr(path, "long_name", m.long_name);
   }
@@ -96,7 +95,7 @@ struct H5Writer::Impl {
     if (ds < 0) fail("create dataset", path);
     if (!data.empty())
       check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "write", path);
-    set_meta(ds, meta, path, w);
+    set_meta(meta, path, w);
   }
 };
 

@@ -21,6 +21,16 @@ Image analytic(int w, int h, auto f) {
     for (int x = 0; x < w; ++x) im.pixels[static_cast<std::size_t>(y) * w + x] = static_cast<float>(f(x, y));
   return im;
 }
+// p(h) = 100 - 2 h + noise at h = 0.5, 1.5, ..., 59.5.
+std::pair<std::vector<double>, std::vector<double>> noisy_line(std::mt19937& rng,
+                                                               std::normal_distribution<double>& N) {
+  std::vector<double> h, p;
+  for (int j = 0; j < 60; ++j) {
+    h.push_back(j + 0.5);
+    p.push_back(100 - 2 * (j + 0.5) + N(rng));
+  }
+  return {h, p};
+}
 SuperpositionSet one(const Image& im) {
   SuperpositionSet s;
   s.images.push_back(im);
@@ -118,11 +128,7 @@ TEST(CrossingHeight, UncertaintyMatchesNoiseOverSlope) {
   double sum_err = 0, sum_h = 0, sum_h2 = 0;
   const int trials = 4000;
   for (int k = 0; k < trials; ++k) {
-    std::vector<double> h, p;
-    for (int j = 0; j < 60; ++j) {
-      h.push_back(j + 0.5);
-      p.push_back(100 - 2 * (j + 0.5) + N(rng));
-    }
+    auto [h, p] = noisy_line(rng, N);
     CrossingOptions interp;
     interp.fit_rows = 0;
     auto c = crossing_height(h, p, 50.0, 0, {}, interp);
@@ -151,11 +157,7 @@ TEST(CrossingHeight, LineFitUncertaintyMatchesScatterAndBeatsInterpolation) {
   double se = 0, s1 = 0, s2 = 0;
   const int trials = 4000;
   for (int k = 0; k < trials; ++k) {
-    std::vector<double> h, p;
-    for (int j = 0; j < 60; ++j) {
-      h.push_back(j + 0.5);
-      p.push_back(100 - 2 * (j + 0.5) + N(rng));
-    }
+    auto [h, p] = noisy_line(rng, N);
     auto c = crossing_height(h, p, 50.0, 0, perr);
     ASSERT_TRUE(c.found);
     se += c.stderr_px;
