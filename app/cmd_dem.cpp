@@ -23,11 +23,11 @@ struct DemCliOptions {
   std::uint64_t max_steps = 0;
 };
 
-void RunDem(const DemCliOptions& o) {
+void run_dem(const DemCliOptions& o) {
   namespace fs = std::filesystem;
   if (o.threads < 0) throw InputError("--threads must be >= 0 (0: OpenMP default)");
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  dem::DemConfig cfg = dem::LoadDemConfig(o.config);
+  dem::DemConfig cfg = dem::load_dem_config(o.config);
   // An explicit thread count asks for the threaded loops whatever the bed size
   // (execution options never change results, so the checkpoint hash ignores them).
   if (o.threads > 1) cfg.execution.parallel_min_grains = 0;
@@ -41,7 +41,7 @@ void RunDem(const DemCliOptions& o) {
     if (!fs::exists(ckpt))
       throw InputError("--resume: " + ckpt.string() + " does not exist (run without --resume)");
     out = std::make_unique<OutputDir>(dir, true);
-    run = dem::DemRun::FromCheckpoint(cfg, ckpt);
+    run = dem::DemRun::from_checkpoint(cfg, ckpt);
     if (!Progress::global_quiet())
       std::fprintf(stderr, "dem: resuming at step %llu (t = %.6g s)\n",
                  static_cast<unsigned long long>(run->sim().step()), run->sim().time_s());
@@ -55,11 +55,11 @@ void RunDem(const DemCliOptions& o) {
     std::fprintf(stderr,
                "dem: %zu grains, box %.4g x %.4g m (%s), dt = %.4g s (%.0f steps per shortest "
                "collision), V = %.4g m/s, %d threads\n",
-               sim.state().size(), cfg.box.lx_m, cfg.box.ly_m, dem::ToString(cfg.box.reading),
+               sim.state().size(), cfg.box.lx_m, cfg.box.ly_m, dem::to_string(cfg.box.reading),
                sim.dt_s(), sim.min_contact_duration_s() / sim.dt_s(), sim.kick_speed_m_s(),
                omp_get_max_threads());
   Progress progress("dem", run->total_steps(), "steps", Progress::global_quiet());
-  const bool done = run->Advance(o.max_steps, ckpt, &progress);
+  const bool done = run->advance(o.max_steps, ckpt, &progress);
   progress.finish();
   if (!done) {
     // --max-steps: stopped on purpose; the checkpoint is the result.
@@ -69,12 +69,12 @@ void RunDem(const DemCliOptions& o) {
                  static_cast<unsigned long long>(run->sim().step()));
     return;
   }
-  run->WriteOutputs(dir);
+  run->write_outputs(dir);
   out->commit();
   if (quiet) return;
   if (cfg.run.settle)
     std::fprintf(stderr, "dem: settling ended at %.4g s (%s), bulk packing fraction %.3f\n",
-                 run->settle_end_s(), run->Summary()["settle"]["reason"].get<std::string>().c_str(),
+                 run->settle_end_s(), run->summary()["settle"]["reason"].get<std::string>().c_str(),
                  run->packing_fraction_settled());
   std::fprintf(stderr, "dem: %llu steps, %.4g particle-steps/s; wrote %s\n",
                static_cast<unsigned long long>(run->sim().step()),
@@ -98,7 +98,7 @@ const RegisterCommand reg{"dem", 60, [](CLI::App& app) {
                   "at [execution] parallel_min_grains); results do not depend on it");
   sub->add_option("--max-steps", opts->max_steps,
                   "stop after this many steps of this invocation, leaving a checkpoint (0: run to the end)");
-  sub->callback([opts] { RunDem(*opts); });
+  sub->callback([opts] { run_dem(*opts); });
 }};
 
 }  // namespace

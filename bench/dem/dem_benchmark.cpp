@@ -18,14 +18,14 @@ using namespace selfcharge::dem;
 
 namespace {
 
-std::unique_ptr<DemRun> MakeBed() {
+std::unique_ptr<DemRun> make_bed() {
   const char* ck = std::getenv("DEM_BENCH_CHECKPOINT");
   const char* cf = std::getenv("DEM_BENCH_CONFIG");
   // Threaded loops whenever more than one thread is set (1 thread: serial path).
   if (ck && cf) {
-    DemConfig c = LoadDemConfig(cf);
+    DemConfig c = load_dem_config(cf);
     c.execution.parallel_min_grains = 0;
-    return DemRun::FromCheckpoint(c, ck);
+    return DemRun::from_checkpoint(c, ck);
   }
   DemConfig c;
   c.execution.parallel_min_grains = 0;
@@ -33,25 +33,25 @@ std::unique_ptr<DemRun> MakeBed() {
   c.run.t_end_s = 100.0;
   c.source_text = "dem_benchmark";
   auto run = std::make_unique<DemRun>(c);
-  run->Advance(60000, {}, nullptr);  // falling lattice -> agitated bed
+  run->advance(60000, {}, nullptr);  // falling lattice -> agitated bed
   return run;
 }
 
 void BM_AgitatedBed(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
-  auto run = MakeBed();
+  auto run = make_bed();
   Simulation& sim = run->mutable_sim();
   const auto n = static_cast<std::int64_t>(sim.state().size());
   std::int64_t steps = 0, contacts = 0;
   for (auto _ : state) {
-    sim.Step();
+    sim.step_forward();
     ++steps;
     contacts += sim.stats().contacts;
   }
   state.SetItemsProcessed(steps * n);
   state.counters["contacts_per_grain"] =
       static_cast<double>(2 * contacts) / static_cast<double>(steps * n);
-  const double ke = sim.KineticEnergy();
+  const double ke = sim.kinetic_energy();
   if (!std::isfinite(ke) || ke <= 0 || sim.stats().max_overlap_rel > 0.25 || contacts == 0)
     state.SkipWithError("sanity check failed: bed not agitated or blown up");
 }

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-DemConfig SmallBed(int grains, double side_m) {
+DemConfig small_bed(int grains, double side_m) {
   DemConfig c;
   c.bed.grains = grains;
   c.box.reading = BoxReading::kExplicit;
@@ -31,7 +31,7 @@ DemConfig SmallBed(int grains, double side_m) {
   return c;
 }
 
-void ExpectSameState(const GrainState& a, const GrainState& b) {
+void expect_same_state(const GrainState& a, const GrainState& b) {
   ASSERT_EQ(a.size(), b.size());
   std::size_t diff = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -54,78 +54,78 @@ TEST(DemBed, SettledBedHasAPackingFractionOfARandomPacking) {
   // 200 grains, 6 D̄ × 6 D̄: a bed ~5 diameters deep after falling from the
   // lattice. Random packings of frictional polydisperse spheres lie between
   // random loose (≈0.55) and random close (≈0.64) packing.
-  DemConfig c = SmallBed(200, 0.009);
+  DemConfig c = small_bed(200, 0.009);
   c.run.settle_max_s = 0.3;
   c.run.t_end_s = 0.0;
   DemRun run(c);
-  EXPECT_TRUE(run.Advance(0, {}, nullptr));
+  EXPECT_TRUE(run.advance(0, {}, nullptr));
   const double phi = run.packing_fraction_settled();
   EXPECT_GT(phi, 0.52);
   EXPECT_LT(phi, 0.66);
   // At rest the bed is a stack, its top near N V_grain / (φ A) above the floor.
-  const double bed = BedHeight(run.sim().state());
+  const double bed = bed_height(run.sim().state());
   EXPECT_GT(bed, 0.005);
-  EXPECT_LT(MaxSpeed(run.sim().state()), 0.05 * run.sim().kick_speed_m_s());
+  EXPECT_LT(max_speed(run.sim().state()), 0.05 * run.sim().kick_speed_m_s());
   std::printf("settled bed: phi = %.4f, height %.2f mm, max speed %.3g m/s (%s at %.3f s)\n", phi,
-              bed * 1e3, MaxSpeed(run.sim().state()), run.Summary()["settle"]["reason"].get<std::string>().c_str(),
+              bed * 1e3, max_speed(run.sim().state()), run.summary()["settle"]["reason"].get<std::string>().c_str(),
               run.settle_end_s());
 }
 
 TEST(DemBed, OneAndTwoThreadsGiveBitIdenticalAgitatedBeds) {
-  DemConfig c = SmallBed(200, 0.009);
+  DemConfig c = small_bed(200, 0.009);
   c.run.settle = false;  // kicks from the first step: many contacts, rebuilds, kicks
   c.execution.parallel_min_grains = 0;  // really run the loops on both threads
   c.run.t_end_s = 0.02;
   omp_set_num_threads(1);
   DemRun one(c);
-  one.Advance(0, {}, nullptr);
+  one.advance(0, {}, nullptr);
   omp_set_num_threads(2);
   DemRun two(c);
-  two.Advance(0, {}, nullptr);
+  two.advance(0, {}, nullptr);
   EXPECT_GT(one.sim().total_contacts(), 100);
-  ExpectSameState(one.sim().state(), two.sim().state());
+  expect_same_state(one.sim().state(), two.sim().state());
   EXPECT_EQ(one.series().kinetic_J, two.series().kinetic_J);
   EXPECT_EQ(one.sim().total_contacts(), two.sim().total_contacts());
 }
 
 TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
-  DemConfig c = SmallBed(120, 0.009);
+  DemConfig c = small_bed(120, 0.009);
   c.run.settle_max_s = 0.03;  // stop inside settling, resume, cross into agitation
   c.run.t_end_s = 0.03;
   omp_set_num_threads(2);
   DemRun whole(c);
-  whole.Advance(0, {}, nullptr);
+  whole.advance(0, {}, nullptr);
 
   const fs::path dir = Fresh("resume");
   fs::create_directories(dir);
   const fs::path ckpt = dir / "checkpoint.h5";
   auto first = std::make_unique<DemRun>(c);
   const std::uint64_t k = 5000;  // ~14 ms: mid-settling, grains in contact
-  EXPECT_FALSE(first->Advance(k, ckpt, nullptr));
-  EXPECT_GT(first->sim().Contacts().size(), 10u) << "checkpoint should carry contact history";
+  EXPECT_FALSE(first->advance(k, ckpt, nullptr));
+  EXPECT_GT(first->sim().contacts().size(), 10u) << "checkpoint should carry contact history";
   first.reset();  // "killed"
-  auto resumed = DemRun::FromCheckpoint(c, ckpt);
+  auto resumed = DemRun::from_checkpoint(c, ckpt);
   EXPECT_EQ(resumed->sim().step(), k);
-  EXPECT_TRUE(resumed->Advance(0, ckpt, nullptr));
+  EXPECT_TRUE(resumed->advance(0, ckpt, nullptr));
 
-  ExpectSameState(whole.sim().state(), resumed->sim().state());
+  expect_same_state(whole.sim().state(), resumed->sim().state());
   EXPECT_EQ(whole.series().kinetic_J, resumed->series().kinetic_J);
   EXPECT_EQ(whole.series().collisions, resumed->series().collisions);
   EXPECT_EQ(whole.frames().position_m, resumed->frames().position_m);
   EXPECT_EQ(whole.settle_end_step(), resumed->settle_end_step());
-  EXPECT_EQ(whole.sim().Contacts().size(), resumed->sim().Contacts().size());
+  EXPECT_EQ(whole.sim().contacts().size(), resumed->sim().contacts().size());
   fs::remove_all(dir);
 }
 
 TEST(DemResume, ResumeRefusesADifferentConfig) {
-  DemConfig c = SmallBed(50, 0.009);
+  DemConfig c = small_bed(50, 0.009);
   const fs::path dir = Fresh("resume_cfg");
   fs::create_directories(dir);
   DemRun run(c);
-  run.Advance(10, dir / "checkpoint.h5", nullptr);
+  run.advance(10, dir / "checkpoint.h5", nullptr);
   DemConfig other = c;
   other.source_text += " changed";
-  EXPECT_THROW(DemRun::FromCheckpoint(other, dir / "checkpoint.h5"), InputError);
+  EXPECT_THROW(DemRun::from_checkpoint(other, dir / "checkpoint.h5"), InputError);
   fs::remove_all(dir);
 }
 
@@ -167,7 +167,7 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
 TEST(DemNeighbours, CellVerletListFindsExactlyTheContactsOfABruteForceSearch) {
   // Second method: all N² pairs with the minimum image, at many steps of a
   // kicked bed (rebuilds, periodic crossings, flights above the bed).
-  DemConfig c = SmallBed(150, 0.009);
+  DemConfig c = small_bed(150, 0.009);
   c.run.settle = false;
   c.run.t_end_s = 1.0;
   Simulation sim(c);
@@ -175,7 +175,7 @@ TEST(DemNeighbours, CellVerletListFindsExactlyTheContactsOfABruteForceSearch) {
   const double L = c.box.lx_m;
   std::size_t checked = 0;
   for (int k = 1; k <= 50000; ++k) {
-    sim.Step();
+    sim.step_forward();
     if (k % 2500) continue;
     const GrainState& s = sim.state();
     std::vector<std::pair<std::uint32_t, std::uint32_t>> brute, listed;
@@ -187,7 +187,7 @@ TEST(DemNeighbours, CellVerletListFindsExactlyTheContactsOfABruteForceSearch) {
         const double rr = s.radius_m[i] + s.radius_m[j];
         if (dot(d, d) < rr * rr) brute.push_back({i, j});
       }
-    for (const auto& pc : sim.Contacts())
+    for (const auto& pc : sim.contacts())
       if (pc.j != kWall) listed.push_back({pc.i, pc.j});
     EXPECT_EQ(listed, brute) << "at step " << k;
     checked += brute.size();

@@ -15,7 +15,7 @@ using namespace selfcharge::dem;
 namespace {
 std::string ErrorOf(const std::string& toml) {
   try {
-    DemConfig c = ParseDemConfig(toml, "t.toml");
+    DemConfig c = parse_dem_config(toml, "t.toml");
     Simulation sim(c);
   } catch (const InputError& e) {
     return e.what();
@@ -25,7 +25,7 @@ std::string ErrorOf(const std::string& toml) {
 }  // namespace
 
 TEST(DemConfig, AcceptsEveryContractKeyWithItsMeaning) {
-  const DemConfig c = ParseDemConfig(R"(
+  const DemConfig c = parse_dem_config(R"(
 [box]
 lx_m = 0.012
 ly_m = 0.013
@@ -77,7 +77,7 @@ position_m   = [0.0075, 0.0075, 0.0060]
 }
 
 TEST(DemConfig, DefaultsAreThePapersValues) {
-  const DemConfig c = ParseDemConfig("", "empty.toml");
+  const DemConfig c = parse_dem_config("", "empty.toml");
   EXPECT_EQ(c.bed.grains, 1000);
   EXPECT_DOUBLE_EQ(c.bed.radius_mean_m, 0.00075);
   EXPECT_DOUBLE_EQ(c.bed.radius_sd_rel, 0.10);
@@ -91,8 +91,8 @@ TEST(DemConfig, DefaultsAreThePapersValues) {
 }
 
 TEST(DemConfig, BoxReadingsAreNamedOptions) {
-  EXPECT_DOUBLE_EQ(ParseDemConfig("[box]\nreading = \"radii_literal\"\n").box.lx_m, 0.0075);
-  EXPECT_DOUBLE_EQ(ParseDemConfig("[box]\nreading = \"diameters\"\n[bed]\nradius_mean_m = 0.001\n").box.ly_m, 0.02);
+  EXPECT_DOUBLE_EQ(parse_dem_config("[box]\nreading = \"radii_literal\"\n").box.lx_m, 0.0075);
+  EXPECT_DOUBLE_EQ(parse_dem_config("[box]\nreading = \"diameters\"\n[bed]\nradius_mean_m = 0.001\n").box.ly_m, 0.02);
   EXPECT_NE(ErrorOf("[box]\nreading = \"furlongs\"\n").find("reading"), std::string::npos);
   EXPECT_NE(ErrorOf("[box]\nreading = \"diameters\"\nlx_m = 0.01\n").find("cannot be combined"),
             std::string::npos);

@@ -20,14 +20,14 @@ namespace {
 double Mass(double r) { return 2400.0 * 4.0 / 3.0 * constants::pi * r * r * r; }
 
 // Analytic Walton–Braun contact duration for reduced mass m (force > 0).
-double WbDuration(double m, double kl = 70.0, double ku = 80.0) {
+double wb_duration(double m, double kl = 70.0, double ku = 80.0) {
   return 0.5 * constants::pi * (std::sqrt(m / kl) + std::sqrt(m / ku));
 }
 
 struct CountingHook : ContactHook {
   int* events;
   explicit CountingHook(int* e) : events(e) {}
-  void OnFirstTouch(std::span<const ContactEvent> ev, GrainState&, std::uint64_t) override {
+  void on_first_touch(std::span<const ContactEvent> ev, GrainState&, std::uint64_t) override {
     *events += static_cast<int>(ev.size());
   }
 };
@@ -40,20 +40,20 @@ struct Collision {
   std::int64_t first_touches = 0;
 };
 
-Collision RunHeadOn(double r1, double r2, double v, double x_mid, double drift, double box) {
+Collision run_head_on(double r1, double r2, double v, double x_mid, double drift, double box) {
   const double gap = 1e-4;
   DemConfig c = Scene({Grain({x_mid - r1 - gap / 2, box / 2, box / 2}, {v + drift, 0, 0}, r1),
                        Grain({x_mid + r2 + gap / 2, box / 2, box / 2}, {-v + drift, 0, 0}, r2)},
                       box);
   Simulation sim(c);
   Collision out;
-  sim.SetContactHook(std::make_unique<CountingHook>(&out.events));
+  sim.set_contact_hook(std::make_unique<CountingHook>(&out.events));
   out.dt = sim.dt_s();
   const double before = -2 * v;  // v2 - v1 along x
   bool touched = false;
   for (int k = 0; k < 200000; ++k) {
-    sim.Step();
-    const auto contacts = sim.Contacts();
+    sim.step_forward();
+    const auto contacts = sim.contacts();
     if (!contacts.empty()) {
       touched = true;
       if (contacts[0].history.loaded) ++out.loaded_steps;
@@ -71,13 +71,13 @@ Collision RunHeadOn(double r1, double r2, double v, double x_mid, double drift, 
 
 TEST(DemContact, HeadOnCollisionHasWaltonBraunRestitutionAndLastsAtLeast100Steps) {
   const double r = 0.00075;
-  const Collision c = RunHeadOn(r, r, 0.1, 0.006, 0.0, 0.012);
+  const Collision c = run_head_on(r, r, 0.1, 0.006, 0.0, 0.012);
   const double e_exact = std::sqrt(70.0 / 80.0);
   EXPECT_NEAR(c.e, e_exact, 1e-3);
   EXPECT_NEAR(c.e, e_exact, 1e-4) << "second-order integrator should do better than 1e-3";
   const double m_eff = Mass(r) / 2;
   EXPECT_GE(c.loaded_steps, 100);
-  EXPECT_NEAR(c.loaded_steps * c.dt, WbDuration(m_eff), 2 * c.dt);
+  EXPECT_NEAR(c.loaded_steps * c.dt, wb_duration(m_eff), 2 * c.dt);
   EXPECT_EQ(c.events, 1);
   EXPECT_EQ(c.first_touches, 1);
   std::printf("head-on: e = %.7f (exact %.7f, error %.2e), %d steps in contact\n", c.e, e_exact,
@@ -87,10 +87,10 @@ TEST(DemContact, HeadOnCollisionHasWaltonBraunRestitutionAndLastsAtLeast100Steps
 TEST(DemContact, UnequalGrainsCollideWithTheSameRestitutionAndTheirReducedMassDuration) {
   // Polydisperse pair: e does not depend on masses; duration follows m* = m1 m2/(m1+m2).
   const double r1 = 0.0006, r2 = 0.0009;
-  const Collision c = RunHeadOn(r1, r2, 0.15, 0.006, 0.0, 0.012);
+  const Collision c = run_head_on(r1, r2, 0.15, 0.006, 0.0, 0.012);
   EXPECT_NEAR(c.e, std::sqrt(70.0 / 80.0), 1e-3);
   const double m1 = Mass(r1), m2 = Mass(r2);
-  EXPECT_NEAR(c.loaded_steps * c.dt, WbDuration(m1 * m2 / (m1 + m2)), 2 * c.dt);
+  EXPECT_NEAR(c.loaded_steps * c.dt, wb_duration(m1 * m2 / (m1 + m2)), 2 * c.dt);
   EXPECT_GE(c.loaded_steps, 100);
 }
 
@@ -102,8 +102,8 @@ TEST(DemContact, WallCollisionHasWaltonBraunRestitutionAndLastsAtLeast100Steps) 
   int loaded = 0;
   bool touched = false;
   for (int k = 0; k < 100000; ++k) {
-    sim.Step();
-    const auto contacts = sim.Contacts();
+    sim.step_forward();
+    const auto contacts = sim.contacts();
     if (!contacts.empty()) {
       touched = true;
       EXPECT_EQ(contacts[0].j, kWall);
@@ -115,7 +115,7 @@ TEST(DemContact, WallCollisionHasWaltonBraunRestitutionAndLastsAtLeast100Steps) 
   const double e = sim.state().velocity_m_s[0].z / 0.1;
   EXPECT_NEAR(e, std::sqrt(70.0 / 80.0), 1e-3);
   EXPECT_GE(loaded, 100);
-  EXPECT_NEAR(loaded * sim.dt_s(), WbDuration(Mass(r)), 2 * sim.dt_s());
+  EXPECT_NEAR(loaded * sim.dt_s(), wb_duration(Mass(r)), 2 * sim.dt_s());
   EXPECT_EQ(sim.total_wall_contacts(), 1);
   std::printf("wall: e = %.7f (error %.2e), %d steps in contact\n", e,
               std::abs(e - std::sqrt(70.0 / 80.0)), loaded);
@@ -125,8 +125,8 @@ TEST(DemContact, CollisionAcrossThePeriodicBoundaryKeepsItsContactAndMatchesAnIn
   // The pair drifts at 0.5 m/s so its contact point crosses x = L during the
   // contact, with several neighbour-list rebuilds on the way (skin/2 ≈ 0.11 mm).
   const double r = 0.00075, box = 0.012;
-  const Collision edge = RunHeadOn(r, r, 0.1, box - 0.00035, 0.5, box);
-  const Collision mid = RunHeadOn(r, r, 0.1, box / 2 - 0.00035, 0.5, box);
+  const Collision edge = run_head_on(r, r, 0.1, box - 0.00035, 0.5, box);
+  const Collision mid = run_head_on(r, r, 0.1, box / 2 - 0.00035, 0.5, box);
   EXPECT_EQ(edge.first_touches, 1) << "contact was lost and re-made at the boundary";
   EXPECT_EQ(edge.loaded_steps, mid.loaded_steps);
   EXPECT_NEAR(edge.e, mid.e, 1e-12);
@@ -145,15 +145,15 @@ TEST(DemFriction, SphereSlidingOnTheWallEndsRollingAtFiveSeventhsOfItsSpeed) {
   Simulation sim(c);
   const double t_roll = 2 * v0 / (7 * mu * g);
   // Before t_roll: kinetic friction decelerates at exactly μ g.
-  while (sim.time_s() < 0.5 * t_roll) sim.Step();
+  while (sim.time_s() < 0.5 * t_roll) sim.step_forward();
   const double v_half = sim.state().velocity_m_s[0].x;
   EXPECT_NEAR(v_half, v0 - mu * g * sim.time_s(), 2e-3 * v0);
-  while (sim.time_s() < 3 * t_roll) sim.Step();
+  while (sim.time_s() < 3 * t_roll) sim.step_forward();
   // After: rolling. The Cundall–Strack spring oscillates (stick); average it.
   double v_sum = 0, slip_sum = 0;
   int k = 0;
   for (; sim.time_s() < 10 * t_roll; ++k) {
-    sim.Step();
+    sim.step_forward();
     v_sum += sim.state().velocity_m_s[0].x;
     slip_sum += sim.state().velocity_m_s[0].x - sim.state().angular_velocity_rad_s[0].y * r;
   }
@@ -184,12 +184,12 @@ TEST(DemEnergy, ElasticFrictionlessGasConservesEnergyToAMeasuredBound) {
   c.contact.friction = 0.0;
   Simulation sim(c);
   auto energy = [&] {
-    return sim.KineticEnergy() + sim.RotationalEnergy() + sim.GravitationalEnergy() + sim.ContactEnergy();
+    return sim.kinetic_energy() + sim.rotational_energy() + sim.gravitational_energy() + sim.contact_energy();
   };
   const double e0 = energy();
   double worst = 0;
   while (sim.time_s() < 0.3) {
-    sim.Step();
+    sim.step_forward();
     worst = std::max(worst, std::abs(energy() - e0) / e0);
   }
   EXPECT_GT(sim.total_contacts() + sim.total_wall_contacts(), 500);
@@ -203,7 +203,7 @@ TEST(DemGuard, OverlapBeyondTheGuardStopsWithARuntimeError) {
   DemConfig c = Scene({Grain({0.004, 0.006, 0.006}, {5, 0, 0}), Grain({0.008, 0.006, 0.006}, {-5, 0, 0})});
   Simulation sim(c);
   try {
-    for (int k = 0; k < 100000; ++k) sim.Step();
+    for (int k = 0; k < 100000; ++k) sim.step_forward();
     FAIL() << "no RuntimeError";
   } catch (const RuntimeError& e) {
     EXPECT_NE(std::string(e.what()).find("overlap guard"), std::string::npos) << e.what();
@@ -223,13 +223,13 @@ TEST(DemKick, GrainTouchingTheBottomLeavesWithTheKickVelocity) {
   const double V = 2.7 * std::sqrt(2 * 9.81 * r);
   EXPECT_NEAR(sim.kick_speed_m_s(), V, 1e-12);
   int k = 0;
-  while (sim.total_wall_contacts() == 0 && k++ < 10000) sim.Step();
+  while (sim.total_wall_contacts() == 0 && k++ < 10000) sim.step_forward();
   EXPECT_DOUBLE_EQ(sim.state().velocity_m_s[0].z, V);
   EXPECT_DOUBLE_EQ(sim.state().velocity_m_s[0].x, 0.01) << "kick must not touch v_x";
   // It flies ballistically to about V²/(2g) = 2.7² R̄ above the floor.
   double zmax = 0;
   for (int s = 0; s < 30000; ++s) {
-    sim.Step();
+    sim.step_forward();
     zmax = std::max(zmax, sim.state().position_m[0].z);
   }
   EXPECT_NEAR(zmax - r, V * V / (2 * 9.81), 0.02 * V * V / (2 * 9.81));
@@ -247,8 +247,8 @@ TEST(DemKick, MaxOnReleaseKicksWhenTheWallCollisionEnds) {
   const double V = sim.kick_speed_m_s();
   int loaded = 0;
   for (int k = 0; k < 2000; ++k) {
-    sim.Step();
-    const auto contacts = sim.Contacts();
+    sim.step_forward();
+    const auto contacts = sim.contacts();
     if (!contacts.empty() && contacts[0].history.loaded) {
       ++loaded;
       EXPECT_LT(sim.state().velocity_m_s[0].z, V) << "no kick before the collision ends";

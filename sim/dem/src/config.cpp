@@ -20,7 +20,7 @@ bool fail(std::string* error, const std::string& msg) {
 bool positive(double v) { return std::isfinite(v) && v > 0; }
 }  // namespace
 
-const char* ToString(BoxReading r) {
+const char* to_string(BoxReading r) {
   switch (r) {
     case BoxReading::kDiameters: return "diameters";
     case BoxReading::kRadiiLiteral: return "radii_literal";
@@ -29,7 +29,7 @@ const char* ToString(BoxReading r) {
   return "?";
 }
 
-const char* ToString(KickMode m) {
+const char* to_string(KickMode m) {
   switch (m) {
     case KickMode::kSetOnTouch: return "set_on_touch";
     case KickMode::kMaxOnRelease: return "max_on_release";

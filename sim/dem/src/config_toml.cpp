@@ -104,7 +104,7 @@ class Table {
 
 }  // namespace
 
-DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
+DemConfig parse_dem_config(std::string_view text, std::string_view source_view) {
   const std::string source(source_view);
   toml::table root;
   try {
@@ -244,12 +244,12 @@ DemConfig ParseDemConfig(std::string_view text, std::string_view source_view) {
   return c;
 }
 
-DemConfig LoadDemConfig(const std::filesystem::path& path) {
+DemConfig load_dem_config(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read DEM config " + path.string() + " (check the path)");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return ParseDemConfig(ss.str(), path.string());
+  return parse_dem_config(ss.str(), path.string());
 }
 
 }  // namespace selfcharge::dem

@@ -33,10 +33,10 @@ DemRun::DemRun(const DemConfig& cfg) : sim_(std::make_unique<Simulation>(cfg)) {
     sim_->set_kicks_enabled(false);
   } else {
     settle_reason_ = "skipped ([run] settle = false)";
-    EndSettling();
+    end_settling();
   }
-  Sample();
-  Snapshot();
+  sample();
+  snapshot();
 }
 
 std::uint64_t DemRun::total_steps() const {
@@ -47,44 +47,44 @@ std::uint64_t DemRun::total_steps() const {
   return settle_end_step_ + agitate;
 }
 
-void DemRun::EndSettling() {
+void DemRun::end_settling() {
   const DemConfig& c = sim_->config();
   phase_ = Phase::kAgitation;
   settle_end_s_ = sim_->time_s();
   settle_end_step_ = sim_->step();
-  settle_max_speed_ = MaxSpeed(sim_->state());
+  settle_max_speed_ = max_speed(sim_->state());
   // Bulk solid fraction: the slab from 2 R̄ above the floor to 2 R̄ below the
   // bed top (wall layering and the rough surface excluded).
   const double rbar = sim_->radius_mean_m();
-  const double top = BedHeight(sim_->state());
+  const double top = bed_height(sim_->state());
   packing_settled_ = !c.run.settle ? 0.0  // nothing settled: the initial state is not a packing
-                     : top > 6 * rbar ? PackingFraction(sim_->state(), c.box.lx_m, c.box.ly_m,
+                     : top > 6 * rbar ? packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m,
                                                       2 * rbar, top - 2 * rbar)
-                                    : PackingFraction(sim_->state(), c.box.lx_m, c.box.ly_m, 0.0, top);
+                                    : packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m, 0.0, top);
   sim_->set_kicks_enabled(c.run.kick);
   if (total_steps() <= sim_->step()) phase_ = Phase::kDone;
 }
 
-void DemRun::Sample() {
+void DemRun::sample() {
   const Simulation& s = *sim_;
   const GrainState& g = s.state();
   series_.t_s.push_back(s.time_s());
   series_.step.push_back(static_cast<std::int64_t>(s.step()));
   series_.phase.push_back(static_cast<std::int64_t>(phase_ == Phase::kSettling ? 0 : 1));
-  series_.kinetic_J.push_back(s.KineticEnergy());
-  series_.rotational_J.push_back(s.RotationalEnergy());
-  series_.com_height_m.push_back(CentreOfMassHeight(g));
-  series_.bed_height_m.push_back(BedHeight(g));
-  series_.delta_z_m.push_back(MeanAbsHeightSpread(g));
+  series_.kinetic_J.push_back(s.kinetic_energy());
+  series_.rotational_J.push_back(s.rotational_energy());
+  series_.com_height_m.push_back(centre_of_mass_height(g));
+  series_.bed_height_m.push_back(bed_height(g));
+  series_.delta_z_m.push_back(mean_abs_height_spread(g));
   series_.max_overlap_rel.push_back(s.stats().max_overlap_rel);
-  series_.max_speed_m_s.push_back(MaxSpeed(g));
+  series_.max_speed_m_s.push_back(max_speed(g));
   series_.contacts.push_back(s.stats().contacts);
   series_.wall_contacts.push_back(s.stats().wall_contacts);
   series_.collisions.push_back(s.total_contacts());
   series_.wall_collisions.push_back(s.total_wall_contacts());
 }
 
-void DemRun::Snapshot() {
+void DemRun::snapshot() {
   const Simulation& s = *sim_;
   const GrainState& g = s.state();
   frames_.t_s.push_back(s.time_s());
@@ -100,7 +100,7 @@ void DemRun::Snapshot() {
   }
 }
 
-bool DemRun::Advance(std::uint64_t max_steps, const std::filesystem::path& checkpoint,
+bool DemRun::advance(std::uint64_t max_steps, const std::filesystem::path& checkpoint,
                      Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const DemConfig& c = sim_->config();
@@ -113,32 +113,32 @@ bool DemRun::Advance(std::uint64_t max_steps, const std::filesystem::path& check
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   while (phase_ != Phase::kDone && (max_steps == 0 || taken < max_steps)) {
-    sim_->Step();
+    sim_->step_forward();
     ++taken;
     const std::uint64_t st = sim_->step();
     if (phase_ == Phase::kSettling) {
       if (st >= settle_max_steps) {
         settle_reason_ = "settle_max_s reached";
-        EndSettling();
+        end_settling();
       } else if (st % settle_check_every_ == 0 &&
-                 MaxSpeed(sim_->state()) < c.run.settle_speed_ratio * V) {
+                 max_speed(sim_->state()) < c.run.settle_speed_ratio * V) {
         settle_reason_ = "max speed below settle_speed_ratio * V";
-        EndSettling();
+        end_settling();
       }
     } else if (phase_ == Phase::kAgitation && st >= total_steps()) {
       phase_ = Phase::kDone;
     }
     const bool done = phase_ == Phase::kDone;
-    if (st % sample_every_ == 0 || done) Sample();
-    if (st % snapshot_every_ == 0 || done) Snapshot();
+    if (st % sample_every_ == 0 || done) sample();
+    if (st % snapshot_every_ == 0 || done) snapshot();
     if (!checkpoint.empty() && st % checkpoint_every_ == 0) {
       wall_s_ = wall_base + elapsed();
-      WriteCheckpoint(checkpoint);
+      write_checkpoint(checkpoint);
     }
     if (progress && (st & 63u) == 0) progress->update(st);
   }
   wall_s_ = wall_base + elapsed();
-  if (!checkpoint.empty() && phase_ != Phase::kDone) WriteCheckpoint(checkpoint);
+  if (!checkpoint.empty() && phase_ != Phase::kDone) write_checkpoint(checkpoint);
   return phase_ == Phase::kDone;
 }
 
@@ -225,7 +225,7 @@ void read_series(const io::H5Reader& r, const std::string& group, TimeSeries& s)
 }
 }  // namespace
 
-void DemRun::WriteCheckpoint(const std::filesystem::path& path) const {
+void DemRun::write_checkpoint(const std::filesystem::path& path) const {
   const Simulation& s = *sim_;
   const GrainState& g = s.state();
   const std::size_t n = g.size();
@@ -271,7 +271,7 @@ void DemRun::WriteCheckpoint(const std::filesystem::path& path) const {
   w.write("/state/radius_m", std::span<const double>(g.radius_m), {n}, {"m", "radius"});
 
   // Contact history (LAMMPS' lesson: a restart without it is a different run).
-  const auto contacts = s.Contacts();
+  const auto contacts = s.contacts();
   std::vector<std::int64_t> ci, cj, flags;
   std::vector<double> dmax, xi;
   for (const auto& c : contacts) {
@@ -301,7 +301,7 @@ void DemRun::WriteCheckpoint(const std::filesystem::path& path) const {
   w.close();
 }
 
-std::unique_ptr<DemRun> DemRun::FromCheckpoint(const DemConfig& cfg,
+std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg,
                                                const std::filesystem::path& path) {
   if (!std::filesystem::exists(path))
     throw InputError("--resume: no checkpoint " + path.string() + " (start without --resume)");
@@ -344,7 +344,7 @@ std::unique_ptr<DemRun> DemRun::FromCheckpoint(const DemConfig& cfg,
     c.history.delta_max_m = dm[k];
     c.history.xi_m = {xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]};
   }
-  s.Restore(r.attr_double("/meta", "time_s"),
+  s.restore(r.attr_double("/meta", "time_s"),
             static_cast<std::uint64_t>(r.attr_double("/meta", "step")),
             static_cast<std::int64_t>(r.attr_double("/meta", "total_contacts")),
             static_cast<std::int64_t>(r.attr_double("/meta", "total_wall_contacts")), contacts);
@@ -418,7 +418,7 @@ std::string xdmf_text(const std::string& h5name, const Frames& f, std::size_t n)
 
 }  // namespace
 
-void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
+void DemRun::write_outputs(const std::filesystem::path& dir) const {
   const Simulation& s = *sim_;
   const GrainState& g = s.state();
   const std::size_t n = g.size(), nf = frames_.size();
@@ -429,7 +429,7 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
     w.set_attr("/", "dt_s", s.dt_s());
     w.set_attr("/", "settle_end_s", settle_end_s_);
     w.set_attr("/", "kick_speed_m_s", s.kick_speed_m_s());
-    w.set_attr("/", "box_reading", std::string(ToString(c.box.reading)));
+    w.set_attr("/", "box_reading", std::string(to_string(c.box.reading)));
     write_series(w, "/timeseries", series_);
     // H5MD 1.1 particle group (https://www.nongnu.org/h5md/h5md.html).
     w.create_group("/h5md");
@@ -444,7 +444,7 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
     // H5MD wants a string *array* here; io::H5Writer has scalar strings only.
     w.set_attr("/particles/all/box", "boundary",
                std::vector<std::string>{"periodic", "periodic", "none"});
-    const std::vector<double> edges{c.box.lx_m, c.box.ly_m, std::max(BedHeight(g), 0.0)};
+    const std::vector<double> edges{c.box.lx_m, c.box.ly_m, std::max(bed_height(g), 0.0)};
     w.write("/particles/all/box/edges", std::span<const double>(edges), {3},
             {"m", "box lengths (z: bed height, not periodic)"});
     w.write("/particles/all/position/step", std::span<const std::int64_t>(frames_.step), {nf},
@@ -501,10 +501,10 @@ void DemRun::WriteOutputs(const std::filesystem::path& dir) const {
                      "$h using 1:3 with lines title 'centre of mass z_c', "
                      "$h using 1:4 with lines title 'Δz = <|z_c - z_i|>'\n",
                  dir / "bed_height.png");
-  io::write_json(dir / "summary.json", Summary());
+  io::write_json(dir / "summary.json", summary());
 }
 
-nlohmann::ordered_json DemRun::Summary() const {
+nlohmann::ordered_json DemRun::summary() const {
   using J = nlohmann::ordered_json;
   const Simulation& s = *sim_;
   const GrainState& g = s.state();
@@ -539,8 +539,8 @@ nlohmann::ordered_json DemRun::Summary() const {
   j["steps_per_shortest_collision"] = s.min_contact_duration_s() / s.dt_s();
   j["restitution"] = c.contact.restitution();
   j["kick_speed_m_s"] = s.kick_speed_m_s();
-  j["kick_mode"] = c.run.kick ? ToString(c.run.kick_mode) : "off";
-  j["box"] = {{"reading", ToString(c.box.reading)}, {"lx_m", c.box.lx_m}, {"ly_m", c.box.ly_m},
+  j["kick_mode"] = c.run.kick ? to_string(c.run.kick_mode) : "off";
+  j["box"] = {{"reading", to_string(c.box.reading)}, {"lx_m", c.box.lx_m}, {"ly_m", c.box.ly_m},
               {"bottom_wall", c.box.bottom_wall}};
   j["settle"] = {{"enabled", c.run.settle},
                  {"end_s", settle_end_s_},
@@ -551,11 +551,11 @@ nlohmann::ordered_json DemRun::Summary() const {
   j["agitation_s"] = s.time_s() - settle_end_s_;
   j["collisions"] = s.total_contacts();
   j["wall_collisions"] = s.total_wall_contacts();
-  j["final"] = {{"kinetic_energy_J", s.KineticEnergy()},
-                {"rotational_energy_J", s.RotationalEnergy()},
-                {"bed_height_m", BedHeight(g)},
-                {"com_height_m", CentreOfMassHeight(g)},
-                {"delta_z_m", MeanAbsHeightSpread(g)}};
+  j["final"] = {{"kinetic_energy_J", s.kinetic_energy()},
+                {"rotational_energy_J", s.rotational_energy()},
+                {"bed_height_m", bed_height(g)},
+                {"com_height_m", centre_of_mass_height(g)},
+                {"delta_z_m", mean_abs_height_spread(g)}};
   j["charging"] = {{"chi_e", c.charging.chi_e}, {"eta", c.charging.eta}, {"implemented", false}};
   if (n <= 10) {
     J grains = J::array();

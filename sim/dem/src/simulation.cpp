@@ -39,7 +39,7 @@ std::uint64_t splitmix(std::uint64_t z) {
 }
 }  // namespace
 
-double UniformRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+double uniform_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
                      std::uint64_t counter) {
   std::uint64_t h = splitmix(seed);
   h = splitmix(h ^ stream);
@@ -49,11 +49,11 @@ double UniformRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t ind
   return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
 
-double NormalRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+double normal_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
                     std::uint64_t counter) {
   // Box–Muller from two counter-based uniforms.
-  const double u1 = UniformRandom(seed, stream, index, 2 * counter);
-  const double u2 = UniformRandom(seed, stream, index, 2 * counter + 1);
+  const double u1 = uniform_random(seed, stream, index, 2 * counter);
+  const double u2 = uniform_random(seed, stream, index, 2 * counter + 1);
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * constants::pi * u2);
 }
 
@@ -100,10 +100,10 @@ struct Simulation::Impl {
     return t;
   }
 
-  void Rebuild(const GrainState& s);
+  void rebuild(const GrainState& s);
 };
 
-void Simulation::Impl::Rebuild(const GrainState& s) {
+void Simulation::Impl::rebuild(const GrainState& s) {
   const std::size_t n = s.size();
   const double cs = 2.0 * r_max + skin;
   const int nx = std::max(1, static_cast<int>(std::floor(lx / cs)));
@@ -248,9 +248,9 @@ void Simulation::Impl::Rebuild(const GrainState& s) {
 namespace {
 
 // Uniform random rotation (Shoemake 1992) from three counter-based uniforms.
-Quat RandomOrientation(std::uint64_t seed, std::uint64_t i) {
-  const double u1 = UniformRandom(seed, 4, i, 0), u2 = UniformRandom(seed, 4, i, 1),
-               u3 = UniformRandom(seed, 4, i, 2);
+Quat random_orientation(std::uint64_t seed, std::uint64_t i) {
+  const double u1 = uniform_random(seed, 4, i, 0), u2 = uniform_random(seed, 4, i, 1),
+               u3 = uniform_random(seed, 4, i, 2);
   const double a = std::sqrt(1 - u1), b = std::sqrt(u1), tp = 2 * constants::pi;
   return {a * std::sin(tp * u2), a * std::cos(tp * u2), b * std::sin(tp * u3),
           b * std::cos(tp * u3)};
@@ -309,7 +309,7 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
     double rmax = 0;
     for (std::size_t i = 0; i < n; ++i) {
       double r = 0;
-      for (std::uint64_t k = 0; r <= 0.0; ++k) r = rbar + sd * NormalRandom(cfg_.run.seed, 1, i, k);
+      for (std::uint64_t k = 0; r <= 0.0; ++k) r = rbar + sd * normal_random(cfg_.run.seed, 1, i, k);
       state_.radius_m[i] = r;
       rmax = std::max(rmax, r);
     }
@@ -323,12 +323,12 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
       const double gap_x = std::max(0.0, ax - 2 * rmax), gap_y = std::max(0.0, ay - 2 * rmax),
                    gap_z = std::max(0.0, a - 2 * rmax);
       auto jit = [&](int c, double gap) {
-        return (UniformRandom(cfg_.run.seed, 2, i, static_cast<std::uint64_t>(c)) - 0.5) * gap;
+        return (uniform_random(cfg_.run.seed, 2, i, static_cast<std::uint64_t>(c)) - 0.5) * gap;
       };
       state_.position_m[i] = {(static_cast<double>(in % nx) + 0.5) * ax + jit(0, gap_x),
                               (static_cast<double>(in / nx) + 0.5) * ay + jit(1, gap_y),
                               rmax + 0.5 * gap_z + static_cast<double>(layer) * a + jit(2, gap_z)};
-      state_.orientation[i] = RandomOrientation(cfg_.run.seed, i);
+      state_.orientation[i] = random_orientation(cfg_.run.seed, i);
     }
     radius_mean_ = rbar;
   }
@@ -382,25 +382,25 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   m.wall_hist.assign(n, ContactHistory{});
   m.wall_new.assign(n, 0);
   m.wall_released.assign(n, 0);
-  Reinitialise();
+  reinitialise();
 }
 
 Simulation::~Simulation() = default;
 
-void Simulation::AddForceTerm(std::unique_ptr<ForceTerm> term) {
+void Simulation::add_force_term(std::unique_ptr<ForceTerm> term) {
   terms_.push_back(std::move(term));
-  Reinitialise();
+  reinitialise();
 }
-void Simulation::SetContactHook(std::unique_ptr<ContactHook> hook) { hook_ = std::move(hook); }
+void Simulation::set_contact_hook(std::unique_ptr<ContactHook> hook) { hook_ = std::move(hook); }
 
-void Simulation::Reinitialise() {
-  impl_->Rebuild(state_);
+void Simulation::reinitialise() {
+  impl_->rebuild(state_);
   ++rebuilds_;
-  ComputeForces(false);
+  compute_forces(false);
 }
 
 // ---------------------------------------------------------------- forces
-void Simulation::ComputeForces(bool raise_events) {
+void Simulation::compute_forces(bool raise_events) {
   Impl& m = *impl_;
   GrainState& s = state_;
   const std::size_t n = s.size();
@@ -555,7 +555,7 @@ void Simulation::ComputeForces(bool raise_events) {
     }
   }
 
-  for (auto& term : terms_) term->AddForces(s, t_, s.force_N, s.torque_Nm);
+  for (auto& term : terms_) term->add_forces(s, t_, s.force_N, s.torque_Nm);
 
   stats_.contacts = contacts;
   stats_.wall_contacts = wall_contacts;
@@ -577,7 +577,7 @@ void Simulation::ComputeForces(bool raise_events) {
       std::sort(events.begin(), events.end(), [](const ContactEvent& a, const ContactEvent& b) {
         return a.i != b.i ? a.i < b.i : a.j < b.j;
       });
-      hook_->OnFirstTouch(events, s, step_);
+      hook_->on_first_touch(events, s, step_);
     }
   } else {
     stats_.new_contacts = stats_.new_wall_contacts = 0;
@@ -585,7 +585,7 @@ void Simulation::ComputeForces(bool raise_events) {
 }
 
 // ---------------------------------------------------------------- step
-void Simulation::Step() {
+void Simulation::step_forward() {
   Impl& m = *impl_;
   GrainState& s = state_;
   const long ln = static_cast<long>(s.size());
@@ -634,13 +634,13 @@ void Simulation::Step() {
     for (long li = 0; li < ln; ++li) need_rebuild |= drift(static_cast<std::size_t>(li));
   }
   if (need_rebuild) {
-    m.Rebuild(s);
+    m.rebuild(s);
     ++rebuilds_;
   }
   // ... forces at the new positions with the half-step velocities (as LAMMPS) ...
   ++step_;
   t_ = static_cast<double>(step_) * dt_;
-  ComputeForces(true);
+  compute_forces(true);
 
   // ... second half kick, then the bottom-wall kick rule (simulation.hpp).
   const double V = kick_speed_;
@@ -695,26 +695,26 @@ void Simulation::Step() {
 }
 
 // ---------------------------------------------------------------- energies
-double Simulation::KineticEnergy() const {
+double Simulation::kinetic_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < state_.size(); ++i)
     e += 0.5 * state_.mass_kg[i] * dot(state_.velocity_m_s[i], state_.velocity_m_s[i]);
   return e;
 }
-double Simulation::RotationalEnergy() const {
+double Simulation::rotational_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < state_.size(); ++i)
     e += 0.5 / impl_->inv_inertia[i] *
          dot(state_.angular_velocity_rad_s[i], state_.angular_velocity_rad_s[i]);
   return e;
 }
-double Simulation::GravitationalEnergy() const {
+double Simulation::gravitational_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < state_.size(); ++i)
     e -= state_.mass_kg[i] * dot(cfg_.run.gravity_m_s2, state_.position_m[i]);
   return e;
 }
-double Simulation::ContactEnergy() const {
+double Simulation::contact_energy() const {
   const Impl& m = *impl_;
   double e = 0;
   for (std::size_t p = 0; p < m.pi.size(); ++p) {
@@ -732,14 +732,14 @@ double Simulation::ContactEnergy() const {
   }
   return e;
 }
-double Simulation::ExtraEnergy() const {
+double Simulation::extra_energy() const {
   double e = 0;
-  for (const auto& t : terms_) e += t->Energy(state_);
+  for (const auto& t : terms_) e += t->energy(state_);
   return e;
 }
 
 // ---------------------------------------------------------------- history I/O
-std::vector<PairContact> Simulation::Contacts() const {
+std::vector<PairContact> Simulation::contacts() const {
   const Impl& m = *impl_;
   std::vector<PairContact> out;
   for (std::size_t p = 0; p < m.pi.size(); ++p)
@@ -753,7 +753,7 @@ std::vector<PairContact> Simulation::Contacts() const {
   return out;
 }
 
-void Simulation::Restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
+void Simulation::restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
                          std::int64_t total_wall_contacts,
                          const std::vector<PairContact>& contacts) {
   (void)t_s;
@@ -763,7 +763,7 @@ void Simulation::Restore(double t_s, std::uint64_t step, std::int64_t total_cont
   total_contacts_ = total_contacts;
   total_wall_contacts_ = total_wall_contacts;
   for (auto& h : m.hist) h = ContactHistory{};
-  m.Rebuild(state_);
+  m.rebuild(state_);
   ++rebuilds_;
   for (auto& h : m.hist) h = ContactHistory{};
   for (auto& h : m.wall_hist) h = ContactHistory{};
@@ -783,7 +783,7 @@ void Simulation::Restore(double t_s, std::uint64_t step, std::int64_t total_cont
 }
 
 // ---------------------------------------------------------------- diagnostics
-double BedHeight(const GrainState& s, double quantile) {
+double bed_height(const GrainState& s, double quantile) {
   if (s.size() == 0) return 0.0;
   std::vector<double> tops(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) tops[i] = s.position_m[i].z + s.radius_m[i];
@@ -794,7 +794,7 @@ double BedHeight(const GrainState& s, double quantile) {
   return tops[k];
 }
 
-double CentreOfMassHeight(const GrainState& s) {
+double centre_of_mass_height(const GrainState& s) {
   double mz = 0, mt = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     mz += s.mass_kg[i] * s.position_m[i].z;
@@ -803,14 +803,14 @@ double CentreOfMassHeight(const GrainState& s) {
   return mt > 0 ? mz / mt : 0.0;
 }
 
-double MeanAbsHeightSpread(const GrainState& s) {
-  const double zc = CentreOfMassHeight(s);
+double mean_abs_height_spread(const GrainState& s) {
+  const double zc = centre_of_mass_height(s);
   double acc = 0;
   for (std::size_t i = 0; i < s.size(); ++i) acc += std::abs(zc - s.position_m[i].z);
   return s.size() ? acc / static_cast<double>(s.size()) : 0.0;
 }
 
-double PackingFraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi) {
+double packing_fraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi) {
   if (!(z_hi > z_lo)) return 0.0;
   // Volume of a sphere of radius r (centre at 0) below height h: π(r+h)²(2r−h)/3.
   auto below = [](double r, double h) {
@@ -826,7 +826,7 @@ double PackingFraction(const GrainState& s, double lx, double ly, double z_lo, d
   return v / (lx * ly * (z_hi - z_lo));
 }
 
-double MaxSpeed(const GrainState& s) {
+double max_speed(const GrainState& s) {
   double v2 = 0;
   for (const auto& v : s.velocity_m_s) v2 = std::max(v2, dot(v, v));
   return std::sqrt(v2);

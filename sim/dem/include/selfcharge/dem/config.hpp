@@ -24,7 +24,7 @@ enum class BoxReading {
   kRadiiLiteral,  // lx = ly = 10 R̄ (the text as printed; 7.5 mm)
   kExplicit,      // lx_m / ly_m given in the config
 };
-const char* ToString(BoxReading r);
+const char* to_string(BoxReading r);
 
 struct BoxOptions {
   BoxReading reading = BoxReading::kDiameters;
@@ -81,7 +81,7 @@ enum class KickMode {
   // settled bed stays at rest: an option for dilute scenes only.
   kMaxOnRelease,
 };
-const char* ToString(KickMode m);
+const char* to_string(KickMode m);
 
 struct RunOptions {
   bool settle = true;    // settling phase without kicks first
@@ -170,7 +170,7 @@ struct DemConfig {
 
 // TOML -> DemConfig. Unknown keys, wrong types and invalid values throw
 // selfcharge::InputError with one line naming the key and `source`.
-DemConfig ParseDemConfig(std::string_view toml_text, std::string_view source = "config");
-DemConfig LoadDemConfig(const std::filesystem::path& path);
+DemConfig parse_dem_config(std::string_view toml_text, std::string_view source = "config");
+DemConfig load_dem_config(const std::filesystem::path& path);
 
 }  // namespace selfcharge::dem

@@ -42,19 +42,19 @@ class DemRun {
   explicit DemRun(const DemConfig& cfg);
   // Continues from checkpoint.h5 written by WriteCheckpoint with the same
   // config text (InputError otherwise).
-  static std::unique_ptr<DemRun> FromCheckpoint(const DemConfig& cfg,
+  static std::unique_ptr<DemRun> from_checkpoint(const DemConfig& cfg,
                                                 const std::filesystem::path& checkpoint);
 
   // Advances until the run is done, or `max_steps` further steps when > 0.
   // Writes `checkpoint` (if non-empty) every checkpoint_interval_s of
   // simulated time. Returns true when the run is done.
-  bool Advance(std::uint64_t max_steps, const std::filesystem::path& checkpoint,
+  bool advance(std::uint64_t max_steps, const std::filesystem::path& checkpoint,
                Progress* progress);
 
-  void WriteCheckpoint(const std::filesystem::path& path) const;
+  void write_checkpoint(const std::filesystem::path& path) const;
   // dem.h5 (time series + H5MD), dem.xdmf, PNG plots, summary.json in `dir`.
-  void WriteOutputs(const std::filesystem::path& dir) const;
-  nlohmann::ordered_json Summary() const;
+  void write_outputs(const std::filesystem::path& dir) const;
+  nlohmann::ordered_json summary() const;
 
   const Simulation& sim() const { return *sim_; }
   Simulation& mutable_sim() { return *sim_; }
@@ -69,9 +69,9 @@ class DemRun {
 
  private:
   DemRun() = default;
-  void Sample();
-  void Snapshot();
-  void EndSettling();
+  void sample();
+  void snapshot();
+  void end_settling();
   std::unique_ptr<Simulation> sim_;
   TimeSeries series_;
   Frames frames_;

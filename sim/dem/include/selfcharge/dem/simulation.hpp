@@ -4,9 +4,9 @@
 // gravity, velocity Verlet. See docs/dem.md and ARCHITECTURE notes there.
 //
 // Data: GrainState (structure of arrays, input order = index order, never
-// reordered). Execution: Simulation::Step() = half kick, drift, neighbour
+// reordered). Execution: Simulation::step_forward() = half kick, drift, neighbour
 // update, forces (contacts, then every ForceTerm), half kick, wall kick.
-// Adding a force: derive from ForceTerm and AddForceTerm() it; adding what
+// Adding a force: derive from ForceTerm and add_force_term() it; adding what
 // happens at first touch (charge neutralisation, next issue): ContactHook.
 #include <array>
 #include <cstdint>
@@ -50,10 +50,10 @@ struct ContactEvent {
 class ForceTerm {
  public:
   virtual ~ForceTerm() = default;
-  virtual void AddForces(const GrainState& state, double t_s, std::span<Vec3> force_N,
+  virtual void add_forces(const GrainState& state, double t_s, std::span<Vec3> force_N,
                          std::span<Vec3> torque_Nm) = 0;
   // Potential energy of this term (for energy accounting), J.
-  virtual double Energy(const GrainState& state) const = 0;
+  virtual double energy(const GrainState& state) const = 0;
 };
 
 // Called once per step with all first touches of the step, sorted by (i, j);
@@ -62,7 +62,7 @@ class ForceTerm {
 class ContactHook {
  public:
   virtual ~ContactHook() = default;
-  virtual void OnFirstTouch(std::span<const ContactEvent> events, GrainState& state,
+  virtual void on_first_touch(std::span<const ContactEvent> events, GrainState& state,
                             std::uint64_t step) = 0;
 };
 
@@ -91,20 +91,20 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   // One velocity-Verlet step. Throws RuntimeError when the overlap guard trips.
-  void Step();
+  void step_forward();
 
-  void AddForceTerm(std::unique_ptr<ForceTerm> term);
-  void SetContactHook(std::unique_ptr<ContactHook> hook);
+  void add_force_term(std::unique_ptr<ForceTerm> term);
+  void set_contact_hook(std::unique_ptr<ContactHook> hook);
 
   // Kicks on/off (the settling phase runs without them).
   void set_kicks_enabled(bool on) { kicks_enabled_ = on; }
   bool kicks_enabled() const { return kicks_enabled_; }
 
   const GrainState& state() const { return state_; }
-  GrainState& mutable_state() { return state_; }  // tests, resume; call Reinitialise() after
+  GrainState& mutable_state() { return state_; }  // tests, resume; call reinitialise() after
   // Recomputes forces for the current state (after an external state change)
   // without advancing time; first touches found here raise no events.
-  void Reinitialise();
+  void reinitialise();
 
   const DemConfig& config() const { return cfg_; }
   double dt_s() const { return dt_; }
@@ -122,23 +122,23 @@ class Simulation {
 
   // Energies (J): translational + rotational kinetic, gravitational (relative
   // to z = 0), recoverable elastic energy in contacts (normal + tangential).
-  double KineticEnergy() const;
-  double RotationalEnergy() const;
-  double GravitationalEnergy() const;
-  double ContactEnergy() const;
-  double ExtraEnergy() const;
+  double kinetic_energy() const;
+  double rotational_energy() const;
+  double gravitational_energy() const;
+  double contact_energy() const;
+  double extra_energy() const;
 
   // Contacts touching now, sorted (i, j), wall contacts with j == kWall.
-  std::vector<PairContact> Contacts() const;
+  std::vector<PairContact> contacts() const;
   // Restores a checkpointed state: time, step, contact history. Forces are
   // recomputed from these (bit-identical to the uninterrupted run's).
-  void Restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
+  void restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
                std::int64_t total_wall_contacts, const std::vector<PairContact>& contacts);
 
   struct Impl;
 
  private:
-  void ComputeForces(bool raise_events);
+  void compute_forces(bool raise_events);
   DemConfig cfg_;
   GrainState state_;
   double dt_ = 0, t_ = 0, kick_speed_ = 0, radius_mean_ = 0, min_contact_duration_ = 0;
@@ -153,21 +153,21 @@ class Simulation {
 
 // Counter-based random numbers (SplitMix64 finaliser of a key): the value for
 // (seed, stream, index, counter) does not depend on call order or threads.
-double UniformRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+double uniform_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
                      std::uint64_t counter);
-double NormalRandom(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
+double normal_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
                     std::uint64_t counter);
 
 // Bed diagnostics.
 // Height below which 95% of the grain tops (z_i + R_i) lie: robust to a few
 // grains flying high above an agitated bed.
-double BedHeight(const GrainState& s, double quantile = 0.95);
-double CentreOfMassHeight(const GrainState& s);
+double bed_height(const GrainState& s, double quantile = 0.95);
+double centre_of_mass_height(const GrainState& s);
 // Δz = ⟨|z_c − z_i|⟩ with z_c the centre-of-mass height.
-double MeanAbsHeightSpread(const GrainState& s);
+double mean_abs_height_spread(const GrainState& s);
 // Solid fraction of the horizontal slab z_lo..z_hi of a box lx × ly
 // (exact sphere–slab intersection volumes).
-double PackingFraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi);
-double MaxSpeed(const GrainState& s);
+double packing_fraction(const GrainState& s, double lx, double ly, double z_lo, double z_hi);
+double max_speed(const GrainState& s);
 
 }  // namespace selfcharge::dem
