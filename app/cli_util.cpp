@@ -1,8 +1,7 @@
 #include "cli_util.hpp"
 
-#include <sstream>
-
 #include "command.hpp"
+#include "selfcharge/core/format.hpp"
 
 namespace selfcharge::app {
 
@@ -11,9 +10,9 @@ std::vector<CommandEntry>& command_registry() {
   return r;
 }
 
-std::string& invocation() {
-  static std::string s;
-  return s;
+pipeline::JobContext& context() {
+  static pipeline::JobContext c;
+  return c;
 }
 
 void add_out_options(CLI::App* sub, OutOptions& o) {
@@ -21,24 +20,22 @@ void add_out_options(CLI::App* sub, OutOptions& o) {
   sub->add_flag("--force", o.force, "overwrite an existing output in --out");
 }
 
-namespace {
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
+void with_flag_names(const FlagNames& flags, const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    static const FlagNames common = {{"out_dir", "--out"}, {"force", "--force"}};
+    throw InputError(render_option_marks(e.marked(), [&](std::string_view name) {
+      if (auto it = flags.find(name); it != flags.end()) return it->second;
+      if (auto it = common.find(name); it != common.end()) return it->second;
+      return std::string(name);
+    }));
+  }
 }
-}  // namespace
 
-void require_finite(const std::string& name, double v) {
-  if (!std::isfinite(v)) throw InputError(name + " must be a finite number (got " + num(v) + ")");
-}
 void require_positive(const std::string& name, double v) {
-  require_finite(name, v);
-  if (!(v > 0)) throw InputError(name + " must be > 0 (got " + num(v) + ")");
-}
-void require_nonnegative(const std::string& name, double v) {
-  require_finite(name, v);
-  if (v < 0) throw InputError(name + " must be >= 0 (got " + num(v) + ")");
+  if (!std::isfinite(v) || !(v > 0))
+    throw InputError(name + " must be > 0 (got " + format_number(v) + ")");
 }
 
 }  // namespace selfcharge::app

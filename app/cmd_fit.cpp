@@ -2,11 +2,10 @@
 // (CONTRACT.md "selfcharge fit"), printed as a table or the JSON fit object.
 #include <cstdio>
 #include <iostream>
-#include <map>
 
 #include "cli_util.hpp"
 #include "command.hpp"
-#include "fit_json.hpp"
+#include "selfcharge/pipeline/fit_json.hpp"
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/io/table.hpp"
 
@@ -36,9 +35,7 @@ void run_fit(const FitArgs& a) {
   if (table.has(a.h_err_col)) herr = table.column(a.h_err_col);
   fit::ExpDecayOptions o;
   o.use_weights = !a.no_weights;
-  static const std::map<std::string, fit::Loss> losses{
-      {"squared", fit::Loss::kSquared}, {"huber", fit::Loss::kHuber}, {"cauchy", fit::Loss::kCauchy}};
-  o.loss.kind = losses.at(a.loss);
+  o.loss.kind = fit::loss_from_string(a.loss);
   o.loss.scale = a.loss_scale;
   o.polish = a.polish == "ceres" ? fit::Polish::kCeres : fit::Polish::kGaussNewton;
   o.bootstrap.enabled = a.bootstrap;
@@ -49,7 +46,7 @@ void run_fit(const FitArgs& a) {
   try {
     const fit::ExpDecayResult r = fit::fit_exp_decay(t, h, herr, o);
     if (a.json) {
-      std::cout << fit_to_json(r).dump(2) << "\n";
+      std::cout << pipeline::fit_to_json(r).dump(2) << "\n";
     } else {
       std::cout << r.BriefReport() << "\n";
     }

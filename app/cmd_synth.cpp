@@ -23,12 +23,12 @@ void run_synth(const SynthArgs& a) {
   fs::path out(a.out);
   fs::path truth_path = out.string() + ".truth.json";
   if (fs::exists(out)) {
-    if (!a.force) throw InputError(a.out + " already exists; pass --force to overwrite");
+    if (!a.force) throw InputError(a.out + " already exists; use --force to overwrite");
     fs::remove_all(out);
     fs::remove(truth_path);
   }
   int frames = static_cast<int>(a.o.duration_s * a.o.fps);
-  Progress prog("synth", static_cast<std::uint64_t>(frames), "frames", false);
+  Progress prog("synth", static_cast<std::uint64_t>(frames), "frames", context().quiet);
   auto t = imaging::synthesize(a.out, a.o, [&](int n) { prog.update(static_cast<std::uint64_t>(n)); });
   prog.finish();
   io::Json j;

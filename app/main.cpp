@@ -14,15 +14,21 @@ int main(int argc, char** argv) {
       "selfcharge: drop-tower videos of vibrated grains -> bed height h(t) -> decay rate a,\n"
       "compared with DEM and Turing-model charging rates (Yoshimatsu et al., Sci. Rep. 2017)."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", [] { return app::version_text(); });
-  bool quiet = false;
-  app.add_flag("--quiet,-q", quiet, "no progress output on stderr");
-  for (int i = 0; i < argc; ++i) app::invocation() += (i ? " " : "") + std::string(argv[i]);
+  app.set_version_flag("--version", [] { return pipeline::version_text(); });
+  // -q/--quiet before or after the subcommand (CONTRACT.md): the flag is on
+  // the main app and on every subcommand, bound to the same variable.
+  auto set_quiet = [] {
+    Progress::global_quiet() = true;
+    app::context().quiet = true;
+  };
+  app.add_flag_callback("--quiet,-q", set_quiet, "no progress output on stderr");
+  for (int i = 0; i < argc; ++i) app::context().command_line += (i ? " " : "") + std::string(argv[i]);
   auto& reg = app::command_registry();
   std::sort(reg.begin(), reg.end(),
             [](const auto& a, const auto& b) { return a.order < b.order; });
   for (auto& c : reg) c.add(app);
-  app.parse_complete_callback([&] { Progress::global_quiet() = quiet; });
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    sub->add_flag_callback("--quiet,-q", set_quiet, "no progress output on stderr");
 
   try {
     app.parse(argc, argv);

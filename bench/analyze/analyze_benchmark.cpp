@@ -1,9 +1,10 @@
-// analyze throughput against decoding alone, same file, same run (issue 2):
-// a 640x480 MJPG AVI from `synth`, read (1) by a bare cv::VideoCapture loop,
-// (2) by imaging::superpose (decode + gray + window mean + per-frame row
-// means), (3) by the whole imaging chain (superpose, plate, profiles, auto
-// level with its jackknife, crossings). The ratio (2)/(1) and (3)/(1) is what
-// the README quotes. Each benchmark checks its result once (OpenCV's
+// analyze throughput against decoding alone, same file, same run: a 640x480
+// MJPG AVI from `synth`, read (1) by a bare cv::VideoCapture loop, (2) by
+// imaging::superpose (decode + gray + window mean + per-frame row means),
+// (3) by pipeline::run_analyze, the very function `selfcharge analyze` runs
+// (the chain, the fit, analysis.h5, heights.csv, figures, summary.json), and
+// (4) by the command itself (process start included). The ratios to (1) are
+// what the README quotes. Each benchmark checks its result once (OpenCV's
 // SANITY_CHECK idea) so a fast wrong answer is caught.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -14,6 +15,7 @@
 
 #include "selfcharge/imaging/imaging.hpp"
 #include "selfcharge/imaging/synth.hpp"
+#include "selfcharge/pipeline/analyze.hpp"
 
 namespace fs = std::filesystem;
 using namespace selfcharge::imaging;
@@ -64,23 +66,24 @@ static void BM_Superpose(benchmark::State& st) {
 }
 BENCHMARK(BM_Superpose)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0)->Repetitions(3);
 
-static void BM_ImagingChain(benchmark::State& st) {
+static void BM_AnalyzeJob(benchmark::State& st) {
+  video();
+  const fs::path out = fs::temp_directory_path() / ("selfcharge_bench_job_" + std::to_string(getpid()));
+  selfcharge::pipeline::AnalyzeOptions o;
+  o.input = video();
+  o.output = {out, true};
+  const selfcharge::pipeline::JobContext quiet{true, "analyze_benchmark"};
   long frames = 0;
   for (auto _ : st) {
-    SuperpositionOptions o;
-    auto s = superpose(video(), o);
-    Image mean = s.images[0];
-    double plate = detect_plate_row(mean, Roi{});
-    auto p = row_profiles(s, Roi{}, plate);
-    auto L = choose_level(p);
-    auto hs = crossing_heights(p, L.value);
-    if (hs.size() != 20 || !hs.front().found || !(hs.front().height_px > hs.back().height_px))
-      st.SkipWithError("heights do not decay");
-    frames += s.frames_read;
+    const auto r = selfcharge::pipeline::run_analyze(o, quiet);
+    if (r.superpositions != 20 || !(r.h.front() > r.h.back()) || !r.fit.converged)
+      st.SkipWithError("heights do not decay or the fit failed");
+    frames += r.frames;
   }
+  fs::remove_all(out);
   st.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ImagingChain)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0)->Repetitions(3);
+BENCHMARK(BM_AnalyzeJob)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0)->Repetitions(3);
 
 // (4) the whole `selfcharge analyze` command: process start, the chain, the
 // fit, analysis.h5, heights.csv, three PNGs and summary.json.

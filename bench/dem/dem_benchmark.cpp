@@ -1,4 +1,4 @@
-// Particle-steps per second of the agitated 1000-grain bed (issue benchmark).
+// Particle-steps per second of the agitated 1000-grain bed.
 // The state comes from a checkpoint (DEM_BENCH_CHECKPOINT + DEM_BENCH_CONFIG,
 // as run_lammps_compare.sh prepares it, so LAMMPS starts from the very same
 // grains); without them the bench prepares its own bed (slower start).
@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "selfcharge/dem/run.hpp"
+#include "selfcharge/pipeline/dem.hpp"
 
 using namespace selfcharge::dem;
 
@@ -25,7 +26,7 @@ std::unique_ptr<DemRun> make_bed() {
   if (ck && cf) {
     DemConfig c = load_dem_config(cf);
     c.execution.parallel_min_grains = 0;
-    return DemRun::from_checkpoint(c, ck);
+    return DemRun::from_checkpoint(c, selfcharge::pipeline::read_checkpoint(ck, c));
   }
   DemConfig c;
   c.execution.parallel_min_grains = 0;
@@ -33,7 +34,7 @@ std::unique_ptr<DemRun> make_bed() {
   c.run.t_end_s = 100.0;
   c.source_text = "dem_benchmark";
   auto run = std::make_unique<DemRun>(c);
-  run->advance(60000, {}, nullptr);  // falling lattice -> agitated bed
+  run->advance(60000, nullptr, nullptr);  // falling lattice -> agitated bed
   return run;
 }
 

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/pipeline/turing.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 #include "selfcharge/turing/solvers.hpp"
 
@@ -117,7 +118,7 @@ void BM_TuringExact(benchmark::State& state) {
   row.wall_s = best;
   row.cpu_s = best_cpu;
   if (c.fit_rate) {
-    const st::RateFit f = st::fit_rate(r.series);
+    const selfcharge::fit::GrowthRate f = selfcharge::pipeline::fit_series_rate(r.series, {});
     row.rate_log10 = f.rate_log10;
     row.rate_rel_err = 0;
   }
@@ -159,7 +160,7 @@ void BM_TuringEuler(benchmark::State& state) {
     row.max_rel_err_C = std::max(row.max_rel_err_C, std::fabs(r.series.mean_abs_C[i] - x.series.mean_abs_C[i]) /
                                                         x.series.mean_abs_C[i]);
   if (c.fit_rate) {
-    const st::RateFit fx = st::fit_rate(x.series);
+    const selfcharge::fit::GrowthRate fx = selfcharge::pipeline::fit_series_rate(x.series, {});
     if (fx.found) {
       const double ex = ls_slope(x.series, fx.t_begin, fx.t_end);
       row.rate_log10 = ls_slope(r.series, fx.t_begin, fx.t_end);

@@ -28,13 +28,17 @@ AtomicFile::AtomicFile(fs::path final_path) : final_(std::move(final_path)) {
   tmp_ = dir / ("." + final_.filename().string() + unique_suffix());
 }
 
+AtomicFile::AtomicFile(fs::path final_path, fs::path tmp_path, bool keep_on_failure)
+    : final_(std::move(final_path)), tmp_(std::move(tmp_path)), keep_on_failure_(keep_on_failure) {}
+
 AtomicFile::AtomicFile(AtomicFile&& o) noexcept
-    : final_(std::move(o.final_)), tmp_(std::move(o.tmp_)), committed_(o.committed_) {
+    : final_(std::move(o.final_)), tmp_(std::move(o.tmp_)), committed_(o.committed_),
+      keep_on_failure_(o.keep_on_failure_) {
   o.committed_ = true;
 }
 
 AtomicFile::~AtomicFile() {
-  if (!committed_) {
+  if (!committed_ && !keep_on_failure_) {
     std::error_code ec;
     fs::remove_all(tmp_, ec);  // a temporary may be a frame directory
   }

@@ -11,18 +11,18 @@ OutputDir::OutputDir(fs::path dir, bool force, std::string marker) : dir_(std::m
   std::error_code ec;
   if (fs::exists(dir_, ec)) {
     if (!fs::is_directory(dir_, ec))
-      throw InputError("--out " + dir_.string() + " exists and is not a directory");
+      throw InputError("{out_dir} " + dir_.string() + " exists and is not a directory");
     if (!marker.empty() && fs::exists(dir_ / marker, ec) && !force)
-      throw InputError("--out " + dir_.string() + " already holds " + marker +
-                       "; pass --force to overwrite or choose another directory");
+      throw InputError("{out_dir} " + dir_.string() + " already holds " + marker +
+                       "; use {force} to overwrite or choose another directory");
   } else {
     if (!fs::create_directories(dir_, ec) || ec)
-      throw InputError("cannot create output directory " + dir_.string() + ": " +
+      throw InputError("cannot create {out_dir} " + dir_.string() + ": " +
                        (ec ? ec.message() : std::string("unknown error")));
     created_ = true;
   }
   if (access(dir_.c_str(), W_OK | X_OK) != 0)
-    throw InputError("output directory " + dir_.string() + " is not writable");
+    throw InputError("{out_dir} " + dir_.string() + " is not writable");
 }
 
 OutputDir::~OutputDir() {

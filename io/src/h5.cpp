@@ -62,6 +62,7 @@ struct H5Writer::Impl {
   AtomicFile file;
   hid_t fid = -1;
   explicit Impl(const std::filesystem::path& p) : file(p) {}
+  Impl(const std::filesystem::path& p, const std::filesystem::path& tmp) : file(p, tmp, true) {}
   ~Impl() {
     if (fid >= 0) H5Fclose(fid);
   }
@@ -103,6 +104,19 @@ H5Writer::H5Writer(const std::filesystem::path& final_path)
     : impl_(std::make_unique<Impl>(final_path)) {
   impl_->fid = H5Fcreate(impl_->file.tmp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (impl_->fid < 0) fail("create file", final_path.string());
+}
+
+H5Writer::H5Writer(const std::filesystem::path& final_path, const Stream& stream)
+    : impl_(std::make_unique<Impl>(final_path, stream.tmp_path)) {
+  if (stream.reopen) {
+    impl_->fid = H5Fopen(stream.tmp_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (impl_->fid < 0)
+      throw InputError("cannot reopen the partial output " + stream.tmp_path.string() +
+                       " (missing or damaged); start the run again without resuming");
+  } else {
+    impl_->fid = H5Fcreate(stream.tmp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (impl_->fid < 0) fail("create file", stream.tmp_path.string());
+  }
 }
 
 H5Writer::~H5Writer() = default;
@@ -170,34 +184,71 @@ void H5Writer::create_appendable(const std::string& path, const std::vector<std:
 
 namespace {
 template <class T>
-void append_row(hid_t fid, const std::string& path, std::span<const T> row, hid_t mem_type) {
+void append_rows(hid_t fid, const std::string& path, std::span<const T> data, hid_t mem_type) {
   Id ds(H5Dopen2(fid, path.c_str(), H5P_DEFAULT), H5Dclose);
   if (ds < 0) fail("open dataset", path);
   Id space(H5Dget_space(ds), H5Sclose);
-  int rank = H5Sget_simple_extent_ndims(space);
+  const int rank = H5Sget_simple_extent_ndims(space);
   std::vector<hsize_t> dims(rank);
   H5Sget_simple_extent_dims(space, dims.data(), nullptr);
   hsize_t rowsize = 1;
   for (int i = 1; i < rank; ++i) rowsize *= dims[i];
-  if (rowsize != row.size()) throw RuntimeError("internal: append to " + path + " wrong row size");
+  if (data.empty()) return;
+  if (data.size() % rowsize != 0)
+    throw RuntimeError("internal: append to " + path + " with a partial row");
+  const hsize_t nrows = data.size() / rowsize;
   std::vector<hsize_t> newd = dims;
-  newd[0] += 1;
+  newd[0] += nrows;
   check(H5Dset_extent(ds, newd.data()), "extend", path);
   Id fspace(H5Dget_space(ds), H5Sclose);
   std::vector<hsize_t> start(rank, 0), count = newd;
   start[0] = dims[0];
-  count[0] = 1;
+  count[0] = nrows;
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Id mspace(H5Screate_simple(rank, count.data(), nullptr), H5Sclose);
-  check(H5Dwrite(ds, mem_type, mspace, fspace, H5P_DEFAULT, row.data()), "append", path);
+  check(H5Dwrite(ds, mem_type, mspace, fspace, H5P_DEFAULT, data.data()), "append", path);
 }
 }  // namespace
 
-void H5Writer::append(const std::string& path, std::span<const double> row) {
-  append_row(impl_->fid, path, row, H5T_NATIVE_DOUBLE);
+void H5Writer::append(const std::string& path, std::span<const double> rows) {
+  append_rows(impl_->fid, path, rows, H5T_NATIVE_DOUBLE);
 }
-void H5Writer::append(const std::string& path, std::span<const std::int64_t> row) {
-  append_row(impl_->fid, path, row, H5T_NATIVE_INT64);
+void H5Writer::append(const std::string& path, std::span<const std::int64_t> rows) {
+  append_rows(impl_->fid, path, rows, H5T_NATIVE_INT64);
+}
+
+bool H5Writer::exists(const std::string& path) const {
+  return H5Lexists(impl_->fid, path.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::size_t H5Writer::rows(const std::string& path) const {
+  Id ds(H5Dopen2(impl_->fid, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (ds < 0) throw InputError("the partial output has no dataset " + path);
+  Id space(H5Dget_space(ds), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 1) return 0;
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  return dims[0];
+}
+
+void H5Writer::truncate_rows(const std::string& path, std::size_t n) {
+  Id ds(H5Dopen2(impl_->fid, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (ds < 0) throw InputError("the partial output has no dataset " + path);
+  Id space(H5Dget_space(ds), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  if (dims[0] < n)
+    throw InputError("the partial output holds " + std::to_string(dims[0]) + " rows of " + path +
+                     ", the checkpoint expects " + std::to_string(n) +
+                     "; start the run again without resuming");
+  dims[0] = n;
+  check(H5Dset_extent(ds, dims.data()), "shrink", path);
+}
+
+void H5Writer::flush() {
+  check(H5Fflush(impl_->fid, H5F_SCOPE_GLOBAL), "flush", impl_->file.tmp_path().string());
 }
 
 void H5Writer::create_group(const std::string& path) {

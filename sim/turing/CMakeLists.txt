@@ -7,4 +7,4 @@ add_library(selfcharge_turing STATIC
   src/model.cpp src/dispersion.cpp src/solvers.cpp src/transient.cpp src/rate_map.cpp)
 target_include_directories(selfcharge_turing PUBLIC include)
 target_link_libraries(selfcharge_turing PUBLIC selfcharge_core
-                                        PRIVATE selfcharge_fit PkgConfig::FFTW3 selfcharge_warnings)
+                                        PRIVATE PkgConfig::FFTW3 selfcharge_warnings)

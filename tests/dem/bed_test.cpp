@@ -50,6 +50,20 @@ fs::path Fresh(const std::string& name) {
 
 }  // namespace
 
+// An observer that keeps what a writer would write (tests only).
+struct Recorder : RunObserver {
+  std::vector<double> kinetic_J, frame_positions;
+  std::vector<std::int64_t> collisions, frame_steps;
+  void on_sample(const DemRun&, const Sample& row) override {
+    kinetic_J.push_back(row.kinetic_J);
+    collisions.push_back(row.collisions);
+  }
+  void on_frame(const DemRun& run) override {
+    frame_steps.push_back(static_cast<std::int64_t>(run.sim().step()));
+    for (const auto& x : run.sim().state().position_m) frame_positions.insert(frame_positions.end(), {x.x, x.y, x.z});
+  }
+};
+
 TEST(DemBed, SettledBedHasAPackingFractionOfARandomPacking) {
   // 200 grains, 6 D̄ × 6 D̄: a bed ~5 diameters deep after falling from the
   // lattice. Random packings of frictional polydisperse spheres lie between
@@ -58,8 +72,8 @@ TEST(DemBed, SettledBedHasAPackingFractionOfARandomPacking) {
   c.run.settle_max_s = 0.3;
   c.run.t_end_s = 0.0;
   DemRun run(c);
-  EXPECT_TRUE(run.advance(0, {}, nullptr));
-  const double phi = run.packing_fraction_settled();
+  EXPECT_TRUE(run.advance(0, nullptr, nullptr));
+  const double phi = run.settle().packing_fraction;
   EXPECT_GT(phi, 0.52);
   EXPECT_LT(phi, 0.66);
   // At rest the bed is a stack, its top near N V_grain / (φ A) above the floor.
@@ -67,8 +81,8 @@ TEST(DemBed, SettledBedHasAPackingFractionOfARandomPacking) {
   EXPECT_GT(bed, 0.005);
   EXPECT_LT(max_speed(run.sim().state()), 0.05 * run.sim().kick_speed_m_s());
   std::printf("settled bed: phi = %.4f, height %.2f mm, max speed %.3g m/s (%s at %.3f s)\n", phi,
-              bed * 1e3, max_speed(run.sim().state()), run.summary()["settle"]["reason"].get<std::string>().c_str(),
-              run.settle_end_s());
+              bed * 1e3, max_speed(run.sim().state()), run.settle().reason.c_str(),
+              run.settle().end_s);
 }
 
 TEST(DemBed, OneAndTwoThreadsGiveBitIdenticalAgitatedBeds) {
@@ -78,15 +92,29 @@ TEST(DemBed, OneAndTwoThreadsGiveBitIdenticalAgitatedBeds) {
   c.run.t_end_s = 0.02;
   omp_set_num_threads(1);
   DemRun one(c);
-  one.advance(0, {}, nullptr);
+  Recorder r1, r2;
+  one.start(&r1);
+  one.advance(0, &r1, nullptr);
   omp_set_num_threads(2);
   DemRun two(c);
-  two.advance(0, {}, nullptr);
+  two.start(&r2);
+  two.advance(0, &r2, nullptr);
   EXPECT_GT(one.sim().total_contacts(), 100);
   expect_same_state(one.sim().state(), two.sim().state());
-  EXPECT_EQ(one.series().kinetic_J, two.series().kinetic_J);
+  EXPECT_EQ(r1.kinetic_J, r2.kinetic_J);
   EXPECT_EQ(one.sim().total_contacts(), two.sim().total_contacts());
 }
+
+// Keeps the last continuation point it is offered, as a checkpoint writer would.
+struct CheckpointKeeper : Recorder {
+  RunCheckpoint last;
+  std::size_t samples_at_last = 0, frames_at_last = 0;
+  void on_checkpoint(const DemRun& run) override {
+    last = run.checkpoint_state();
+    samples_at_last = kinetic_J.size();
+    frames_at_last = frame_steps.size();
+  }
+};
 
 TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
   DemConfig c = small_bed(120, 0.009);
@@ -94,39 +122,42 @@ TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
   c.run.t_end_s = 0.03;
   omp_set_num_threads(2);
   DemRun whole(c);
-  whole.advance(0, {}, nullptr);
+  Recorder rw;
+  whole.start(&rw);
+  whole.advance(0, &rw, nullptr);
 
-  const fs::path dir = Fresh("resume");
-  fs::create_directories(dir);
-  const fs::path ckpt = dir / "checkpoint.h5";
   auto first = std::make_unique<DemRun>(c);
+  CheckpointKeeper keep;
+  first->start(&keep);
   const std::uint64_t k = 5000;  // ~14 ms: mid-settling, grains in contact
-  EXPECT_FALSE(first->advance(k, ckpt, nullptr));
-  EXPECT_GT(first->sim().contacts().size(), 10u) << "checkpoint should carry contact history";
+  EXPECT_FALSE(first->advance(k, &keep, nullptr));
+  EXPECT_EQ(keep.last.step, k) << "a stop is a continuation point";
+  EXPECT_GT(keep.last.contacts.size(), 10u) << "checkpoint should carry contact history";
   first.reset();  // "killed"
-  auto resumed = DemRun::from_checkpoint(c, ckpt);
+  auto resumed = DemRun::from_checkpoint(c, keep.last);
   EXPECT_EQ(resumed->sim().step(), k);
-  EXPECT_TRUE(resumed->advance(0, ckpt, nullptr));
+  // The continuation's rows follow the checkpoint's.
+  keep.kinetic_J.resize(keep.samples_at_last);
+  keep.collisions.resize(keep.samples_at_last);
+  keep.frame_steps.resize(keep.frames_at_last);
+  keep.frame_positions.resize(keep.frames_at_last * 3 * c.bed.grains);
+  EXPECT_TRUE(resumed->advance(0, &keep, nullptr));
 
   expect_same_state(whole.sim().state(), resumed->sim().state());
-  EXPECT_EQ(whole.series().kinetic_J, resumed->series().kinetic_J);
-  EXPECT_EQ(whole.series().collisions, resumed->series().collisions);
-  EXPECT_EQ(whole.frames().position_m, resumed->frames().position_m);
-  EXPECT_EQ(whole.settle_end_step(), resumed->settle_end_step());
+  EXPECT_EQ(rw.kinetic_J, keep.kinetic_J);
+  EXPECT_EQ(rw.collisions, keep.collisions);
+  EXPECT_EQ(rw.frame_positions, keep.frame_positions);
+  EXPECT_EQ(whole.settle().end_step, resumed->settle().end_step);
   EXPECT_EQ(whole.sim().contacts().size(), resumed->sim().contacts().size());
-  fs::remove_all(dir);
 }
 
-TEST(DemResume, ResumeRefusesADifferentConfig) {
+TEST(DemResume, ACheckpointOfAnotherBedIsRefused) {
   DemConfig c = small_bed(50, 0.009);
-  const fs::path dir = Fresh("resume_cfg");
-  fs::create_directories(dir);
   DemRun run(c);
-  run.advance(10, dir / "checkpoint.h5", nullptr);
-  DemConfig other = c;
-  other.source_text += " changed";
-  EXPECT_THROW(DemRun::from_checkpoint(other, dir / "checkpoint.h5"), InputError);
-  fs::remove_all(dir);
+  CheckpointKeeper keep;
+  run.advance(10, &keep, nullptr);
+  DemConfig other = small_bed(60, 0.009);
+  EXPECT_THROW(DemRun::from_checkpoint(other, keep.last), InputError);
 }
 
 TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
@@ -151,6 +182,7 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
     EXPECT_EQ(a.read(ds).data, b.read(ds).data) << ds;
   const auto sa = io::read_json(dir / "a" / "summary.json"), sb = io::read_json(dir / "b" / "summary.json");
   EXPECT_EQ(sa["steps"], sb["steps"]);
+  EXPECT_FALSE(fs::exists(dir / "b" / ".dem.h5.partial")) << "the stream is renamed to dem.h5";
   EXPECT_TRUE(sa["rate_log10_per_s"].is_null());
   EXPECT_TRUE(sa.contains("notes"));
   EXPECT_FALSE(sa.contains("final_grains")) << "only for <= 10 grains";
@@ -159,6 +191,15 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
   const std::string xdmf((std::istreambuf_iterator<char>(x)), {});
   EXPECT_NE(xdmf.find("dem.h5:/particles/all/position/value"), std::string::npos);
   EXPECT_NE(xdmf.find("radius_m"), std::string::npos);
+  // Resuming with a different config is refused with exit 2, and leaves the run resumable.
+  {
+    std::ofstream(dir / "other.toml") << "[bed]\ngrains = 61\n";
+  }
+  ASSERT_EQ(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "c").string() +
+               " --max-steps 1000"), 0);
+  EXPECT_EQ(WEXITSTATUS(sh(bin + " -q dem --config " + (dir / "other.toml").string() + " --out " +
+                           (dir / "c").string() + " --resume")), 2);
+  EXPECT_TRUE(fs::exists(dir / "c" / ".dem.h5.partial"));
   // A second --resume of a finished run is refused with exit 2.
   EXPECT_EQ(WEXITSTATUS(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() + " --resume")), 2);
   fs::remove_all(dir);

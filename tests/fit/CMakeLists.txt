@@ -5,10 +5,9 @@
 find_package(Ceres REQUIRED)
 file(GLOB FIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(FILTER FIT_TEST_SOURCES EXCLUDE REGEX "cli_fit_test\\.cpp$")
-# app/fit_json.cpp is compiled in: the fit object is app code, not a library.
-selfcharge_gtest(fit_tests SOURCES ${FIT_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/app/fit_json.cpp
-  LIBS selfcharge_fit selfcharge_io Ceres::ceres)
-target_include_directories(fit_tests PRIVATE ${CMAKE_SOURCE_DIR}/app)
+# The fit object (fit_json) lives in the pipeline module.
+selfcharge_gtest(fit_tests SOURCES ${FIT_TEST_SOURCES}
+  LIBS selfcharge_fit selfcharge_io selfcharge_pipeline Ceres::ceres)
 
 # `selfcharge fit` end to end (needs the CLI built, hence its own executable).
 if(TARGET selfcharge)

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "fit_json.hpp"
+#include "selfcharge/pipeline/fit_json.hpp"
 #include "selfcharge/fit/exp_decay.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 namespace {
 
 TEST(FitJson, ContractKeysFirstAndValuesMatch) {
@@ -54,4 +54,4 @@ TEST(FitJson, NonFiniteValuesBecomeNull) {
 }
 
 }  // namespace
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

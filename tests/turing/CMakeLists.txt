@@ -4,7 +4,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 selfcharge_gtest(turing_tests
   SOURCES exact_solver_test.cpp euler_test.cpp dispersion_test.cpp transient_test.cpp
           validation_test.cpp rate_map_test.cpp
-  LIBS selfcharge_turing Eigen3::Eigen)
+  LIBS selfcharge_turing selfcharge_pipeline Eigen3::Eigen)
 
 # The CLI's contract: exit 2 with one line for bad input, and the summary.json
 # keys of CONTRACT.md. Registered only where the selfcharge target exists.

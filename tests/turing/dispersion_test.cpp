@@ -9,6 +9,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "dense_operator.hpp"
+#include "selfcharge/pipeline/turing.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 #include "selfcharge/turing/solvers.hpp"
 
@@ -118,7 +119,7 @@ TEST(TuringDispersionRate, FittedRateOfTheExactSolverMatchesTheFastestMode) {
   ro.t_end = 400;
   ro.n_out = 400;
   ro.quiet = true;
-  const RateFit f = fit_rate(run_exact(p, g, init, ro).series);
+  const fit::GrowthRate f = pipeline::fit_series_rate(run_exact(p, g, init, ro).series, {});
   ASSERT_TRUE(f.found);
   const double rel = std::fabs(f.rate_ln - d.rate) / d.rate;
   std::printf("[ measured ] fitted %.8f vs dispersion %.8f per time unit (rel %.2e), window [%g, %g]\n",
@@ -140,7 +141,7 @@ TEST(TuringDispersionRate, PaperGridHomogeneousGrowthIsAMinusB) {
   ro.t_end = 400;
   ro.n_out = 400;
   ro.quiet = true;
-  const RateFit f = fit_rate(run_exact(p, g, init, ro).series);
+  const fit::GrowthRate f = pipeline::fit_series_rate(run_exact(p, g, init, ro).series, {});
   ASSERT_TRUE(f.found);
   EXPECT_NEAR(f.rate_ln, 0.5, 5e-4);
   EXPECT_NEAR(f.rate_log10 * std::log(10.0), f.rate_ln, 1e-12);
@@ -195,7 +196,7 @@ TEST(TuringDispersionOnset, DoesNotGrowJustBelowTheBoundary) {
   // C̄ settles on the plateau of the conserved mean and never grows past it.
   for (std::size_t i = 101; i < r.series.t.size(); ++i)
     EXPECT_LE(r.series.mean_abs_C[i], r.series.mean_abs_C[i - 1] * (1 + 1e-12));
-  const RateFit f = fit_rate(r.series);
+  const fit::GrowthRate f = pipeline::fit_series_rate(r.series, {});
   EXPECT_TRUE(!f.found || f.rate_log10 < 0);
 }
 

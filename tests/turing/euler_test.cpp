@@ -9,6 +9,7 @@
 
 #include "dense_operator.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/pipeline/turing.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 #include "selfcharge/turing/solvers.hpp"
 
@@ -113,7 +114,7 @@ TEST(TuringEulerStability, RefusesBeyondTheLimitUnlessAllowed) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("stability limit"), std::string::npos) << msg;
     EXPECT_NE(msg.find("0.4999"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("--allow-unstable"), std::string::npos) << msg;
+    EXPECT_NE(e.marked().find("{allow_unstable}"), std::string::npos) << msg;
   }
   eo.allow_unstable = true;
   const RunResult r = run_euler(p, g, init, eo, ro);
@@ -174,7 +175,7 @@ TEST(TuringEulerRate, FittedEulerRateIsTheDiscreteAmplificationFactor) {
   ro.n_out = 400;
   ro.quiet = true;
   const RunResult r = run_euler(p, g, init, eo, ro);
-  const RateFit f = fit_rate(r.series);
+  const fit::GrowthRate f = pipeline::fit_series_rate(r.series, {});
   ASSERT_TRUE(f.found);
   EXPECT_NEAR(f.rate_ln, expected, 1e-3 * expected);
   const double exact_rate = dispersion(p, g).rate;

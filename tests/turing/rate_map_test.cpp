@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "selfcharge/pipeline/turing.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 #include "selfcharge/turing/rate_map.hpp"
 
@@ -72,7 +73,10 @@ TEST(TuringRateMap, FittedRatesFollowTheDispersionRelationWhereOneModeDominates)
   o.run.t_end = 400;
   o.run.n_out = 400;
   o.run.quiet = true;
-  const RateMap m = rate_map(base, g, o);
+  const RateMap m = rate_map(base, g, o, [](const Series& s) {
+    const fit::GrowthRate f = pipeline::fit_series_rate(s, {});
+    return f.found ? f.rate_log10 : std::nan("");
+  });
   for (std::size_t k = 0; k < m.onset.size(); ++k) {
     ASSERT_EQ(m.onset[k], 1);
     ASSERT_TRUE(std::isfinite(m.rate_fit_log10[k])) << k;
@@ -88,7 +92,7 @@ TEST(TuringRateMap, BadRangesAreRejected) {
   o = RateMapOptions{};
   o.A_min = -1;
   EXPECT_FALSE(o.IsValid(&e));
-  EXPECT_NE(e.find("A_min"), std::string::npos);
+  EXPECT_NE(e.find("{map_A}"), std::string::npos);
   o = RateMapOptions{};
   o.AmB_max = -0.01;  // below AmB_min
   EXPECT_FALSE(o.IsValid(&e));

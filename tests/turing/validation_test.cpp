@@ -45,14 +45,14 @@ TEST(TuringValidation, NegativeDiffusivityIsRejected) {
   Parameters p;
   p.Dp = -1e-5;
   const std::string e = why(p);
-  EXPECT_NE(e.find("--Dp"), std::string::npos) << e;
+  EXPECT_NE(e.find("{Dp}"), std::string::npos) << e;
   EXPECT_NE(e.find("diffusivity"), std::string::npos) << e;
   p = Parameters{};
   p.Dc = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NE(why(p).find("--Dc must be a finite number"), std::string::npos);
+  EXPECT_NE(why(p).find("{Dc} must be a finite number"), std::string::npos);
   p = Parameters{};
   p.B = -1;
-  EXPECT_NE(why(p).find("--B must be >= 0"), std::string::npos);
+  EXPECT_NE(why(p).find("{B} must be >= 0"), std::string::npos);
 }
 
 TEST(TuringValidation, ZeroSizeGridIsRejected) {
@@ -61,11 +61,11 @@ TEST(TuringValidation, ZeroSizeGridIsRejected) {
   EXPECT_NE(why(g).find("ny=0"), std::string::npos);
   g = Grid{};
   g.dx = 0;
-  EXPECT_NE(why(g).find("--dx must be"), std::string::npos);
+  EXPECT_NE(why(g).find("{dx} must be"), std::string::npos);
   g = Grid{};
   g.nz = 1;
   g.z_boundary = ZBoundary::kNodeMirror;
-  EXPECT_NE(why(g).find("nz >= 2"), std::string::npos);
+  EXPECT_NE(why(g).find("{nz} >= 2"), std::string::npos);
   // The solvers refuse it too, with the same message as an InputError.
   Grid bad;
   bad.nx = 0;
@@ -85,7 +85,7 @@ TEST(TuringValidation, NonPositiveDtIsRejected) {
       (void)run_euler(Parameters{}, g, f, eo, ro);
       FAIL() << "dt = " << dt << " accepted";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("--dt must be a finite number > 0"), std::string::npos);
+      EXPECT_NE(std::string(e.what()).find("dt must be a finite number > 0"), std::string::npos);
     }
   }
   ro.t_end = -1;

@@ -91,35 +91,29 @@ bool onset_predicate(const Parameters& p) {
   return p.A * p.Dc - p.B * p.Dp > 0 || p.A > p.B;
 }
 
-namespace {
-// Every distinct mode class once: positions m and n − m of a periodic
-// direction share κ² and J, so m = 0 … n/2 covers them all.
-template <class F>
-void for_each_distinct_mode(const Grid& g, F&& f) {
+std::vector<ModeRate> dispersion_modes(const Parameters& p, const Grid& g) {
+  // Every distinct mode class once: positions m and n − m of a periodic
+  // direction share κ² and J, so m = 0 … n/2 covers them all.
+  std::vector<ModeRate> modes;
   for (int mx = 0; mx <= g.nx / 2; ++mx)
     for (int my = 0; my <= g.ny / 2; ++my)
-      for (int mz = 0; mz < g.nz; ++mz) f(mx, my, mz, kappa2(g, mx, my, mz));
+      for (int mz = 0; mz < g.nz; ++mz) {
+        const double k2 = kappa2(g, mx, my, mz);
+        const Eigen2 e = eigenvalues(mode_matrix(p, k2));
+        modes.push_back({mx, my, mz, k2, e.lambda1.real(), e.lambda1.imag() != 0});
+      }
+  return modes;
 }
-}  // namespace
 
 Dispersion dispersion(const Parameters& p, const Grid& g) {
   Dispersion d;
   d.onset_paper = onset_predicate(p);
-  struct Mode {
-    int mx, my, mz;
-    double k2, rate;
-    bool osc;
-  };
-  std::vector<Mode> modes;
-  for_each_distinct_mode(g, [&](int mx, int my, int mz, double k2) {
-    if (mx == 0 && my == 0 && mz == 0) {
-      // Eigenvalues 0 (the conserved B·P + A·C) and A − B.
-      modes.push_back({0, 0, 0, 0.0, p.A - p.B, false});
-      return;
-    }
-    const Eigen2 e = eigenvalues(mode_matrix(p, k2));
-    modes.push_back({mx, my, mz, k2, e.lambda1.real(), e.lambda1.imag() != 0});
-  });
+  std::vector<ModeRate> modes = dispersion_modes(p, g);
+  // The k = 0 mode has eigenvalues 0 (the conserved B·P + A·C) and A − B;
+  // the non-trivial rate is A − B.
+  modes[0].rate = p.A - p.B;
+  modes[0].oscillatory = false;
+  using Mode = ModeRate;
   const Mode* best = &modes[0];
   for (const Mode& m : modes)
     if (m.rate > best->rate) best = &m;
@@ -128,12 +122,12 @@ Dispersion dispersion(const Parameters& p, const Grid& g) {
   d.mx = best->mx;
   d.my = best->my;
   d.mz = best->mz;
-  d.kappa2 = best->k2;
-  d.oscillatory = best->osc;
+  d.kappa2 = best->kappa2;
+  d.oscillatory = best->oscillatory;
   d.onset_discrete = d.rate_nontrivial > 0;
   d.rate_next = -std::numeric_limits<double>::infinity();
   for (const Mode& m : modes)
-    if (std::fabs(m.k2 - best->k2) > 1e-12 * (1.0 + best->k2)) d.rate_next = std::max(d.rate_next, m.rate);
+    if (std::fabs(m.kappa2 - best->kappa2) > 1e-12 * (1.0 + best->kappa2)) d.rate_next = std::max(d.rate_next, m.rate);
   return d;
 }
 
@@ -142,11 +136,13 @@ double euler_dt_limit(const Parameters& p, const Grid& g) {
   auto consider = [&](std::complex<double> l) {
     if (l.real() < 0) lim = std::min(lim, -2.0 * l.real() / std::norm(l));
   };
-  for_each_distinct_mode(g, [&](int, int, int, double k2) {
-    const Eigen2 e = eigenvalues(mode_matrix(p, k2));
-    consider(e.lambda1);
-    consider(e.lambda2);
-  });
+  for (int mx = 0; mx <= g.nx / 2; ++mx)
+    for (int my = 0; my <= g.ny / 2; ++my)
+      for (int mz = 0; mz < g.nz; ++mz) {
+        const Eigen2 e = eigenvalues(mode_matrix(p, kappa2(g, mx, my, mz)));
+        consider(e.lambda1);
+        consider(e.lambda2);
+      }
   return lim;
 }
 

@@ -3,18 +3,22 @@
 #include <cmath>
 #include <sstream>
 
+#include "selfcharge/core/enum_names.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
+#include "selfcharge/core/random.hpp"
 
 namespace selfcharge::turing {
 
-const char* to_string(ZBoundary b) {
-  return b == ZBoundary::kCellMirror ? "cell" : "node";
-}
+namespace {
+constexpr EnumName<ZBoundary> kZBoundaryNames[] = {{ZBoundary::kCellMirror, "cell"},
+                                                   {ZBoundary::kNodeMirror, "node"}};
+}  // namespace
+
+const char* to_string(ZBoundary b) { return enum_name(kZBoundaryNames, b); }
 
 ZBoundary z_boundary_from_string(const std::string& s) {
-  if (s == "cell") return ZBoundary::kCellMirror;
-  if (s == "node") return ZBoundary::kNodeMirror;
-  throw InputError("--z-boundary must be 'cell' or 'node' (got '" + s + "')");
+  return enum_from_name(kZBoundaryNames, s, "z_boundary");
 }
 
 namespace {
@@ -22,11 +26,7 @@ bool fail(std::string* error, const std::string& msg) {
   if (error) *error = msg;
   return false;
 }
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_number(v); }
 }  // namespace
 
 bool Grid::IsValid(std::string* error) const {
@@ -35,13 +35,13 @@ bool Grid::IsValid(std::string* error) const {
                            std::to_string(nx) + ", ny=" + std::to_string(ny) +
                            ", nz=" + std::to_string(nz) + ")");
   if (z_boundary == ZBoundary::kNodeMirror && nz < 2)
-    return fail(error, "--z-boundary node needs nz >= 2 (got nz=" + std::to_string(nz) + ")");
+    return fail(error, "{z_boundary} node needs {nz} >= 2 (got nz=" + std::to_string(nz) + ")");
   // 2^26 cells = 1 GiB for P and C; beyond that a typo is more likely than intent.
   if (static_cast<double>(nx) * ny * nz > 67108864.0)
     return fail(error, "grid of " + num(static_cast<double>(nx) * ny * nz) +
                            " cells is too large (limit 2^26)");
   if (!std::isfinite(dx) || !(dx > 0))
-    return fail(error, "--dx must be a finite number > 0 (got " + num(dx) + ")");
+    return fail(error, "{dx} must be a finite number > 0 (got " + num(dx) + ")");
   return true;
 }
 
@@ -51,27 +51,19 @@ double Grid::layer_weight(int iz) const {
 }
 
 bool Parameters::IsValid(std::string* error) const {
-  const std::pair<const char*, double> items[] = {{"--A", A}, {"--B", B}, {"--Dp", Dp}, {"--Dc", Dc}};
+  const std::pair<const char*, double> items[] = {{"A", A}, {"B", B}, {"Dp", Dp}, {"Dc", Dc}};
   for (const auto& [name, v] : items) {
     if (!std::isfinite(v))
-      return fail(error, std::string(name) + " must be a finite number (got " + num(v) + ")");
+      return fail(error, "{" + std::string(name) + "} must be a finite number (got " + num(v) + ")");
     if (v < 0)
-      return fail(error, std::string(name) + " must be >= 0 (got " + num(v) + "): " +
-                             (name[2] == 'D' ? "a diffusivity cannot be negative"
+      return fail(error, "{" + std::string(name) + "} must be >= 0 (got " + num(v) + "): " +
+                             (name[0] == 'D' ? "a diffusivity cannot be negative"
                                              : "the paper's growth and neutralisation rates are non-negative"));
   }
   return true;
 }
 
 namespace {
-// SplitMix64 (Steele, Lea, Flood 2014): a bijective mixer, so (seed, stream,
-// index) -> independent-looking 64-bit words without sequential state.
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 double uniform_pm(std::uint64_t seed, std::uint64_t stream, std::uint64_t i, double amp) {
   std::uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ stream) ^ i);
   // 53 random bits -> [0, 1), then to [−amp, amp).

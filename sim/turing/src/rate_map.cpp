@@ -17,22 +17,24 @@ bool RateMapOptions::IsValid(std::string* error) const {
     return false;
   };
   for (double v : {A_min, A_max, AmB_min, AmB_max})
-    if (!std::isfinite(v)) return fail("rate map bounds must be finite");
-  if (A_min < 0) return fail("rate map A_min must be >= 0");
-  if (A_max < A_min || AmB_max < AmB_min) return fail("rate map bounds must be ordered lo <= hi");
+    if (!std::isfinite(v)) return fail("{map_A} and {map_AmB} bounds must be finite");
+  if (A_min < 0) return fail("{map_A} lower bound must be >= 0");
+  if (A_max < A_min || AmB_max < AmB_min) return fail("{map_A} and {map_AmB} bounds must be ordered lo <= hi");
   if (n_A < 1 || n_AmB < 1 || n_A > 1000 || n_AmB > 1000)
-    return fail("rate map needs 1..1000 points per axis");
-  if (n_A == 1 && A_min != A_max) return fail("rate map: n_A = 1 needs A_min == A_max");
-  if (n_AmB == 1 && AmB_min != AmB_max) return fail("rate map: n_AmB = 1 needs AmB_min == AmB_max");
+    return fail("{map_A} and {map_AmB} need 1..1000 points per axis");
+  if (n_A == 1 && A_min != A_max) return fail("{map_A}: 1 point needs LO == HI");
+  if (n_AmB == 1 && AmB_min != AmB_max) return fail("{map_AmB}: 1 point needs LO == HI");
   std::string e;
   if (fit_runs && !run.IsValid(&e)) return fail(e);
-  if (!fit.IsValid(&e)) return fail(e);
   return true;
 }
 
-RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o) {
+RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
+                 const SeriesRate& series_rate) {
   std::string e;
   if (!o.IsValid(&e)) throw InputError(e);
+  if (o.fit_runs && !series_rate)
+    throw InputError("rate map: {map_fit} needs a series rate function (internal)");
   if (!g.IsValid(&e)) throw InputError(e);
   if (!base.IsValid(&e)) throw InputError(e);
   RateMap m;
@@ -72,8 +74,7 @@ RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o)
         ro.quiet = true;
         ro.snapshot_times = {ro.t_end};
         const RunResult r = run_exact(p, g, init, ro);
-        const RateFit f = fit_rate(r.series, o.fit);
-        if (f.found) m.rate_fit_log10[k] = f.rate_log10;
+        m.rate_fit_log10[k] = series_rate(r.series);
       }
       prog.update(k + 1);
     }

@@ -11,8 +11,8 @@
 
 #include "selfcharge/core/constants.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 #include "selfcharge/core/progress.hpp"
-#include "selfcharge/fit/growth_rate.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 
 namespace selfcharge::turing {
@@ -46,9 +46,9 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 bool RunOptions::IsValid(std::string* error) const {
   if (!std::isfinite(t_end) || !(t_end > 0))
-    return fail(error, "--t-end must be a finite number > 0 (got " + num(t_end) + ")");
-  if (n_out < 1) return fail(error, "--n-out must be >= 1 (got " + std::to_string(n_out) + ")");
-  if (n_out > 10000000) return fail(error, "--n-out must be <= 1e7 (got " + std::to_string(n_out) + ")");
+    return fail(error, "{t_end} must be a finite number > 0 (got " + num(t_end) + ")");
+  if (n_out < 1) return fail(error, "{n_out} must be >= 1 (got " + std::to_string(n_out) + ")");
+  if (n_out > 10000000) return fail(error, "{n_out} must be <= 1e7 (got " + std::to_string(n_out) + ")");
   for (double t : snapshot_times)
     if (!std::isfinite(t) || t < 0 || t > t_end * (1 + 1e-12))
       return fail(error, "snapshot time " + num(t) + " is outside [0, t_end=" + num(t_end) + "]");
@@ -57,18 +57,10 @@ bool RunOptions::IsValid(std::string* error) const {
 
 bool EulerOptions::IsValid(std::string* error) const {
   if (!std::isfinite(dt) || !(dt > 0))
-    return fail(error, "--dt must be a finite number > 0 (got " + num(dt) + ")");
+    return fail(error, "{dt} must be a finite number > 0 (got " + num(dt) + ")");
   return true;
 }
 
-bool RateFitOptions::IsValid(std::string* error) const {
-  if (!std::isfinite(tolerance_log10) || !(tolerance_log10 > 0))
-    return fail(error, "fit tolerance must be > 0 decades (got " + num(tolerance_log10) + ")");
-  if (min_points < 3) return fail(error, "fit needs min_points >= 3");
-  if (!std::isfinite(min_change_log10) || min_change_log10 < 0)
-    return fail(error, "fit min_change_log10 must be >= 0 (got " + num(min_change_log10) + ")");
-  return true;
-}
 
 std::vector<double> output_times(double t_end, int n_out, double dt) {
   std::vector<double> t;
@@ -316,10 +308,10 @@ void check_euler_step(const Parameters& p, const Grid& g, const EulerOptions& eo
   if (!eo.IsValid(&e)) throw InputError(e);
   const double limit = euler_dt_limit(p, g);
   if (eo.dt > limit && !eo.allow_unstable)
-    throw InputError("--dt " + num(eo.dt) + " exceeds the explicit-Euler stability limit " + num(limit) +
+    throw InputError("{dt} " + num(eo.dt) + " exceeds the explicit-Euler stability limit " + num(limit) +
                      " of these parameters (reaction and diffusion together: the largest dt with "
-                     "|1 + dt*lambda| <= 1 for every decaying mode); use a smaller --dt, "
-                     "--solver exact, or --allow-unstable");
+                     "|1 + dt*lambda| <= 1 for every decaying mode); use a smaller {dt}, "
+                     "{solver} exact, or {allow_unstable}");
 }
 
 RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
@@ -338,7 +330,7 @@ RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
   check_euler_step(p, g, eo);
   const double steps_d = std::round(opt.t_end / eo.dt);
   if (steps_d > 1e11)
-    throw InputError("--t-end / --dt = " + num(steps_d) + " Euler steps is too many (limit 1e11); use --solver exact");
+    throw InputError("{t_end} / {dt} = " + num(steps_d) + " Euler steps is too many (limit 1e11); use {solver} exact");
   const long long nsteps = std::max(1LL, static_cast<long long>(steps_d));
   const long long every = std::max(1LL, std::llround(static_cast<double>(nsteps) / opt.n_out));
 
@@ -374,40 +366,6 @@ RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
   prog.update(r.steps);
   prog.finish();
   r.wall_s = seconds_since(t0);
-  return r;
-}
-
-// ---------------------------------------------------------------------------
-// Growth-rate fit
-// ---------------------------------------------------------------------------
-
-RateFit fit_rate(const Series& s, const RateFitOptions& o) {
-  std::string e;
-  if (!o.IsValid(&e)) throw InputError(e);
-  std::vector<double> t, ly;
-  for (std::size_t i = 0; i < s.t.size(); ++i) {
-    const double y = s.mean_abs_C[i];
-    if (!(y > 0) || !std::isfinite(y)) break;  // log10 undefined from here on
-    t.push_back(s.t[i]);
-    ly.push_back(std::log10(y));
-  }
-  RateFit r;
-  if (t.size() < o.min_points) return r;
-  fit::GrowthRateOptions fo;
-  fo.tolerance_log10 = o.tolerance_log10;
-  fo.min_points = o.min_points;
-  fo.min_change_log10 = o.min_change_log10;
-  const fit::GrowthRate g = fit::fit_growth_rate(t, ly, fo);
-  r.found = g.found;
-  r.rate_log10 = g.rate_log10;
-  r.rate_ln = g.rate_log10 * constants::ln10;
-  r.intercept_log10 = g.intercept_log10;
-  r.t_begin = g.t_begin;
-  r.t_end = g.t_end;
-  r.i_begin = g.i_begin;
-  r.i_end = g.i_end;
-  r.r2 = g.r2;
-  r.rms_log10 = g.rms_log10;
   return r;
 }
 

@@ -19,11 +19,11 @@ bool fail(std::string* error, const std::string& msg) {
 
 bool TransientOptions::IsValid(std::string* error) const {
   for (double v : {A, B})
-    if (!std::isfinite(v) || v < 0) return fail(error, "transient A and B must be finite and >= 0");
+    if (!std::isfinite(v) || v < 0) return fail(error, "{transient.A} and {transient.B} must be finite and >= 0");
   if (points_per_axis < 2) return fail(error, "transient needs >= 2 points per axis");
   if (!std::isfinite(half_width) || !(half_width > 0))
     return fail(error, "transient half-width must be > 0");
-  if (!std::isfinite(t_end) || !(t_end > 0)) return fail(error, "transient t_end must be > 0");
+  if (!std::isfinite(t_end) || !(t_end > 0)) return fail(error, "{transient.t_end} must be > 0");
   if (n_out < 2) return fail(error, "transient needs n_out >= 2");
   return true;
 }

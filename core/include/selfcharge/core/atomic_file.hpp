@@ -11,6 +11,12 @@ namespace selfcharge {
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path final_path);
+  // A temporary with a fixed name, for outputs that grow over a long run and
+  // are continued after an interruption (the DEM's streamed dem.h5). With
+  // keep_on_failure the temporary survives an uncommitted destruction, so a
+  // resumed run can pick it up.
+  AtomicFile(std::filesystem::path final_path, std::filesystem::path tmp_path,
+             bool keep_on_failure);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
@@ -25,6 +31,7 @@ class AtomicFile {
  private:
   std::filesystem::path final_, tmp_;
   bool committed_ = false;
+  bool keep_on_failure_ = false;
 };
 
 // Writes `content` to `path` atomically; throws RuntimeError (with the path)

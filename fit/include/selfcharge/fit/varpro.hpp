@@ -21,6 +21,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace selfcharge::fit {
@@ -59,6 +60,8 @@ class ExpRiseBasis final : public SeparableModel {
 // residual (i.e. of h when no weights are given, of standard errors otherwise).
 enum class Loss { kSquared, kHuber, kCauchy };
 const char* to_string(Loss loss);
+// "squared" | "huber" | "cauchy"; InputError naming {loss} otherwise.
+Loss loss_from_string(std::string_view name);
 
 struct LossOptions {
   Loss kind = Loss::kSquared;

@@ -181,4 +181,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
                                const std::vector<CrossingHeight>& heights,
                                const std::string& png_path, int max_panels = 12);
 
+// Pixel-wise mean of all superpositions (the plate detection's image).
+Image mean_image(const SuperpositionSet& s);
+
 }  // namespace selfcharge::imaging

@@ -30,6 +30,17 @@ class H5Writer {
  public:
   // Creates `final_path` (via a temporary). Throws RuntimeError on failure.
   explicit H5Writer(const std::filesystem::path& final_path);
+
+  // A file that grows during a long run and may be continued after an
+  // interruption: written at the fixed `tmp_path`, kept there when the
+  // writer is destroyed without close(), renamed to `final_path` by close().
+  // reopen = true opens an existing `tmp_path` for appending (InputError when
+  // it is missing or unreadable).
+  struct Stream {
+    std::filesystem::path tmp_path;
+    bool reopen = false;
+  };
+  H5Writer(const std::filesystem::path& final_path, const Stream& stream);
   ~H5Writer();
   H5Writer(const H5Writer&) = delete;
   H5Writer& operator=(const H5Writer&) = delete;
@@ -54,8 +65,16 @@ class H5Writer {
   // `row_dims` are the dims of one row (empty for scalars per row).
   void create_appendable(const std::string& path, const std::vector<std::size_t>& row_dims,
                          const DatasetMeta& meta, bool is_integer = false);
-  void append(const std::string& path, std::span<const double> row);
-  void append(const std::string& path, std::span<const std::int64_t> row);
+  // Appends one or more rows (data.size() a multiple of the row size).
+  void append(const std::string& path, std::span<const double> rows);
+  void append(const std::string& path, std::span<const std::int64_t> rows);
+  // Rows of an appendable dataset now; shrinking to `rows` drops the rest
+  // (a continued run drops what was written after its checkpoint).
+  std::size_t rows(const std::string& path) const;
+  void truncate_rows(const std::string& path, std::size_t rows);
+  bool exists(const std::string& path) const;
+  // Writes everything buffered to disk (a consistent file at a checkpoint).
+  void flush();
 
   void create_group(const std::string& path);
   // Attribute on a group or dataset ("/" for the root).

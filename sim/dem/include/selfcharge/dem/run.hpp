@@ -1,13 +1,21 @@
 #pragma once
-// A whole `selfcharge dem` run: settling (no kicks) until the fastest grain is
-// slower than V/1000 or settle_max_s, then agitation for t_end_s; time series,
-// H5MD particle frames, checkpoints and resume. Writers observe the simulation
-// and never change it (HOOMD's analyzer rule), so output and checkpoint
-// intervals cannot change results.
+// A whole DEM run: settling (no kicks) until the fastest grain is slower than
+// settle_speed_ratio · V or settle_max_s, then agitation for t_end_s.
+//
+// The run computes; it does not write. Everything it produces reaches the
+// outside through a RunObserver (HOOMD's rule: writers observe the simulation
+// and never change it), so output and checkpoint intervals cannot change
+// results:
+//   on_sample      one row of the time series (every sample_interval_s),
+//   on_frame       the particle state (every snapshot_interval_s),
+//   on_checkpoint  a point where a continuation can start (every
+//                  checkpoint_interval_s); the observer asks for
+//                  checkpoint_state() and stores it,
+//   on_phase       settling ended / the run is done.
+// A RunCheckpoint is plain data; from_checkpoint() continues from it with
+// results bit-identical to the uninterrupted run's.
 #include <cstdint>
-#include <filesystem>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -21,68 +29,95 @@ class Progress;
 namespace selfcharge::dem {
 
 enum class Phase : std::int64_t { kSettling = 0, kAgitation = 1, kDone = 2 };
+const char* to_string(Phase p);
 
-struct TimeSeries {
-  std::vector<double> t_s, kinetic_J, rotational_J, com_height_m, bed_height_m, delta_z_m,
-      max_overlap_rel, max_speed_m_s;
-  std::vector<std::int64_t> step, phase, contacts, wall_contacts, collisions, wall_collisions;
-  std::size_t size() const { return t_s.size(); }
+// One row of the time series.
+struct Sample {
+  double t_s = 0;
+  std::int64_t step = 0;
+  std::int64_t phase = 0;  // 0 settling, 1 agitation
+  double kinetic_J = 0, rotational_J = 0;
+  double com_height_m = 0, bed_height_m = 0, delta_z_m = 0;
+  double max_overlap_rel = 0, max_speed_m_s = 0;
+  std::int64_t contacts = 0, wall_contacts = 0;
+  std::int64_t collisions = 0, wall_collisions = 0;  // cumulative first touches
 };
 
-// Particle frames kept for the H5MD file (frames × N × 3, row-major).
-struct Frames {
-  std::vector<double> t_s;
-  std::vector<std::int64_t> step, phase;
-  std::vector<double> position_m, velocity_m_s, angular_velocity_rad_s, orientation;  // q: ×4
-  std::size_t size() const { return t_s.size(); }
+// How the settling phase ended (summary.json "settle").
+struct SettleInfo {
+  double end_s = 0;
+  std::uint64_t end_step = 0;
+  std::string reason;  // empty while settling
+  double max_speed_m_s = 0;
+  double packing_fraction = 0;  // bulk solid fraction of the settled bed
+};
+
+// Everything a bit-identical continuation needs, as plain data.
+struct RunCheckpoint {
+  std::uint64_t step = 0;
+  double time_s = 0;
+  Phase phase = Phase::kSettling;
+  bool kicks_enabled = false;
+  std::int64_t total_contacts = 0, total_wall_contacts = 0;
+  SettleInfo settle;
+  double wall_s = 0;  // wall time spent so far (not part of the physics)
+  GrainState grains;  // positions, velocities, spins, orientations, charges, forces
+  std::vector<PairContact> contacts;  // contact history (LAMMPS' restart lesson)
+};
+
+class DemRun;
+
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void on_sample(const DemRun& /*run*/, const Sample& /*row*/) {}
+  virtual void on_frame(const DemRun& /*run*/) {}
+  virtual void on_checkpoint(const DemRun& /*run*/) {}
+  virtual void on_phase(const DemRun& /*run*/, Phase /*now*/) {}
 };
 
 class DemRun {
  public:
+  // Throws InputError for an invalid config.
   explicit DemRun(const DemConfig& cfg);
-  // Continues from checkpoint.h5 written by WriteCheckpoint with the same
-  // config text (InputError otherwise).
-  static std::unique_ptr<DemRun> from_checkpoint(const DemConfig& cfg,
-                                                const std::filesystem::path& checkpoint);
+  // Continues from a checkpoint of a run with the same config (the caller
+  // checks that the config is the same one).
+  static std::unique_ptr<DemRun> from_checkpoint(const DemConfig& cfg, const RunCheckpoint& cp);
 
+  // Reports the initial sample and frame to `observer` (a fresh run only).
+  void start(RunObserver* observer);
   // Advances until the run is done, or `max_steps` further steps when > 0.
-  // Writes `checkpoint` (if non-empty) every checkpoint_interval_s of
-  // simulated time. Returns true when the run is done.
-  bool advance(std::uint64_t max_steps, const std::filesystem::path& checkpoint,
-               Progress* progress);
+  // Returns true when the run is done.
+  bool advance(std::uint64_t max_steps, RunObserver* observer, Progress* progress);
 
-  void write_checkpoint(const std::filesystem::path& path) const;
-  // dem.h5 (time series + H5MD), dem.xdmf, PNG plots, summary.json in `dir`.
-  void write_outputs(const std::filesystem::path& dir) const;
-  nlohmann::ordered_json summary() const;
+  RunCheckpoint checkpoint_state() const;
 
   const Simulation& sim() const { return *sim_; }
   Simulation& mutable_sim() { return *sim_; }
-  const TimeSeries& series() const { return series_; }
-  const Frames& frames() const { return frames_; }
   Phase phase() const { return phase_; }
-  double settle_end_s() const { return settle_end_s_; }
-  std::uint64_t settle_end_step() const { return settle_end_step_; }
-  double packing_fraction_settled() const { return packing_settled_; }
+  const SettleInfo& settle() const { return settle_; }
   double wall_s() const { return wall_s_; }
   std::uint64_t total_steps() const;  // planned total (known once settling ended)
+  Sample current_sample() const;
 
  private:
-  DemRun() = default;
-  void sample();
-  void snapshot();
-  void end_settling();
+  explicit DemRun(std::unique_ptr<Simulation> sim);
+  void set_intervals();
+  void end_settling(const char* reason, RunObserver* observer);
   std::unique_ptr<Simulation> sim_;
-  TimeSeries series_;
-  Frames frames_;
   Phase phase_ = Phase::kSettling;
-  double settle_end_s_ = 0.0;
-  std::uint64_t settle_end_step_ = 0;
-  double packing_settled_ = 0.0, settle_max_speed_ = 0.0;
-  std::string settle_reason_;
+  SettleInfo settle_;
   double wall_s_ = 0.0;
   std::uint64_t sample_every_ = 1, snapshot_every_ = 1, checkpoint_every_ = 1,
                 settle_check_every_ = 1;
 };
+
+// OpenMP threads of the simulation loops (n <= 0 keeps the default). The
+// results do not depend on it.
+void set_thread_count(int n);
+int thread_count();
+
+// FNV-1a of a config's text: a continuation refuses a different config.
+std::string config_fingerprint(const DemConfig& cfg);
 
 }  // namespace selfcharge::dem

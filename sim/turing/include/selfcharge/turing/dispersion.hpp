@@ -12,6 +12,7 @@
 // the paper (continuous problem; on a finite grid the smallest κ² must also
 // lie inside the unstable band, see Dispersion::onset_discrete).
 #include <complex>
+#include <vector>
 
 #include "selfcharge/turing/model.hpp"
 
@@ -81,6 +82,17 @@ struct Dispersion {
   double rate_next = 0;
 };
 Dispersion dispersion(const Parameters& p, const Grid& g);
+
+// One distinct grid mode (m and n − m of a periodic direction share κ²):
+// its κ² and the largest real part of the eigenvalues of J(κ²) (k = 0: the
+// larger of 0 and A − B).
+struct ModeRate {
+  int mx = 0, my = 0, mz = 0;
+  double kappa2 = 0;
+  double rate = 0;
+  bool oscillatory = false;
+};
+std::vector<ModeRate> dispersion_modes(const Parameters& p, const Grid& g);
 
 // Explicit Euler u ← u + dt·M u is stable when every decaying eigenvalue λ of
 // the discrete operator (Re λ < 0, reaction and diffusion together) keeps

@@ -5,6 +5,7 @@
 // marked. Stored as rate_map.h5 (dataset names in docs/turing.md); this is
 // what `selfcharge compare` reads.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,11 +24,11 @@ struct RateMapOptions {
   double AmB_min = -0.001;
   double AmB_max = 0.0;
   int n_AmB = 11;
-  // Also run the exact solver at every point and fit C̄(t) (as the paper's
-  // map does with Euler); otherwise dispersion only.
+  // Also run the exact solver at every point and measure the growth rate of
+  // its C̄(t) with the SeriesRate given to rate_map() (as the paper's map
+  // does with Euler); otherwise dispersion only.
   bool fit_runs = false;
-  RunOptions run;      // t_end, n_out of those runs
-  RateFitOptions fit;  // growth-rate fit of C̄
+  RunOptions run;  // t_end, n_out of those runs
   std::uint64_t seed = 1;
   bool IsValid(std::string* error) const;
 };
@@ -43,6 +44,13 @@ struct RateMap {
   std::vector<double> rate_fit_log10;       // NaN unless fit_runs and a linear region was found
 };
 
-RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o);
+// The growth rate of a run's series in decades per time unit (NaN: none
+// found). The simulator does not fit: the caller passes the fit (the turing
+// pipeline passes fit::fit_growth_rate of log10 C̄).
+using SeriesRate = std::function<double(const Series&)>;
+
+// Throws InputError when o.fit_runs is set and `series_rate` is empty.
+RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
+                 const SeriesRate& series_rate = {});
 
 }  // namespace selfcharge::turing

@@ -113,26 +113,4 @@ RunResult run_euler(const Parameters& p, const Grid& g, const Fields& initial,
 // operator from it). `in` and `out` must be different objects.
 void euler_step(const Parameters& p, const Grid& g, double dt, const Fields& in, Fields& out);
 
-// Growth rate of C̄(t): slope of log10 C̄ over its longest linear region, by
-// selfcharge::fit::fit_growth_rate (paper Fig. 6c: "slope of a fit of linear
-// regions of log10 C̄ vs. time").
-struct RateFitOptions {
-  double tolerance_log10 = 0.02;  // RMS deviation from the line, decades
-  std::size_t min_points = 5;
-  // The window must change log10 C̄ by at least this much, so a flat plateau
-  // (no growth) is not reported as a growth region.
-  double min_change_log10 = 0.2;
-  bool IsValid(std::string* error) const;
-};
-struct RateFit {
-  bool found = false;
-  double rate_log10 = 0;  // decades per time unit
-  double rate_ln = 0;     // rate_log10 · ln 10
-  double intercept_log10 = 0;
-  double t_begin = 0, t_end = 0;
-  std::size_t i_begin = 0, i_end = 0;
-  double r2 = 0, rms_log10 = 0;
-};
-RateFit fit_rate(const Series& s, const RateFitOptions& o = {});
-
 }  // namespace selfcharge::turing

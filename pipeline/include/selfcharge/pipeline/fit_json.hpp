@@ -4,7 +4,7 @@
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/io/json.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 // Contract keys first (converged, a_per_s, a_stderr, a_ci95, h0, h1,
 // h0_stderr, h1_stderr, rss, r2, dof, durbin_watson, warnings), then the
@@ -12,4 +12,4 @@ namespace selfcharge::app {
 // Non-finite numbers become null (nlohmann's rule).
 io::Json fit_to_json(const fit::ExpDecayResult& r);
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

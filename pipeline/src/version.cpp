@@ -1,9 +1,10 @@
-#include "cli_util.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/pipeline/job.hpp"
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/imaging/version.hpp"
 #include "selfcharge/io/h5.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 std::string version_text() {
   return std::string("selfcharge ") + project_version() + " (git " + git_revision() + ")\n" +
@@ -11,4 +12,4 @@ std::string version_text() {
          ", HDF5 " + io::hdf5_version() + ", Eigen " + fit::eigen_version();
 }
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

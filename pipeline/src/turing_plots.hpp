@@ -7,14 +7,15 @@
 #include <filesystem>
 #include <string>
 
+#include "selfcharge/fit/growth_rate.hpp"
 #include "selfcharge/turing/rate_map.hpp"
 #include "selfcharge/turing/solvers.hpp"
 #include "selfcharge/turing/transient.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 void plot_turing_growth(const std::filesystem::path& png, const turing::RunResult& r,
-                        const turing::RateFit& fit, double rate_dispersion_ln,
+                        const fit::GrowthRate& fit, double rate_dispersion_ln,
                         const turing::Series* exact_reference, const std::string& title);
 void plot_turing_pattern(const std::filesystem::path& png, const turing::Grid& g,
                          const turing::Snapshot& s, const std::string& title);
@@ -23,4 +24,4 @@ void plot_turing_transient(const std::filesystem::path& png, const turing::Trans
 void plot_turing_rate_map(const std::filesystem::path& png, const turing::RateMap& m,
                           const std::string& title);
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

@@ -6,7 +6,7 @@
 
 #include "selfcharge/io/plot.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 namespace {
 // Blue (negative) – white – red (positive), the paper's colour code (Fig. 5).
@@ -21,7 +21,7 @@ std::string fmt(double v) {
 }  // namespace
 
 void plot_turing_growth(const std::filesystem::path& png, const turing::RunResult& r,
-                        const turing::RateFit& fit, double rate_dispersion_ln,
+                        const fit::GrowthRate& fit, double rate_dispersion_ln,
                         const turing::Series* exact, const std::string& title) {
   const turing::Series& s = r.series;
   std::ostringstream gp;
@@ -167,4 +167,4 @@ void plot_turing_rate_map(const std::filesystem::path& png, const turing::RateMa
   }
 }
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

@@ -1,6 +1,6 @@
-#include "fit_json.hpp"
+#include "selfcharge/pipeline/fit_json.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 io::Json fit_to_json(const fit::ExpDecayResult& r) {
   io::Json j;
@@ -45,4 +45,4 @@ io::Json fit_to_json(const fit::ExpDecayResult& r) {
   return j;
 }
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

@@ -5,7 +5,7 @@
 
 #include "selfcharge/io/plot.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 
 void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
                    const imaging::LevelChoice& level, double to_unit, const std::string& unit,
@@ -69,4 +69,4 @@ void plot_height_fit(const std::filesystem::path& png, const std::vector<double>
   io::render_png(gp.str(), png);
 }
 
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

@@ -8,11 +8,11 @@
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 
-namespace selfcharge::app {
+namespace selfcharge::pipeline {
 void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
                    const imaging::LevelChoice& level, double to_unit, const std::string& unit,
                    const std::vector<double>& t);
 void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
                      const std::vector<double>& h, const std::vector<double>& herr,
                      const fit::ExpDecayResult& fr, const std::string& unit);
-}  // namespace selfcharge::app
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,57 @@
+#pragma once
+// The analyze job (DESIGN.md §1 items 1–4, paper Fig. 7): frames →
+// superpositions → row profiles → plate row and gray level → crossing
+// heights h(t) → fit of h0 + h1·exp(−a·t). Writes summary.json (CONTRACT.md
+// keys), analysis.h5, heights.csv and the figures into the output directory.
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "selfcharge/fit/exp_decay.hpp"
+#include "selfcharge/imaging/imaging.hpp"
+#include "selfcharge/io/json.hpp"
+#include "selfcharge/pipeline/job.hpp"
+
+namespace selfcharge::pipeline {
+
+struct AnalyzeOptions {
+  // Video file, directory of frames, or printf pattern ("img_%05d.png").
+  std::string input;
+  OutputOptions output;
+  // Windows (window_s, t0_s, combine, fps, allow_truncated); roi_x/roi_w are
+  // set from `roi` by the job.
+  imaging::SuperpositionOptions superposition;
+  // Region of interest in px; the whole frame when w or h is 0.
+  imaging::Roi roi;
+  // Image row of the plate surface (px); NaN: detected as the strongest
+  // horizontal edge of the mean superposition.
+  double plate_row = std::nan("");
+  // Calibration (px per mm); heights in mm when > 0, in px otherwise.
+  double px_per_mm = 0;
+  // Gray level of the height; unset: chosen automatically (DESIGN.md §3).
+  std::optional<double> level;
+  imaging::LevelOptions level_options;
+  fit::ExpDecayOptions fit;
+  // Messages name these fields in braces ({window_s}, {plate_row}, …).
+  bool IsValid(std::string* error) const;
+};
+
+struct AnalyzeResult {
+  int frames = 0;
+  int superpositions = 0;
+  double plate_row = 0;
+  imaging::LevelChoice level;
+  std::vector<double> t_s, h, h_stderr;
+  std::string unit;  // "px" or "mm"
+  fit::ExpDecayResult fit;
+  std::vector<std::string> notes;  // about the input (dropped windows, …)
+  io::Json summary;                // what summary.json holds
+};
+
+// Runs the whole job and writes its outputs (each atomically; a failed run
+// leaves no output directory it created). Throws InputError for bad input
+// (exit 2), RuntimeError for a failure while running (exit 1).
+AnalyzeResult run_analyze(const AnalyzeOptions& options, const JobContext& context);
+
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,55 @@
+#pragma once
+// The dem job (DESIGN.md §6, paper Methods): one DEM run from a TOML config.
+// The run streams its time series and particle frames into DIR/dem.h5 (an
+// H5MD particle group) while it runs, so memory does not grow with the
+// number of frames; checkpoint.h5 holds what a continuation needs. At the
+// end: dem.h5 renamed into place, dem.xdmf (ParaView), plots, summary.json
+// (CONTRACT.md keys).
+#include <cstdint>
+#include <filesystem>
+
+#include "selfcharge/dem/config.hpp"
+#include "selfcharge/dem/run.hpp"
+#include "selfcharge/io/json.hpp"
+#include "selfcharge/pipeline/job.hpp"
+
+namespace selfcharge::pipeline {
+
+struct DemOptions {
+  std::filesystem::path config;  // TOML (docs/dem.md lists every key)
+  OutputOptions output;
+  // Continue a stopped or killed run from DIR/checkpoint.h5 (the same config).
+  bool resume = false;
+  // OpenMP threads (0: the default). > 1 also forces the threaded loops below
+  // execution.parallel_min_grains. Results do not depend on it.
+  int threads = 0;
+  // Stop after this many steps of this invocation, leaving a checkpoint (0: run to the end).
+  std::uint64_t max_steps = 0;
+  bool IsValid(std::string* error) const;
+};
+
+struct DemResult {
+  bool finished = false;   // false: stopped by max_steps (continue with resume)
+  std::uint64_t step = 0;  // last step
+  double time_s = 0;
+  io::Json summary;        // empty unless finished
+};
+
+DemResult run_dem(const DemOptions& options, const JobContext& context);
+
+// The same job on a config already parsed (tests, benchmarks, sweeps).
+DemResult run_dem(const dem::DemConfig& config, const DemOptions& options,
+                  const JobContext& context);
+
+// checkpoint.h5 <-> dem::RunCheckpoint, with how much of the streamed
+// dem.h5 the checkpoint covers (a continuation drops rows written after it).
+struct StreamCounts {
+  std::size_t samples = 0, frames = 0;
+};
+void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
+                      const dem::RunCheckpoint& cp, const StreamCounts& counts);
+// Throws InputError when the file is not a checkpoint of this config.
+dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
+                                   StreamCounts* counts = nullptr);
+
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,281 @@
+// The analyze job (analyze.hpp): the stages of the paper's Fig. 7 in order,
+// then the outputs.
+#include "selfcharge/pipeline/analyze.hpp"
+
+#include <filesystem>
+#include <future>
+
+#include "analyze_plots.hpp"
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
+#include "selfcharge/core/progress.hpp"
+#include "selfcharge/io/h5.hpp"
+#include "selfcharge/io/table.hpp"
+#include "selfcharge/pipeline/fit_json.hpp"
+
+namespace selfcharge::pipeline {
+
+namespace {
+bool fail(std::string* error, const std::string& m) {
+  if (error) *error = m;
+  return false;
+}
+}  // namespace
+
+bool AnalyzeOptions::IsValid(std::string* error) const {
+  if (input.empty()) return fail(error, "{input} is empty: give a video, a frame directory or a pattern");
+  if (output.out_dir.empty()) return fail(error, "{out_dir} is empty");
+  std::string e;
+  if (!superposition.IsValid(&e)) return fail(error, e);
+  if (!(std::isfinite(px_per_mm) && px_per_mm >= 0))
+    return fail(error, "{px_per_mm} must be > 0 (got " + format_number(px_per_mm) + ")");
+  if (!std::isnan(plate_row) && !(std::isfinite(plate_row) && plate_row > 0))
+    return fail(error, "{plate_row} must be > 0 (got " + format_number(plate_row) + ")");
+  if (level && !std::isfinite(*level))
+    return fail(error, "{level} must be 'auto' or a finite gray value");
+  if (!(std::isfinite(level_options.noise_k) && level_options.noise_k > 0))
+    return fail(error, "{noise_k} must be > 0 (got " + format_number(level_options.noise_k) + ")");
+  if (roi.x < 0 || roi.y < 0 || roi.w < 0 || roi.h < 0)
+    return fail(error, "{roi} needs x,y >= 0 and w,h >= 0");
+  if (!fit.IsValid(&e)) return fail(error, e);
+  return true;
+}
+
+namespace {
+
+struct Stages {
+  imaging::SuperpositionSet set;
+  imaging::Roi roi;
+  double plate_row = 0;
+  std::string plate_mode;
+  imaging::RowProfiles profiles;
+  imaging::LevelChoice level;
+  std::vector<imaging::CrossingHeight> crossings;
+  double to_unit = 1.0;
+  std::string unit;
+  std::vector<double> t, h, herr;
+  fit::ExpDecayResult fit;
+};
+
+// 1. Superpositions (paper Fig. 7a).
+void superpose_stage(const AnalyzeOptions& o, const JobContext& ctx, Stages& s) {
+  imaging::SuperpositionOptions sp = o.superposition;
+  sp.roi_x = o.roi.x;
+  sp.roi_w = o.roi.w;
+  Progress prog("analyze", 0, "frames", ctx.quiet);
+  s.set = imaging::superpose(o.input, sp, [&](int n) { prog.update(static_cast<std::uint64_t>(n)); });
+  prog.finish();
+  const auto& first = s.set.images.front();
+  s.roi = imaging::resolve_roi(o.roi, first.width, first.height);
+}
+
+// 2. Plate row: given, or the strongest horizontal edge of the mean image.
+void plate_stage(const AnalyzeOptions& o, Stages& s) {
+  const auto& first = s.set.images.front();
+  if (std::isnan(o.plate_row)) {
+    s.plate_row = imaging::detect_plate_row(imaging::mean_image(s.set), s.roi);
+    s.plate_mode = "detected";
+  } else {
+    if (o.plate_row >= first.height)
+      throw InputError("{plate_row} " + format_number(o.plate_row) +
+                       " is below the frame (height " + std::to_string(first.height) + ")");
+    s.plate_row = o.plate_row;
+    s.plate_mode = "manual";
+  }
+}
+
+// 3–4. Row profiles (Fig. 7b), the gray level, the heights (Fig. 7c).
+void height_stage(const AnalyzeOptions& o, Stages& s) {
+  s.profiles = imaging::row_profiles(s.set, s.roi, s.plate_row);
+  s.level = o.level ? imaging::manual_level(s.profiles, *o.level)
+                    : imaging::choose_level(s.profiles, o.level_options);
+  s.crossings = imaging::crossing_heights(s.profiles, s.level.value);
+  std::string missing;
+  for (std::size_t k = 0; k < s.crossings.size(); ++k)
+    if (!s.crossings[k].found) missing += (missing.empty() ? "" : ",") + std::to_string(k);
+  if (!missing.empty())
+    throw InputError("gray level " + format_number(s.level.value) +
+                     " is not crossed above the bed in superposition(s) " + missing +
+                     "; choose another {level} (profiles span " +
+                     format_number(s.level.background) + ".." +
+                     format_number(s.level.upper_limit) + ")");
+  const bool mm = o.px_per_mm > 0;
+  s.to_unit = mm ? 1.0 / o.px_per_mm : 1.0;
+  s.unit = mm ? "mm" : "px";
+  s.t = s.set.t_mid_s;
+  for (const auto& c : s.crossings) {
+    s.h.push_back(c.height_px * s.to_unit);
+    s.herr.push_back(c.stderr_px * s.to_unit);
+  }
+  if (s.h.size() < 4)
+    throw InputError("only " + std::to_string(s.h.size()) + " complete " +
+                     format_number(o.superposition.window_s) +
+                     " s superposition(s); the fit of h0 + h1*exp(-a t) needs at least 4: use a "
+                     "longer video or a shorter {window_s}");
+}
+
+io::Json config_json(const AnalyzeOptions& o, const Stages& s) {
+  io::Json cfg;
+  cfg["input"] = o.input;
+  cfg["fps"] = o.superposition.fps;
+  cfg["window_s"] = o.superposition.window_s;
+  cfg["t0_s"] = o.superposition.t0_s;
+  cfg["combine"] = imaging::to_string(o.superposition.combine);
+  cfg["roi"] = {s.roi.x, s.roi.y, s.roi.w, s.roi.h};
+  cfg["plate_row"] = std::isnan(o.plate_row) ? io::Json("detect") : io::Json(o.plate_row);
+  cfg["px_per_mm"] = o.px_per_mm;
+  cfg["level"] = o.level ? io::Json(*o.level) : io::Json("auto");
+  cfg["noise_k"] = o.level_options.noise_k;
+  cfg["allow_truncated"] = o.superposition.allow_truncated;
+  cfg["loss"] = fit::to_string(o.fit.loss.kind);
+  cfg["loss_scale"] = o.fit.loss.scale;
+  cfg["bootstrap"] = o.fit.bootstrap.enabled;
+  cfg["bootstrap_replicates"] = o.fit.bootstrap.replicates;
+  cfg["block_length"] = o.fit.bootstrap.block_length;
+  cfg["seed"] = o.fit.bootstrap.seed;
+  return cfg;
+}
+
+io::Json summary_json(const AnalyzeOptions& o, const Stages& s) {
+  const auto& set = s.set;
+  const auto& level = s.level;
+  io::Json j;
+  j["frames"] = set.frames_read;
+  j["fps"] = set.fps;
+  j["window_s"] = o.superposition.window_s;
+  j["plate_row"] = s.plate_row;
+  j["level"] = {{"value", level.value}, {"mode", level.mode}, {"background", level.background},
+                {"noise_floor", level.noise_floor}, {"upper_limit", level.upper_limit},
+                {"score", level.score}};
+  j["heights"] = {{"t_s", s.t}, {"h", s.h}, {"h_stderr", s.herr}, {"unit", s.unit}};
+  j["fit"] = fit_to_json(s.fit);
+  j["superpositions"] = static_cast<int>(set.images.size());
+  j["frames_used"] = set.frames_used;
+  j["time_source"] = set.time_source;
+  j["input_kind"] = set.input_kind;
+  j["bit_depth"] = set.bit_depth;
+  j["combine"] = imaging::to_string(o.superposition.combine);
+  j["plate_mode"] = s.plate_mode;
+  j["roi"] = {s.roi.x, s.roi.y, s.roi.w, s.roi.h};
+  j["t_convention"] = "t_s is the mean timestamp of the frames in each window (window mid-time)";
+  j["dropped_partial_windows"] = set.dropped_partial_windows;
+  j["notes"] = set.notes;
+  j["config"] = config_json(o, s);
+  j["version"] = version_text();
+  return j;
+}
+
+void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& o,
+                       const Stages& s, const io::Json& cfg, const JobContext& ctx) {
+  const auto& set = s.set;
+  const auto& first = set.images.front();
+  io::H5Writer w(path);
+  const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
+                    Wd = static_cast<std::size_t>(first.width);
+  std::vector<float> cube;
+  cube.reserve(K * H * Wd);
+  for (const auto& im : set.images) cube.insert(cube.end(), im.pixels.begin(), im.pixels.end());
+  const std::string gray = set.bit_depth == 16 ? "gray (16-bit)" : "gray (8-bit)";
+  w.write("superpositions/images", std::span<const float>(cube), {K, H, Wd},
+          {gray, std::string(imaging::to_string(o.superposition.combine)) +
+                     " of the frames in each window"});
+  w.write("superpositions/t_start", std::span<const double>(set.t_start_s), {K}, {"s", "window start"});
+  w.write("superpositions/t_mid", std::span<const double>(set.t_mid_s), {K},
+          {"s", "mean frame time in window"});
+  const std::vector<std::int32_t> fc(set.frame_count.begin(), set.frame_count.end());
+  w.write("superpositions/frames", std::span<const std::int32_t>(fc), {K}, {"1", "frames in window"});
+  std::vector<double> height(s.profiles.height_px);
+  for (auto& v : height) v *= s.to_unit;
+  std::vector<double> pm;
+  for (const auto& p : s.profiles.profile) pm.insert(pm.end(), p.begin(), p.end());
+  w.write("profiles/gray", std::span<const double>(pm), {K, height.size()},
+          {gray, "row profile: mean over ROI columns (time x height)"});
+  w.write("profiles/height", std::span<const double>(height), {height.size()},
+          {s.unit, "height above the plate"});
+  w.write("profiles/t", std::span<const double>(s.t), {K}, {"s", "window mid-time"});
+  w.write("level/candidates", std::span<const double>(s.level.candidates), {s.level.candidates.size()},
+          {gray, "gray levels tried by the automatic level choice"});
+  w.write("level/scores", std::span<const double>(s.level.scores), {s.level.scores.size()},
+          {"1", "height discrimination / uncertainty"});
+  w.set_attr("level", "value", s.level.value);
+  w.set_attr("level", "mode", s.level.mode);
+  w.set_attr("level", "noise_floor", s.level.noise_floor);
+  w.write("heights/t", std::span<const double>(s.t), {K}, {"s", "window mid-time"});
+  w.write("heights/h", std::span<const double>(s.h), {K}, {s.unit, "bed height at the gray level"});
+  w.write("heights/h_stderr", std::span<const double>(s.herr), {K},
+          {s.unit, "height uncertainty (1 sigma)"});
+  std::vector<double> tm, hm, hsd;
+  for (int i = 0; i <= 200; ++i) {
+    const double tt = s.t.front() + (s.t.back() - s.t.front()) * i / 200.0;
+    tm.push_back(tt);
+    hm.push_back(s.fit.model(tt));
+    hsd.push_back(s.fit.model_stderr(tt));
+  }
+  w.write("fit/model_t", std::span<const double>(tm), {tm.size()}, {"s", "time"});
+  w.write("fit/model_h", std::span<const double>(hm), {hm.size()}, {s.unit, "h0 + h1 exp(-a t)"});
+  w.write("fit/model_h_stderr", std::span<const double>(hsd), {hsd.size()},
+          {s.unit, "1-sigma band of the model"});
+  w.write("fit/residuals", std::span<const double>(s.fit.residuals), {s.fit.residuals.size()},
+          {s.unit, "h - model"});
+  w.set_attr("fit", "json", fit_to_json(s.fit).dump());
+  w.set_attr("fit", "a_per_s", s.fit.a_per_s);
+  w.set_attr("fit", "a_stderr", s.fit.a_stderr);
+  w.set_attr("/", "config", cfg.dump());
+  w.set_attr("/", "versions", version_text());
+  w.set_attr("/", "command_line", ctx.command_line);
+  w.set_attr("/", "time_source", set.time_source);
+  w.set_attr("/", "height_unit", s.unit);
+  w.close();
+}
+
+}  // namespace
+
+AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  if (!std::filesystem::exists(o.input) && o.input.find('%') == std::string::npos)
+    throw InputError("{input} " + o.input + " does not exist");
+  OutputDir out(o.output.out_dir, o.output.force);
+
+  Stages s;
+  superpose_stage(o, ctx, s);
+  plate_stage(o, s);
+  height_stage(o, s);
+  s.fit = fit::fit_exp_decay(s.t, s.h, s.herr, o.fit);  // 5. the fit
+
+  AnalyzeResult r;
+  r.summary = summary_json(o, s);
+  // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
+  // they only read what is computed above.
+  auto plots = std::async(std::launch::async, [&] {
+    imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
+                                       out.file("superpositions.png").string());
+    plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
+    plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
+  });
+  try {
+    write_analysis_h5(out.file("analysis.h5"), o, s, r.summary["config"], ctx);
+    io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
+  } catch (...) {
+    plots.wait();
+    throw;
+  }
+  plots.get();  // rethrows a failure of the figure thread
+  io::write_json(out.file("summary.json"), r.summary);
+  out.commit();
+
+  r.frames = s.set.frames_read;
+  r.superpositions = static_cast<int>(s.set.images.size());
+  r.plate_row = s.plate_row;
+  r.level = s.level;
+  r.t_s = s.t;
+  r.h = s.h;
+  r.h_stderr = s.herr;
+  r.unit = s.unit;
+  r.fit = s.fit;
+  r.notes = s.set.notes;
+  return r;
+}
+
+}  // namespace selfcharge::pipeline

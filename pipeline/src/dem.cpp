@@ -1,0 +1,106 @@
+// The dem job (dem.hpp): config, fresh run or continuation, the run with its
+// writers observing, the outputs.
+#include "selfcharge/pipeline/dem.hpp"
+
+#include <cstdio>
+
+#include "dem_output.hpp"
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/core/progress.hpp"
+#include "selfcharge/dem/run.hpp"
+
+namespace selfcharge::pipeline {
+
+bool DemOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (output.out_dir.empty()) return fail("{out_dir} is empty");
+  if (threads < 0) return fail("{threads} must be >= 0 (0: the OpenMP default)");
+  return true;
+}
+
+DemResult run_dem(const DemOptions& o, const JobContext& ctx) {
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  return run_dem(dem::load_dem_config(o.config), o, ctx);
+}
+
+namespace {
+void log_start(const dem::DemRun& run, const dem::DemConfig& cfg) {
+  const auto& sim = run.sim();
+  std::fprintf(stderr,
+               "dem: %zu grains, box %.4g x %.4g m (%s), dt = %.4g s (%.0f steps per shortest "
+               "collision), V = %.4g m/s, %d threads\n",
+               sim.state().size(), cfg.box.lx_m, cfg.box.ly_m, dem::to_string(cfg.box.reading),
+               sim.dt_s(), sim.min_contact_duration_s() / sim.dt_s(), sim.kick_speed_m_s(),
+               dem::thread_count());
+}
+}  // namespace
+
+DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobContext& ctx) {
+  namespace fs = std::filesystem;
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  dem::set_thread_count(o.threads);
+  dem::DemConfig cfg = config;
+  // An explicit thread count asks for the threaded loops whatever the bed size
+  // (execution options never change results, so the checkpoint ignores them).
+  if (o.threads > 1) cfg.execution.parallel_min_grains = 0;
+  const fs::path dir = o.output.out_dir;
+  const fs::path ckpt = dir / "checkpoint.h5";
+
+  std::unique_ptr<OutputDir> out;
+  std::unique_ptr<dem::DemRun> run;
+  std::unique_ptr<DemOutput> writer;
+  if (o.resume) {
+    if (fs::exists(dir / "summary.json"))
+      throw InputError("{out_dir} " + dir.string() + " holds a finished run (summary.json); nothing to {resume}");
+    if (!fs::exists(ckpt))
+      throw InputError("{resume}: " + ckpt.string() + " does not exist (run without {resume})");
+    out = std::make_unique<OutputDir>(dir, true);
+    StreamCounts counts;
+    run = dem::DemRun::from_checkpoint(cfg, read_checkpoint(ckpt, cfg, &counts));
+    writer = std::make_unique<DemOutput>(dir, cfg, run->sim().state().size(), &counts);
+    if (!ctx.quiet)
+      std::fprintf(stderr, "dem: resuming at step %llu (t = %.6g s)\n",
+                   static_cast<unsigned long long>(run->sim().step()), run->sim().time_s());
+  } else {
+    out = std::make_unique<OutputDir>(dir, o.output.force);
+    run = std::make_unique<dem::DemRun>(cfg);
+    writer = std::make_unique<DemOutput>(dir, cfg, run->sim().state().size(), nullptr);
+    run->start(writer.get());
+  }
+  if (!ctx.quiet) log_start(*run, cfg);
+
+  Progress progress("dem", run->total_steps(), "steps", ctx.quiet);
+  const bool done = run->advance(o.max_steps, writer.get(), &progress);
+  progress.finish();
+  DemResult r;
+  r.finished = done;
+  r.step = run->sim().step();
+  r.time_s = run->sim().time_s();
+  if (!done) {
+    // Stopped on purpose (max_steps): the checkpoint is the result.
+    out->commit();
+    if (!ctx.quiet)
+      std::fprintf(stderr, "dem: stopped at step %llu; continue with resume\n",
+                   static_cast<unsigned long long>(r.step));
+    return r;
+  }
+  r.summary = writer->finish(*run, ctx);
+  out->commit();
+  if (ctx.quiet) return r;
+  if (cfg.run.settle)
+    std::fprintf(stderr, "dem: settling ended at %.4g s (%s), bulk packing fraction %.3f\n",
+                 run->settle().end_s, run->settle().reason.c_str(), run->settle().packing_fraction);
+  std::fprintf(stderr, "dem: %llu steps, %.4g particle-steps/s; wrote %s\n",
+               static_cast<unsigned long long>(r.step),
+               static_cast<double>(run->sim().state().size() * r.step) / std::max(run->wall_s(), 1e-9),
+               (dir / "summary.json").string().c_str());
+  return r;
+}
+
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,501 @@
+// Writers of the dem job (dem_output.hpp).
+#include "dem_output.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/io/h5.hpp"
+#include "selfcharge/io/plot.hpp"
+
+namespace selfcharge::pipeline {
+
+using dem::GrainState;
+using dem::PairContact;
+using dem::Sample;
+using dem::Simulation;
+using dem::Vec3;
+using dem::kWall;
+
+namespace {
+
+constexpr const char* kCheckpointFormat = "selfcharge-dem-checkpoint-2";
+constexpr const char* kStreamName = ".dem.h5.partial";
+
+// The time series: one appendable dataset per Sample field.
+struct SeriesField {
+  const char* name;
+  double Sample::*d = nullptr;
+  std::int64_t Sample::*i = nullptr;
+  const char* units;
+  const char* long_name;
+};
+const SeriesField kSeries[] = {
+    {"time_s", &Sample::t_s, nullptr, "s", "simulated time"},
+    {"step", nullptr, &Sample::step, "1", "step number"},
+    {"phase", nullptr, &Sample::phase, "1", "0 settling (no kicks), 1 agitation"},
+    {"kinetic_energy_J", &Sample::kinetic_J, nullptr, "J", "translational kinetic energy"},
+    {"rotational_energy_J", &Sample::rotational_J, nullptr, "J", "rotational kinetic energy"},
+    {"com_height_m", &Sample::com_height_m, nullptr, "m", "centre-of-mass height z_c"},
+    {"bed_height_m", &Sample::bed_height_m, nullptr, "m",
+     "bed height: 95% quantile of grain tops z_i + R_i"},
+    {"delta_z_m", &Sample::delta_z_m, nullptr, "m", "mean |z_c - z_i|"},
+    {"max_overlap_rel", &Sample::max_overlap_rel, nullptr, "1", "largest overlap / smaller radius"},
+    {"max_speed_m_s", &Sample::max_speed_m_s, nullptr, "m/s", "largest grain speed"},
+    {"contacts", nullptr, &Sample::contacts, "1", "grain-grain contacts now"},
+    {"wall_contacts", nullptr, &Sample::wall_contacts, "1", "grains touching the wall now"},
+    {"collisions", nullptr, &Sample::collisions, "1",
+     "cumulative grain-grain collisions (first touches)"},
+    {"wall_collisions", nullptr, &Sample::wall_collisions, "1",
+     "cumulative grain-wall collisions (first touches)"},
+};
+
+// The H5MD time-dependent elements (/particles/all/<name>/{step,time,value}).
+struct FrameField {
+  const char* name;
+  std::size_t comps;
+  const char* units;
+  const char* long_name;
+};
+const FrameField kFrames[] = {
+    {"position", 3, "m", "grain centre (x, y wrapped into the periodic box)"},
+    {"velocity", 3, "m/s", "grain velocity"},
+    {"angular_velocity", 3, "rad/s", "grain angular velocity"},
+    {"orientation", 4, "1", "unit quaternion w x y z, body to space"},
+};
+
+std::vector<double> flat3(const std::vector<Vec3>& v) {
+  std::vector<double> o;
+  o.reserve(3 * v.size());
+  for (const auto& a : v) o.insert(o.end(), {a.x, a.y, a.z});
+  return o;
+}
+std::vector<Vec3> unflat3(const std::vector<double>& d) {
+  std::vector<Vec3> o(d.size() / 3);
+  for (std::size_t i = 0; i < o.size(); ++i) o[i] = {d[3 * i], d[3 * i + 1], d[3 * i + 2]};
+  return o;
+}
+std::vector<double> frame_values(const GrainState& g, std::size_t field) {
+  switch (field) {
+    case 0: return flat3(g.position_m);
+    case 1: return flat3(g.velocity_m_s);
+    case 2: return flat3(g.angular_velocity_rad_s);
+    default: {
+      std::vector<double> q;
+      q.reserve(4 * g.size());
+      for (const auto& o : g.orientation) q.insert(q.end(), {o.w, o.x, o.y, o.z});
+      return q;
+    }
+  }
+}
+
+// XDMF 3 (plain XML) for ParaView: one temporal collection of Polyvertex
+// grids, one per H5MD frame, with hyperslabs into dem.h5. Open dem.xdmf with
+// the "Xdmf3 Reader", then a Glyph filter: Sphere, Scale Array = radius_m,
+// Scale Factor 2 (ParaView's sphere glyph has radius 0.5). See docs/dem.md.
+std::string xdmf_text(const std::string& h5name, const std::vector<double>& frame_t_s, std::size_t n) {
+  const std::size_t nf = frame_t_s.size();
+  std::string x =
+      "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+      "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n <Domain>\n"
+      "  <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  auto slab = [&](std::size_t k, std::size_t comps, const std::string& ds) {
+    const std::string nn = std::to_string(n), cc = std::to_string(comps);
+    return "      <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + nn + " " + cc + "\">\n" +
+           "       <DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) +
+           " 0 0 1 1 1 1 " + nn + " " + cc + "</DataItem>\n" +
+           "       <DataItem Dimensions=\"" + std::to_string(nf) + " " + nn + " " + cc +
+           "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name + ":" + ds +
+           "</DataItem>\n      </DataItem>\n";
+  };
+  char tbuf[64];
+  for (std::size_t k = 0; k < nf; ++k) {
+    std::snprintf(tbuf, sizeof tbuf, "%.9g", frame_t_s[k]);
+    x += "   <Grid Name=\"frame" + std::to_string(k) + "\" GridType=\"Uniform\">\n";
+    x += "    <Time Value=\"" + std::string(tbuf) + "\"/>\n";
+    x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
+         "\" NodesPerElement=\"1\"/>\n";
+    x += "    <Geometry GeometryType=\"XYZ\">\n" + slab(k, 3, "/particles/all/position/value") +
+         "    </Geometry>\n";
+    x += "    <Attribute Name=\"radius_m\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+         "      <DataItem Dimensions=\"" + std::to_string(n) +
+         "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name +
+         ":/particles/all/radius</DataItem>\n    </Attribute>\n";
+    x += "    <Attribute Name=\"velocity_m_s\" AttributeType=\"Vector\" Center=\"Node\">\n" +
+         slab(k, 3, "/particles/all/velocity/value") + "    </Attribute>\n";
+    x += "    <Attribute Name=\"angular_velocity_rad_s\" AttributeType=\"Vector\" Center=\"Node\">\n" +
+         slab(k, 3, "/particles/all/angular_velocity/value") + "    </Attribute>\n";
+    x += "   </Grid>\n";
+  }
+  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  return x;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- checkpoint
+void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
+                      const dem::RunCheckpoint& cp, const StreamCounts& counts) {
+  const GrainState& g = cp.grains;
+  const std::size_t n = g.size();
+  io::H5Writer w(path);
+  w.create_group("/meta");
+  w.set_attr("/meta", "format", std::string(kCheckpointFormat));
+  w.set_attr("/meta", "config_fnv1a", dem::config_fingerprint(cfg));
+  w.set_attr("/meta", "step", static_cast<std::int64_t>(cp.step));
+  w.set_attr("/meta", "time_s", cp.time_s);
+  w.set_attr("/meta", "phase", static_cast<std::int64_t>(cp.phase));
+  w.set_attr("/meta", "kicks_enabled", static_cast<std::int64_t>(cp.kicks_enabled));
+  w.set_attr("/meta", "total_contacts", cp.total_contacts);
+  w.set_attr("/meta", "total_wall_contacts", cp.total_wall_contacts);
+  w.set_attr("/meta", "settle_end_s", cp.settle.end_s);
+  w.set_attr("/meta", "settle_end_step", static_cast<std::int64_t>(cp.settle.end_step));
+  w.set_attr("/meta", "settle_reason", cp.settle.reason.empty() ? std::string("-") : cp.settle.reason);
+  w.set_attr("/meta", "settle_max_speed_m_s", cp.settle.max_speed_m_s);
+  w.set_attr("/meta", "packing_fraction_settled", cp.settle.packing_fraction);
+  w.set_attr("/meta", "wall_s", cp.wall_s);
+  w.set_attr("/meta", "grains", static_cast<std::int64_t>(n));
+  w.set_attr("/meta", "stream_samples", static_cast<std::int64_t>(counts.samples));
+  w.set_attr("/meta", "stream_frames", static_cast<std::int64_t>(counts.frames));
+  auto put3 = [&](const char* name, const std::vector<Vec3>& v, const char* units) {
+    const auto f = flat3(v);
+    w.write(std::string("/state/") + name, std::span<const double>(f), {n, 3}, {units, name});
+  };
+  put3("position_m", g.position_m, "m");
+  put3("velocity_m_s", g.velocity_m_s, "m/s");
+  put3("angular_velocity_rad_s", g.angular_velocity_rad_s, "rad/s");
+  put3("force_N", g.force_N, "N");
+  put3("torque_Nm", g.torque_Nm, "N m");
+  const std::vector<double> q = frame_values(g, 3);
+  std::vector<double> ch;
+  for (const auto& c : g.charges_C) ch.insert(ch.end(), c.begin(), c.end());
+  w.write("/state/orientation", std::span<const double>(q), {n, 4}, {"1", "quaternion w x y z"});
+  w.write("/state/charges_C", std::span<const double>(ch), {n, 6}, {"C", "domain charges"});
+  // Contact history (LAMMPS' lesson: a restart without it is a different run).
+  std::vector<std::int64_t> ci, cj, flags;
+  std::vector<double> dmax, xi;
+  for (const auto& c : cp.contacts) {
+    ci.push_back(c.i);
+    cj.push_back(c.j == kWall ? -1 : static_cast<std::int64_t>(c.j));
+    flags.push_back(c.history.touching | (c.history.loaded << 1));
+    dmax.push_back(c.history.delta_max_m);
+    xi.insert(xi.end(), {c.history.xi_m.x, c.history.xi_m.y, c.history.xi_m.z});
+  }
+  const std::size_t m = cp.contacts.size();
+  w.write("/contacts/i", std::span<const std::int64_t>(ci), {m}, {"1", "grain i"});
+  w.write("/contacts/j", std::span<const std::int64_t>(cj), {m}, {"1", "grain j (-1: bottom wall)"});
+  w.write("/contacts/flags", std::span<const std::int64_t>(flags), {m}, {"1", "1 touching | 2 loaded"});
+  w.write("/contacts/delta_max_m", std::span<const double>(dmax), {m}, {"m", "Walton-Braun max overlap"});
+  w.write("/contacts/xi_m", std::span<const double>(xi), {m, 3}, {"m", "Cundall-Strack spring"});
+  w.close();
+}
+
+dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
+                                   StreamCounts* counts) {
+  io::H5Reader r(path);
+  if (!r.exists("/meta") || r.attr_string("/meta", "format") != kCheckpointFormat)
+    throw InputError(path.string() + " is not a checkpoint of this selfcharge version; start the run "
+                     "again without {resume}");
+  if (r.attr_string("/meta", "config_fnv1a") != dem::config_fingerprint(cfg))
+    throw InputError("the config differs from the one " + path.string() +
+                     " was written with; {resume} with the same config file");
+  dem::RunCheckpoint cp;
+  const auto n = static_cast<std::size_t>(r.attr_double("/meta", "grains"));
+  GrainState& g = cp.grains;
+  g.resize(n);
+  g.position_m = unflat3(r.read("/state/position_m").data);
+  g.velocity_m_s = unflat3(r.read("/state/velocity_m_s").data);
+  g.angular_velocity_rad_s = unflat3(r.read("/state/angular_velocity_rad_s").data);
+  g.force_N = unflat3(r.read("/state/force_N").data);
+  g.torque_Nm = unflat3(r.read("/state/torque_Nm").data);
+  const auto q = r.read("/state/orientation").data;
+  const auto ch = r.read("/state/charges_C").data;
+  if (g.position_m.size() != n || q.size() != 4 * n || ch.size() != 6 * n)
+    throw InputError(path.string() + ": state arrays have the wrong size");
+  for (std::size_t i = 0; i < n; ++i) {
+    g.orientation[i] = {q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]};
+    for (int k = 0; k < 6; ++k) g.charges_C[i][k] = ch[6 * i + k];
+  }
+  const auto ci = r.read("/contacts/i").data, cj = r.read("/contacts/j").data,
+             fl = r.read("/contacts/flags").data, dm = r.read("/contacts/delta_max_m").data,
+             xi = r.read("/contacts/xi_m").data;
+  cp.contacts.resize(ci.size());
+  for (std::size_t k = 0; k < ci.size(); ++k) {
+    PairContact& c = cp.contacts[k];
+    c.i = static_cast<std::uint32_t>(ci[k]);
+    c.j = cj[k] < 0 ? kWall : static_cast<std::uint32_t>(cj[k]);
+    const auto f = static_cast<int>(fl[k]);
+    c.history.touching = static_cast<std::uint8_t>(f & 1);
+    c.history.loaded = static_cast<std::uint8_t>((f >> 1) & 1);
+    c.history.delta_max_m = dm[k];
+    c.history.xi_m = {xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]};
+  }
+  cp.step = static_cast<std::uint64_t>(r.attr_double("/meta", "step"));
+  cp.time_s = r.attr_double("/meta", "time_s");
+  cp.phase = static_cast<dem::Phase>(static_cast<std::int64_t>(r.attr_double("/meta", "phase")));
+  cp.kicks_enabled = r.attr_double("/meta", "kicks_enabled") != 0.0;
+  cp.total_contacts = static_cast<std::int64_t>(r.attr_double("/meta", "total_contacts"));
+  cp.total_wall_contacts = static_cast<std::int64_t>(r.attr_double("/meta", "total_wall_contacts"));
+  cp.settle.end_s = r.attr_double("/meta", "settle_end_s");
+  cp.settle.end_step = static_cast<std::uint64_t>(r.attr_double("/meta", "settle_end_step"));
+  cp.settle.reason = r.attr_string("/meta", "settle_reason");
+  if (cp.settle.reason == "-") cp.settle.reason.clear();
+  cp.settle.max_speed_m_s = r.attr_double("/meta", "settle_max_speed_m_s");
+  cp.settle.packing_fraction = r.attr_double("/meta", "packing_fraction_settled");
+  cp.wall_s = r.attr_double("/meta", "wall_s");
+  if (counts) {
+    counts->samples = static_cast<std::size_t>(r.attr_double("/meta", "stream_samples"));
+    counts->frames = static_cast<std::size_t>(r.attr_double("/meta", "stream_frames"));
+  }
+  return cp;
+}
+
+// ---------------------------------------------------------------- stream
+DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg, std::size_t n,
+                     const StreamCounts* resume)
+    : dir_(dir), cfg_(cfg), n_(n) {
+  const auto tmp = dir_ / kStreamName;
+  if (!resume) {
+    h5_ = std::make_unique<io::H5Writer>(dir_ / "dem.h5", io::H5Writer::Stream{tmp, false});
+    create_stream();
+    return;
+  }
+  if (!std::filesystem::exists(tmp))
+    throw InputError(dir_.string() + " has a checkpoint but no partial output " + kStreamName +
+                     "; start the run again without {resume}");
+  {
+    // The rows the checkpoint covers are the run's history; later ones are
+    // dropped (the continuation writes them again, bit-identical).
+    io::H5Reader r(tmp);
+    std::vector<std::vector<double>> cols;
+    for (const auto& f : kSeries) cols.push_back(r.read(std::string("/timeseries/") + f.name).data);
+    const auto ft = r.read("/particles/all/position/time").data;
+    if (cols[0].size() < resume->samples || ft.size() < resume->frames)
+      throw InputError("the partial output " + tmp.string() +
+                       " is shorter than its checkpoint; start the run again without {resume}");
+    samples_.resize(resume->samples);
+    for (std::size_t k = 0; k < resume->samples; ++k)
+      for (std::size_t c = 0; c < std::size(kSeries); ++c) {
+        if (kSeries[c].d) samples_[k].*(kSeries[c].d) = cols[c][k];
+        else samples_[k].*(kSeries[c].i) = static_cast<std::int64_t>(cols[c][k]);
+      }
+    frame_t_s_.assign(ft.begin(), ft.begin() + static_cast<std::ptrdiff_t>(resume->frames));
+  }
+  h5_ = std::make_unique<io::H5Writer>(dir_ / "dem.h5", io::H5Writer::Stream{tmp, true});
+  for (const auto& f : kSeries) h5_->truncate_rows(std::string("/timeseries/") + f.name, resume->samples);
+  h5_->truncate_rows("/particles/all/position/step", resume->frames);
+  h5_->truncate_rows("/particles/all/position/time", resume->frames);
+  for (const auto& f : kFrames)
+    h5_->truncate_rows(std::string("/particles/all/") + f.name + "/value", resume->frames);
+  samples_written_ = samples_.size();
+}
+
+DemOutput::~DemOutput() = default;
+
+void DemOutput::create_stream() {
+  io::H5Writer& w = *h5_;
+  for (const auto& f : kSeries)
+    w.create_appendable(std::string("/timeseries/") + f.name, {}, {f.units, f.long_name}, f.i != nullptr);
+  w.create_appendable("/particles/all/position/step", {}, {"1", "step"}, true);
+  w.create_appendable("/particles/all/position/time", {}, {"s", "time"});
+  for (const auto& f : kFrames) {
+    const std::string base = std::string("/particles/all/") + f.name;
+    w.create_appendable(base + "/value", {n_, f.comps}, {f.units, f.long_name});
+    if (std::string(f.name) != "position") {
+      w.hard_link("/particles/all/position/step", base + "/step");
+      w.hard_link("/particles/all/position/time", base + "/time");
+    }
+  }
+}
+
+void DemOutput::flush_samples() {
+  const std::size_t k0 = samples_written_, k1 = samples_.size();
+  if (k1 == k0) return;
+  for (const auto& f : kSeries) {
+    const std::string path = std::string("/timeseries/") + f.name;
+    if (f.d) {
+      std::vector<double> v;
+      for (std::size_t k = k0; k < k1; ++k) v.push_back(samples_[k].*(f.d));
+      h5_->append(path, std::span<const double>(v));
+    } else {
+      std::vector<std::int64_t> v;
+      for (std::size_t k = k0; k < k1; ++k) v.push_back(samples_[k].*(f.i));
+      h5_->append(path, std::span<const std::int64_t>(v));
+    }
+  }
+  samples_written_ = k1;
+}
+
+void DemOutput::on_sample(const dem::DemRun&, const Sample& row) {
+  samples_.push_back(row);
+  if (samples_.size() - samples_written_ >= 1024) flush_samples();
+}
+
+void DemOutput::on_frame(const dem::DemRun& run) {
+  const Simulation& s = run.sim();
+  const std::int64_t step = static_cast<std::int64_t>(s.step());
+  const double t = s.time_s();
+  h5_->append("/particles/all/position/step", std::span<const std::int64_t>(&step, 1));
+  h5_->append("/particles/all/position/time", std::span<const double>(&t, 1));
+  for (std::size_t f = 0; f < std::size(kFrames); ++f) {
+    const auto v = frame_values(s.state(), f);
+    h5_->append(std::string("/particles/all/") + kFrames[f].name + "/value", std::span<const double>(v));
+  }
+  frame_t_s_.push_back(t);
+}
+
+void DemOutput::on_checkpoint(const dem::DemRun& run) {
+  // The stream first: a checkpoint never covers rows that are not on disk.
+  flush_samples();
+  h5_->flush();
+  write_checkpoint(dir_ / "checkpoint.h5", cfg_, run.checkpoint_state(),
+                   {samples_.size(), frame_t_s_.size()});
+}
+
+io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
+  const Simulation& s = run.sim();
+  const GrainState& g = s.state();
+  const dem::DemConfig& c = cfg_;
+  const std::size_t n = n_;
+  const std::filesystem::path& dir = dir_;
+  flush_samples();
+  io::Json summary = dem_summary(run);
+  {
+    io::H5Writer& w = *h5_;
+    w.set_attr("/", "creator", std::string("selfcharge dem"));
+    w.set_attr("/", "dt_s", s.dt_s());
+    w.set_attr("/", "settle_end_s", run.settle().end_s);
+    w.set_attr("/", "kick_speed_m_s", s.kick_speed_m_s());
+    w.set_attr("/", "box_reading", std::string(dem::to_string(c.box.reading)));
+    w.set_attr("/", "command_line", ctx.command_line);
+    // H5MD 1.1 particle group (https://www.nongnu.org/h5md/h5md.html).
+    w.create_group("/h5md");
+    w.set_attr("/h5md", "version", std::vector<std::int64_t>{1, 1});
+    w.create_group("/h5md/author");
+    w.set_attr("/h5md/author", "name", std::string("selfcharge"));
+    w.create_group("/h5md/creator");
+    w.set_attr("/h5md/creator", "name", std::string("selfcharge dem"));
+    w.set_attr("/h5md/creator", "version", std::string(project_version()));
+    w.create_group("/particles/all/box");
+    w.set_attr("/particles/all/box", "dimension", std::int64_t{3});
+    w.set_attr("/particles/all/box", "boundary", std::vector<std::string>{"periodic", "periodic", "none"});
+    const std::vector<double> edges{c.box.lx_m, c.box.ly_m, std::max(dem::bed_height(g), 0.0)};
+    w.write("/particles/all/box/edges", std::span<const double>(edges), {3},
+            {"m", "box lengths (z: bed height, not periodic)"});
+    w.write("/particles/all/radius", std::span<const double>(g.radius_m), {n}, {"m", "grain radius"});
+    w.write("/particles/all/mass", std::span<const double>(g.mass_kg), {n}, {"kg", "grain mass"});
+    std::vector<double> ch;
+    for (const auto& q : g.charges_C) ch.insert(ch.end(), q.begin(), q.end());
+    w.write("/particles/all/domain_charges", std::span<const double>(ch), {n, 6},
+            {"C", "charge domains +x -x +y -y +z -z (body frame), final state"});
+    w.close();
+  }
+  write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n));
+  std::error_code ec;
+  std::filesystem::remove(dir / kStreamName, ec);  // closed and renamed: nothing left
+
+  // Plots (a missing gnuplot only warns).
+  std::vector<double> ke_t, ke, ts, bed, com, dz;
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    const double e = samples_[k].kinetic_J + samples_[k].rotational_J;
+    if (e > 0) {  // log axis: leave out the exact zero of a bed dropped from rest
+      ke_t.push_back(samples_[k].t_s);
+      ke.push_back(e);
+    }
+    ts.push_back(samples_[k].t_s);
+    bed.push_back(samples_[k].bed_height_m * 1e3);
+    com.push_back(samples_[k].com_height_m * 1e3);
+    dz.push_back(samples_[k].delta_z_m * 1e3);
+  }
+  char settle_line[160];
+  std::snprintf(settle_line, sizeof settle_line,
+                "set arrow from %.9g, graph 0 to %.9g, graph 1 nohead dt 2 lc rgb 'gray'\n",
+                run.settle().end_s, run.settle().end_s);
+  io::render_png(io::datablock("ke", {ke_t, ke}) + settle_line +
+                     "set logscale y\nset xlabel 't (s)'\nset ylabel 'kinetic energy (J)'\n"
+                     "set title 'DEM: kinetic energy (dashed: end of settling)'\n"
+                     "plot $ke using 1:2 with lines title 'translational + rotational'\n",
+                 dir / "kinetic_energy.png");
+  io::render_png(io::datablock("h", {ts, bed, com, dz}) + settle_line +
+                     "set xlabel 't (s)'\nset ylabel 'height (mm)'\n"
+                     "set title 'DEM: bed height (dashed: end of settling)'\n"
+                     "plot $h using 1:2 with lines title 'bed height (95% of tops)', "
+                     "$h using 1:3 with lines title 'centre of mass z_c', "
+                     "$h using 1:4 with lines title 'Δz = <|z_c - z_i|>'\n",
+                 dir / "bed_height.png");
+  io::write_json(dir / "summary.json", summary);
+  return summary;
+}
+
+// ---------------------------------------------------------------- summary
+io::Json dem_summary(const dem::DemRun& run) {
+  using J = io::Json;
+  const Simulation& s = run.sim();
+  const GrainState& g = s.state();
+  const dem::DemConfig& c = s.config();
+  const std::size_t n = g.size();
+  double qbar = 0;
+  for (const auto& q : g.charges_C) {
+    double net = 0;
+    for (double v : q) net += v;
+    qbar += std::abs(net);
+  }
+  qbar = n ? qbar / static_cast<double>(n) : 0.0;
+  J j;
+  j["rate_log10_per_s"] = nullptr;
+  j["rate_ln_per_s"] = nullptr;
+  j["fit_window_s"] = nullptr;
+  j["q_bar_final_C"] = qbar;
+  j["steps"] = s.step();
+  j["wall_s"] = run.wall_s();
+  j["particle_steps_per_s"] =
+      run.wall_s() > 0 ? static_cast<double>(n) * static_cast<double>(s.step()) / run.wall_s() : 0.0;
+  j["notes"] =
+      "mechanics only: the charge model (induction, neutralisation) is not implemented yet, so "
+      "charges stay as given and there is no charging rate to fit; rate_log10_per_s, "
+      "rate_ln_per_s and fit_window_s are null rather than a number that would mean nothing. "
+      "q_bar_final_C is (1/N) sum_i |sum_k q_ik| of the carried charges. particle_steps_per_s "
+      "counts steps over all wall time of this run, including resumed segments.";
+  j["grains"] = n;
+  j["threads"] = dem::thread_count();
+  j["dt_s"] = s.dt_s();
+  j["shortest_collision_s"] = s.min_contact_duration_s();
+  j["steps_per_shortest_collision"] = s.min_contact_duration_s() / s.dt_s();
+  j["restitution"] = c.contact.restitution();
+  j["kick_speed_m_s"] = s.kick_speed_m_s();
+  j["kick_mode"] = c.run.kick ? dem::to_string(c.run.kick_mode) : "off";
+  j["box"] = {{"reading", dem::to_string(c.box.reading)}, {"lx_m", c.box.lx_m}, {"ly_m", c.box.ly_m},
+              {"bottom_wall", c.box.bottom_wall}};
+  j["settle"] = {{"enabled", c.run.settle},
+                 {"end_s", run.settle().end_s},
+                 {"end_step", run.settle().end_step},
+                 {"reason", run.settle().reason},
+                 {"max_speed_m_s", run.settle().max_speed_m_s},
+                 {"packing_fraction", run.settle().packing_fraction}};
+  j["agitation_s"] = s.time_s() - run.settle().end_s;
+  j["collisions"] = s.total_contacts();
+  j["wall_collisions"] = s.total_wall_contacts();
+  j["final"] = {{"kinetic_energy_J", s.kinetic_energy()},
+                {"rotational_energy_J", s.rotational_energy()},
+                {"bed_height_m", dem::bed_height(g)},
+                {"com_height_m", dem::centre_of_mass_height(g)},
+                {"delta_z_m", dem::mean_abs_height_spread(g)}};
+  j["charging"] = {{"chi_e", c.charging.chi_e}, {"eta", c.charging.eta}, {"implemented", false}};
+  if (n <= 10) {
+    J grains = J::array();
+    for (std::size_t i = 0; i < n; ++i) {
+      auto v3 = [](const Vec3& v) { return J::array({v.x, v.y, v.z}); };
+      J q = J::array();
+      for (double v : g.charges_C[i]) q.push_back(v);
+      grains.push_back({{"position_m", v3(g.position_m[i])},
+                        {"velocity_m_s", v3(g.velocity_m_s[i])},
+                        {"angular_velocity_rad_s", v3(g.angular_velocity_rad_s[i])},
+                        {"charges_C", q}});
+    }
+    j["final_grains"] = grains;
+  }
+  return j;
+}
+
+}  // namespace selfcharge::pipeline
