@@ -50,4 +50,4 @@ print("- Experiment: a is the natural-log rate of h(t) = h0 + h1 e^(−a t), in 
 print("- Simulations: the paper's rates are slopes of log10 q̄ (decades per time unit); "
       "rate_ln = rate_log10 · ln 10.")
 print("- The link a_h = n · a_q between the height and charge rates (n = 2 if F ∝ q²) is not applied here; "
-      "the comparison step (compare issue) will state it.")
+      "no comparison of measured and simulated rates is made yet.")

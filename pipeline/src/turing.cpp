@@ -145,48 +145,67 @@ double conservation_drift(const turing::Series& s) {
   return drift;
 }
 
-}  // namespace
+// Everything the job computes, before any output is written.
+struct Computed {
+  bool euler = false;
+  double dt_limit = 0, cons_drift = 0;
+  turing::RunResult r;
+  fit::GrowthRate fit;
+  turing::Dispersion disp;
+  EulerCheck ec;
+  turing::TransientResult tr;
+  turing::RateMapOptions mo;
+  turing::RateMap map;
+};
 
-TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
-  std::string err;
-  if (!o.IsValid(&err)) throw InputError(err);
-  const Parameters& p = o.parameters;
-  const Grid& g = o.grid;
-  const bool euler = o.solver == TuringSolver::kEuler;
-  // Refuse an unstable Euler step before creating the output directory.
-  const double dt_limit = turing::euler_dt_limit(p, g);
-  if (euler) turing::check_euler_step(p, g, o.euler);
-
-  OutputDir out(o.output.out_dir, o.output.force);
+Computed compute(const TuringOptions& o, const JobContext& ctx) {
+  Computed c;
+  [[maybe_unused]] const Parameters& p = o.parameters;
+  [[maybe_unused]] const Grid& g = o.grid;
+  const bool euler = c.euler = o.solver == TuringSolver::kEuler;
+  c.dt_limit = turing::euler_dt_limit(p, g);
   const turing::Fields init = turing::random_initial_fields(g, o.seed, o.amplitude);
-  const turing::Dispersion disp = turing::dispersion(p, g);
+  c.disp = turing::dispersion(p, g);
   turing::RunOptions run_opt = o.run;
   run_opt.quiet = run_opt.quiet || ctx.quiet;
-  const turing::RunResult r = euler ? turing::run_euler(p, g, init, o.euler, run_opt)
+  c.r = euler ? turing::run_euler(p, g, init, o.euler, run_opt)
                                     : turing::run_exact(p, g, init, run_opt);
-  const fit::GrowthRate fit = fit_series_rate(r.series, o.rate_fit);
+  c.fit = fit_series_rate(c.r.series, o.rate_fit);
+  [[maybe_unused]] const turing::RunResult& r = c.r;
   if (!ctx.quiet && euler && !r.euler_stable)
     std::fprintf(stderr, "turing: warning: dt %g is beyond the Euler stability limit %.6g\n",
                  o.euler.dt, r.dt_limit);
   if (!ctx.quiet && r.diverged)
     std::fprintf(stderr, "turing: warning: the Euler solution overflowed at t = %g; series truncated\n",
                  r.series.t.empty() ? 0.0 : r.series.t.back());
-  EulerCheck ec;
-  if (euler) ec = check_euler(o, init, r, fit);
-  const io::Json& euler_err = ec.json;
-  const turing::RunResult& ex = ec.exact;
-  const turing::TransientResult tr = turing::nonnormal_transient(o.transient);
-  turing::RateMapOptions mo = o.map_options;
-  mo.run.quiet = mo.run.quiet || ctx.quiet;
-  turing::RateMap map;
+  if (euler) c.ec = check_euler(o, init, r, c.fit);
+  c.tr = turing::nonnormal_transient(o.transient);
+  c.mo = o.map_options;
+  c.mo.run.quiet = c.mo.run.quiet || ctx.quiet;
   if (o.map)
-    map = turing::rate_map(p, g, mo, [&](const turing::Series& s) {
+    c.map = turing::rate_map(p, g, c.mo, [&](const turing::Series& s) {
       const fit::GrowthRate f = fit_series_rate(s, o.rate_fit);
       return f.found ? f.rate_log10 : std::numeric_limits<double>::quiet_NaN();
     });
-  const double cons_drift = conservation_drift(r.series);
+  c.cons_drift = conservation_drift(r.series);
+  return c;
+}
 
-  // ---- summary.json (CONTRACT.md keys first) ----
+
+io::Json summary_json(const TuringOptions& o, const Computed& c) {
+  [[maybe_unused]] const Parameters& p = o.parameters;
+  [[maybe_unused]] const Grid& g = o.grid;
+  [[maybe_unused]] const bool euler = c.euler;
+  [[maybe_unused]] const turing::RunResult& r = c.r;
+  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
+  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
+  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
+  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
+  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
+  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
+  [[maybe_unused]] const turing::RateMap& map = c.map;
+  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
+  // CONTRACT.md keys first.
   io::Json s;
   s["rate_log10"] = fit.found ? fit.rate_log10 : std::nan("");
   s["rate_dispersion"] = disp.rate;
@@ -253,9 +272,25 @@ TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
   s["wall_s"] = r.wall_s;
   s["version"] = version_text();
 
-  // ---- turing.h5 ----
+  return s;
+}
+
+void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, const Computed& c,
+                     const io::Json& s, const JobContext& ctx) {
+  [[maybe_unused]] const Parameters& p = o.parameters;
+  [[maybe_unused]] const Grid& g = o.grid;
+  [[maybe_unused]] const bool euler = c.euler;
+  [[maybe_unused]] const turing::RunResult& r = c.r;
+  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
+  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
+  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
+  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
+  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
+  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
+  [[maybe_unused]] const turing::RateMap& map = c.map;
+  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
   {
-    io::H5Writer w(out.file("turing.h5"));
+    io::H5Writer w(path);
     write_series(w, "", r.series);
     if (euler) write_series(w, "exact/", ex.series);
     std::vector<double> st;
@@ -309,9 +344,21 @@ TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
     w.set_attr("/", "command_line", ctx.command_line);
     w.close();
   }
-  if (o.map) write_map_h5(out.file("rate_map.h5"), map, p, g, mo, ctx.command_line);
+}
 
-  // ---- figures ----
+void write_figures(const OutputDir& out, const TuringOptions& o, const Computed& c) {
+  [[maybe_unused]] const Parameters& p = o.parameters;
+  [[maybe_unused]] const Grid& g = o.grid;
+  [[maybe_unused]] const bool euler = c.euler;
+  [[maybe_unused]] const turing::RunResult& r = c.r;
+  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
+  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
+  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
+  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
+  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
+  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
+  [[maybe_unused]] const turing::RateMap& map = c.map;
+  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
   std::ostringstream title;
   title << r.solver << (euler ? " (dt = " + std::to_string(r.dt).substr(0, 6) + ")" : "") << ": A = " << p.A
         << ", A - B = " << p.A - p.B << ", Dp = " << p.Dp << ", Dc = " << p.Dc << ", " << g.nx << "x"
@@ -329,21 +376,37 @@ TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
        << "x" << g.nz;
     plot_turing_rate_map(out.file("rate_map.png"), map, mt.str());
   }
+}
+
+}  // namespace
+
+TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  // Refuse an unstable Euler step before creating the output directory.
+  if (o.solver == TuringSolver::kEuler) turing::check_euler_step(o.parameters, o.grid, o.euler);
+  OutputDir out(o.output.out_dir, o.output.force);
+  const Computed c = compute(o, ctx);
+  const io::Json s = summary_json(o, c);
+  write_turing_h5(out.file("turing.h5"), o, c, s, ctx);
+  if (o.map) write_map_h5(out.file("rate_map.h5"), c.map, o.parameters, o.grid, c.mo, ctx.command_line);
+  write_figures(out, o, c);
   io::write_json(out.file("summary.json"), s);
   out.commit();
   if (!ctx.quiet)
     std::fprintf(stderr,
                  "turing: %s, rate_log10 = %.6g (window %g..%g), rate_dispersion = %.6g /time (%.6g "
                  "decades), onset %s -> %s\n",
-                 r.solver.c_str(), fit.found ? fit.rate_log10 : std::nan(""), fit.t_begin, fit.t_end,
-                 disp.rate, disp.rate / constants::ln10, disp.onset_paper ? "yes" : "no",
+                 c.r.solver.c_str(), c.fit.found ? c.fit.rate_log10 : std::nan(""), c.fit.t_begin, c.fit.t_end,
+                 c.disp.rate, c.disp.rate / constants::ln10, c.disp.onset_paper ? "yes" : "no",
                  out.path().c_str());
   TuringResult res;
-  res.rate = fit;
-  res.rate_dispersion_ln = disp.rate;
-  res.onset = disp.onset_paper;
+  res.rate = c.fit;
+  res.rate_dispersion_ln = c.disp.rate;
+  res.onset = c.disp.onset_paper;
   res.summary = s;
   return res;
 }
+
 
 }  // namespace selfcharge::pipeline
