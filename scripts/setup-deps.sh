@@ -19,6 +19,8 @@ PKGS=(
   gnuplot-nox            # plots (PNG via pngcairo)
   ffmpeg                 # synth: H.264 test videos; OpenCV's FFmpeg backend
   python3-numpy python3-h5py python3-scipy  # validation tests (/usr/bin/python3)
+  python3-xarray python3-h5netcdf           # tests: HDF5 outputs opened as xarray datasets
+  paraview python3-paraview                 # tests: dem.xdmf opened by pvbatch (Xdmf3 reader)
 )
 
 missing=()

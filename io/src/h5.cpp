@@ -1,6 +1,7 @@
 #include "selfcharge/io/h5.hpp"
 
 #include <hdf5.h>
+#include <hdf5_hl.h>
 
 #include <cstdio>
 
@@ -249,6 +250,20 @@ void H5Writer::truncate_rows(const std::string& path, std::size_t n) {
 
 void H5Writer::flush() {
   check(H5Fflush(impl_->fid, H5F_SCOPE_GLOBAL), "flush", impl_->file.tmp_path().string());
+}
+
+void H5Writer::attach_scale(const std::string& dataset_path, std::size_t dim,
+                            const std::string& scale_path) {
+  Id scale(H5Dopen2(impl_->fid, scale_path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (scale < 0) fail("open dimension scale", scale_path);
+  if (H5DSis_scale(scale) <= 0) {
+    const std::string name = scale_path.substr(scale_path.find_last_of('/') + 1);
+    check(H5DSset_scale(scale, name.c_str()), "make dimension scale", scale_path);
+  }
+  Id ds(H5Dopen2(impl_->fid, dataset_path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (ds < 0) fail("open dataset", dataset_path);
+  check(H5DSattach_scale(ds, scale, static_cast<unsigned>(dim)), "attach dimension scale",
+        dataset_path + " <- " + scale_path);
 }
 
 void H5Writer::create_group(const std::string& path) {

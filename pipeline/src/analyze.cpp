@@ -218,6 +218,25 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
           {s.unit, "1-sigma band of the model"});
   w.write("fit/residuals", std::span<const double>(s.fit.residuals), {s.fit.residuals.size()},
           {s.unit, "h - model"});
+  w.write("fit/t", std::span<const double>(s.t), {K}, {"s", "window mid-time"});
+  // Dimension scales: xarray/netCDF readers get named dimensions and
+  // coordinates (ds.gray.sel(t=1.0, method="nearest")).
+  std::vector<std::int32_t> rows(H), cols(Wd);
+  for (std::size_t i = 0; i < H; ++i) rows[i] = static_cast<std::int32_t>(i);
+  for (std::size_t i = 0; i < Wd; ++i) cols[i] = static_cast<std::int32_t>(i);
+  w.write("superpositions/row", std::span<const std::int32_t>(rows), {H}, {"px", "image row (0 = top)"});
+  w.write("superpositions/column", std::span<const std::int32_t>(cols), {Wd}, {"px", "image column"});
+  w.attach_scale("superpositions/images", 0, "superpositions/t_mid");
+  w.attach_scale("superpositions/images", 1, "superpositions/row");
+  w.attach_scale("superpositions/images", 2, "superpositions/column");
+  for (const char* d : {"superpositions/t_start", "superpositions/frames"})
+    w.attach_scale(d, 0, "superpositions/t_mid");
+  w.attach_scale("profiles/gray", 0, "profiles/t");
+  w.attach_scale("profiles/gray", 1, "profiles/height");
+  w.attach_scale("level/scores", 0, "level/candidates");
+  for (const char* d : {"heights/h", "heights/h_stderr"}) w.attach_scale(d, 0, "heights/t");
+  for (const char* d : {"fit/model_h", "fit/model_h_stderr"}) w.attach_scale(d, 0, "fit/model_t");
+  w.attach_scale("fit/residuals", 0, "fit/t");
   w.set_attr("fit", "json", fit_to_json(s.fit).dump());
   w.set_attr("fit", "a_per_s", s.fit.a_per_s);
   w.set_attr("fit", "a_stderr", s.fit.a_stderr);

@@ -63,6 +63,7 @@ const FrameField kFrames[] = {
     {"velocity", 3, "m/s", "grain velocity"},
     {"angular_velocity", 3, "rad/s", "grain angular velocity"},
     {"orientation", 4, "1", "unit quaternion w x y z, body to space"},
+    {"charge", 0, "C", "net charge of each grain (sum of its six domains)"},  // H5MD's 'charge'
 };
 
 std::vector<double> flat3(const std::vector<Vec3>& v) {
@@ -81,51 +82,67 @@ std::vector<double> frame_values(const GrainState& g, std::size_t field) {
     case 0: return flat3(g.position_m);
     case 1: return flat3(g.velocity_m_s);
     case 2: return flat3(g.angular_velocity_rad_s);
-    default: {
+    case 3: {
       std::vector<double> q;
       q.reserve(4 * g.size());
       for (const auto& o : g.orientation) q.insert(q.end(), {o.w, o.x, o.y, o.z});
+      return q;
+    }
+    default: {
+      std::vector<double> q;
+      q.reserve(g.size());
+      for (const auto& c : g.charges_C) q.push_back(c[0] + c[1] + c[2] + c[3] + c[4] + c[5]);
       return q;
     }
   }
 }
 
 // XDMF 3 (plain XML) for ParaView: one temporal collection of Polyvertex
-// grids, one per H5MD frame, with hyperslabs into dem.h5. Open dem.xdmf with
-// the "Xdmf3 Reader", then a Glyph filter: Sphere, Scale Array = radius_m,
-// Scale Factor 2 (ParaView's sphere glyph has radius 0.5). See docs/dem.md.
+// grids, one per H5MD frame. Each frame selects its slice of the 3-D H5MD
+// datasets with the HDF path subset syntax of ParaView's Xdmf3 reader,
+// "file.h5:/path|start:stride:count:dims" (each a list over the dimensions):
+// ParaView 5.11 reads that, while it shows no points for a HyperSlab
+// DataItem over the same data (checked with pvbatch). Open dem.xdmf with the
+// "Xdmf3 Reader", then a Glyph filter: Sphere, Scale Array = radius_m, Scale
+// Factor 2 (ParaView's sphere glyph has radius 0.5). See docs/dem.md.
 std::string xdmf_text(const std::string& h5name, const std::vector<double>& frame_t_s, std::size_t n) {
   const std::size_t nf = frame_t_s.size();
+  const std::string nn = std::to_string(n), nfs = std::to_string(nf);
   std::string x =
       "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
       "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n <Domain>\n"
       "  <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  auto slab = [&](std::size_t k, std::size_t comps, const std::string& ds) {
-    const std::string nn = std::to_string(n), cc = std::to_string(comps);
-    return "      <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + nn + " " + cc + "\">\n" +
-           "       <DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) +
-           " 0 0 1 1 1 1 " + nn + " " + cc + "</DataItem>\n" +
-           "       <DataItem Dimensions=\"" + std::to_string(nf) + " " + nn + " " + cc +
-           "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name + ":" + ds +
-           "</DataItem>\n      </DataItem>\n";
+  // Frame k of a [frames][n][comps] dataset (comps = 0: [frames][n]).
+  auto slice = [&](std::size_t k, std::size_t comps, const std::string& ds) {
+    const std::string ks = std::to_string(k);
+    if (comps == 0)
+      return "      <DataItem Dimensions=\"" + nn + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
+             h5name + ":" + ds + "|" + ks + " 0:1 1:1 " + nn + ":" + nfs + " " + nn + "</DataItem>\n";
+    const std::string cc = std::to_string(comps);
+    return "      <DataItem Dimensions=\"" + nn + " " + cc +
+           "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name + ":" + ds + "|" + ks +
+           " 0 0:1 1 1:1 " + nn + " " + cc + ":" + nfs + " " + nn + " " + cc + "</DataItem>\n";
+  };
+  auto attribute = [&](const char* name, const char* type, const std::string& item) {
+    return std::string("    <Attribute Name=\"") + name + "\" AttributeType=\"" + type +
+           "\" Center=\"Node\">\n" + item + "    </Attribute>\n";
   };
   char tbuf[64];
   for (std::size_t k = 0; k < nf; ++k) {
     std::snprintf(tbuf, sizeof tbuf, "%.9g", frame_t_s[k]);
     x += "   <Grid Name=\"frame" + std::to_string(k) + "\" GridType=\"Uniform\">\n";
     x += "    <Time Value=\"" + std::string(tbuf) + "\"/>\n";
-    x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
+    x += "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + nn +
          "\" NodesPerElement=\"1\"/>\n";
-    x += "    <Geometry GeometryType=\"XYZ\">\n" + slab(k, 3, "/particles/all/position/value") +
+    x += "    <Geometry GeometryType=\"XYZ\">\n" + slice(k, 3, "/particles/all/position/value") +
          "    </Geometry>\n";
-    x += "    <Attribute Name=\"radius_m\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-         "      <DataItem Dimensions=\"" + std::to_string(n) +
-         "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name +
-         ":/particles/all/radius</DataItem>\n    </Attribute>\n";
-    x += "    <Attribute Name=\"velocity_m_s\" AttributeType=\"Vector\" Center=\"Node\">\n" +
-         slab(k, 3, "/particles/all/velocity/value") + "    </Attribute>\n";
-    x += "    <Attribute Name=\"angular_velocity_rad_s\" AttributeType=\"Vector\" Center=\"Node\">\n" +
-         slab(k, 3, "/particles/all/angular_velocity/value") + "    </Attribute>\n";
+    x += attribute("radius_m", "Scalar",
+                   "      <DataItem Dimensions=\"" + nn +
+                       "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name +
+                       ":/particles/all/radius</DataItem>\n");
+    x += attribute("velocity_m_s", "Vector", slice(k, 3, "/particles/all/velocity/value"));
+    x += attribute("angular_velocity_rad_s", "Vector", slice(k, 3, "/particles/all/angular_velocity/value"));
+    x += attribute("net_charge_C", "Scalar", slice(k, 0, "/particles/all/charge/value"));
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
@@ -297,11 +314,21 @@ void DemOutput::create_stream() {
   io::H5Writer& w = *h5_;
   for (const auto& f : kSeries)
     w.create_appendable(std::string("/timeseries/") + f.name, {}, {f.units, f.long_name}, f.i != nullptr);
+  // Dimension scales (xarray/netCDF readers): every series over time_s.
+  for (const auto& f : kSeries)
+    if (std::string(f.name) != "time_s")
+      w.attach_scale(std::string("/timeseries/") + f.name, 0, "/timeseries/time_s");
   w.create_appendable("/particles/all/position/step", {}, {"1", "step"}, true);
   w.create_appendable("/particles/all/position/time", {}, {"s", "time"});
+  // h5netcdf refuses a variable with some dimensions labelled and some not,
+  // so the H5MD values ([frame][grain][component]) stay unlabelled (open them
+  // with phony_dims="sort"); step is labelled with time.
+  w.attach_scale("/particles/all/position/step", 0, "/particles/all/position/time");
   for (const auto& f : kFrames) {
     const std::string base = std::string("/particles/all/") + f.name;
-    w.create_appendable(base + "/value", {n_, f.comps}, {f.units, f.long_name});
+    w.create_appendable(base + "/value",
+                        f.comps ? std::vector<std::size_t>{n_, f.comps} : std::vector<std::size_t>{n_},
+                        {f.units, f.long_name});
     if (std::string(f.name) != "position") {
       w.hard_link("/particles/all/position/step", base + "/step");
       w.hard_link("/particles/all/position/time", base + "/time");

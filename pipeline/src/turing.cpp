@@ -77,6 +77,7 @@ void write_series(io::H5Writer& w, const std::string& grp, const turing::Series&
   w.write(grp + "mean_abs_P", std::span<const double>(s.mean_abs_P), {n}, {"arb.", "mean |P| over all cells"});
   w.write(grp + "conserved_mean", std::span<const double>(s.conserved), {n},
           {"arb.", "mean of B*P + A*C (conserved by Eq. 4)"});
+  for (const char* d : {"mean_abs_C", "mean_abs_P", "conserved_mean"}) w.attach_scale(grp + d, 0, grp + "time");
 }
 
 void write_map_h5(const std::filesystem::path& path, const turing::RateMap& m, const Parameters& base,
@@ -97,6 +98,11 @@ void write_map_h5(const std::filesystem::path& path, const turing::RateMap& m, c
           {"1", "some grid mode grows (rate_nontrivial_ln > 0)"});
   w.write("rate_fit_log10", std::span<const double>(m.rate_fit_log10), {nd, na},
           {"decades/model time unit", "fitted slope of log10 mean|C| of exact runs (NaN: not run or no linear region)"});
+  for (const char* d : {"rate_dispersion_ln", "rate_dispersion_log10", "rate_nontrivial_ln", "onset",
+                        "onset_discrete", "rate_fit_log10"}) {
+    w.attach_scale(d, 0, "A_minus_B");
+    w.attach_scale(d, 1, "A");
+  }
   w.set_attr("/", "Dp", base.Dp);
   w.set_attr("/", "Dc", base.Dc);
   w.set_attr("/", "nx", static_cast<std::int64_t>(g.nx));
@@ -319,11 +325,27 @@ void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, 
             {"1/model time unit", "largest Re eigenvalue of J(kappa2) (k = 0: 0 and A - B)"});
     w.write("dispersion/mode", std::span<const std::int32_t>(modes), {k2.size(), 3},
             {"1", "mode numbers (mx, my, mz)"});
+    std::vector<double> cx(static_cast<std::size_t>(g.nx)), cy(static_cast<std::size_t>(g.ny)),
+        cz(static_cast<std::size_t>(g.nz));
+    for (std::size_t i = 0; i < cx.size(); ++i) cx[i] = (static_cast<double>(i) + 0.5) * g.dx;
+    for (std::size_t i = 0; i < cy.size(); ++i) cy[i] = (static_cast<double>(i) + 0.5) * g.dx;
+    for (std::size_t i = 0; i < cz.size(); ++i) cz[i] = (static_cast<double>(i) + 0.5) * g.dx;
+    w.write("snapshots/x", std::span<const double>(cx), {cx.size()}, {"length", "cell centre x"});
+    w.write("snapshots/y", std::span<const double>(cy), {cy.size()}, {"length", "cell centre y"});
+    w.write("snapshots/z", std::span<const double>(cz), {cz.size()}, {"length", "cell centre z (0: bottom)"});
+    for (const char* d : {"snapshots/P", "snapshots/C"}) {
+      w.attach_scale(d, 0, "snapshots/time");
+      w.attach_scale(d, 1, "snapshots/x");
+      w.attach_scale(d, 2, "snapshots/y");
+      w.attach_scale(d, 3, "snapshots/z");
+    }
     w.write("transient/time", std::span<const double>(tr.t), {tr.t.size()}, {"model time unit", "time"});
     w.write("transient/sum_norm", std::span<const double>(tr.sum_norm), {tr.t.size()},
             {"arb.", "sum over the points of sqrt(P^2 + C^2), diffusion-free Eq. 4 (Fig. 5a)"});
     w.write("transient/sum_abs_P", std::span<const double>(tr.sum_abs_P), {tr.t.size()}, {"arb.", "sum |P|"});
     w.write("transient/sum_abs_C", std::span<const double>(tr.sum_abs_C), {tr.t.size()}, {"arb.", "sum |C|"});
+    for (const char* d : {"transient/sum_norm", "transient/sum_abs_P", "transient/sum_abs_C"})
+      w.attach_scale(d, 0, "transient/time");
     w.set_attr("transient", "A", o.transient.A);
     w.set_attr("transient", "B", o.transient.B);
     w.set_attr("transient", "numerical_abscissa", tr.numerical_abscissa);

@@ -76,6 +76,12 @@ class H5Writer {
   // Writes everything buffered to disk (a consistent file at a checkpoint).
   void flush();
 
+  // HDF5 dimension scales (H5DS), so xarray/netCDF readers see named
+  // dimensions and coordinates: `scale_path` (a 1-D dataset; made a scale
+  // named after its last path component on first use) becomes the
+  // coordinate of dimension `dim` of `dataset_path`.
+  void attach_scale(const std::string& dataset_path, std::size_t dim, const std::string& scale_path);
+
   void create_group(const std::string& path);
   // Attribute on a group or dataset ("/" for the root).
   void set_attr(const std::string& obj_path, const std::string& key, const AttrValue& value);
