@@ -58,3 +58,31 @@ if(SELFCHARGE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# ---------------------------------------------------------------- install
+# `cmake --install build [--prefix P]`: the CLI in P/bin, documentation in
+# P/share/doc/selfcharge, sample configs and the sample video in
+# P/share/selfcharge/sample_data. `cpack -G DEB` (in build/) makes a .deb
+# whose dependencies dpkg-shlibdeps reads off the binary: the Debian runtime
+# packages of OpenCV, Ceres, HDF5, FFTW, … (plus gnuplot and ffmpeg, which
+# are run as programs).
+include(GNUInstallDirs)
+install(TARGETS selfcharge RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES README.md ARCHITECTURE.md LICENSE CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+install(DIRECTORY sample_data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/selfcharge/sample_data)
+
+set(CPACK_PACKAGE_NAME selfcharge)
+set(CPACK_PACKAGE_VENDOR "selfcharge developers")
+set(CPACK_PACKAGE_CONTACT "selfcharge developers <selfcharge@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+  "drop-tower videos of vibrated grains -> bed-height decay rate, compared with DEM and Turing charging models")
+set(CPACK_RESOURCE_FILE_LICENSE ${CMAKE_SOURCE_DIR}/LICENSE)
+set(CPACK_PACKAGE_INSTALL_DIRECTORY selfcharge)
+set(CPACK_GENERATOR DEB)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "gnuplot-nox | gnuplot, ffmpeg")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)

@@ -21,6 +21,8 @@ PKGS=(
   python3-numpy python3-h5py python3-scipy  # validation tests (/usr/bin/python3)
   python3-xarray python3-h5netcdf           # tests: HDF5 outputs opened as xarray datasets
   paraview python3-paraview                 # tests: dem.xdmf opened by pvbatch (Xdmf3 reader)
+  imagej default-jre-headless               # tests: superpositions.tif opened by ImageJ
+  libtiff-dev                               # imaging: the ImageJ TIFF stack
 )
 
 missing=()

@@ -10,6 +10,7 @@
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
 #include "selfcharge/core/progress.hpp"
+#include "selfcharge/imaging/tiff_stack.hpp"
 #include "selfcharge/io/h5.hpp"
 #include "selfcharge/io/table.hpp"
 #include "selfcharge/pipeline/fit_json.hpp"
@@ -270,6 +271,8 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   auto plots = std::async(std::launch::async, [&] {
     imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
                                        out.file("superpositions.png").string());
+    imaging::write_tiff_stack(s.set, out.file("superpositions.tif").string(),
+                              {o.superposition.window_s, o.px_per_mm});
     plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
     plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
   });

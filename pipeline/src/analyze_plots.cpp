@@ -15,16 +15,20 @@ void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles&
   for (auto& v : height) v *= to_unit;
   double gmax = level.background;
   for (auto& prof : p.profile) gmax = std::max(gmax, *std::max_element(prof.begin(), prof.end()));
+  const double xmin = level.background - 0.05 * (gmax - level.background);
   for (std::size_t k = 0; k < p.profile.size(); ++k)
     gp << io::datablock("p" + std::to_string(k), {p.profile[k], height});
   gp << "set title 'Row profiles of the superpositions (mean over ROI columns)'\n"
      << "set xlabel 'gray level'\nset ylabel 'height above plate [" << unit << "]'\n"
      << "set key outside right\nset grid\n"
-     << "set xrange [" << level.background - 0.05 * (gmax - level.background) << ":"
+     << "set xrange [" << xmin << ":"
      << gmax * 1.02 << "]\n"
      << "set object 1 rect from " << level.background - 1e6 << ",graph 0 to " << level.noise_floor
      << ",graph 1 fc rgb '#dddddd' fs solid 0.6 noborder behind\n"
-     << "set label 1 'noisy region (excluded)' at " << level.noise_floor << ",graph 0.95 right offset -0.5,0\n"
+     // Vertical, inside the grey band: a horizontal label right-aligned at the
+     // noise floor ran off the left edge of the plot.
+     << "set label 1 'noisy region (excluded)' at " << 0.5 * (xmin + level.noise_floor)
+     << ",graph 0.5 center rotate by 90 front\n"
      << "set arrow 1 from " << level.value << ",graph 0 to " << level.value
      << ",graph 1 nohead dt 2 lw 2 lc rgb 'black'\n"
      << "set label 2 sprintf('level %.4g (" << level.mode << ")', " << level.value << ") at "
