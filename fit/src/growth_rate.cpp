@@ -1,6 +1,7 @@
 // Longest linear region of log10 y(t); see growth_rate.hpp.
 #include "selfcharge/fit/growth_rate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -30,7 +31,77 @@ bool GrowthRateOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// Two-sided 95% quantile of Student's t with nu degrees of freedom
+// (Cornish–Fisher expansion about the normal quantile; error < 2e-3 for
+// nu >= 3, exact enough for an interval).
+double t975(double nu) {
+  const double z = 1.959963984540054;
+  if (!(nu >= 1)) nu = 1;
+  const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
+  return z + (z3 + z) / (4 * nu) + (5 * z5 + 16 * z3 + 3 * z) / (96 * nu * nu) +
+         (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * nu * nu * nu);
+}
+
+// The slope's uncertainty over the chosen window. Residuals of a simulated
+// series sampled densely are autocorrelated, so the ordinary least-squares
+// error (independent residuals) would be too small: with r1 the lag-1
+// autocorrelation of the residuals, read as AR(1), the variance of the slope
+// grows by (1 + r1)/(1 − r1) (the effective number of points shrinks by the
+// same factor; Bartlett 1946, Bence 1995 for regression). r1 < 0 is not
+// credited (factor 1).
+void add_uncertainty(std::span<const double> t, std::span<const double> y, GrowthRate& g) {
+  if (!g.found) return;
+  const std::size_t i0 = g.i_begin, i1 = g.i_end, m = i1 - i0;
+  double mt = 0, my = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    mt += t[i];
+    my += y[i];
+  }
+  mt /= static_cast<double>(m);
+  my /= static_cast<double>(m);
+  double stt = 0, sty = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    stt += (t[i] - mt) * (t[i] - mt);
+    sty += (t[i] - mt) * (y[i] - my);
+  }
+  const double b = sty / stt, a = my - b * mt;
+  std::vector<double> r(m);
+  double rss = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    r[i - i0] = y[i] - (a + b * t[i]);
+    rss += r[i - i0] * r[i - i0];
+  }
+  double c1 = 0;
+  for (std::size_t k = 1; k < m; ++k) c1 += r[k] * r[k - 1];
+  const double r1 = rss > 0 ? std::clamp(c1 / rss, 0.0, 0.99) : 0.0;
+  const double inflation = (1 + r1) / (1 - r1);
+  const double dof = static_cast<double>(m) - 2.0;
+  const double s2 = dof > 0 ? rss / dof : 0.0;
+  g.lag1_autocorrelation = c1 / std::max(rss, std::numeric_limits<double>::min());
+  g.effective_points = static_cast<double>(m) / inflation;
+  g.rate_log10_stderr = std::sqrt(s2 / stt * inflation);
+  g.rate_ln_stderr = g.rate_log10_stderr * std::numbers::ln10;
+  const double q = t975(std::max(1.0, g.effective_points - 2.0));
+  g.rate_log10_ci95[0] = g.rate_log10 - q * g.rate_log10_stderr;
+  g.rate_log10_ci95[1] = g.rate_log10 + q * g.rate_log10_stderr;
+}
+
+GrowthRate choose_window(std::span<const double> t, std::span<const double> log10_y,
+                         const GrowthRateOptions& options);
+
+}  // namespace
+
 GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
+                           const GrowthRateOptions& options) {
+  GrowthRate g = choose_window(t, log10_y, options);
+  add_uncertainty(t, log10_y, g);
+  return g;
+}
+
+namespace {
+GrowthRate choose_window(std::span<const double> t, std::span<const double> log10_y,
                            const GrowthRateOptions& options) {
   std::string err;
   if (!options.IsValid(&err)) throw InputError("growth-rate options: " + err);
@@ -145,7 +216,7 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
     }
     GrowthRateOptions oc = options;
     oc.min_points = std::max<std::size_t>(3, options.min_points / k);
-    const GrowthRate coarse = fit_growth_rate(tc, yc, oc);
+    const GrowthRate coarse = choose_window(tc, yc, oc);
     if (!coarse.found) return coarse;
     const std::size_t ib = coarse.i_begin * k, ie = (coarse.i_end - 1) * k + 1;
     const std::size_t i_lo = ib > 2 * k ? ib - 2 * k : 0;
@@ -161,5 +232,7 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
   }
   return search(0, n - options.min_points, options.min_points, n);
 }
+
+}  // namespace
 
 }  // namespace selfcharge::fit

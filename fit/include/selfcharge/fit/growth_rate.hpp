@@ -37,6 +37,15 @@ struct GrowthRate {
   std::size_t i_begin = 0, i_end = 0;  // [i_begin, i_end) of the input
   double r2 = 0;
   double rms_log10 = 0;
+  // Uncertainty of the slope over the window: least squares with the
+  // variance inflated by (1 + r1)/(1 − r1) for lag-1 autocorrelated
+  // residuals (r1 >= 0; see growth_rate.cpp), and a Student-t 95% interval
+  // on the effective number of points.
+  double rate_log10_stderr = 0;
+  double rate_ln_stderr = 0;
+  double rate_log10_ci95[2] = {0, 0};
+  double lag1_autocorrelation = 0;  // of the residuals (reported unclamped)
+  double effective_points = 0;      // points / inflation
 };
 
 // Method: every window [i, j) is fitted by least squares in O(1) from prefix
