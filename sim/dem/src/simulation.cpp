@@ -73,6 +73,7 @@ struct Simulation::Impl {
   std::vector<std::uint32_t> pi, pj;
   std::vector<ContactHistory> hist;
   std::vector<Vec3> pair_force;  // force on i
+  std::vector<std::uint8_t> pair_touch;  // the pair touches at this evaluation (parallel path)
   std::vector<Vec3> pair_nxft;   // n × F_t (torque_i = R_i n×F_t, torque_j = R_j n×F_t)
   // CSR incidence: grain -> its pair slots in increasing order (slot*2 + side).
   std::vector<std::uint32_t> inc_offset, inc;
@@ -100,44 +101,67 @@ struct Simulation::Impl {
     return t;
   }
 
+  // Neighbour rebuild stages (see rebuild()).
+  struct CellGrid {
+    double cs = 0, zmin = 0;
+    int nx = 1, ny = 1, nz = 1;
+    std::vector<std::uint32_t> cell_of, start, items;
+  };
+  CellGrid bin_grains(const GrainState& s) const;
+  void find_pairs(const GrainState& s, const CellGrid& g, std::vector<std::uint32_t>& new_i,
+                  std::vector<std::uint32_t>& new_j) const;
+  void carry_history(std::vector<std::uint32_t>&& new_i, std::vector<std::uint32_t>&& new_j);
+  void build_incidence(std::size_t n);
   void rebuild(const GrainState& s);
 };
 
-void Simulation::Impl::rebuild(const GrainState& s) {
+// Neighbour rebuild in four named stages: bin the grains into a cell grid,
+// list candidate pairs in (i, j) order, carry the history of touching pairs
+// over to the new list, and build the grain -> pair incidence (CSR).
+Simulation::Impl::CellGrid Simulation::Impl::bin_grains(const GrainState& s) const {
   const std::size_t n = s.size();
-  const double cs = 2.0 * r_max + skin;
-  const int nx = std::max(1, static_cast<int>(std::floor(lx / cs)));
-  const int ny = std::max(1, static_cast<int>(std::floor(ly / cs)));
-  double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+  CellGrid g;
+  g.cs = 2.0 * r_max + skin;
+  g.nx = std::max(1, static_cast<int>(std::floor(lx / g.cs)));
+  g.ny = std::max(1, static_cast<int>(std::floor(ly / g.cs)));
+  double zmax = -std::numeric_limits<double>::infinity();
+  g.zmin = -zmax;
   for (const auto& p : s.position_m) {
-    zmin = std::min(zmin, p.z);
+    g.zmin = std::min(g.zmin, p.z);
     zmax = std::max(zmax, p.z);
   }
-  if (n == 0) zmin = zmax = 0;
+  if (n == 0) g.zmin = zmax = 0;
   // Free top: grains may fly far up; cap the z cells (the top cell then holds
   // everything above it, still correct since every pair is distance-checked).
-  const long nz_cap = std::max<long>(8, static_cast<long>(64 * n / (nx * ny) + 8));
-  const int nz = static_cast<int>(
-      std::clamp<long>(static_cast<long>(std::floor((zmax - zmin) / cs)) + 1, 1, nz_cap));
-  const double cwx = lx / nx, cwy = ly / ny;
-  const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
-  std::vector<std::uint32_t> cell_of(n), start(ncell + 1, 0), items(n);
+  const long nz_cap = std::max<long>(8, static_cast<long>(64 * n / (g.nx * g.ny) + 8));
+  g.nz = static_cast<int>(
+      std::clamp<long>(static_cast<long>(std::floor((zmax - g.zmin) / g.cs)) + 1, 1, nz_cap));
+  const double cwx = lx / g.nx, cwy = ly / g.ny;
+  const std::size_t ncell = static_cast<std::size_t>(g.nx) * g.ny * g.nz;
+  g.cell_of.resize(n);
+  g.start.assign(ncell + 1, 0);
+  g.items.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& p = s.position_m[i];
-    int cx = std::clamp(static_cast<int>(std::floor(p.x / cwx)), 0, nx - 1);
-    int cy = std::clamp(static_cast<int>(std::floor(p.y / cwy)), 0, ny - 1);
-    int cz = std::clamp(static_cast<int>(std::floor((p.z - zmin) / cs)), 0, nz - 1);
-    cell_of[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(cz) * ny + cy) * nx + cx);
-    start[cell_of[i] + 1]++;
+    int cx = std::clamp(static_cast<int>(std::floor(p.x / cwx)), 0, g.nx - 1);
+    int cy = std::clamp(static_cast<int>(std::floor(p.y / cwy)), 0, g.ny - 1);
+    int cz = std::clamp(static_cast<int>(std::floor((p.z - g.zmin) / g.cs)), 0, g.nz - 1);
+    g.cell_of[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(cz) * g.ny + cy) * g.nx + cx);
+    g.start[g.cell_of[i] + 1]++;
   }
-  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
-  {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-  }
+  for (std::size_t c = 0; c < ncell; ++c) g.start[c + 1] += g.start[c];
+  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) g.items[fill[g.cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  return g;
+}
 
+void Simulation::Impl::find_pairs(const GrainState& s, const CellGrid& g,
+                                  std::vector<std::uint32_t>& new_i,
+                                  std::vector<std::uint32_t>& new_j) const {
+  const std::size_t n = s.size();
+  const int nx = g.nx, ny = g.ny, nz = g.nz;
   auto for_candidates = [&](std::size_t i, auto&& emit) {
-    const std::uint32_t c = cell_of[i];
+    const std::uint32_t c = g.cell_of[i];
     const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
               cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
     std::uint32_t cells[27];
@@ -159,8 +183,8 @@ void Simulation::Impl::rebuild(const GrainState& s) {
     const Vec3 xi = s.position_m[i];
     const double ri = s.radius_m[i];
     for (int k = 0; k < nc; ++k) {
-      for (std::uint32_t a = start[cells[k]]; a < start[cells[k] + 1]; ++a) {
-        const std::uint32_t j = items[a];
+      for (std::uint32_t a = g.start[cells[k]]; a < g.start[cells[k] + 1]; ++a) {
+        const std::uint32_t j = g.items[a];
         if (j <= i) continue;
         const Vec3 d = min_image(s.position_m[j] - xi);
         const double cut = ri + s.radius_m[j] + skin;
@@ -169,10 +193,10 @@ void Simulation::Impl::rebuild(const GrainState& s) {
     }
   };
 
-  std::vector<std::uint32_t> count(n + 1, 0);
   const long ln = static_cast<long>(n);
   const bool par = parallel && omp_get_max_threads() > 1;
-  std::vector<std::uint32_t> new_i, new_j;
+  new_i.clear();
+  new_j.clear();
   if (!par) {
     // One thread: a single pass gives the same (i, j)-ordered list.
     new_i.reserve(pi.size() + n);
@@ -185,31 +209,35 @@ void Simulation::Impl::rebuild(const GrainState& s) {
       });
       std::sort(new_j.begin() + static_cast<long>(first), new_j.end());
     }
-  } else {
-    // Threads: two passes (count, fill), laid out in the same (i, j) order.
-#pragma omp parallel for schedule(static)
-    for (long i = 0; i < ln; ++i) {
-      std::uint32_t c = 0;
-      for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
-      count[static_cast<std::size_t>(i) + 1] = c;
-    }
-    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
-    new_i.assign(count[n], 0);
-    new_j.assign(count[n], 0);
-#pragma omp parallel for schedule(static)
-    for (long li = 0; li < ln; ++li) {
-      const auto i = static_cast<std::size_t>(li);
-      std::uint32_t w = count[i];
-      for_candidates(i, [&](std::uint32_t j) {
-        new_i[w] = static_cast<std::uint32_t>(i);
-        new_j[w++] = j;
-      });
-      std::sort(new_j.begin() + count[i], new_j.begin() + count[i + 1]);
-    }
+    return;
   }
-  const std::size_t np = new_i.size();
+  // Threads: two passes (count, fill), laid out in the same (i, j) order.
+  std::vector<std::uint32_t> count(n + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (long i = 0; i < ln; ++i) {
+    std::uint32_t c = 0;
+    for_candidates(static_cast<std::size_t>(i), [&](std::uint32_t) { ++c; });
+    count[static_cast<std::size_t>(i) + 1] = c;
+  }
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  new_i.assign(count[n], 0);
+  new_j.assign(count[n], 0);
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    std::uint32_t w = count[i];
+    for_candidates(i, [&](std::uint32_t j) {
+      new_i[w] = static_cast<std::uint32_t>(i);
+      new_j[w++] = j;
+    });
+    std::sort(new_j.begin() + count[i], new_j.begin() + count[i + 1]);
+  }
+}
 
-  // Carry the history of touching pairs over (merge join of two sorted lists).
+void Simulation::Impl::carry_history(std::vector<std::uint32_t>&& new_i,
+                                     std::vector<std::uint32_t>&& new_j) {
+  // Merge join of two (i, j)-sorted lists; a touching pair must survive.
+  const std::size_t np = new_i.size();
   std::vector<ContactHistory> new_hist(np);
   std::size_t a = 0, carried = 0, touching_old = 0;
   for (std::size_t p = 0; p < pi.size(); ++p) touching_old += hist[p].touching;
@@ -228,7 +256,10 @@ void Simulation::Impl::rebuild(const GrainState& s) {
   hist = std::move(new_hist);
   pair_force.assign(np, Vec3{});
   pair_nxft.assign(np, Vec3{});
+}
 
+void Simulation::Impl::build_incidence(std::size_t n) {
+  const std::size_t np = pi.size();
   inc_offset.assign(n + 1, 0);
   for (std::size_t p = 0; p < np; ++p) {
     inc_offset[pi[p] + 1]++;
@@ -241,6 +272,14 @@ void Simulation::Impl::rebuild(const GrainState& s) {
     inc[fill[pi[p]]++] = static_cast<std::uint32_t>(2 * p);
     inc[fill[pj[p]]++] = static_cast<std::uint32_t>(2 * p + 1);
   }
+}
+
+void Simulation::Impl::rebuild(const GrainState& s) {
+  const CellGrid grid = bin_grains(s);
+  std::vector<std::uint32_t> new_i, new_j;
+  find_pairs(s, grid, new_i, new_j);
+  carry_history(std::move(new_i), std::move(new_j));
+  build_incidence(s.size());
   ref_pos = s.position_m;
 }
 
@@ -396,11 +435,78 @@ void Simulation::set_contact_hook(std::unique_ptr<ContactHook> hook) { hook_ = s
 void Simulation::reinitialise() {
   impl_->rebuild(state_);
   ++rebuilds_;
-  compute_forces(false);
+  evaluate_forces(false);
 }
 
 // ---------------------------------------------------------------- forces
-void Simulation::compute_forces(bool raise_events) {
+// Force evaluation is a pure function of (state, committed contact history):
+// evaluating twice, or after reinitialise()/restore(), gives the same bits and
+// leaves the history unchanged (DESIGN.md §6, "Force evaluation must be pure").
+// History (Walton–Braun δ_max, Cundall–Strack ξ, touching flags) is advanced
+// once per step, by the commit stage of step_forward(), and the force of a
+// contact is always computed from the history *after* that advance by the
+// same function, so a re-evaluation reproduces the step's force exactly.
+namespace {
+
+// Geometry of one touching contact: unit normal from i to the other body,
+// overlap, tangential relative velocity of the contact points.
+struct ContactGeometry {
+  Vec3 nrm;
+  double delta = 0;
+  Vec3 vt;
+};
+
+// Commit stage of one contact: a new touch starts from an empty history;
+// δ_max and ξ are advanced by one step (contact.hpp holds the formulas).
+void advance_history(ContactHistory& h, const ContactGeometry& g, const WaltonBraunNormal& normal,
+                     const CundallStrackTangential& tangential, double dt) {
+  if (!h.touching) {
+    h = ContactHistory{};
+    h.fresh = 1;
+  } else {
+    h.fresh = 0;
+  }
+  const double fn = normal.evaluate(g.delta, h.delta_max_m);
+  (void)tangential.evaluate(g.nrm, g.vt, fn, dt, h.xi_m);
+  h.touching = 1;
+  h.loaded = fn > 0.0;
+}
+
+// Pure stage: normal force magnitude and tangential force on i from a history
+// that has been advanced to this state. (After a Coulomb cap ξ was set back to
+// −(F_t + γ v_t)/k_t, so −k_t ξ − γ v_t is the capped force again.)
+struct ContactForce {
+  double fn;
+  Vec3 ft;
+};
+ContactForce contact_force(const ContactHistory& h, const ContactGeometry& g,
+                           const WaltonBraunNormal& normal, const CundallStrackTangential& t) {
+  const double dmax = std::max(h.delta_max_m, g.delta);
+  const double fn = std::max(0.0, normal.k_unload * (g.delta - normal.plastic * dmax));
+  return {fn, -t.k_t * h.xi_m - t.gamma_t * g.vt};
+}
+
+// The history a contact would have after this state's commit, without
+// committing it: the committed one if it touches, else a fresh advance.
+const ContactHistory& history_for_force(const ContactHistory& committed, ContactHistory& scratch,
+                                        const ContactGeometry& g, const WaltonBraunNormal& normal,
+                                        const CundallStrackTangential& t, double dt) {
+  if (committed.touching) return committed;
+  scratch = ContactHistory{};
+  advance_history(scratch, g, normal, t, dt);
+  return scratch;
+}
+
+}  // namespace
+
+void Simulation::evaluate_forces(bool commit) {
+  contact_forces(commit);
+  if (commit) raise_first_touches();
+  else stats_.new_contacts = stats_.new_wall_contacts = 0;
+  for (auto& term : terms_) term->add_forces_at_step(state_, step_, t_, state_.force_N, state_.torque_Nm);
+}
+
+void Simulation::contact_forces(bool commit) {
   Impl& m = *impl_;
   GrainState& s = state_;
   const std::size_t n = s.size();
@@ -410,9 +516,6 @@ void Simulation::compute_forces(bool raise_events) {
   double max_rel = 0.0;
   const bool par = m.parallel && omp_get_max_threads() > 1;
 
-  // One grain–grain pair: Walton–Braun normal + Cundall–Strack tangential.
-  // Returns false when the pair does not touch (its history is then cleared);
-  // otherwise the force on i and n × F_t.
   const Vec3* __restrict xs = s.position_m.data();
   const Vec3* __restrict vs = s.velocity_m_s.data();
   const Vec3* __restrict ws = s.angular_velocity_rad_s.data();
@@ -423,6 +526,10 @@ void Simulation::compute_forces(bool raise_events) {
   const WaltonBraunNormal normal = m.normal;
   const double* __restrict inv_r = m.inv_radius.data();
   const double lx = m.lx, ly = m.ly;
+
+  // One grain–grain pair: Walton–Braun normal + Cundall–Strack tangential.
+  // Returns false when the pair does not touch (a commit then clears its
+  // history); otherwise the force on i and n × F_t.
   auto eval_pair = [&](std::size_t p, Vec3& fi, Vec3& nxft, std::int64_t& c_contacts,
                        std::int64_t& c_fresh, double& c_max) __attribute__((always_inline)) {
     const std::uint32_t i = pis[p], j = pjs[p];
@@ -435,64 +542,72 @@ void Simulation::compute_forces(bool raise_events) {
     const double ri = rs[i], rj = rs[j], sum_r = ri + rj;
     const double d2 = dot(d, d);
     if (d2 >= sum_r * sum_r) {
-      if (h.touching) h = ContactHistory{};
+      if (commit && h.touching) h = ContactHistory{};
       return false;
     }
     const double dist = std::sqrt(d2);
-    const Vec3 nrm = d * (1.0 / dist);
-    const double delta = sum_r - dist;
-    if (!h.touching) {
-      h = ContactHistory{};
-      h.fresh = 1;
-      ++c_fresh;
-    } else {
-      h.fresh = 0;
-    }
-    const double fn = normal.evaluate(delta, h.delta_max_m);
-    const Vec3 vrel = vs[i] - vs[j] + cross(ri * ws[i] + rj * ws[j], nrm);
-    const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
+    ContactGeometry g;
+    g.nrm = d * (1.0 / dist);
+    g.delta = sum_r - dist;
+    const Vec3 vrel = vs[i] - vs[j] + cross(ri * ws[i] + rj * ws[j], g.nrm);
+    g.vt = vrel - dot(vrel, g.nrm) * g.nrm;
     const double m_eff =
         m.zeta_t > 0 ? s.mass_kg[i] * s.mass_kg[j] / (s.mass_kg[i] + s.mass_kg[j]) : 0.0;
-    const Vec3 ft = m.tangential(m_eff).evaluate(nrm, vt, fn, dt, h.xi_m);
-    fi = ft - fn * nrm;
-    nxft = cross(nrm, ft);
-    h.touching = 1;
-    h.loaded = fn > 0.0;
+    const CundallStrackTangential tang = m.tangential(m_eff);
+    ContactHistory scratch;
+    const ContactHistory* hf = &h;
+    if (commit) {
+      c_fresh += !h.touching;
+      advance_history(h, g, normal, tang, dt);
+    } else {
+      hf = &history_for_force(h, scratch, g, normal, tang, dt);
+    }
+    const ContactForce cf = contact_force(*hf, g, normal, tang);
+    fi = cf.ft - cf.fn * g.nrm;
+    nxft = cross(g.nrm, cf.ft);
     ++c_contacts;
-    c_max = std::max(c_max, delta * std::max(inv_r[i], inv_r[j]));
+    c_max = std::max(c_max, g.delta * std::max(inv_r[i], inv_r[j]));
     return true;
   };
 
   // The bottom wall acting on grain i, added to f and tq last.
-  const Vec3 g = cfg_.run.gravity_m_s2;
+  const Vec3 grav = cfg_.run.gravity_m_s2;
   auto eval_wall = [&](std::size_t i, Vec3& f, Vec3& tq, std::int64_t& c_contacts,
                        std::int64_t& c_fresh, double& c_max) {
-    m.wall_new[i] = 0;
-    m.wall_released[i] = 0;
+    if (commit) {
+      m.wall_new[i] = 0;
+      m.wall_released[i] = 0;
+    }
     if (!m.wall) return;
     const double ri = s.radius_m[i];
     ContactHistory& h = m.wall_hist[i];
     const double delta = ri - s.position_m[i].z;
     if (delta > 0.0) {
-      if (!h.touching) {
-        h = ContactHistory{};
-        m.wall_new[i] = 1;
-        ++c_fresh;
+      ContactGeometry g;
+      g.nrm = {0.0, 0.0, -1.0};  // from the grain to the wall
+      g.delta = delta;
+      const Vec3 vrel = s.velocity_m_s[i] + cross(ri * s.angular_velocity_rad_s[i], g.nrm);
+      g.vt = vrel - dot(vrel, g.nrm) * g.nrm;
+      const CundallStrackTangential tang = m.tangential(s.mass_kg[i]);
+      ContactHistory scratch;
+      const ContactHistory* hf = &h;
+      if (commit) {
+        const bool was_loaded = h.loaded;
+        if (!h.touching) {
+          m.wall_new[i] = 1;
+          ++c_fresh;
+        }
+        advance_history(h, g, normal, tang, dt);
+        m.wall_released[i] = was_loaded && !h.loaded;
+      } else {
+        hf = &history_for_force(h, scratch, g, normal, tang, dt);
       }
-      const bool was_loaded = h.loaded;
-      const Vec3 nrm{0.0, 0.0, -1.0};  // from the grain to the wall
-      const double fn = m.normal.evaluate(delta, h.delta_max_m);
-      const Vec3 vrel = s.velocity_m_s[i] + cross(ri * s.angular_velocity_rad_s[i], nrm);
-      const Vec3 vt = vrel - dot(vrel, nrm) * nrm;
-      const Vec3 ft = m.tangential(s.mass_kg[i]).evaluate(nrm, vt, fn, dt, h.xi_m);
-      f += ft - fn * nrm;
-      tq += ri * cross(nrm, ft);
-      h.touching = 1;
-      h.loaded = fn > 0.0;
-      m.wall_released[i] = was_loaded && !h.loaded;
+      const ContactForce cf = contact_force(*hf, g, normal, tang);
+      f += cf.ft - cf.fn * g.nrm;
+      tq += ri * cross(g.nrm, cf.ft);
       ++c_contacts;
       c_max = std::max(c_max, delta / ri);
-    } else if (h.touching) {
+    } else if (commit && h.touching) {
       m.wall_released[i] = h.loaded;
       h = ContactHistory{};
     }
@@ -505,7 +620,7 @@ void Simulation::compute_forces(bool raise_events) {
     // m g, then its pairs in increasing pair order, then the wall: exactly
     // the order of the parallel gather below, so the bits are the same.
     for (std::size_t i = 0; i < n; ++i) {
-      s.force_N[i] = s.mass_kg[i] * g;
+      s.force_N[i] = s.mass_kg[i] * grav;
       s.torque_Nm[i] = Vec3{};
     }
     Vec3* __restrict fo = s.force_N.data();
@@ -523,25 +638,29 @@ void Simulation::compute_forces(bool raise_events) {
     for (std::size_t i = 0; i < n; ++i)
       eval_wall(i, s.force_N[i], s.torque_Nm[i], wall_contacts, wall_fresh, max_rel);
   } else {
-    // Parallel: every pair into its own slot, then each grain gathers its
-    // slots in increasing pair order (CSR) — no atomics, no thread-dependent sums.
-    // One team for both loops (one fork/join; the implicit barrier of the
-    // first loop orders the slot writes before the gather).
+    // Parallel: every pair into its own slot (zero when not touching), then
+    // each grain gathers its slots in increasing pair order (CSR) — no
+    // atomics, no thread-dependent sums. One team for both loops (one
+    // fork/join; the implicit barrier of the first loop orders the slot
+    // writes before the gather). Skipping the zero slots of non-touching
+    // pairs keeps the serial path's sum.
+    std::vector<std::uint8_t>& touch = m.pair_touch;
+    touch.assign(m.pi.size(), 0);
 #pragma omp parallel
     {
 #pragma omp for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
     for (long lp = 0; lp < np; ++lp) {
       const auto p = static_cast<std::size_t>(lp);
-      eval_pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
+      touch[p] = eval_pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
     }
 #pragma omp for schedule(static) reduction(+ : wall_contacts, wall_fresh) reduction(max : max_rel)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
       const double ri = s.radius_m[i];
-      Vec3 f = s.mass_kg[i] * g, tq{};
+      Vec3 f = s.mass_kg[i] * grav, tq{};
       for (std::uint32_t e = m.inc_offset[i]; e < m.inc_offset[i + 1]; ++e) {
         const std::uint32_t slot = m.inc[e] >> 1;
-        if (!m.hist[slot].touching) continue;
+        if (!touch[slot]) continue;
         if (m.inc[e] & 1u)
           f -= m.pair_force[slot];
         else
@@ -554,34 +673,37 @@ void Simulation::compute_forces(bool raise_events) {
     }
     }
   }
-
-  for (auto& term : terms_) term->add_forces(s, t_, s.force_N, s.torque_Nm);
-
   stats_.contacts = contacts;
   stats_.wall_contacts = wall_contacts;
   stats_.max_overlap_rel = max_rel;
-  if (raise_events) {
+  if (commit) {
     stats_.new_contacts = fresh;
     stats_.new_wall_contacts = wall_fresh;
-    total_contacts_ += fresh;
-    total_wall_contacts_ += wall_fresh;
-    if (hook_ && (fresh > 0 || wall_fresh > 0)) {
-      std::vector<ContactEvent> events;
-      for (std::size_t p = 0; p < m.pi.size(); ++p)
-        if (m.hist[p].touching && m.hist[p].fresh) {
-          const Vec3 d = m.min_image(s.position_m[m.pj[p]] - s.position_m[m.pi[p]]);
-          events.push_back({m.pi[p], m.pj[p], d * (1.0 / norm(d))});
-        }
-      for (std::size_t i = 0; i < n; ++i)
-        if (m.wall_new[i]) events.push_back({static_cast<std::uint32_t>(i), kWall, {0, 0, -1}});
-      std::sort(events.begin(), events.end(), [](const ContactEvent& a, const ContactEvent& b) {
-        return a.i != b.i ? a.i < b.i : a.j < b.j;
-      });
-      hook_->on_first_touch(events, s, step_);
-    }
-  } else {
-    stats_.new_contacts = stats_.new_wall_contacts = 0;
   }
+}
+
+void Simulation::raise_first_touches() {
+  Impl& m = *impl_;
+  const GrainState& s = state_;
+  total_contacts_ += stats_.new_contacts;
+  total_wall_contacts_ += stats_.new_wall_contacts;
+  if (!hook_) return;
+  // The hook sees every step (it may keep per-pair state between touches);
+  // events are the geometric first touches of this step, sorted by (i, j).
+  std::vector<ContactEvent> events;
+  if (stats_.new_contacts > 0 || stats_.new_wall_contacts > 0) {
+    for (std::size_t p = 0; p < m.pi.size(); ++p)
+      if (m.hist[p].touching && m.hist[p].fresh) {
+        const Vec3 d = m.min_image(s.position_m[m.pj[p]] - s.position_m[m.pi[p]]);
+        events.push_back({m.pi[p], m.pj[p], d * (1.0 / norm(d))});
+      }
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (m.wall_new[i]) events.push_back({static_cast<std::uint32_t>(i), kWall, {0, 0, -1}});
+    std::sort(events.begin(), events.end(), [](const ContactEvent& a, const ContactEvent& b) {
+      return a.i != b.i ? a.i < b.i : a.j < b.j;
+    });
+  }
+  hook_->on_first_touch(events, state_, step_);
 }
 
 // ---------------------------------------------------------------- step
@@ -640,7 +762,9 @@ void Simulation::step_forward() {
   // ... forces at the new positions with the half-step velocities (as LAMMPS) ...
   ++step_;
   t_ = static_cast<double>(step_) * dt_;
-  compute_forces(true);
+  // Contacts (committing their history), first touches to the hook (which
+  // may change charges), then the force terms with the charges after it.
+  evaluate_forces(true);
 
   // ... second half kick, then the bottom-wall kick rule (simulation.hpp).
   const double V = kick_speed_;

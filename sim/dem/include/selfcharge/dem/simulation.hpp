@@ -7,7 +7,18 @@
 // reordered). Execution: Simulation::step_forward() = half kick, drift, neighbour
 // update, forces (contacts, then every ForceTerm), half kick, wall kick.
 // Adding a force: derive from ForceTerm and add_force_term() it; adding what
-// happens at first touch (charge neutralisation, next issue): ContactHook.
+// happens at first touch (charge neutralisation, charge.hpp): ContactHook.
+//
+// Purity: a force evaluation is a function of (state, committed contact
+// history, the force terms' committed caches) only. Contact history advances
+// once per step, in step_forward()'s commit stage; reinitialise(),
+// add_force_term() and restore() re-evaluate without advancing anything, so a
+// run continues bit-identically after any of them (DESIGN.md §6).
+//
+// Order inside step_forward(): half kick, drift, neighbour update, contact
+// forces (committing history and collecting first touches), ContactHook with
+// the step's first touches (it may change charges), every ForceTerm (seeing
+// the charges after the hook), half kick, wall kick.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -28,8 +39,8 @@ struct GrainState {
   std::vector<Quat> orientation;  // body -> space
   std::vector<double> radius_m, mass_kg;
   // Six permanent charge domains at ±R_d along the body axes, in the order
-  // +x −x +y −y +z −z (paper Fig. 8). Carried and rotated with the grain now;
-  // the charge model of the next issue changes them.
+  // +x −x +y −y +z −z (paper Fig. 8), rotating with the grain; the
+  // neutralisation hook of charge.hpp changes them at first touches.
   std::vector<std::array<double, 6>> charges_C;
   // Forces and torques of the last evaluation (needed by the next half kick).
   std::vector<Vec3> force_N, torque_Nm;
@@ -44,21 +55,33 @@ struct ContactEvent {
   Vec3 normal;
 };
 
-// Extra forces (electrostatics next): called every step after the contact
+// Extra forces (electrostatics.hpp): called every step after the contact
 // forces, single-threaded entry, must add to force/torque deterministically
 // (fixed summation order per grain) so results stay thread-count independent.
+// An evaluation must be pure: calling it twice for the same state and step
+// adds the same forces (a term with caches keys them on the step).
 class ForceTerm {
  public:
   virtual ~ForceTerm() = default;
   virtual void add_forces(const GrainState& state, double t_s, std::span<Vec3> force_N,
                          std::span<Vec3> torque_Nm) = 0;
+  // What Simulation calls; terms that cache across steps override it. The
+  // default forwards to add_forces().
+  virtual void add_forces_at_step(const GrainState& state, std::uint64_t step, double t_s,
+                                  std::span<Vec3> force_N, std::span<Vec3> torque_Nm) {
+    (void)step;
+    add_forces(state, t_s, force_N, torque_Nm);
+  }
   // Potential energy of this term (for energy accounting), J.
   virtual double energy(const GrainState& state) const = 0;
 };
 
-// Called once per step with all first touches of the step, sorted by (i, j);
-// this is where the paper's neutralisation at "the moment when two grains first
-// touch" plugs in. It may change charges; it must not move grains.
+// Called once per step (every step, with an empty span when nothing touched
+// first) with all geometric first touches of the step, sorted by (i, j), after
+// the contact forces and before the force terms; this is where the paper's
+// neutralisation at "the moment when two grains first touch" plugs in
+// (charge.hpp). It may change charges; it must not move grains. It is not
+// called by reinitialise(): a touch found there is raised at the next step.
 class ContactHook {
  public:
   virtual ~ContactHook() = default;
@@ -102,9 +125,14 @@ class Simulation {
 
   const GrainState& state() const { return state_; }
   GrainState& mutable_state() { return state_; }  // tests, resume; call reinitialise() after
-  // Recomputes forces for the current state (after an external state change)
-  // without advancing time; first touches found here raise no events.
+  // Rebuilds the neighbour list and re-evaluates forces for the current state
+  // (after an external state change) without advancing time or contact
+  // history; a first touch present now is raised by the next step.
   void reinitialise();
+  // Force terms in the order they were added (non-owning).
+  std::size_t force_term_count() const { return terms_.size(); }
+  ForceTerm& force_term(std::size_t k) { return *terms_.at(k); }
+  ContactHook* contact_hook() { return hook_.get(); }
 
   const DemConfig& config() const { return cfg_; }
   double dt_s() const { return dt_; }
@@ -131,14 +159,19 @@ class Simulation {
   // Contacts touching now, sorted (i, j), wall contacts with j == kWall.
   std::vector<PairContact> contacts() const;
   // Restores a checkpointed state: time, step, contact history. Forces are
-  // recomputed from these (bit-identical to the uninterrupted run's).
+  // taken from the state (the checkpoint carries them); reinitialise() would
+  // recompute the same bits, because evaluation is pure. Force terms and the
+  // hook with their own state (charge.hpp) are imported separately.
   void restore(double t_s, std::uint64_t step, std::int64_t total_contacts,
                std::int64_t total_wall_contacts, const std::vector<PairContact>& contacts);
 
   struct Impl;
 
  private:
-  void compute_forces(bool raise_events);
+  // Contacts (committing history when `commit`), first touches, force terms.
+  void evaluate_forces(bool commit);
+  void contact_forces(bool commit);
+  void raise_first_touches();
   DemConfig cfg_;
   GrainState state_;
   double dt_ = 0, t_ = 0, kick_speed_ = 0, radius_mean_ = 0, min_contact_duration_ = 0;
