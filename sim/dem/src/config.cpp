@@ -122,18 +122,75 @@ bool ExecutionOptions::IsValid(std::string* error) const {
   return true;
 }
 
+const char* to_string(DomainRadius r) {
+  switch (r) {
+    case DomainRadius::kMeanTruncated: return "mean_truncated";
+    case DomainRadius::kScaledPerGrain: return "scaled_per_grain";
+  }
+  return "?";
+}
+
+const char* to_string(FirstTouchRule r) {
+  switch (r) {
+    case FirstTouchRule::kGap: return "gap";
+    case FirstTouchRule::kTimeApart: return "time_apart";
+  }
+  return "?";
+}
+
+const char* to_string(ElectrostaticsMethod m) {
+  switch (m) {
+    case ElectrostaticsMethod::kAuto: return "auto";
+    case ElectrostaticsMethod::kDirect: return "direct";
+    case ElectrostaticsMethod::kNearFar: return "near_far";
+  }
+  return "?";
+}
+
 bool ChargingOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(chi_e) && chi_e >= 0 && chi_e <= 1))
-    return fail(error, "[charging] chi_e must be in [0, 1] (got " + num(chi_e) + ")");
+    return fail(error, "charging.chi_e must be in [0, 1] (got " + num(chi_e) + ")");
   if (!(std::isfinite(eta) && eta >= 0 && eta <= 1))
-    return fail(error, "[charging] eta must be in [0, 1] (got " + num(eta) + ")");
+    return fail(error, "charging.eta must be in [0, 1] (got " + num(eta) + ")");
+  if (!(std::isfinite(initial_charge_pC) && initial_charge_pC >= 0))
+    return fail(error, "charging.initial_charge_pC must be >= 0 (got " + num(initial_charge_pC) + ")");
+  if (!(std::isfinite(domain_radius_rel) && domain_radius_rel > 0 && domain_radius_rel < 1))
+    return fail(error, "charging.domain_radius_rel must be in (0, 1) (got " + num(domain_radius_rel) + ")");
+  if (domain_radius == DomainRadius::kMeanTruncated &&
+      !(std::isfinite(radius_min_rel) && radius_min_rel > domain_radius_rel && radius_min_rel < 1))
+    return fail(error, "charging.radius_min_rel must be in (charging.domain_radius_rel, 1) = (" +
+                           num(domain_radius_rel) + ", 1) (got " + num(radius_min_rel) + ")");
+  if (!(std::isfinite(softening_rel) && softening_rel >= 0 && softening_rel < 0.5))
+    return fail(error, "charging.softening_rel must be in [0, 0.5) (got " + num(softening_rel) + ")");
+  if (dipole_iterations < 0 || dipole_iterations > 8)
+    return fail(error, "charging.dipole_iterations must be in [0, 8] (got " +
+                           std::to_string(dipole_iterations) + ")");
+  if (!(std::isfinite(separation_gap_rel) && separation_gap_rel >= 0))
+    return fail(error, "charging.separation_gap_rel must be >= 0 (got " + num(separation_gap_rel) + ")");
+  if (!(std::isfinite(separation_time_s) && separation_time_s >= 0))
+    return fail(error, "charging.separation_time_s must be >= 0 (got " + num(separation_time_s) + ")");
+  return true;
+}
+
+bool ElectrostaticsOptions::IsValid(std::string* error) const {
+  if (direct_max_grains < 0)
+    return fail(error, "electrostatics.direct_max_grains must be >= 0");
+  if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1))
+    return fail(error, "electrostatics.tolerance must be in (0, 1) (got " + num(tolerance) + ")");
+  if (!(std::isfinite(near_cutoff_rel) && near_cutoff_rel >= 1))
+    return fail(error, "electrostatics.near_cutoff_rel must be >= 1 (got " + num(near_cutoff_rel) + ")");
+  if (far_interval_steps < 1 || max_far_interval_steps < far_interval_steps)
+    return fail(error, "electrostatics.far_interval_steps must be >= 1 and <= "
+                       "electrostatics.max_far_interval_steps");
+  if (!positive(error_check_interval_s))
+    return fail(error, "electrostatics.error_check_interval_s must be > 0");
   return true;
 }
 
 bool DemConfig::IsValid(std::string* error) const {
   if (!box.IsValid(error) || !bed.IsValid(error) || !contact.IsValid(error) ||
       !run.IsValid(error) || !neighbour.IsValid(error) || !output.IsValid(error) ||
-      !charging.IsValid(error) || !execution.IsValid(error))
+      !charging.IsValid(error) || !electrostatics.IsValid(error) || !execution.IsValid(error))
     return false;
   for (std::size_t i = 0; i < grains.size(); ++i) {
     const GrainSpec& g = grains[i];

@@ -118,13 +118,14 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
   DemConfig c;
   c.source_text = std::string(text);
   static const std::set<std::string> kSections{"box", "run", "bed", "contact", "neighbour",
-                                               "output", "charging", "execution", "grain"};
+                                               "output", "charging", "electrostatics",
+                                               "execution", "grain"};
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (!kSections.count(key))
       throw InputError(source + ": unknown key or section '" + key +
                        "' (sections: [box] [run] [bed] [contact] [neighbour] [output] "
-                       "[charging] [execution] [[grain]])");
+                       "[charging] [electrostatics] [execution] [[grain]])");
     if (key == "grain" ? !v.is_array_of_tables() : !v.is_table())
       throw InputError(source + ": '" + key + "' must be " +
                        (key == "grain" ? "an array of tables [[grain]]" : "a table [" + key + "]"));
@@ -215,6 +216,41 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     Table t = section("charging");
     t.number("chi_e", c.charging.chi_e);
     t.number("eta", c.charging.eta);
+    t.number("initial_charge_pC", c.charging.initial_charge_pC);
+    std::string v;
+    if (t.string("domain_radius", v)) {
+      if (v == "mean_truncated") c.charging.domain_radius = DomainRadius::kMeanTruncated;
+      else if (v == "scaled_per_grain") c.charging.domain_radius = DomainRadius::kScaledPerGrain;
+      else t.bad("domain_radius", "must be \"mean_truncated\" or \"scaled_per_grain\" (got \"" + v + "\")");
+    }
+    t.number("domain_radius_rel", c.charging.domain_radius_rel);
+    t.number("radius_min_rel", c.charging.radius_min_rel);
+    t.number("softening_rel", c.charging.softening_rel);
+    t.integer("dipole_iterations", c.charging.dipole_iterations);
+    if (t.string("first_touch", v)) {
+      if (v == "gap") c.charging.first_touch = FirstTouchRule::kGap;
+      else if (v == "time_apart") c.charging.first_touch = FirstTouchRule::kTimeApart;
+      else t.bad("first_touch", "must be \"gap\" or \"time_apart\" (got \"" + v + "\")");
+    }
+    t.number("separation_gap_rel", c.charging.separation_gap_rel);
+    t.number("separation_time_s", c.charging.separation_time_s);
+    t.finish();
+  }
+  {
+    Table t = section("electrostatics");
+    std::string v;
+    if (t.string("method", v)) {
+      if (v == "auto") c.electrostatics.method = ElectrostaticsMethod::kAuto;
+      else if (v == "direct") c.electrostatics.method = ElectrostaticsMethod::kDirect;
+      else if (v == "near_far") c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+      else t.bad("method", "must be \"auto\", \"direct\" or \"near_far\" (got \"" + v + "\")");
+    }
+    t.integer("direct_max_grains", c.electrostatics.direct_max_grains);
+    t.number("tolerance", c.electrostatics.tolerance);
+    t.number("near_cutoff_rel", c.electrostatics.near_cutoff_rel);
+    t.integer("far_interval_steps", c.electrostatics.far_interval_steps);
+    t.integer("max_far_interval_steps", c.electrostatics.max_far_interval_steps);
+    t.number("error_check_interval_s", c.electrostatics.error_check_interval_s);
     t.finish();
   }
   {

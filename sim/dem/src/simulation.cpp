@@ -341,14 +341,20 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
     radius_mean_ = rsum / static_cast<double>(n);
   } else {
     // Generated bed (paper Methods): Gaussian radii, sd 10% of R̄, truncated
-    // to R > 0 by redrawing; dropped from rest from a jittered lattice.
+    // by redrawing to R > 0, or to R ≥ charging.radius_min_rel · R̄ when the
+    // domains sit at the paper's R_d = 2/3 R̄ (DomainRadius::kMeanTruncated:
+    // no grain smaller than its domain radius); dropped from rest from a
+    // jittered lattice.
     const auto n = static_cast<std::size_t>(cfg_.bed.grains);
     state_.resize(n);
     const double rbar = cfg_.bed.radius_mean_m, sd = cfg_.bed.radius_sd_rel * rbar;
+    const double r_floor = cfg_.charging.domain_radius == DomainRadius::kMeanTruncated
+                               ? cfg_.charging.radius_min_rel * rbar
+                               : 0.0;
     double rmax = 0;
     for (std::size_t i = 0; i < n; ++i) {
       double r = 0;
-      for (std::uint64_t k = 0; r <= 0.0; ++k) r = rbar + sd * normal_random(cfg_.run.seed, 1, i, k);
+      for (std::uint64_t k = 0; r <= r_floor; ++k) r = rbar + sd * normal_random(cfg_.run.seed, 1, i, k);
       state_.radius_m[i] = r;
       rmax = std::max(rmax, r);
     }

@@ -138,10 +138,87 @@ struct ExecutionOptions {
   bool IsValid(std::string* error) const;
 };
 
-// Parsed and stored now; the charge model comes with the next issue.
+// Where each grain's six charge domains sit (DESIGN.md §6). The paper puts
+// them at R_d = 2/3 R̄ for every grain; with a 10% Gaussian radius a
+// 1000-grain bed then holds a grain with R < R_d about one time in three, its
+// domains outside its surface, and two touching domains can nearly coincide.
+enum class DomainRadius {
+  // Default. R_d = domain_radius_rel · R̄ for every grain, as the paper says,
+  // and the generated radius distribution truncated at R ≥ radius_min_rel · R̄
+  // (0.75: 2.5 σ below the mean, 0.6% of the Gaussian redrawn), so a domain is
+  // at least R̄/12 inside its grain's surface. Explicit scenes with a grain of
+  // R ≤ R_d are refused.
+  kMeanTruncated,
+  // R_d,i = domain_radius_rel · R_i: domains always a third of the radius
+  // inside the surface; the radius distribution is not truncated.
+  kScaledPerGrain,
+};
+const char* to_string(DomainRadius r);
+
+// When a geometric touch counts as the paper's "moment when two grains first
+// touch" (neutralisation is applied "only" then, "to prevent spurious
+// repetition"). A dense bed's contacts open by nanometres and close again; such
+// a re-touch is counted but does not neutralise.
+enum class FirstTouchRule {
+  // Default. A pair is armed again once its surface gap has exceeded
+  // separation_gap_rel · min(R_i, R_j) since it last touched.
+  kGap,
+  // A pair is armed again once it has been apart for separation_time_s.
+  kTimeApart,
+};
+const char* to_string(FirstTouchRule r);
+
+// The charge model (paper Eq. 1–2 and Methods; DESIGN.md §6). Errors name the
+// field as `charging.<name>`.
 struct ChargingOptions {
-  double chi_e = 1.0;  // polarizability, [0, 1]
-  double eta = 1.0;    // neutralization efficiency, [0, 1]
+  // Polarizability χe of Eq. 1, p = χe R_d³ E / k_e; in [0, 1] (paper).
+  double chi_e = 1.0;
+  // Neutralisation efficiency η of Eq. 2; in [0, 1] (paper). η = 0 leaves every
+  // charge unchanged.
+  double eta = 1.0;
+  // Initial domain charges after settling: uniform in [−a, a], a in pC
+  // (paper: [−10⁻², 10⁻²] pC), counter-based in (seed, grain, domain).
+  double initial_charge_pC = 0.01;
+  DomainRadius domain_radius = DomainRadius::kMeanTruncated;
+  double domain_radius_rel = 2.0 / 3.0;  // R_d / R̄ (or / R_i); paper: 2/3
+  double radius_min_rel = 0.75;          // truncation of generated radii (kMeanTruncated)
+  // Plummer softening of the charge–charge kernel, k q q' / sqrt(r² + ε²),
+  // ε = softening_rel · R̄. Guards the near-singular case of two touching
+  // domains (finite force when they coincide); at the typical 0.5 mm between
+  // touching domains it changes the force by ~1.5 ε²/r² ≈ 3·10⁻⁴.
+  double softening_rel = 0.01;
+  // Jacobi sweeps of secondary-dipole feedback after p⁰ = α E⁰ (paper: two).
+  int dipole_iterations = 2;
+  FirstTouchRule first_touch = FirstTouchRule::kGap;
+  double separation_gap_rel = 0.05;  // kGap: gap / min(R_i, R_j)
+  double separation_time_s = 1e-4;   // kTimeApart
+  bool IsValid(std::string* error) const;
+  // True when the model can change anything: χe > 0 or η > 0.
+  bool active() const { return chi_e > 0.0 || eta > 0.0; }
+};
+
+// How fields and forces are evaluated (electrostatics.hpp).
+enum class ElectrostaticsMethod {
+  kAuto,     // Default: direct below direct_max_grains grains, near_far above.
+  kDirect,   // Reference: every charge and dipole × 9 cells, every step.
+  kNearFar,  // Exact near zone every step + far zone refreshed at an interval.
+};
+const char* to_string(ElectrostaticsMethod m);
+
+struct ElectrostaticsOptions {
+  ElectrostaticsMethod method = ElectrostaticsMethod::kAuto;
+  int direct_max_grains = 64;
+  // Bound on the RMS relative force error of near_far against the direct sum,
+  // measured during the run (electrostatics.hpp).
+  double tolerance = 1e-3;
+  // Near zone: grain pairs (and periodic images) whose centres are closer
+  // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
+  double near_cutoff_rel = 2.0;
+  int far_interval_steps = 8;       // initial far-refresh interval (steps)
+  int max_far_interval_steps = 1024;
+  // Simulated time between two error measurements against the direct sum
+  // (one right after a far refresh, one just before the next).
+  double error_check_interval_s = 0.05;
   bool IsValid(std::string* error) const;
 };
 
@@ -162,6 +239,7 @@ struct DemConfig {
   NeighbourOptions neighbour;
   OutputOptions output;
   ChargingOptions charging;
+  ElectrostaticsOptions electrostatics;
   ExecutionOptions execution;
   std::vector<GrainSpec> grains;  // non-empty: explicit scene replaces the bed
   std::string source_text;        // the TOML text (checkpoints check it on resume)

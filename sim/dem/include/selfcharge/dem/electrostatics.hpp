@@ -1,0 +1,151 @@
+#pragma once
+// Electrostatics of the charge model (paper Eq. 1 and Methods; DESIGN.md §6).
+//
+// Sources: six permanent point charges q_ik per grain at r_ik = x_i + R_d,i a_ik
+// (a_ik the space-frame domain axes, +x −x +y −y +z −z in the body frame) and
+// one induced point dipole p_i at each centre. Periodic copies: the paper's
+// 3×3 sum ("8 copies in the horizontal plane"), read here as centred on the
+// nearest image of each pair: grain j is seen from i at d_ij = minimum image
+// of x_j − x_i plus the nine shifts {−L, 0, L}² (a grain also sees its own
+// eight copies). Centring on the nearest image keeps the sum translation
+// invariant; the reading "the cell as stored" would make forces jump whenever
+// any grain crosses a cell face.
+//
+// Induction (Eq. 1): p⁰_i = α_i E⁰_i, α_i = χe R_d,i³ / k_e, E⁰_i the field at
+// i's centre from the permanent charges of every other grain and image; then
+// `dipole_iterations` Jacobi sweeps of secondary-dipole feedback (paper: two),
+// p^(m+1) = α (E⁰ + T p^(m)), i.e. increments p'_m = (αT)^m α E⁰ and
+// p = Σ_{m=0..n} p'_m.
+//
+// One total energy (no separate compensation term):
+//   U = U_qq − ½ Σ_i p_i · E⁰_i,  U_qq = ½ Σ k q q' / sqrt(r² + ε²),
+// which is −½ E⁰·(α + αTα + … + α(Tα)ⁿ)E⁰, the polarisation energy of the
+// truncated series. Its exact gradient (with T symmetric):
+//   dU = dU_qq − dE⁰·p − ½ Σ_{a+b≤n−1} p'_a · dT · p'_b,
+// so the force on a permanent charge is q (E_perm + E_dip[p]) (the field of
+// the other grains' charges and of their dipoles p), the force on grain i's
+// dipole is (p_i·∇)E⁰ + Σ_b (Σ_{a≤n−1−b} p'_a,i · ∇) E_dip[p'_b], and the
+// torque comes from the permanent charges only: the induced dipole is slaved
+// to the field and exerts no torque (paper Methods). For a slaved dipole
+// (p·∇)E already contains the work of polarising it (F = −∇(−½ αE²)), which
+// is the paper's "first energy compensation term"; a second term on top would
+// count it twice.
+//
+// The induced charge on a domain pair is δ_ik = p_i · a_ik / (2 R_d,i)
+// (charge.hpp uses it at neutralisation).
+//
+// Methods (ElectrostaticsOptions::method):
+//  - direct: every source of every grain × 9 cells at every evaluation; the
+//    reference and test oracle, O(36 · 9 N²).
+//  - near_far: pairs whose centres were closer than near_cutoff_rel · D̄ at the
+//    last far refresh are summed exactly every step; the rest (the far zone)
+//    is evaluated at the refresh as a field E and gradient G at each grain's
+//    centre (from the exact charges and dipoles of far grains) and applied
+//    until the next refresh through the target's monopole and dipole,
+//    F = Q E + G d, τ = d × E + Σ_k q_k s_k × (G s_k), with the centre moved by
+//    a first-order Taylor step. The far field is refreshed every
+//    `interval` steps, or earlier when a grain has moved 0.2 R̄ since the last
+//    refresh. The term measures its RMS relative force error against the
+//    direct sum every error_check_interval_s, just before a refresh (stalest)
+//    and right after it, and halves the interval (then widens the near zone)
+//    when the larger exceeds the tolerance; it doubles the interval when both
+//    are below a quarter of it, and throws RuntimeError when the tolerance
+//    cannot be met.
+// A scene with no charge pays one O(6N) scan per step; χe = 0 skips all
+// induction passes.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "selfcharge/dem/config.hpp"
+#include "selfcharge/dem/simulation.hpp"
+#include "selfcharge/dem/vec3.hpp"
+
+namespace selfcharge::dem {
+
+// The fixed parameters of the model for one scene.
+struct ElectrostaticsModel {
+  double lx_m = 0, ly_m = 0;       // periodic lengths
+  std::vector<double> rd_m;        // domain radius per grain
+  std::vector<double> alpha;       // χe R_d³ / k_e per grain (C·m per V/m)
+  double softening_m = 0;          // ε of the charge–charge kernel
+  int dipole_iterations = 2;
+};
+// From the config and the built grains (domain radii from charge.hpp).
+ElectrostaticsModel make_electrostatics_model(const DemConfig& cfg, const GrainState& s,
+                                              double radius_mean_m);
+
+// One full evaluation.
+struct ElectrostaticsResult {
+  std::vector<Vec3> force_N, torque_Nm;
+  std::vector<Vec3> dipole_Cm;  // induced dipoles p_i
+  std::vector<Vec3> field_V_m;  // E⁰_i at the centres (permanent charges of others)
+  double energy_J = 0;          // U (see above)
+};
+// The reference: direct sum over all sources × 9 cells.
+ElectrostaticsResult evaluate_direct(const GrainState& s, const ElectrostaticsModel& m);
+
+// sqrt(Σ|F − F_ref|² / Σ|F_ref|²) over grains (0 when F_ref is all zero).
+double rms_relative_error(std::span<const Vec3> f, std::span<const Vec3> f_ref);
+
+// Everything an exact resume of the term needs, as plain data (the run
+// driver stores it in its checkpoint and gives it back before continuing).
+// Vectors are per grain, flattened in grain order.
+struct ElectrostaticsState {
+  std::int64_t method = 0;                 // resolved ElectrostaticsMethod (direct/near_far)
+  std::int64_t cache_valid = 0;            // near_far: far cache holds a refresh
+  std::uint64_t last_refresh_step = 0;
+  std::int64_t interval_steps = 0;         // current far-refresh interval
+  double near_cutoff_m = 0;                // current near-zone radius
+  std::uint64_t next_check_step = 0;       // first step of the next error measurement
+  double error_after_refresh = 0, error_before_refresh = 0, error_max = 0;
+  std::int64_t error_checks = 0, refreshes = 0;
+  std::vector<double> dipole_Cm;           // 3 per grain: p of the last evaluation
+  std::vector<double> far;                 // far cache (kFarStride(n) per grain)
+  std::vector<std::int64_t> near_offset;   // CSR over targets (n + 1)
+  std::vector<std::int64_t> near_source;   // j * 25 + (tx + 2) * 5 + (ty + 2)
+};
+
+class ElectrostaticsTerm : public ForceTerm {
+ public:
+  // dt_s: the simulation step (turns error_check_interval_s into steps).
+  ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel model, double radius_mean_m,
+                     double dt_s);
+  ~ElectrostaticsTerm() override;
+
+  // Without a step number (a stand-alone evaluation): full refresh, no
+  // error check; the same as the direct sum for direct.
+  void add_forces(const GrainState& state, double t_s, std::span<Vec3> force_N,
+                  std::span<Vec3> torque_Nm) override;
+  void add_forces_at_step(const GrainState& state, std::uint64_t step, double t_s,
+                          std::span<Vec3> force_N, std::span<Vec3> torque_Nm) override;
+  // U of the last evaluation (near_far: near zone now + far zone at the refresh).
+  double energy(const GrainState& state) const override;
+
+  // Induced dipoles p_i of the last evaluation (zero before the first one).
+  const std::vector<Vec3>& induced_dipoles_Cm() const;
+  const ElectrostaticsModel& model() const;
+  ElectrostaticsMethod method() const;  // resolved: kDirect or kNearFar
+  double tolerance() const;
+  // Measured RMS relative force errors against the direct sum (near_far; 0
+  // for direct, which is the reference): the last measurement right after a
+  // refresh and just before one, and the largest of all so far.
+  double error_after_refresh() const;
+  double error_before_refresh() const;
+  double measured_rel_force_error() const;
+  std::int64_t error_checks() const;
+  std::int64_t refreshes() const;
+  std::int64_t interval_steps() const;
+  double near_cutoff_m() const;
+
+  ElectrostaticsState export_state() const;
+  void import_state(const ElectrostaticsState& st);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace selfcharge::dem

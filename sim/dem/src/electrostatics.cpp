@@ -1,0 +1,762 @@
+// Electrostatics of the charge model: kernels, the direct reference, and the
+// near_far method with its measured error (see electrostatics.hpp for the
+// model, its energy and the derivation of the forces).
+//
+// Determinism: every loop runs over target grains, and each target sums its
+// sources in a fixed order (source grain, then image) into its own outputs,
+// so results do not depend on the number of OpenMP threads.
+#include "selfcharge/dem/electrostatics.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+
+#include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/charge.hpp"
+
+namespace selfcharge::dem {
+
+namespace {
+
+constexpr double kE = constants::coulomb_k_Nm2_C2;
+// Targets per OpenMP team below which loops stay serial (never changes results).
+constexpr std::size_t kParallelTargets = 128;
+
+// Symmetric 3×3 tensor (field gradients ∂_a E_b, symmetric as E is curl-free).
+struct Sym3 {
+  double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0;
+  Sym3& operator+=(const Sym3& o) {
+    xx += o.xx; yy += o.yy; zz += o.zz; xy += o.xy; xz += o.xz; yz += o.yz;
+    return *this;
+  }
+};
+inline Vec3 mul(const Sym3& g, const Vec3& v) {
+  return {g.xx * v.x + g.xy * v.y + g.xz * v.z, g.xy * v.x + g.yy * v.y + g.yz * v.z,
+          g.xz * v.x + g.yz * v.y + g.zz * v.z};
+}
+
+// Plain Coulomb field and gradient at r (target − source) of a charge with kq = k_e q.
+inline void charge_field_grad(double kq, const Vec3& r, Vec3& e, Sym3& g) {
+  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2;
+  const double a = kq * inv_r3, b = 3.0 * a / r2;
+  e += a * r;
+  g.xx += a - b * r.x * r.x; g.yy += a - b * r.y * r.y; g.zz += a - b * r.z * r.z;
+  g.xy -= b * r.x * r.y; g.xz -= b * r.x * r.z; g.yz -= b * r.y * r.z;
+}
+inline double charge_potential(double kq, const Vec3& r) { return kq / norm(r); }
+
+// Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) and, optionally, its
+// gradient ∂_a E_b = k [3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷].
+inline void dipole_field(const Vec3& kp, const Vec3& r, Vec3& e) {
+  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
+               inv_r5 = inv_r3 / r2;
+  const double pr = dot(kp, r);
+  e += (3.0 * pr * inv_r5) * r - inv_r3 * kp;
+}
+inline void dipole_field_grad(const Vec3& kp, const Vec3& r, Vec3& e, Sym3& g) {
+  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
+               inv_r5 = inv_r3 / r2, inv_r7 = inv_r5 / r2;
+  const double pr = dot(kp, r);
+  e += (3.0 * pr * inv_r5) * r - inv_r3 * kp;
+  const double a = 3.0 * inv_r5, c = 15.0 * pr * inv_r7;
+  g.xx += a * (2 * kp.x * r.x + pr) - c * r.x * r.x;
+  g.yy += a * (2 * kp.y * r.y + pr) - c * r.y * r.y;
+  g.zz += a * (2 * kp.z * r.z + pr) - c * r.z * r.z;
+  g.xy += a * (kp.x * r.y + kp.y * r.x) - c * r.x * r.y;
+  g.xz += a * (kp.x * r.z + kp.z * r.x) - c * r.x * r.z;
+  g.yz += a * (kp.y * r.z + kp.z * r.y) - c * r.y * r.z;
+}
+// Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
+inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
+  const double s2 = dot(r, r) + eps2, inv = 1.0 / std::sqrt(s2);
+  phi += kq * inv;
+  e += (kq * inv / s2) * r;
+}
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(3);
+  os << v;
+  return os.str();
+}
+
+// Per-evaluation geometry: centres, space-frame charge offsets, charges.
+struct Geometry {
+  std::size_t n = 0;
+  std::vector<Vec3> x;                    // centres (unwrapped for near_far)
+  std::vector<std::array<Vec3, 6>> off;   // R_d a_ik
+  std::vector<std::array<double, 6>> kq;  // k_e q_ik
+  std::vector<Vec3> ksum_dip;             // k_e Σ_k q_k off_k (permanent dipole × k_e)
+  std::vector<double> kQ;                 // k_e Σ_k q_k
+};
+
+Geometry make_geometry(const GrainState& s, const ElectrostaticsModel& m,
+                       const std::vector<Vec3>* centres = nullptr) {
+  Geometry g;
+  g.n = s.size();
+  g.x = centres ? *centres : s.position_m;
+  g.off.resize(g.n);
+  g.kq.resize(g.n);
+  g.ksum_dip.resize(g.n);
+  g.kQ.resize(g.n);
+  for (std::size_t i = 0; i < g.n; ++i) {
+    Vec3 d{};
+    double q = 0;
+    for (int k = 0; k < 6; ++k) {
+      g.off[i][k] = m.rd_m[i] * rotate(s.orientation[i], domain_axis_body(k));
+      g.kq[i][k] = kE * s.charges_C[i][k];
+      d += g.kq[i][k] * g.off[i][k];
+      q += g.kq[i][k];
+    }
+    g.ksum_dip[i] = d;
+    g.kQ[i] = q;
+  }
+  return g;
+}
+
+bool any_charge(const GrainState& s) {
+  for (const auto& q : s.charges_C)
+    for (double v : q)
+      if (v != 0.0) return true;
+  return false;
+}
+
+inline Vec3 min_image(Vec3 d, double lx, double ly) {
+  d.x -= lx * std::nearbyint(d.x / lx);
+  d.y -= ly * std::nearbyint(d.y / ly);
+  return d;
+}
+
+// Sources seen by a target: a list of (source grain, source centre).
+struct Source {
+  std::uint32_t j;
+  Vec3 c;
+};
+
+// All sources of target i for the direct sum: each grain j at the nearest
+// image plus the nine shifts; i's own copies, not i itself.
+template <class Emit>
+void for_all_sources(const Geometry& g, double lx, double ly, std::size_t i, Emit&& emit) {
+  for (std::size_t j = 0; j < g.n; ++j) {
+    const Vec3 base = g.x[i] + min_image(g.x[j] - g.x[i], lx, ly);
+    for (int sx = -1; sx <= 1; ++sx)
+      for (int sy = -1; sy <= 1; ++sy) {
+        if (j == i && sx == 0 && sy == 0) continue;
+        emit(Source{static_cast<std::uint32_t>(j), base + Vec3{sx * lx, sy * ly, 0.0}});
+      }
+  }
+}
+
+// Pass A: permanent field and gradient at the target centre.
+inline void add_charge_field(const Geometry& g, const Source& src, const Vec3& at, Vec3& e, Sym3& gr) {
+  for (int l = 0; l < 6; ++l)
+    if (g.kq[src.j][l] != 0.0) charge_field_grad(g.kq[src.j][l], at - (src.c + g.off[src.j][l]), e, gr);
+}
+// Pass C: field (softened charges + plain dipole) and charge potential at one point.
+inline void add_field_at_charge(const Geometry& g, const Source& src, const Vec3& kp, const Vec3& at,
+                                double eps2, Vec3& e, double& phi) {
+  for (int l = 0; l < 6; ++l)
+    if (g.kq[src.j][l] != 0.0) soft_field_pot(g.kq[src.j][l], at - (src.c + g.off[src.j][l]), eps2, e, phi);
+  if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - src.c, e);
+}
+
+// Everything one evaluation over a set of sources produces per target.
+struct Partial {
+  std::vector<Vec3> e0;              // E⁰ at centres
+  std::vector<Sym3> g0;              // ∇E⁰
+  std::vector<std::vector<Vec3>> em; // E_dip[p'_m] at centres, m = 0..n−1
+  std::vector<std::vector<Sym3>> gm; // ∇E_dip[p'_m]
+};
+
+// The chain of induction (centre fields) for one set of sources per target,
+// given the dipole increments; `sources(i, emit)` enumerates them.
+template <class Sources>
+void centre_field_from_charges(const Geometry& g, Sources&& sources, std::vector<Vec3>& e,
+                               std::vector<Sym3>& gr) {
+  e.assign(g.n, Vec3{});
+  gr.assign(g.n, Sym3{});
+  const long ln = static_cast<long>(g.n);
+#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    Vec3 ei{};
+    Sym3 gi{};
+    sources(i, [&](const Source& src) { add_charge_field(g, src, g.x[i], ei, gi); });
+    e[i] = ei;
+    gr[i] = gi;
+  }
+}
+
+template <class Sources>
+void centre_field_from_dipoles(const Geometry& g, const std::vector<Vec3>& p, Sources&& sources,
+                               std::vector<Vec3>& e, std::vector<Sym3>& gr) {
+  e.assign(g.n, Vec3{});
+  gr.assign(g.n, Sym3{});
+  const long ln = static_cast<long>(g.n);
+#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    Vec3 ei{};
+    Sym3 gi{};
+    sources(i, [&](const Source& src) { dipole_field_grad(kE * p[src.j], g.x[i] - src.c, ei, gi); });
+    e[i] = ei;
+    gr[i] = gi;
+  }
+}
+
+// Pass C: forces and torques on the permanent charges, and ½ Σ q φ_qq.
+template <class Sources>
+void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, Sources&& sources,
+                   std::vector<Vec3>& f, std::vector<Vec3>& t, std::vector<double>& u) {
+  f.assign(g.n, Vec3{});
+  t.assign(g.n, Vec3{});
+  u.assign(g.n, 0.0);
+  const long ln = static_cast<long>(g.n);
+#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    std::array<Vec3, 6> e{};
+    std::array<double, 6> phi{};
+    std::array<Vec3, 6> at;
+    int active[6], na = 0;
+    for (int k = 0; k < 6; ++k) {
+      at[k] = g.x[i] + g.off[i][k];
+      if (g.kq[i][k] != 0.0) active[na++] = k;
+    }
+    if (na == 0) continue;
+    sources(i, [&](const Source& src) {
+      const Vec3 kp = kE * p[src.j];
+      for (int a = 0; a < na; ++a) {
+        const int k = active[a];
+        add_field_at_charge(g, src, kp, at[k], eps2, e[k], phi[k]);
+      }
+    });
+    Vec3 fi{}, ti{};
+    double ui = 0;
+    for (int a = 0; a < na; ++a) {
+      const int k = active[a];
+      const double q = g.kq[i][k] / kE;
+      const Vec3 fk = q * e[k];
+      fi += fk;
+      ti += cross(g.off[i][k], fk);
+      ui += 0.5 * q * phi[k];
+    }
+    f[i] = fi;
+    t[i] = ti;
+    u[i] = ui;
+  }
+}
+
+// p'_0 = α E⁰, p'_{m+1} = α E_dip[p'_m]; returns the increments.
+struct Induction {
+  std::vector<std::vector<Vec3>> inc;  // p'_0 .. p'_n
+  std::vector<Vec3> total;             // p = Σ p'_m
+};
+
+// Dipole forces: G⁰ p + Σ_b G_b (Σ_{a ≤ n−1−b} p'_a), added to f.
+void add_dipole_forces(const std::vector<Sym3>& g0, const std::vector<std::vector<Sym3>>& gm,
+                       const Induction& ind, std::vector<Vec3>& f) {
+  const std::size_t n = f.size();
+  const int nit = static_cast<int>(gm.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 fi = mul(g0[i], ind.total[i]);
+    for (int b = 0; b < nit; ++b) {
+      Vec3 partial{};
+      for (int a = 0; a <= nit - 1 - b; ++a) partial += ind.inc[static_cast<std::size_t>(a)][i];
+      fi += mul(gm[static_cast<std::size_t>(b)][i], partial);
+    }
+    f[i] += fi;
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- model
+ElectrostaticsModel make_electrostatics_model(const DemConfig& cfg, const GrainState& s,
+                                              double radius_mean_m) {
+  ElectrostaticsModel m;
+  m.lx_m = cfg.box.lx_m;
+  m.ly_m = cfg.box.ly_m;
+  m.rd_m = domain_radii_m(s, cfg.charging, radius_mean_m);
+  m.alpha.resize(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    m.alpha[i] = cfg.charging.chi_e * m.rd_m[i] * m.rd_m[i] * m.rd_m[i] / kE;
+  m.softening_m = cfg.charging.softening_rel * radius_mean_m;
+  m.dipole_iterations = cfg.charging.dipole_iterations;
+  return m;
+}
+
+double rms_relative_error(std::span<const Vec3> f, std::span<const Vec3> f_ref) {
+  double num2 = 0, den2 = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const Vec3 d = f[i] - f_ref[i];
+    num2 += dot(d, d);
+    den2 += dot(f_ref[i], f_ref[i]);
+  }
+  return den2 > 0 ? std::sqrt(num2 / den2) : 0.0;
+}
+
+namespace {
+
+bool polarisable(const ElectrostaticsModel& m) {
+  for (double a : m.alpha)
+    if (a > 0) return true;
+  return false;
+}
+
+// The induction chain over one source set: E⁰, G⁰ then n sweeps.
+template <class Sources, class AddFarE0, class AddFarEm>
+Induction induce(const Geometry& g, const ElectrostaticsModel& m, Sources&& sources,
+                 std::vector<Vec3>& e0, std::vector<Sym3>& g0, std::vector<std::vector<Sym3>>& gm,
+                 AddFarE0&& add_far_e0, AddFarEm&& add_far_em) {
+  const std::size_t n = g.n;
+  const int nit = m.dipole_iterations;
+  centre_field_from_charges(g, sources, e0, g0);
+  add_far_e0(e0, g0);
+  Induction ind;
+  ind.inc.assign(static_cast<std::size_t>(nit) + 1, std::vector<Vec3>(n));
+  for (std::size_t i = 0; i < n; ++i) ind.inc[0][i] = m.alpha[i] * e0[i];
+  gm.assign(static_cast<std::size_t>(nit), {});
+  for (int b = 0; b < nit; ++b) {
+    std::vector<Vec3> eb;
+    centre_field_from_dipoles(g, ind.inc[static_cast<std::size_t>(b)], sources, eb,
+                              gm[static_cast<std::size_t>(b)]);
+    add_far_em(b, eb, gm[static_cast<std::size_t>(b)]);
+    for (std::size_t i = 0; i < n; ++i) ind.inc[static_cast<std::size_t>(b) + 1][i] = m.alpha[i] * eb[i];
+  }
+  ind.total.assign(n, Vec3{});
+  for (const auto& v : ind.inc)
+    for (std::size_t i = 0; i < n; ++i) ind.total[i] += v[i];
+  return ind;
+}
+
+}  // namespace
+
+ElectrostaticsResult evaluate_direct(const GrainState& s, const ElectrostaticsModel& m) {
+  const std::size_t n = s.size();
+  ElectrostaticsResult r;
+  r.force_N.assign(n, Vec3{});
+  r.torque_Nm.assign(n, Vec3{});
+  r.dipole_Cm.assign(n, Vec3{});
+  r.field_V_m.assign(n, Vec3{});
+  if (!any_charge(s)) return r;
+  const Geometry g = make_geometry(s, m);
+  const double lx = m.lx_m, ly = m.ly_m;
+  auto all = [&](std::size_t i, auto&& emit) { for_all_sources(g, lx, ly, i, emit); };
+  std::vector<Vec3> e0;
+  std::vector<Sym3> g0;
+  std::vector<std::vector<Sym3>> gm;
+  Induction ind;
+  const bool pol = polarisable(m);
+  if (pol) {
+    ind = induce(g, m, all, e0, g0, gm, [](auto&, auto&) {}, [](int, auto&, auto&) {});
+  } else {
+    ind.total.assign(n, Vec3{});
+  }
+  std::vector<double> u;
+  charge_forces(g, ind.total, m.softening_m * m.softening_m, all, r.force_N, r.torque_Nm, u);
+  double energy = 0;
+  for (double v : u) energy += v;
+  if (pol) {
+    add_dipole_forces(g0, gm, ind, r.force_N);
+    for (std::size_t i = 0; i < n; ++i) energy -= 0.5 * dot(ind.total[i], e0[i]);
+    r.field_V_m = e0;
+    r.dipole_Cm = ind.total;
+  }
+  r.energy_J = energy;
+  return r;
+}
+
+// ---------------------------------------------------------------- term
+struct ElectrostaticsTerm::Impl {
+  ElectrostaticsModel model;
+  ElectrostaticsOptions opt;
+  ElectrostaticsMethod method = ElectrostaticsMethod::kDirect;
+  double radius_mean = 0, dt = 0, max_disp = 0;
+  std::uint64_t check_every = 1;
+  ElectrostaticsState st;  // the exportable state (far cache, near list, counters)
+  std::vector<Vec3> dipoles;
+  double energy = 0;
+
+  std::size_t stride() const { return 22 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
+
+  // Positions unwrapped relative to the refresh (near lists keep their images).
+  std::vector<Vec3> unwrapped(const GrainState& s) const {
+    std::vector<Vec3> u(s.size());
+    const std::size_t w = stride();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const Vec3 ref{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+      u[i] = ref + min_image(s.position_m[i] - ref, model.lx_m, model.ly_m);
+    }
+    return u;
+  }
+
+  void refresh(const GrainState& s, std::uint64_t step);
+  // Forces from the near zone now + the far cache.
+  void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t);
+  bool refresh_due(const GrainState& s, std::uint64_t step) const;
+  void check_and_adapt(const GrainState& s, std::uint64_t step);
+};
+
+ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel model,
+                                       double radius_mean_m, double dt_s)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.model = std::move(model);
+  m.opt = cfg.electrostatics;
+  m.radius_mean = radius_mean_m;
+  m.dt = dt_s;
+  const std::size_t n = m.model.rd_m.size();
+  m.method = m.opt.method;
+  if (m.method == ElectrostaticsMethod::kAuto)
+    m.method = static_cast<long>(n) <= m.opt.direct_max_grains ? ElectrostaticsMethod::kDirect
+                                                                : ElectrostaticsMethod::kNearFar;
+  m.check_every = static_cast<std::uint64_t>(
+      std::max<long long>(1, std::llround(m.opt.error_check_interval_s / dt_s)));
+  m.max_disp = 0.2 * radius_mean_m;
+  m.st.method = static_cast<std::int64_t>(m.method);
+  m.st.interval_steps = m.opt.far_interval_steps;
+  m.st.near_cutoff_m = m.opt.near_cutoff_rel * 2.0 * radius_mean_m;
+  m.dipoles.assign(n, Vec3{});
+}
+
+ElectrostaticsTerm::~ElectrostaticsTerm() = default;
+
+void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) {
+  const std::size_t n = s.size(), w = stride();
+  const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
+  const int nit = model.dipole_iterations;
+  const Geometry g = make_geometry(s, model);
+  // Near list: (j, image) with centre distance below the cutoff, in the
+  // order of the direct sum; the far zone is its complement.
+  st.near_offset.assign(n + 1, 0);
+  st.near_source.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3 raw = g.x[j] - g.x[i];
+      const Vec3 d = min_image(raw, lx, ly);
+      const int wx = static_cast<int>(std::lround((d.x - raw.x) / lx)),
+                wy = static_cast<int>(std::lround((d.y - raw.y) / ly));
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = -1; sy <= 1; ++sy) {
+          if (j == i && sx == 0 && sy == 0) continue;
+          const Vec3 r = d + Vec3{sx * lx, sy * ly, 0.0};
+          if (dot(r, r) < cut2)
+            st.near_source.push_back(static_cast<std::int64_t>(j) * 25 + (wx + sx + 2) * 5 + (wy + sy + 2));
+        }
+    }
+    st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
+  }
+  auto far = [&](std::size_t i, auto&& emit) {
+    for_all_sources(g, lx, ly, i, [&](const Source& src) {
+      const Vec3 r = src.c - g.x[i];
+      if (dot(r, r) >= cut2) emit(src);
+    });
+  };
+  auto near = [&](std::size_t i, auto&& emit) {
+    for_all_sources(g, lx, ly, i, [&](const Source& src) {
+      const Vec3 r = src.c - g.x[i];
+      if (dot(r, r) < cut2) emit(src);
+    });
+  };
+  // The full chain at the refresh, split into near and far parts; the far
+  // parts are cached.
+  st.far.assign(w * n, 0.0);
+  auto put3 = [&](std::size_t i, std::size_t o, const Vec3& v) {
+    st.far[w * i + o] = v.x; st.far[w * i + o + 1] = v.y; st.far[w * i + o + 2] = v.z;
+  };
+  auto put6 = [&](std::size_t i, std::size_t o, const Sym3& v) {
+    double* p = &st.far[w * i + o];
+    p[0] = v.xx; p[1] = v.yy; p[2] = v.zz; p[3] = v.xy; p[4] = v.xz; p[5] = v.yz;
+  };
+  for (std::size_t i = 0; i < n; ++i) put3(i, 0, g.x[i]);
+  std::vector<Vec3> e0_far, etot_far;
+  std::vector<Sym3> g0_far, gtot_far;
+  Induction ind;
+  const bool pol = polarisable(model);
+  centre_field_from_charges(g, far, e0_far, g0_far);
+  for (std::size_t i = 0; i < n; ++i) {
+    put3(i, 3, e0_far[i]);
+    put6(i, 6, g0_far[i]);
+  }
+  if (pol) {
+    // The induction chain at the refresh, near and far parts summed; the far
+    // dipole fields of each sweep's increments are cached.
+    std::vector<Vec3> e0n;
+    std::vector<Sym3> g0n;
+    centre_field_from_charges(g, near, e0n, g0n);
+    ind.inc.assign(static_cast<std::size_t>(nit) + 1, std::vector<Vec3>(n));
+    for (std::size_t i = 0; i < n; ++i) ind.inc[0][i] = model.alpha[i] * (e0n[i] + e0_far[i]);
+    for (int b = 0; b < nit; ++b) {
+      const auto ub = static_cast<std::size_t>(b);
+      std::vector<Vec3> en, ef;
+      std::vector<Sym3> gn, gf;
+      centre_field_from_dipoles(g, ind.inc[ub], near, en, gn);
+      centre_field_from_dipoles(g, ind.inc[ub], far, ef, gf);
+      for (std::size_t i = 0; i < n; ++i) {
+        put3(i, 12 + 9 * ub, ef[i]);
+        put6(i, 15 + 9 * ub, gf[i]);
+        ind.inc[ub + 1][i] = model.alpha[i] * (en[i] + ef[i]);
+      }
+    }
+    ind.total.assign(n, Vec3{});
+    for (const auto& v : ind.inc)
+      for (std::size_t i = 0; i < n; ++i) ind.total[i] += v[i];
+  } else {
+    ind.total.assign(n, Vec3{});
+  }
+  // Far field and gradient at each centre from the far charges and the far
+  // dipoles (for the forces on the target's charges), and the far potential.
+  etot_far.assign(n, Vec3{});
+  gtot_far.assign(n, Sym3{});
+  std::vector<double> phi_far(n, 0.0);
+  {
+    const long ln = static_cast<long>(n);
+#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      Vec3 e{};
+      Sym3 gr{};
+      double phi = 0;
+      far(i, [&](const Source& src) {
+        add_charge_field(g, src, g.x[i], e, gr);
+        for (int l = 0; l < 6; ++l)
+          if (g.kq[src.j][l] != 0.0) phi += charge_potential(g.kq[src.j][l], g.x[i] - (src.c + g.off[src.j][l]));
+        const Vec3 kp = kE * ind.total[src.j];
+        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field_grad(kp, g.x[i] - src.c, e, gr);
+      });
+      etot_far[i] = e;
+      gtot_far[i] = gr;
+      phi_far[i] = phi;
+    }
+  }
+  const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
+  for (std::size_t i = 0; i < n; ++i) {
+    put3(i, o, etot_far[i]);
+    put6(i, o + 3, gtot_far[i]);
+    st.far[w * i + o + 9] = phi_far[i];
+  }
+  st.cache_valid = 1;
+  st.last_refresh_step = step;
+  ++st.refreshes;
+}
+
+void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vector<Vec3>& f,
+                                                 std::vector<Vec3>& t) {
+  const std::size_t n = s.size(), w = stride();
+  const int nit = model.dipole_iterations;
+  const double lx = model.lx_m, ly = model.ly_m;
+  const std::vector<Vec3> u = unwrapped(s);
+  const Geometry g = make_geometry(s, model, &u);
+  auto near = [&](std::size_t i, auto&& emit) {
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const auto j = static_cast<std::uint32_t>(code / 25);
+      const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
+      emit(Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}});
+    }
+  };
+  auto get3 = [&](std::size_t i, std::size_t o) {
+    return Vec3{st.far[w * i + o], st.far[w * i + o + 1], st.far[w * i + o + 2]};
+  };
+  auto get6 = [&](std::size_t i, std::size_t o) {
+    const double* p = &st.far[w * i + o];
+    return Sym3{p[0], p[1], p[2], p[3], p[4], p[5]};
+  };
+  std::vector<Vec3> dx(n);
+  for (std::size_t i = 0; i < n; ++i) dx[i] = u[i] - get3(i, 0);
+  std::vector<Vec3> e0;
+  std::vector<Sym3> g0;
+  std::vector<std::vector<Sym3>> gm;
+  Induction ind;
+  const bool pol = polarisable(model);
+  if (pol) {
+    ind = induce(
+        g, model, near, e0, g0, gm,
+        [&](std::vector<Vec3>& e, std::vector<Sym3>& gr) {
+          for (std::size_t i = 0; i < n; ++i) {
+            const Sym3 gf = get6(i, 6);
+            e[i] += get3(i, 3) + mul(gf, dx[i]);
+            gr[i] += gf;
+          }
+        },
+        [&](int b, std::vector<Vec3>& e, std::vector<Sym3>& gr) {
+          const auto ub = static_cast<std::size_t>(b);
+          for (std::size_t i = 0; i < n; ++i) {
+            const Sym3 gf = get6(i, 15 + 9 * ub);
+            e[i] += get3(i, 12 + 9 * ub) + mul(gf, dx[i]);
+            gr[i] += gf;
+          }
+        });
+  } else {
+    ind.total.assign(n, Vec3{});
+  }
+  std::vector<double> uq;
+  charge_forces(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
+  double en = 0;
+  const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
+  for (std::size_t i = 0; i < n; ++i) {
+    // Far zone through the target's monopole and dipole (Taylor about the centre).
+    const Sym3 gf = get6(i, o + 3);
+    const Vec3 e_at = get3(i, o) + mul(gf, dx[i]);
+    const double q = g.kQ[i] / kE;
+    const Vec3 d = (1.0 / kE) * g.ksum_dip[i];
+    f[i] += q * e_at + mul(gf, d);
+    Vec3 tq = cross(d, e_at);
+    for (int k = 0; k < 6; ++k)
+      if (g.kq[i][k] != 0.0) tq += (g.kq[i][k] / kE) * cross(g.off[i][k], mul(gf, g.off[i][k]));
+    t[i] += tq;
+    // ½ Σ_k q φ_far(r_k) ≈ ½ (Q (φ − E⁰_far·Δx) − d·E⁰_far).
+    const Vec3 e0f = get3(i, 3);
+    en += uq[i] + 0.5 * (q * (st.far[w * i + o + 9] - dot(e0f, dx[i])) - dot(d, e0f));
+  }
+  if (pol) {
+    add_dipole_forces(g0, gm, ind, f);
+    for (std::size_t i = 0; i < n; ++i) en -= 0.5 * dot(ind.total[i], e0[i]);
+  }
+  dipoles = ind.total;
+  energy = en;
+}
+
+bool ElectrostaticsTerm::Impl::refresh_due(const GrainState& s, std::uint64_t step) const {
+  if (!st.cache_valid) return true;
+  if (step < st.last_refresh_step) return true;
+  if (step - st.last_refresh_step >= static_cast<std::uint64_t>(st.interval_steps)) return true;
+  const std::size_t w = stride();
+  const double lim2 = max_disp * max_disp;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3 ref{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+    const Vec3 d = min_image(s.position_m[i] - ref, model.lx_m, model.ly_m);
+    if (dot(d, d) > lim2) return true;
+  }
+  return false;
+}
+
+void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_t step) {
+  // Called at a due refresh: the stale cache gives the worst error of the
+  // interval, the fresh one the error of the near/far split itself.
+  const ElectrostaticsResult ref = evaluate_direct(s, model);
+  std::vector<Vec3> f, t;
+  double before = 0;
+  if (st.cache_valid) {
+    evaluate_near_far(s, f, t);
+    before = rms_relative_error(f, ref.force_N);
+  }
+  refresh(s, step);
+  evaluate_near_far(s, f, t);
+  const double after = rms_relative_error(f, ref.force_N);
+  st.error_before_refresh = before;
+  st.error_after_refresh = after;
+  st.error_max = std::max({st.error_max, before, after});
+  ++st.error_checks;
+  st.next_check_step = step + check_every;
+  const double tol = opt.tolerance;
+  if (after > tol) {
+    // The split itself is too coarse: widen the near zone, refresh again.
+    const double cap = 0.5 * std::min(model.lx_m, model.ly_m) * 3.0;
+    if (st.near_cutoff_m * 1.5 > cap)
+      throw RuntimeError("electrostatics.tolerance = " + num(tol) +
+                         " cannot be met: the near_far force error right after a refresh is " +
+                         num(after) + " with a near zone of " + num(st.near_cutoff_m) +
+                         " m; raise electrostatics.tolerance or use electrostatics.method = direct");
+    st.near_cutoff_m *= 1.5;
+    refresh(s, step);
+  } else if (before > tol) {
+    st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
+  } else if (before < 0.25 * tol && after < 0.25 * tol) {
+    st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
+  }
+}
+
+void ElectrostaticsTerm::add_forces(const GrainState& state, double t_s, std::span<Vec3> force_N,
+                                    std::span<Vec3> torque_Nm) {
+  (void)t_s;
+  Impl& m = *impl_;
+  if (!any_charge(state)) {
+    m.dipoles.assign(state.size(), Vec3{});
+    m.energy = 0;
+    return;
+  }
+  if (m.method == ElectrostaticsMethod::kDirect) {
+    const ElectrostaticsResult r = evaluate_direct(state, m.model);
+    for (std::size_t i = 0; i < state.size(); ++i) {
+      force_N[i] += r.force_N[i];
+      torque_Nm[i] += r.torque_Nm[i];
+    }
+    m.dipoles = r.dipole_Cm;
+    m.energy = r.energy_J;
+    return;
+  }
+  m.refresh(state, m.st.last_refresh_step);
+  std::vector<Vec3> f, t;
+  m.evaluate_near_far(state, f, t);
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    force_N[i] += f[i];
+    torque_Nm[i] += t[i];
+  }
+}
+
+void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64_t step, double t_s,
+                                            std::span<Vec3> force_N, std::span<Vec3> torque_Nm) {
+  Impl& m = *impl_;
+  if (m.method == ElectrostaticsMethod::kDirect || !any_charge(state)) {
+    add_forces(state, t_s, force_N, torque_Nm);
+    return;
+  }
+  // Purity: a second call at the same step finds the refresh done and gives
+  // the same forces; adaptation only changes later refresh decisions.
+  if (m.refresh_due(state, step)) {
+    if (step >= m.st.next_check_step) m.check_and_adapt(state, step);
+    else m.refresh(state, step);
+  }
+  std::vector<Vec3> f, t;
+  m.evaluate_near_far(state, f, t);
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    force_N[i] += f[i];
+    torque_Nm[i] += t[i];
+  }
+}
+
+double ElectrostaticsTerm::energy(const GrainState& state) const {
+  (void)state;
+  return impl_->energy;
+}
+
+const std::vector<Vec3>& ElectrostaticsTerm::induced_dipoles_Cm() const { return impl_->dipoles; }
+const ElectrostaticsModel& ElectrostaticsTerm::model() const { return impl_->model; }
+ElectrostaticsMethod ElectrostaticsTerm::method() const { return impl_->method; }
+double ElectrostaticsTerm::tolerance() const { return impl_->opt.tolerance; }
+double ElectrostaticsTerm::error_after_refresh() const { return impl_->st.error_after_refresh; }
+double ElectrostaticsTerm::error_before_refresh() const { return impl_->st.error_before_refresh; }
+double ElectrostaticsTerm::measured_rel_force_error() const { return impl_->st.error_max; }
+std::int64_t ElectrostaticsTerm::error_checks() const { return impl_->st.error_checks; }
+std::int64_t ElectrostaticsTerm::refreshes() const { return impl_->st.refreshes; }
+std::int64_t ElectrostaticsTerm::interval_steps() const { return impl_->st.interval_steps; }
+double ElectrostaticsTerm::near_cutoff_m() const { return impl_->st.near_cutoff_m; }
+
+ElectrostaticsState ElectrostaticsTerm::export_state() const {
+  ElectrostaticsState st = impl_->st;
+  st.dipole_Cm.clear();
+  for (const Vec3& p : impl_->dipoles) st.dipole_Cm.insert(st.dipole_Cm.end(), {p.x, p.y, p.z});
+  return st;
+}
+
+void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
+  Impl& m = *impl_;
+  const std::size_t n = m.model.rd_m.size();
+  if (st.method != static_cast<std::int64_t>(m.method) || st.dipole_Cm.size() != 3 * n ||
+      (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
+    throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
+                     "or charging.dipole_iterations differ)");
+  m.st = st;
+  m.st.dipole_Cm.clear();
+  m.dipoles.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    m.dipoles[i] = {st.dipole_Cm[3 * i], st.dipole_Cm[3 * i + 1], st.dipole_Cm[3 * i + 2]};
+}
+
+}  // namespace selfcharge::dem
