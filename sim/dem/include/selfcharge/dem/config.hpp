@@ -209,11 +209,14 @@ struct ElectrostaticsOptions {
   ElectrostaticsMethod method = ElectrostaticsMethod::kAuto;
   int direct_max_grains = 64;
   // Bound on the RMS relative force error of near_far against the direct sum,
-  // measured during the run (electrostatics.hpp).
-  double tolerance = 1e-3;
+  // measured during the run (electrostatics.hpp). 1e-2 by default: the
+  // direct 3×3 sum itself jumps by ~1e-3 whenever a pair's nearest image
+  // flips (every step in a 1000-grain bed, docs/charging.md), and the far
+  // zone's expansion costs ~4e-3 at the default near zone.
+  double tolerance = 1e-2;
   // Near zone: grain pairs (and periodic images) whose centres are closer
   // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
-  double near_cutoff_rel = 2.0;
+  double near_cutoff_rel = 3.0;
   int far_interval_steps = 8;       // initial far-refresh interval (steps)
   int max_far_interval_steps = 1024;
   // Simulated time between two error measurements against the direct sum

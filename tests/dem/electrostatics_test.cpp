@@ -1,0 +1,288 @@
+// Electrostatics against independent values: Coulomb's law with the 9-cell
+// images written out by hand, a grain's far field against its multipole
+// expansion, Eq. 1 in a uniform field, forces and torques against a
+// finite-difference gradient of the total energy, thread independence, and
+// near_far against the direct sum on an agitated-bed snapshot.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+
+#include "dem_test_util.hpp"
+#include "selfcharge/core/constants.hpp"
+#include "selfcharge/dem/charge.hpp"
+#include "selfcharge/dem/electrostatics.hpp"
+
+using namespace selfcharge;
+using namespace selfcharge::dem;
+using namespace selfcharge::dem::testing;
+
+namespace {
+
+constexpr double kE = constants::coulomb_k_Nm2_C2;
+
+// The scene's grains as a state, without a Simulation (whose cell grid would
+// not fit the very large boxes used here to make the copies negligible).
+GrainState state_of(const DemConfig& c) {
+  GrainState s;
+  s.resize(c.grains.size());
+  for (std::size_t i = 0; i < c.grains.size(); ++i) {
+    s.position_m[i] = c.grains[i].position_m;
+    s.radius_m[i] = c.grains[i].radius_m;
+    s.mass_kg[i] = 2400.0 * 4.0 / 3.0 * constants::pi * std::pow(s.radius_m[i], 3);
+    for (int k = 0; k < 6; ++k) s.charges_C[i][k] = c.grains[i].charges_pC[static_cast<std::size_t>(k)] * 1e-12;
+  }
+  return s;
+}
+
+ElectrostaticsModel model_for(const DemConfig& c, const GrainState& s) {
+  double rbar = 0;
+  for (double r : s.radius_m) rbar += r;
+  rbar /= static_cast<double>(s.size());
+  return make_electrostatics_model(c, s, rbar);
+}
+
+Quat axis_angle(const Vec3& axis, double angle) {
+  const double s = std::sin(0.5 * angle);
+  return {std::cos(0.5 * angle), axis.x * s, axis.y * s, axis.z * s};
+}
+
+}  // namespace
+
+TEST(Electrostatics, TwoChargedGrainsFollowCoulombsLawWithTheNineCellImages) {
+  const double r = 0.00075, L = 0.012;
+  DemConfig c = Scene({Grain({0.004, 0.005, 0.006}, {}, r), Grain({0.0065, 0.0058, 0.0061}, {}, r)}, L);
+  c.charging.chi_e = 0.0;
+  c.charging.softening_rel = 0.0;
+  c.grains[0].charges_pC = {3, 0, 0, 0, 0, 0};  // +x domain
+  c.grains[1].charges_pC = {0, 0, 0, -2, 0, 0};  // −y domain
+  const GrainState s = state_of(c);
+  const ElectrostaticsModel m = model_for(c, s);
+  const ElectrostaticsResult res = evaluate_direct(s, m);
+
+  const double rd = 2.0 / 3.0 * r, q1 = 3e-12, q2 = -2e-12;
+  const Vec3 a = s.position_m[0] + Vec3{rd, 0, 0}, b = s.position_m[1] + Vec3{0, -rd, 0};
+  Vec3 f{};
+  double u = 0;
+  for (int sx = -1; sx <= 1; ++sx)
+    for (int sy = -1; sy <= 1; ++sy) {
+      const Vec3 d = a - (b + Vec3{sx * L, sy * L, 0});
+      f += kE * q1 * q2 / std::pow(norm(d), 3) * d;
+      u += kE * q1 * q2 / norm(d);
+      if (sx != 0 || sy != 0)  // each grain and its own copies: ½ q² / |shift| twice (i and j)
+        u += 0.5 * kE * (q1 * q1 + q2 * q2) / std::hypot(sx * L, sy * L);
+    }
+  EXPECT_NEAR(res.force_N[0].x, f.x, 1e-12 * norm(f));
+  EXPECT_NEAR(res.force_N[0].y, f.y, 1e-12 * norm(f));
+  EXPECT_NEAR(res.force_N[0].z, f.z, 1e-12 * norm(f));
+  EXPECT_NEAR(res.force_N[1].x, -f.x, 1e-12 * norm(f));
+  EXPECT_NEAR(res.energy_J, u, 1e-12 * std::abs(u));
+  // Torque on grain 0 about its centre: lever arm R_d x̂ times the force.
+  const Vec3 t0 = cross(Vec3{rd, 0, 0}, f);
+  EXPECT_NEAR(res.torque_Nm[0].z, t0.z, 1e-12 * norm(f) * rd);
+}
+
+TEST(Electrostatics, AGrainsFarFieldMatchesItsMultipoleExpansion) {
+  // Source grain with random domain charges; probe grain far away in a box so
+  // large that the copies do not matter (10 m). E⁰ at the probe centre
+  // against monopole + dipole + quadrupole of the source: the octupole left
+  // out is O((R_d/r)³) of the monopole field.
+  const double r = 0.00075, L = 10.0;
+  DemConfig c = Scene({Grain({5.0, 5.0, 1.0}, {}, r), Grain({5.0 + 0.006, 5.0 + 0.003, 1.0 + 0.004}, {}, r)}, L);
+  c.grains[0].charges_pC = {0.7, -0.3, 0.2, 0.9, -0.6, 0.4};
+  c.charging.chi_e = 1e-6;  // E⁰ is reported for polarisable grains; negligible feedback
+  GrainState s = state_of(c);
+  s.orientation[0] = axis_angle(Vec3{1, 2, 2} * (1.0 / 3.0), 0.7);
+  const ElectrostaticsModel m = model_for(c, s);
+  const ElectrostaticsResult res = evaluate_direct(s, m);
+
+  const double rd = 2.0 / 3.0 * r;
+  double q = 0;
+  Vec3 d{};
+  double m2[3][3] = {};
+  for (int k = 0; k < 6; ++k) {
+    const double qk = s.charges_C[0][k];
+    const Vec3 o = rd * rotate(s.orientation[0], domain_axis_body(k));
+    const double ov[3] = {o.x, o.y, o.z};
+    q += qk;
+    d += qk * o;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) m2[a][b] += qk * ov[a] * ov[b];
+  }
+  // Potential of the expansion, differentiated numerically (independent of the
+  // closed-form kernels in the library).
+  auto phi = [&](const Vec3& x) {
+    const Vec3 rv = x - s.position_m[0];
+    const double rr = norm(rv), rvv[3] = {rv.x, rv.y, rv.z};
+    double quad = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        quad += m2[a][b] * (3 * rvv[a] * rvv[b] - (a == b ? rr * rr : 0.0));
+    return kE * (q / rr + dot(d, rv) / std::pow(rr, 3) + 0.5 * quad / std::pow(rr, 5));
+  };
+  const Vec3 x = s.position_m[1];
+  const double h = 1e-6;
+  const Vec3 e{-(phi(x + Vec3{h, 0, 0}) - phi(x - Vec3{h, 0, 0})) / (2 * h),
+               -(phi(x + Vec3{0, h, 0}) - phi(x - Vec3{0, h, 0})) / (2 * h),
+               -(phi(x + Vec3{0, 0, h}) - phi(x - Vec3{0, 0, h})) / (2 * h)};
+  const double dist = norm(x - s.position_m[0]);
+  const double octupole_scale = std::pow(rd / dist, 3) * kE * 6e-12 / (dist * dist);
+  EXPECT_LT(norm(res.field_V_m[1] - e), octupole_scale);
+  EXPECT_GT(norm(e), 20 * octupole_scale) << "the test must resolve more than the monopole";
+  // And the monopole alone is visibly worse: the expansion is what matches.
+  const Vec3 e_mono = kE * q / std::pow(dist, 3) * (x - s.position_m[0]);
+  EXPECT_GT(norm(res.field_V_m[1] - e_mono), 3 * norm(res.field_V_m[1] - e));
+}
+
+TEST(Electrostatics, AGrainInAUniformFieldGetsEquationOnesDipoleAndNoTorque) {
+  // A neutral grain 1 m from a charged one (box 100 m): the field over it is
+  // uniform to 1e-3 (R/D); p = χe R_d³ E / k_e (Eq. 1), and with no permanent
+  // charge on it the induced dipole exerts no torque.
+  const double r = 0.00075, L = 100.0;
+  DemConfig c = Scene({Grain({50.0, 50.0, 10.0}, {}, r), Grain({51.0, 50.0, 10.0}, {}, r)}, L);
+  c.grains[0].charges_pC = {200, 100, 0, 0, 300, 0};
+  c.charging.chi_e = 0.8;
+  GrainState s = state_of(c);
+  const ElectrostaticsModel m = model_for(c, s);
+  const ElectrostaticsResult res = evaluate_direct(s, m);
+  const double rd = 2.0 / 3.0 * r;
+  const Vec3 p_expected = (0.8 * rd * rd * rd / kE) * res.field_V_m[1];
+  EXPECT_LT(norm(res.dipole_Cm[1] - p_expected), 1e-9 * norm(p_expected));
+  EXPECT_GT(norm(res.field_V_m[1]), 0.0);
+  // E at grain 1 is the charged grain's field: Coulomb of 600 pC at 1 m, to O(R_d/D).
+  EXPECT_NEAR(norm(res.field_V_m[1]), kE * 600e-12, 2e-3 * kE * 600e-12);
+  EXPECT_EQ(res.torque_Nm[1].x, 0.0);
+  EXPECT_EQ(res.torque_Nm[1].y, 0.0);
+  EXPECT_EQ(res.torque_Nm[1].z, 0.0);
+}
+
+TEST(Electrostatics, ForcesAndTorquesAreTheGradientOfTheTotalEnergy) {
+  // Four charged, polarisable grains close together in a small periodic box
+  // (copies matter); central differences of U in position and orientation.
+  const double r = 0.00075, L = 0.006;
+  DemConfig c = Scene({Grain({0.0020, 0.0020, 0.003}, {}, r), Grain({0.0038, 0.0024, 0.0032}, {}, 0.9 * r),
+                       Grain({0.0026, 0.0039, 0.0027}, {}, 1.1 * r), Grain({0.0041, 0.0041, 0.0045}, {}, r)},
+                      L);
+  c.charging.chi_e = 1.0;
+  c.charging.domain_radius = DomainRadius::kScaledPerGrain;
+  for (std::size_t i = 0; i < 4; ++i)
+    for (int k = 0; k < 6; ++k)
+      c.grains[i].charges_pC[static_cast<std::size_t>(k)] = 2.0 * uniform_random(5, 0, i, static_cast<std::uint64_t>(k)) - 1.0;
+  GrainState s = state_of(c);
+  for (std::size_t i = 0; i < 4; ++i) s.orientation[i] = axis_angle(Vec3{0.6, 0.0, 0.8}, 0.3 * static_cast<double>(i + 1));
+  const ElectrostaticsModel m = model_for(c, s);
+  const ElectrostaticsResult res = evaluate_direct(s, m);
+  double fmax = 0, tmax = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    fmax = std::max(fmax, norm(res.force_N[i]));
+    tmax = std::max(tmax, norm(res.torque_Nm[i]));
+  }
+  const double h = 1e-8, th = 1e-6;
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const Vec3 e{a == 0 ? 1.0 : 0.0, a == 1 ? 1.0 : 0.0, a == 2 ? 1.0 : 0.0};
+      GrainState sp = s, sm = s;
+      sp.position_m[i] += h * e;
+      sm.position_m[i] -= h * e;
+      const double fd = -(evaluate_direct(sp, m).energy_J - evaluate_direct(sm, m).energy_J) / (2 * h);
+      EXPECT_NEAR(dot(res.force_N[i], e), fd, 1e-5 * fmax) << "grain " << i << " axis " << a;
+      sp = s;
+      sm = s;
+      sp.orientation[i] = axis_angle(e, th) * s.orientation[i];
+      sm.orientation[i] = axis_angle(e, -th) * s.orientation[i];
+      const double td = -(evaluate_direct(sp, m).energy_J - evaluate_direct(sm, m).energy_J) / (2 * th);
+      EXPECT_NEAR(dot(res.torque_Nm[i], e), td, 1e-5 * tmax) << "grain " << i << " axis " << a;
+    }
+  }
+  // Momentum: the pair forces cancel (Newton's third law through the copies).
+  Vec3 sum{};
+  for (const Vec3& f : res.force_N) sum += f;
+  EXPECT_LT(norm(sum), 1e-10 * fmax);
+}
+
+TEST(Electrostatics, SceneWithoutChargesCostsNothingAndGivesNoForce) {
+  DemConfig c = Scene({Grain({0.004, 0.004, 0.004}, {}), Grain({0.0062, 0.004, 0.004}, {})});
+  Simulation sim(c);
+  Charging ch = install_charging(sim);
+  sim.step_forward();
+  EXPECT_EQ(ch.electrostatics->energy(sim.state()), 0.0);
+  EXPECT_EQ(ch.electrostatics->induced_dipoles_Cm()[0].x, 0.0);
+  EXPECT_EQ(ch.electrostatics->method(), ElectrostaticsMethod::kDirect) << "auto: two grains use the direct sum";
+}
+
+namespace {
+// An agitated-bed snapshot: 100 grains in a 9 mm box kicked for 40 ms after
+// falling from the lattice, then charged.
+Simulation& agitated_snapshot() {
+  static std::unique_ptr<Simulation> sim;
+  if (!sim) {
+    DemConfig c;
+    c.bed.grains = 100;
+    c.box.reading = BoxReading::kExplicit;
+    c.box.lx_m = c.box.ly_m = 0.009;
+    c.run.seed = 11;
+    sim = std::make_unique<Simulation>(c);
+    for (int k = 0; k < 12000; ++k) sim->step_forward();
+    sim->set_kicks_enabled(true);
+    for (int k = 0; k < 14000; ++k) sim->step_forward();
+    assign_initial_charges(sim->mutable_state(), c.charging, 11);
+    // Grown charges (×100) so that the forces are far above round-off.
+    for (auto& q : sim->mutable_state().charges_C)
+      for (double& v : q) v *= 100.0;
+  }
+  return *sim;
+}
+}  // namespace
+
+TEST(Electrostatics, DirectSumIsBitIdenticalOnOneAndTwoThreads) {
+  const GrainState& s = agitated_snapshot().state();
+  const ElectrostaticsModel m = make_electrostatics_model(agitated_snapshot().config(), s,
+                                                          agitated_snapshot().radius_mean_m());
+  omp_set_num_threads(1);
+  const ElectrostaticsResult one = evaluate_direct(s, m);
+  omp_set_num_threads(2);
+  const ElectrostaticsResult two = evaluate_direct(s, m);
+  ASSERT_GE(s.size(), 100u);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_TRUE(one.force_N[i] == two.force_N[i]);
+    EXPECT_TRUE(one.torque_Nm[i] == two.torque_Nm[i]);
+  }
+  EXPECT_EQ(one.energy_J, two.energy_J);
+}
+
+TEST(Electrostatics, NearFarStaysWithinItsToleranceOfTheDirectSumOnAnAgitatedBed) {
+  Simulation& base = agitated_snapshot();
+  DemConfig c = base.config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  const double tol = c.electrostatics.tolerance;  // the default
+  c.electrostatics.error_check_interval_s = 16 * base.dt_s();
+  ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
+                          base.radius_mean_m(), base.dt_s());
+  // Replay 300 steps of the bed's own motion into the term.
+  Simulation sim(c);
+  sim.mutable_state() = base.state();
+  sim.set_kicks_enabled(true);
+  sim.reinitialise();
+  std::vector<Vec3> f(sim.state().size()), t(sim.state().size());
+  for (int k = 0; k < 200; ++k) {
+    sim.step_forward();
+    std::fill(f.begin(), f.end(), Vec3{});
+    std::fill(t.begin(), t.end(), Vec3{});
+    term.add_forces_at_step(sim.state(), sim.step(), sim.time_s(), f, t);
+  }
+  EXPECT_GE(term.error_checks(), 5);
+  // Independent check at the last (stale) state.
+  const ElectrostaticsResult ref = evaluate_direct(sim.state(), term.model());
+  const double err = rms_relative_error(f, ref.force_N);
+  EXPECT_LT(err, tol);
+  EXPECT_LT(term.error_after_refresh(), tol);
+  EXPECT_LT(term.error_before_refresh(), tol);
+  // Re-evaluating at the same step adds the same forces (purity).
+  std::vector<Vec3> f2(f.size()), t2(f.size());
+  term.add_forces_at_step(sim.state(), sim.step(), sim.time_s(), f2, t2);
+  EXPECT_TRUE(f2 == f);
+  RecordProperty("rel_force_error_last", std::to_string(err));
+  RecordProperty("interval_steps", std::to_string(term.interval_steps()));
+  std::printf("near_far on the snapshot: error %.2e at the end, max measured %.2e, interval %lld steps\n",
+              err, term.measured_rel_force_error(), static_cast<long long>(term.interval_steps()));
+}
