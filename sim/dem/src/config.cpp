@@ -182,6 +182,8 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
   if (far_interval_steps < 1 || max_far_interval_steps < far_interval_steps)
     return fail(error, "electrostatics.far_interval_steps must be >= 1 and <= "
                        "electrostatics.max_far_interval_steps");
+  if (near_interval_steps < 1)
+    return fail(error, "electrostatics.near_interval_steps must be >= 1");
   if (!positive(error_check_interval_s))
     return fail(error, "electrostatics.error_check_interval_s must be > 0");
   return true;

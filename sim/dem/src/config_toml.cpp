@@ -250,6 +250,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("near_cutoff_rel", c.electrostatics.near_cutoff_rel);
     t.integer("far_interval_steps", c.electrostatics.far_interval_steps);
     t.integer("max_far_interval_steps", c.electrostatics.max_far_interval_steps);
+    t.integer("near_interval_steps", c.electrostatics.near_interval_steps);
     t.number("error_check_interval_s", c.electrostatics.error_check_interval_s);
     t.finish();
   }

@@ -423,6 +423,8 @@ ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel
   m.st.method = static_cast<std::int64_t>(m.method);
   m.st.interval_steps = m.opt.far_interval_steps;
   m.st.near_cutoff_m = m.opt.near_cutoff_rel * 2.0 * radius_mean_m;
+  m.st.next_check_step = m.check_every;  // first measurement one check interval in
+  m.st.near_interval_steps = std::min(m.opt.near_interval_steps, m.opt.far_interval_steps);
   m.dipoles.assign(n, Vec3{});
 }
 
@@ -648,6 +650,11 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     evaluate_near_far(s, f, t);
     before = rms_relative_error(f, ref.force_N);
   }
+  if (st.near_valid) {
+    std::vector<Vec3> held(s.size());
+    for (std::size_t i = 0; i < s.size(); ++i) held[i] = {st.held[6 * i], st.held[6 * i + 1], st.held[6 * i + 2]};
+    before = std::max(before, rms_relative_error(held, ref.force_N));
+  }
   refresh(s, step);
   evaluate_near_far(s, f, t);
   const double after = rms_relative_error(f, ref.force_N);
@@ -669,8 +676,12 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     refresh(s, step);
   } else if (before > tol) {
     st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
+    st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
   } else if (before < 0.25 * tol && after < 0.25 * tol) {
     st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
+    st.near_interval_steps = std::min<std::int64_t>(
+        std::min<std::int64_t>(st.interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps)),
+        2 * st.near_interval_steps);
   }
 }
 
@@ -709,18 +720,35 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     add_forces(state, t_s, force_N, torque_Nm);
     return;
   }
-  // Purity: a second call at the same step finds the refresh done and gives
-  // the same forces; adaptation only changes later refresh decisions.
-  if (m.refresh_due(state, step)) {
+  // Purity: a second call at the same step finds the refresh and the near
+  // evaluation done and adds the same held forces; adaptation only changes
+  // later decisions.
+  const bool far_due = m.refresh_due(state, step);
+  const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
+                        step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
+  if (far_due) {
     if (step >= m.st.next_check_step) m.check_and_adapt(state, step);
     else m.refresh(state, step);
   }
-  std::vector<Vec3> f, t;
-  m.evaluate_near_far(state, f, t);
-  for (std::size_t i = 0; i < state.size(); ++i) {
-    force_N[i] += f[i];
-    torque_Nm[i] += t[i];
+  const std::size_t n = state.size();
+  if (near_due) {
+    std::vector<Vec3> f, t;
+    m.evaluate_near_far(state, f, t);
+    m.st.held.resize(6 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v[6] = {f[i].x, f[i].y, f[i].z, t[i].x, t[i].y, t[i].z};
+      std::copy(v, v + 6, m.st.held.begin() + static_cast<long>(6 * i));
+    }
+    m.st.held_energy_J = m.energy;
+    m.st.near_valid = 1;
+    m.st.last_near_step = step;
   }
+  const double* h = m.st.held.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    force_N[i] += Vec3{h[6 * i], h[6 * i + 1], h[6 * i + 2]};
+    torque_Nm[i] += Vec3{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
+  }
+  m.energy = m.st.held_energy_J;
 }
 
 double ElectrostaticsTerm::energy(const GrainState& state) const {
@@ -754,8 +782,11 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
       (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
     throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
                      "or charging.dipole_iterations differ)");
+  if (st.near_valid && st.held.size() != 6 * n)
+    throw InputError("electrostatics checkpoint state: held forces do not match the grains");
   m.st = st;
   m.st.dipole_Cm.clear();
+  m.energy = st.held_energy_J;
   m.dipoles.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     m.dipoles[i] = {st.dipole_Cm[3 * i], st.dipole_Cm[3 * i + 1], st.dipole_Cm[3 * i + 2]};

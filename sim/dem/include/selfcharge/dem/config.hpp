@@ -219,6 +219,10 @@ struct ElectrostaticsOptions {
   double near_cutoff_rel = 3.0;
   int far_interval_steps = 8;       // initial far-refresh interval (steps)
   int max_far_interval_steps = 1024;
+  // The near zone too may be evaluated every near_interval_steps only, its
+  // forces held in between (multiple time stepping); 1: every step. Kept
+  // ≤ the far interval; halved with it when the error is too large.
+  int near_interval_steps = 1;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next).
   double error_check_interval_s = 0.05;

@@ -45,12 +45,14 @@
 //    F = Q E + G d, τ = d × E + Σ_k q_k s_k × (G s_k), with the centre moved by
 //    a first-order Taylor step. The far field is refreshed every
 //    `interval` steps, or earlier when a grain has moved 0.2 R̄ since the last
-//    refresh. The term measures its RMS relative force error against the
-//    direct sum every error_check_interval_s, just before a refresh (stalest)
-//    and right after it, and halves the interval (then widens the near zone)
-//    when the larger exceeds the tolerance; it doubles the interval when both
-//    are below a quarter of it, and throws RuntimeError when the tolerance
-//    cannot be met.
+//    refresh; the near zone every near_interval_steps (forces held between). The term measures its RMS relative force error against the
+//    direct sum every error_check_interval_s at a far refresh: "before" is the
+//    larger of the held forces (stalest near zone) and the old far cache
+//    with an exact near zone, "after" the fresh evaluation. When "before"
+//    exceeds the tolerance both intervals are halved; when "after" does, the
+//    near zone is widened by 1.5; when both are below a quarter of it both
+//    intervals are doubled (up to their maxima); it throws RuntimeError when
+//    the tolerance cannot be met.
 // A scene with no charge pays one O(6N) scan per step; χe = 0 skips all
 // induction passes.
 #include <cstdint>
@@ -105,6 +107,11 @@ struct ElectrostaticsState {
   std::vector<double> far;                 // far cache (kFarStride(n) per grain)
   std::vector<std::int64_t> near_offset;   // CSR over targets (n + 1)
   std::vector<std::int64_t> near_source;   // j * 25 + (tx + 2) * 5 + (ty + 2)
+  std::int64_t near_interval_steps = 1;    // current near-zone interval
+  std::int64_t near_valid = 0;             // `held` holds an evaluation
+  std::uint64_t last_near_step = 0;
+  std::vector<double> held;                // 6 per grain: force (3), torque (3) applied
+  double held_energy_J = 0;
 };
 
 class ElectrostaticsTerm : public ForceTerm {

@@ -1,0 +1,123 @@
+// Electrostatics: time per evaluation against force error, direct sum vs
+// near_far, on a 1000-grain agitated bed (the paper's size, default box).
+// The snapshot is made by running the mechanics (falling lattice, kicked)
+// for 40000 steps and giving every domain the paper's initial charge.
+// near_far runs replay 255 steps of the bed's own motion (the last is
+// evaluated afresh for the error) with fixed intervals (no adaptation, no
+// error checks inside the timed loop); its error against the direct sum is measured once outside the timed
+// loop, at the last (stalest) step and right after a refresh, and a result
+// above 5 % is reported as an error (OpenCV's SANITY_CHECK idea).
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <cmath>
+#include <memory>
+
+#include "selfcharge/dem/charge.hpp"
+#include "selfcharge/dem/electrostatics.hpp"
+
+using namespace selfcharge::dem;
+
+namespace {
+
+struct Snapshot {
+  std::unique_ptr<Simulation> sim;
+  std::vector<GrainState> replay;  // 256 consecutive states after the snapshot
+};
+
+Snapshot& snapshot() {
+  static Snapshot s;
+  if (!s.sim) {
+    DemConfig c;
+    c.run.settle = false;
+    c.source_text = "electrostatics_benchmark";
+    s.sim = std::make_unique<Simulation>(c);
+    s.sim->set_kicks_enabled(true);
+    for (int k = 0; k < 40000; ++k) s.sim->step_forward();
+    assign_initial_charges(s.sim->mutable_state(), c.charging, c.run.seed);
+    for (int k = 0; k < 256; ++k) {
+      s.sim->step_forward();
+      s.replay.push_back(s.sim->state());
+    }
+  }
+  return s;
+}
+
+ElectrostaticsModel model_of(const Snapshot& s) {
+  return make_electrostatics_model(s.sim->config(), s.replay.front(), s.sim->radius_mean_m());
+}
+
+void BM_Direct(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  Snapshot& s = snapshot();
+  const ElectrostaticsModel m = model_of(s);
+  ElectrostaticsResult r;
+  for (auto _ : state) {
+    r = evaluate_direct(s.replay.back(), m);
+    benchmark::DoNotOptimize(r.energy_J);
+  }
+  double fsum = 0;
+  for (const Vec3& f : r.force_N) fsum += norm(f);
+  if (!std::isfinite(r.energy_J) || fsum == 0.0) state.SkipWithError("sanity: no force");
+  state.counters["grains"] = static_cast<double>(r.force_N.size());
+}
+BENCHMARK(BM_Direct)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// range(0): threads, range(1): near cutoff in units of 0.5 D̄, range(2): far
+// interval, range(3): near interval (steps).
+void BM_NearFar(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  Snapshot& s = snapshot();
+  DemConfig c = s.sim->config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.near_cutoff_rel = 0.5 * static_cast<double>(state.range(1));
+  c.electrostatics.far_interval_steps = static_cast<int>(state.range(2));
+  c.electrostatics.max_far_interval_steps = static_cast<int>(state.range(2));
+  c.electrostatics.near_interval_steps = static_cast<int>(state.range(3));
+  c.electrostatics.error_check_interval_s = 1e9;  // no checks in the timed loop
+  const double rbar = s.sim->radius_mean_m();
+  std::unique_ptr<ElectrostaticsTerm> term;
+  const std::size_t n = s.replay.front().size();
+  std::vector<Vec3> f(n), t(n);
+  std::int64_t steps = 0;
+  for (auto _ : state) {
+    term = std::make_unique<ElectrostaticsTerm>(c, model_of(s), rbar, s.sim->dt_s());
+    for (std::size_t k = 0; k + 1 < s.replay.size(); ++k) {
+      term->add_forces_at_step(s.replay[k], k, 0.0, f, t);
+      ++steps;
+    }
+  }
+  state.SetItemsProcessed(steps);
+  state.counters["us_per_step"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["refreshes"] = static_cast<double>(term->refreshes());
+  // Error outside the timed loop: at the last step (forces held since the
+  // last near evaluation, far cache since the last refresh) and right after a
+  // refresh at that step.
+  const ElectrostaticsModel m = model_of(s);
+  const ElectrostaticsResult ref = evaluate_direct(s.replay.back(), m);
+  std::fill(f.begin(), f.end(), Vec3{});
+  std::fill(t.begin(), t.end(), Vec3{});
+  term->add_forces_at_step(s.replay.back(), s.replay.size() - 1, 0.0, f, t);
+  const double stale = rms_relative_error(f, ref.force_N);
+  ElectrostaticsTerm fresh(c, model_of(s), rbar, s.sim->dt_s());
+  std::vector<Vec3> f2(n), t2(n);
+  fresh.add_forces_at_step(s.replay.back(), 0, 0.0, f2, t2);
+  const double after = rms_relative_error(f2, ref.force_N);
+  state.counters["err_stalest"] = stale;
+  state.counters["err_after_refresh"] = after;
+  if (!(stale < 0.05 && after < 0.05)) state.SkipWithError("sanity: force error above 5%");
+}
+BENCHMARK(BM_NearFar)
+    ->Args({1, 6, 64, 1})
+    ->Args({1, 6, 64, 4})
+    ->Args({1, 6, 256, 8})
+    ->Args({1, 4, 64, 4})
+    ->Args({1, 8, 64, 4})
+    ->Args({2, 6, 64, 4})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
