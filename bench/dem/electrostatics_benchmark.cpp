@@ -88,7 +88,7 @@ void BM_NearFar(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(steps);
-  state.counters["us_per_step"] =
+  state.counters["s_per_step"] =
       benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["refreshes"] = static_cast<double>(term->refreshes());
   // Error outside the timed loop: at the last step (forces held since the

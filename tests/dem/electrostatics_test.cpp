@@ -255,6 +255,8 @@ TEST(Electrostatics, NearFarStaysWithinItsToleranceOfTheDirectSumOnAnAgitatedBed
   DemConfig c = base.config();
   c.electrostatics.method = ElectrostaticsMethod::kNearFar;
   const double tol = c.electrostatics.tolerance;  // the default
+  c.electrostatics.far_interval_steps = 8;  // a small bed changes fast: short intervals
+  c.electrostatics.near_interval_steps = 1;
   c.electrostatics.error_check_interval_s = 16 * base.dt_s();
   ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
                           base.radius_mean_m(), base.dt_s());

@@ -217,12 +217,14 @@ struct ElectrostaticsOptions {
   // Near zone: grain pairs (and periodic images) whose centres are closer
   // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
   double near_cutoff_rel = 3.0;
-  int far_interval_steps = 8;       // initial far-refresh interval (steps)
+  // Initial far-refresh interval (steps). 256 with near_interval_steps = 8
+  // measured 6.8e-3 on a 1000-grain agitated bed (docs/charging.md).
+  int far_interval_steps = 256;
   int max_far_interval_steps = 1024;
   // The near zone too may be evaluated every near_interval_steps only, its
   // forces held in between (multiple time stepping); 1: every step. Kept
   // ≤ the far interval; halved with it when the error is too large.
-  int near_interval_steps = 1;
+  int near_interval_steps = 8;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next).
   double error_check_interval_s = 0.05;
