@@ -512,32 +512,45 @@ void Simulation::evaluate_forces(bool commit) {
   for (auto& term : terms_) term->add_forces_at_step(state_, step_, t_, state_.force_N, state_.torque_Nm);
 }
 
-void Simulation::contact_forces(bool commit) {
-  Impl& m = *impl_;
-  GrainState& s = state_;
-  const std::size_t n = s.size();
-  const long np = static_cast<long>(m.pi.size());
-  const double dt = dt_;
-  std::int64_t contacts = 0, fresh = 0;
+namespace {
+
+// Counters of one contact evaluation (reduced over threads).
+struct ContactCounts {
+  std::int64_t contacts = 0, fresh = 0, wall_contacts = 0, wall_fresh = 0;
   double max_rel = 0.0;
-  const bool par = m.parallel && omp_get_max_threads() > 1;
+};
 
-  const Vec3* __restrict xs = s.position_m.data();
-  const Vec3* __restrict vs = s.velocity_m_s.data();
-  const Vec3* __restrict ws = s.angular_velocity_rad_s.data();
-  const double* __restrict rs = s.radius_m.data();
-  const std::uint32_t* __restrict pis = m.pi.data();
-  const std::uint32_t* __restrict pjs = m.pj.data();
-  ContactHistory* __restrict hs = m.hist.data();
-  const WaltonBraunNormal normal = m.normal;
-  const double* __restrict inv_r = m.inv_radius.data();
-  const double lx = m.lx, ly = m.ly;
+// The contact kernels of one evaluation: grain–grain pairs (Walton–Braun
+// normal + Cundall–Strack tangential) and the bottom wall. With `commit`
+// they advance the history (once per step); without, they only read it.
+struct ContactEvaluator {
+  Simulation::Impl& m;
+  GrainState& s;
+  bool commit;
+  double dt;
+  Vec3 gravity;
+  const Vec3* __restrict xs;
+  const Vec3* __restrict vs;
+  const Vec3* __restrict ws;
+  const double* __restrict rs;
+  const std::uint32_t* __restrict pis;
+  const std::uint32_t* __restrict pjs;
+  ContactHistory* __restrict hs;
+  const double* __restrict inv_r;
+  WaltonBraunNormal normal;
+  double lx, ly;
 
-  // One grain–grain pair: Walton–Braun normal + Cundall–Strack tangential.
-  // Returns false when the pair does not touch (a commit then clears its
+  ContactEvaluator(Simulation::Impl& impl, GrainState& state, bool c, double step_dt, Vec3 g)
+      : m(impl), s(state), commit(c), dt(step_dt), gravity(g),
+        xs(state.position_m.data()), vs(state.velocity_m_s.data()),
+        ws(state.angular_velocity_rad_s.data()), rs(state.radius_m.data()),
+        pis(impl.pi.data()), pjs(impl.pj.data()), hs(impl.hist.data()),
+        inv_r(impl.inv_radius.data()), normal(impl.normal), lx(impl.lx), ly(impl.ly) {}
+
+  // Pair p. Returns false when it does not touch (a commit then clears its
   // history); otherwise the force on i and n × F_t.
-  auto eval_pair = [&](std::size_t p, Vec3& fi, Vec3& nxft, std::int64_t& c_contacts,
-                       std::int64_t& c_fresh, double& c_max) __attribute__((always_inline)) {
+  __attribute__((always_inline)) bool pair(std::size_t p, Vec3& fi, Vec3& nxft, std::int64_t& c_contacts,
+                                           std::int64_t& c_fresh, double& c_max) const {
     const std::uint32_t i = pis[p], j = pjs[p];
     ContactHistory& h = hs[p];
     Vec3 d = xs[j] - xs[i];
@@ -574,12 +587,11 @@ void Simulation::contact_forces(bool commit) {
     ++c_contacts;
     c_max = std::max(c_max, g.delta * std::max(inv_r[i], inv_r[j]));
     return true;
-  };
+  }
 
   // The bottom wall acting on grain i, added to f and tq last.
-  const Vec3 grav = cfg_.run.gravity_m_s2;
-  auto eval_wall = [&](std::size_t i, Vec3& f, Vec3& tq, std::int64_t& c_contacts,
-                       std::int64_t& c_fresh, double& c_max) {
+  void wall(std::size_t i, Vec3& f, Vec3& tq, std::int64_t& c_contacts, std::int64_t& c_fresh,
+            double& c_max) const {
     if (commit) {
       m.wall_new[i] = 0;
       m.wall_released[i] = 0;
@@ -617,53 +629,62 @@ void Simulation::contact_forces(bool commit) {
       m.wall_released[i] = h.loaded;
       h = ContactHistory{};
     }
-  };
+  }
+};
 
-  std::int64_t wall_contacts = 0, wall_fresh = 0;
-  const long ln = static_cast<long>(n);
-  if (!par) {
-    // Serial: evaluate each pair and scatter at once. Grain k receives
-    // m g, then its pairs in increasing pair order, then the wall: exactly
-    // the order of the parallel gather below, so the bits are the same.
-    for (std::size_t i = 0; i < n; ++i) {
-      s.force_N[i] = s.mass_kg[i] * grav;
-      s.torque_Nm[i] = Vec3{};
-    }
-    Vec3* __restrict fo = s.force_N.data();
-    Vec3* __restrict to = s.torque_Nm.data();
-    const std::size_t npairs = m.pi.size();
-    for (std::size_t p = 0; p < npairs; ++p) {
-      Vec3 fi, nxft;
-      if (!eval_pair(p, fi, nxft, contacts, fresh, max_rel)) continue;
-      const std::uint32_t i = pis[p], j = pjs[p];
-      fo[i] += fi;
-      to[i] += rs[i] * nxft;
-      fo[j] -= fi;
-      to[j] += rs[j] * nxft;
-    }
-    for (std::size_t i = 0; i < n; ++i)
-      eval_wall(i, s.force_N[i], s.torque_Nm[i], wall_contacts, wall_fresh, max_rel);
-  } else {
-    // Parallel: every pair into its own slot (zero when not touching), then
-    // each grain gathers its slots in increasing pair order (CSR) — no
-    // atomics, no thread-dependent sums. One team for both loops (one
-    // fork/join; the implicit barrier of the first loop orders the slot
-    // writes before the gather). Skipping the zero slots of non-touching
-    // pairs keeps the serial path's sum.
-    std::vector<std::uint8_t>& touch = m.pair_touch;
-    touch.assign(m.pi.size(), 0);
+// Serial: evaluate each pair and scatter at once. Grain k receives m g, then
+// its pairs in increasing pair order, then the wall: exactly the order of the
+// parallel gather below, so the bits are the same.
+ContactCounts sum_contacts_serial(const ContactEvaluator& ev) {
+  GrainState& s = ev.s;
+  const std::size_t n = s.size();
+  ContactCounts c;
+  for (std::size_t i = 0; i < n; ++i) {
+    s.force_N[i] = s.mass_kg[i] * ev.gravity;
+    s.torque_Nm[i] = Vec3{};
+  }
+  Vec3* __restrict fo = s.force_N.data();
+  Vec3* __restrict to = s.torque_Nm.data();
+  const std::size_t npairs = ev.m.pi.size();
+  for (std::size_t p = 0; p < npairs; ++p) {
+    Vec3 fi, nxft;
+    if (!ev.pair(p, fi, nxft, c.contacts, c.fresh, c.max_rel)) continue;
+    const std::uint32_t i = ev.pis[p], j = ev.pjs[p];
+    fo[i] += fi;
+    to[i] += ev.rs[i] * nxft;
+    fo[j] -= fi;
+    to[j] += ev.rs[j] * nxft;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    ev.wall(i, s.force_N[i], s.torque_Nm[i], c.wall_contacts, c.wall_fresh, c.max_rel);
+  return c;
+}
+
+// Parallel: every pair into its own slot (marked when touching), then each
+// grain gathers its touching slots in increasing pair order (CSR) — no
+// atomics, no thread-dependent sums. One team for both loops (one fork/join;
+// the implicit barrier of the first loop orders the slot writes before the
+// gather).
+ContactCounts sum_contacts_parallel(const ContactEvaluator& ev) {
+  Simulation::Impl& m = ev.m;
+  GrainState& s = ev.s;
+  const long np = static_cast<long>(m.pi.size()), ln = static_cast<long>(s.size());
+  std::int64_t contacts = 0, fresh = 0, wall_contacts = 0, wall_fresh = 0;
+  double max_rel = 0.0;
+  std::vector<std::uint8_t>& touch = m.pair_touch;
+  touch.assign(m.pi.size(), 0);
 #pragma omp parallel
-    {
+  {
 #pragma omp for schedule(static) reduction(+ : contacts, fresh) reduction(max : max_rel)
     for (long lp = 0; lp < np; ++lp) {
       const auto p = static_cast<std::size_t>(lp);
-      touch[p] = eval_pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
+      touch[p] = ev.pair(p, m.pair_force[p], m.pair_nxft[p], contacts, fresh, max_rel);
     }
 #pragma omp for schedule(static) reduction(+ : wall_contacts, wall_fresh) reduction(max : max_rel)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
       const double ri = s.radius_m[i];
-      Vec3 f = s.mass_kg[i] * grav, tq{};
+      Vec3 f = s.mass_kg[i] * ev.gravity, tq{};
       for (std::uint32_t e = m.inc_offset[i]; e < m.inc_offset[i + 1]; ++e) {
         const std::uint32_t slot = m.inc[e] >> 1;
         if (!touch[slot]) continue;
@@ -673,18 +694,27 @@ void Simulation::contact_forces(bool commit) {
           f += m.pair_force[slot];
         tq += ri * m.pair_nxft[slot];
       }
-      eval_wall(i, f, tq, wall_contacts, wall_fresh, max_rel);
+      ev.wall(i, f, tq, wall_contacts, wall_fresh, max_rel);
       s.force_N[i] = f;
       s.torque_Nm[i] = tq;
     }
-    }
   }
-  stats_.contacts = contacts;
-  stats_.wall_contacts = wall_contacts;
-  stats_.max_overlap_rel = max_rel;
+  return {contacts, fresh, wall_contacts, wall_fresh, max_rel};
+}
+
+}  // namespace
+
+void Simulation::contact_forces(bool commit) {
+  Impl& m = *impl_;
+  const ContactEvaluator ev(m, state_, commit, dt_, cfg_.run.gravity_m_s2);
+  const bool par = m.parallel && omp_get_max_threads() > 1;
+  const ContactCounts c = par ? sum_contacts_parallel(ev) : sum_contacts_serial(ev);
+  stats_.contacts = c.contacts;
+  stats_.wall_contacts = c.wall_contacts;
+  stats_.max_overlap_rel = c.max_rel;
   if (commit) {
-    stats_.new_contacts = fresh;
-    stats_.new_wall_contacts = wall_fresh;
+    stats_.new_contacts = c.fresh;
+    stats_.new_wall_contacts = c.wall_fresh;
   }
 }
 
