@@ -398,6 +398,7 @@ struct ElectrostaticsTerm::Impl {
   }
 
   void refresh(const GrainState& s, std::uint64_t step);
+  void build_near_list(const Geometry& g);
   // Forces from the near zone now + the far cache.
   void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t);
   bool refresh_due(const GrainState& s, std::uint64_t step) const;
@@ -430,13 +431,12 @@ ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel
 
 ElectrostaticsTerm::~ElectrostaticsTerm() = default;
 
-void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) {
-  const std::size_t n = s.size(), w = stride();
+// Near list: (j, image) with centre distance below the cutoff, in the order
+// of the direct sum, images stored as total lattice shifts so that the list
+// stays valid while grains cross cell faces; the far zone is its complement.
+void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
+  const std::size_t n = g.n;
   const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
-  const int nit = model.dipole_iterations;
-  const Geometry g = make_geometry(s, model);
-  // Near list: (j, image) with centre distance below the cutoff, in the
-  // order of the direct sum; the far zone is its complement.
   st.near_offset.assign(n + 1, 0);
   st.near_source.clear();
   for (std::size_t i = 0; i < n; ++i) {
@@ -455,6 +455,14 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     }
     st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
   }
+}
+
+void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) {
+  const std::size_t n = s.size(), w = stride();
+  const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
+  const int nit = model.dipole_iterations;
+  const Geometry g = make_geometry(s, model);
+  build_near_list(g);
   auto far = [&](std::size_t i, auto&& emit) {
     for_all_sources(g, lx, ly, i, [&](const Source& src) {
       const Vec3 r = src.c - g.x[i];
