@@ -10,6 +10,7 @@
 
 #include "dem_test_util.hpp"
 #include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/charge.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 
@@ -287,4 +288,29 @@ TEST(Electrostatics, NearFarStaysWithinItsToleranceOfTheDirectSumOnAnAgitatedBed
   RecordProperty("interval_steps", std::to_string(term.interval_steps()));
   std::printf("near_far on the snapshot: error %.2e at the end, max measured %.2e, interval %lld steps\n",
               err, term.measured_rel_force_error(), static_cast<long long>(term.interval_steps()));
+}
+
+TEST(Electrostatics, NearFarThrowsWhenItsToleranceCannotBeMet) {
+  // A tolerance below round-off of the far expansion: the term widens its
+  // near zone until it would exceed 1.5 box lengths, then gives up with a
+  // RuntimeError naming the option.
+  DemConfig c;
+  c.bed.grains = 20;
+  c.box.reading = BoxReading::kExplicit;
+  c.box.lx_m = c.box.ly_m = 0.0048;
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.tolerance = 1e-12;
+  Simulation sim(c);
+  for (int k = 0; k < 3000; ++k) sim.step_forward();
+  assign_initial_charges(sim.mutable_state(), c.charging, 3);
+  c.electrostatics.error_check_interval_s = sim.dt_s();
+  ElectrostaticsTerm term(c, make_electrostatics_model(c, sim.state(), sim.radius_mean_m()),
+                          sim.radius_mean_m(), sim.dt_s());
+  std::vector<Vec3> f(sim.state().size()), t(f.size());
+  try {
+    for (std::uint64_t k = 0; k < 2000; ++k) term.add_forces_at_step(sim.state(), k, 0.0, f, t);
+    FAIL() << "no error";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("electrostatics.tolerance"), std::string::npos) << e.what();
+  }
 }
