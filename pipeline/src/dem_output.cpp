@@ -8,6 +8,7 @@
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/io/h5.hpp"
 #include "selfcharge/io/plot.hpp"
+#include "dem_charging.hpp"
 
 namespace selfcharge::pipeline {
 
@@ -49,6 +50,9 @@ const SeriesField kSeries[] = {
      "cumulative grain-grain collisions (first touches)"},
     {"wall_collisions", nullptr, &Sample::wall_collisions, "1",
      "cumulative grain-wall collisions (first touches)"},
+    {"q_bar_C", &Sample::q_bar_C, nullptr, "C", "mean grain charge (1/N) sum_i |sum_k q_ik| (paper Eq. 3)"},
+    {"total_charge_C", &Sample::total_charge_C, nullptr, "C", "total charge sum_ik q_ik (conserved)"},
+    {"first_touches", nullptr, &Sample::first_touches, "1", "cumulative neutralisation events"},
 };
 
 // The H5MD time-dependent elements (/particles/all/<name>/{step,time,value}).
@@ -64,6 +68,39 @@ const FrameField kFrames[] = {
     {"angular_velocity", 3, "rad/s", "grain angular velocity"},
     {"orientation", 4, "1", "unit quaternion w x y z, body to space"},
     {"charge", 0, "C", "net charge of each grain (sum of its six domains)"},  // H5MD's 'charge'
+    {"polarisation", 3, "C m", "grain dipole: permanent domain charges sum_k q_k R_d a_k plus the induced dipole"},
+};
+
+// Per-frame observables (dem_charging.hpp): scalars over frames, per-slice
+// profiles over frames x slices, in /observables.
+struct ObsScalar {
+  const char* name;
+  double FrameObservables::*d;
+  const char* units;
+  const char* long_name;
+};
+const ObsScalar kObsScalars[] = {
+    {"q_bar_C", &FrameObservables::q_bar_C, "C", "mean grain charge at the frame"},
+    {"polarisation_Cm", &FrameObservables::polarisation_Cm, "C m", "|sum_i p_i| (permanent + induced)"},
+    {"p99_top_m", &FrameObservables::p99_top_m, "m", "99th percentile of grain tops z_i + R_i"},
+    {"dense_top_m", &FrameObservables::dense_top_m, "m",
+     "top of the highest one-diameter slice, contiguous from the floor, with solid fraction >= 0.3"},
+};
+struct ObsProfile {
+  const char* name;
+  std::vector<double> FrameObservables::*v;
+  const char* units;
+  const char* long_name;
+};
+const ObsProfile kObsProfiles[] = {
+    {"abs_charge_C", &FrameObservables::abs_q_C, "C", "sum of |net grain charge| per one-diameter slice (paper Fig. 3a, c)"},
+    {"grains", &FrameObservables::grains, "1", "grains per slice"},
+    {"mass_kg", &FrameObservables::mass_kg, "kg", "grain mass per slice"},
+    {"nearest_sum_m", &FrameObservables::nearest_m, "m", "sum of nearest-neighbour distances per slice"},
+    {"solid_fraction", &FrameObservables::solid_fraction, "1", "solid fraction per slice"},
+    {"granular_temperature_m2_s2", &FrameObservables::temperature_m2_s2, "m^2/s^2",
+     "granular temperature <|v - <v>|^2>/3 per slice"},
+    {"contacts", &FrameObservables::contacts, "1", "touching grain pairs per slice (by midpoint)"},
 };
 
 std::vector<double> flat3(const std::vector<Vec3>& v) {
@@ -77,7 +114,9 @@ std::vector<Vec3> unflat3(const std::vector<double>& d) {
   for (std::size_t i = 0; i < o.size(); ++i) o[i] = {d[3 * i], d[3 * i + 1], d[3 * i + 2]};
   return o;
 }
-std::vector<double> frame_values(const GrainState& g, std::size_t field) {
+std::vector<double> frame_values(const dem::DemRun& run, std::size_t field) {
+  const GrainState& g = run.sim().state();
+  if (field == 5) return grain_polarisation_Cm(run);
   switch (field) {
     case 0: return flat3(g.position_m);
     case 1: return flat3(g.velocity_m_s);
@@ -143,6 +182,7 @@ std::string xdmf_text(const std::string& h5name, const std::vector<double>& fram
     x += attribute("velocity_m_s", "Vector", slice(k, 3, "/particles/all/velocity/value"));
     x += attribute("angular_velocity_rad_s", "Vector", slice(k, 3, "/particles/all/angular_velocity/value"));
     x += attribute("net_charge_C", "Scalar", slice(k, 0, "/particles/all/charge/value"));
+    x += attribute("polarisation_Cm", "Vector", slice(k, 3, "/particles/all/polarisation/value"));
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
@@ -152,6 +192,88 @@ std::string xdmf_text(const std::string& h5name, const std::vector<double>& fram
 }  // namespace
 
 // ---------------------------------------------------------------- checkpoint
+namespace {
+std::vector<double> to_double(const std::vector<std::uint64_t>& v) {
+  return std::vector<double>(v.begin(), v.end());
+}
+std::vector<std::int64_t> to_i64(const std::vector<double>& v) {
+  std::vector<std::int64_t> o(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) o[i] = static_cast<std::int64_t>(v[i]);
+  return o;
+}
+
+// The charge model's continuation state (charge.hpp ChargingCheckpoint).
+void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
+  w.create_group("/charging");
+  w.set_attr("/charging", "enabled", static_cast<std::int64_t>(cp.charging));
+  w.set_attr("/charging", "initial_total_charge_C", cp.initial_total_charge_C);
+  if (!cp.charging) return;
+  const dem::ElectrostaticsState& e = cp.charge_state.electrostatics;
+  const std::string E = "/charging/electrostatics";
+  w.create_group(E);
+  w.set_attr(E, "method", e.method);
+  w.set_attr(E, "cache_valid", e.cache_valid);
+  w.set_attr(E, "last_refresh_step", static_cast<std::int64_t>(e.last_refresh_step));
+  w.set_attr(E, "interval_steps", e.interval_steps);
+  w.set_attr(E, "near_cutoff_m", e.near_cutoff_m);
+  w.set_attr(E, "next_check_step", static_cast<std::int64_t>(e.next_check_step));
+  w.set_attr(E, "error_after_refresh", e.error_after_refresh);
+  w.set_attr(E, "error_before_refresh", e.error_before_refresh);
+  w.set_attr(E, "error_max", e.error_max);
+  w.set_attr(E, "error_checks", e.error_checks);
+  w.set_attr(E, "refreshes", e.refreshes);
+  w.write(E + "/dipole_Cm", std::span<const double>(e.dipole_Cm), {e.dipole_Cm.size()}, {"C m", "induced dipoles"});
+  w.write(E + "/far", std::span<const double>(e.far), {e.far.size()}, {"1", "far-zone cache"});
+  w.write(E + "/near_offset", std::span<const std::int64_t>(e.near_offset), {e.near_offset.size()}, {"1", "near-zone CSR offsets"});
+  w.write(E + "/near_source", std::span<const std::int64_t>(e.near_source), {e.near_source.size()}, {"1", "near-zone sources"});
+  const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
+  const std::string N = "/charging/neutralisation";
+  w.create_group(N);
+  w.set_attr(N, "first_touches", nt.first_touches);
+  w.set_attr(N, "retouches", nt.retouches);
+  w.set_attr(N, "wall_touches", nt.wall_touches);
+  w.write(N + "/pair_i", std::span<const std::int64_t>(nt.pair_i), {nt.pair_i.size()}, {"1", "touched pairs not yet separated: i"});
+  w.write(N + "/pair_j", std::span<const std::int64_t>(nt.pair_j), {nt.pair_j.size()}, {"1", "j"});
+  const auto steps = to_double(nt.last_touch_step);
+  w.write(N + "/last_touch_step", std::span<const double>(steps), {steps.size()}, {"1", "last step in touch"});
+}
+
+void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
+  cp.charging = r.attr_double("/charging", "enabled") != 0.0;
+  cp.initial_total_charge_C = r.attr_double("/charging", "initial_total_charge_C");
+  if (!cp.charging) return;
+  dem::ElectrostaticsState& e = cp.charge_state.electrostatics;
+  const std::string E = "/charging/electrostatics";
+  auto i64 = [&](const std::string& o, const char* k) {
+    return static_cast<std::int64_t>(r.attr_double(o, k));
+  };
+  e.method = i64(E, "method");
+  e.cache_valid = i64(E, "cache_valid");
+  e.last_refresh_step = static_cast<std::uint64_t>(i64(E, "last_refresh_step"));
+  e.interval_steps = i64(E, "interval_steps");
+  e.near_cutoff_m = r.attr_double(E, "near_cutoff_m");
+  e.next_check_step = static_cast<std::uint64_t>(i64(E, "next_check_step"));
+  e.error_after_refresh = r.attr_double(E, "error_after_refresh");
+  e.error_before_refresh = r.attr_double(E, "error_before_refresh");
+  e.error_max = r.attr_double(E, "error_max");
+  e.error_checks = i64(E, "error_checks");
+  e.refreshes = i64(E, "refreshes");
+  e.dipole_Cm = r.read(E + "/dipole_Cm").data;
+  e.far = r.read(E + "/far").data;
+  e.near_offset = to_i64(r.read(E + "/near_offset").data);
+  e.near_source = to_i64(r.read(E + "/near_source").data);
+  dem::NeutralisationState& nt = cp.charge_state.neutralisation;
+  const std::string N = "/charging/neutralisation";
+  nt.first_touches = i64(N, "first_touches");
+  nt.retouches = i64(N, "retouches");
+  nt.wall_touches = i64(N, "wall_touches");
+  nt.pair_i = to_i64(r.read(N + "/pair_i").data);
+  nt.pair_j = to_i64(r.read(N + "/pair_j").data);
+  for (double v : r.read(N + "/last_touch_step").data)
+    nt.last_touch_step.push_back(static_cast<std::uint64_t>(v));
+}
+}  // namespace
+
 void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
                       const dem::RunCheckpoint& cp, const StreamCounts& counts) {
   const GrainState& g = cp.grains;
@@ -184,7 +306,8 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   put3("angular_velocity_rad_s", g.angular_velocity_rad_s, "rad/s");
   put3("force_N", g.force_N, "N");
   put3("torque_Nm", g.torque_Nm, "N m");
-  const std::vector<double> q = frame_values(g, 3);
+  std::vector<double> q;
+  for (const auto& o : g.orientation) q.insert(q.end(), {o.w, o.x, o.y, o.z});
   std::vector<double> ch;
   for (const auto& c : g.charges_C) ch.insert(ch.end(), c.begin(), c.end());
   w.write("/state/orientation", std::span<const double>(q), {n, 4}, {"1", "quaternion w x y z"});
@@ -205,6 +328,7 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   w.write("/contacts/flags", std::span<const std::int64_t>(flags), {m}, {"1", "1 touching | 2 loaded"});
   w.write("/contacts/delta_max_m", std::span<const double>(dmax), {m}, {"m", "Walton-Braun max overlap"});
   w.write("/contacts/xi_m", std::span<const double>(xi), {m, 3}, {"m", "Cundall-Strack spring"});
+  write_charge_state(w, cp);
   w.close();
 }
 
@@ -261,6 +385,7 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
   cp.settle.max_speed_m_s = r.attr_double("/meta", "settle_max_speed_m_s");
   cp.settle.packing_fraction = r.attr_double("/meta", "packing_fraction_settled");
   cp.wall_s = r.attr_double("/meta", "wall_s");
+  read_charge_state(r, cp);
   if (counts) {
     counts->samples = static_cast<std::size_t>(r.attr_double("/meta", "stream_samples"));
     counts->frames = static_cast<std::size_t>(r.attr_double("/meta", "stream_frames"));
@@ -271,7 +396,7 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
 // ---------------------------------------------------------------- stream
 DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg, std::size_t n,
                      const StreamCounts* resume)
-    : dir_(dir), cfg_(cfg), n_(n) {
+    : dir_(dir), cfg_(cfg), n_(n), slices_(observable_slices(cfg)) {
   const auto tmp = dir_ / kStreamName;
   if (!resume) {
     h5_ = std::make_unique<io::H5Writer>(dir_ / "dem.h5", io::H5Writer::Stream{tmp, false});
@@ -298,6 +423,18 @@ DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg
         else samples_[k].*(kSeries[c].i) = static_cast<std::int64_t>(cols[c][k]);
       }
     frame_t_s_.assign(ft.begin(), ft.begin() + static_cast<std::ptrdiff_t>(resume->frames));
+    frame_obs_.resize(resume->frames);
+    for (const auto& f : kObsScalars) {
+      const auto v = r.read(std::string("/observables/") + f.name).data;
+      for (std::size_t k = 0; k < resume->frames; ++k) frame_obs_[k].*(f.d) = v[k];
+    }
+    for (const auto& f : kObsProfiles) {
+      const auto v = r.read(std::string("/observables/") + f.name).data;
+      for (std::size_t k = 0; k < resume->frames; ++k)
+        (frame_obs_[k].*(f.v)).assign(v.begin() + static_cast<std::ptrdiff_t>(k * slices_),
+                                      v.begin() + static_cast<std::ptrdiff_t>((k + 1) * slices_));
+    }
+    for (std::size_t k = 0; k < resume->frames; ++k) frame_obs_[k].t_s = frame_t_s_[k];
   }
   h5_ = std::make_unique<io::H5Writer>(dir_ / "dem.h5", io::H5Writer::Stream{tmp, true});
   for (const auto& f : kSeries) h5_->truncate_rows(std::string("/timeseries/") + f.name, resume->samples);
@@ -305,6 +442,9 @@ DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg
   h5_->truncate_rows("/particles/all/position/time", resume->frames);
   for (const auto& f : kFrames)
     h5_->truncate_rows(std::string("/particles/all/") + f.name + "/value", resume->frames);
+  h5_->truncate_rows("/observables/time_s", resume->frames);
+  for (const auto& f : kObsScalars) h5_->truncate_rows(std::string("/observables/") + f.name, resume->frames);
+  for (const auto& f : kObsProfiles) h5_->truncate_rows(std::string("/observables/") + f.name, resume->frames);
   samples_written_ = samples_.size();
 }
 
@@ -318,6 +458,20 @@ void DemOutput::create_stream() {
   for (const auto& f : kSeries)
     if (std::string(f.name) != "time_s")
       w.attach_scale(std::string("/timeseries/") + f.name, 0, "/timeseries/time_s");
+  w.create_appendable("/observables/time_s", {}, {"s", "time of the particle frame"});
+  std::vector<double> hD(slices_);
+  for (std::size_t k = 0; k < slices_; ++k) hD[k] = static_cast<double>(k) + 0.5;
+  w.write("/observables/height_D", std::span<const double>(hD), {slices_},
+          {"mean diameters", "centre of each one-diameter slice above the floor"});
+  for (const auto& f : kObsScalars) {
+    w.create_appendable(std::string("/observables/") + f.name, {}, {f.units, f.long_name});
+    w.attach_scale(std::string("/observables/") + f.name, 0, "/observables/time_s");
+  }
+  for (const auto& f : kObsProfiles) {
+    w.create_appendable(std::string("/observables/") + f.name, {slices_}, {f.units, f.long_name});
+    w.attach_scale(std::string("/observables/") + f.name, 0, "/observables/time_s");
+    w.attach_scale(std::string("/observables/") + f.name, 1, "/observables/height_D");
+  }
   w.create_appendable("/particles/all/position/step", {}, {"1", "step"}, true);
   w.create_appendable("/particles/all/position/time", {}, {"s", "time"});
   // h5netcdf refuses a variable with some dimensions labelled and some not,
@@ -365,11 +519,18 @@ void DemOutput::on_frame(const dem::DemRun& run) {
   const double t = s.time_s();
   h5_->append("/particles/all/position/step", std::span<const std::int64_t>(&step, 1));
   h5_->append("/particles/all/position/time", std::span<const double>(&t, 1));
+  h5_->append("/observables/time_s", std::span<const double>(&t, 1));
   for (std::size_t f = 0; f < std::size(kFrames); ++f) {
-    const auto v = frame_values(s.state(), f);
+    const auto v = frame_values(run, f);
     h5_->append(std::string("/particles/all/") + kFrames[f].name + "/value", std::span<const double>(v));
   }
   frame_t_s_.push_back(t);
+  FrameObservables o = frame_observables(run, slices_);
+  for (const auto& f : kObsScalars)
+    h5_->append(std::string("/observables/") + f.name, std::span<const double>(&(o.*(f.d)), 1));
+  for (const auto& f : kObsProfiles)
+    h5_->append(std::string("/observables/") + f.name, std::span<const double>(o.*(f.v)));
+  frame_obs_.push_back(std::move(o));
 }
 
 void DemOutput::on_checkpoint(const dem::DemRun& run) {
@@ -388,6 +549,19 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
   const std::filesystem::path& dir = dir_;
   flush_samples();
   io::Json summary = dem_summary(run);
+  // Frame phases from the settling end (frames reloaded on resume carry no phase).
+  for (auto& f : frame_obs_) f.phase = f.t_s > run.settle().end_s ? 1 : 0;
+  ChargingAnalysis charging;
+  if (run.charging_on()) {
+    charging = analyse_charging(run, samples_, frame_obs_);
+    for (auto it = charging.summary.begin(); it != charging.summary.end(); ++it)
+      if (it.key() != "r_cg_series") summary[it.key()] = it.value();
+    if (cfg_.grains.empty() && !charging.bed_state.is_null()) summary["bed_state"] = charging.bed_state;
+    summary["notes"] =
+        "rate_log10_per_s is the slope of log10 q_bar over the fit window (fit.rule), decades per "
+        "second; rate_ln_per_s = rate_log10_per_s * ln 10. q_bar = (1/N) sum_i |sum_k q_ik|. "
+        "particle_steps_per_s counts steps over all wall time of this run, including resumed segments.";
+  }
   {
     io::H5Writer& w = *h5_;
     w.set_attr("/", "creator", std::string("selfcharge dem"));
@@ -416,6 +590,18 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
     for (const auto& q : g.charges_C) ch.insert(ch.end(), q.begin(), q.end());
     w.write("/particles/all/domain_charges", std::span<const double>(ch), {n, 6},
             {"C", "charge domains +x -x +y -y +z -z (body frame), final state"});
+    if (run.charging_on() && charging.summary.contains("r_cg_series")) {
+      std::vector<double> rb, rl;
+      for (const auto& v : charging.summary["r_cg_series"]["bed"]) rb.push_back(v.is_null() ? std::nan("") : v.get<double>());
+      for (const auto& v : charging.summary["r_cg_series"]["fastest_layers"])
+        rl.push_back(v.is_null() ? std::nan("") : v.get<double>());
+      w.write("/observables/r_cg_bed", std::span<const double>(rb), {rb.size()},
+              {"1", "R_cg = k_e q_bar^2/(r_min^2 m g) over the whole bed (Fig. 3b, d)"});
+      w.write("/observables/r_cg_fastest_layers", std::span<const double>(rl), {rl.size()},
+              {"1", "R_cg over the three fastest-charging slices"});
+      w.attach_scale("/observables/r_cg_bed", 0, "/observables/time_s");
+      w.attach_scale("/observables/r_cg_fastest_layers", 0, "/observables/time_s");
+    }
     w.close();
   }
   write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n));
@@ -451,6 +637,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
                      "$h using 1:3 with lines title 'centre of mass z_c', "
                      "$h using 1:4 with lines title 'Δz = <|z_c - z_i|>'\n",
                  dir / "bed_height.png");
+  if (run.charging_on()) plot_charging(dir, run, samples_, frame_obs_, charging);
   io::write_json(dir / "summary.json", summary);
   return summary;
 }
@@ -479,9 +666,9 @@ io::Json dem_summary(const dem::DemRun& run) {
   j["particle_steps_per_s"] =
       run.wall_s() > 0 ? static_cast<double>(n) * static_cast<double>(s.step()) / run.wall_s() : 0.0;
   j["notes"] =
-      "mechanics only: the charge model (induction, neutralisation) is not implemented yet, so "
-      "charges stay as given and there is no charging rate to fit; rate_log10_per_s, "
-      "rate_ln_per_s and fit_window_s are null rather than a number that would mean nothing. "
+      "the charge model is off (chi_e = eta = 0 and no charges given), so charges stay as given "
+      "and there is no charging rate to fit; rate_log10_per_s, rate_ln_per_s and fit_window_s "
+      "are null rather than a number that would mean nothing. "
       "q_bar_final_C is (1/N) sum_i |sum_k q_ik| of the carried charges. particle_steps_per_s "
       "counts steps over all wall time of this run, including resumed segments.";
   j["grains"] = n;
@@ -508,7 +695,11 @@ io::Json dem_summary(const dem::DemRun& run) {
                 {"bed_height_m", dem::bed_height(g)},
                 {"com_height_m", dem::centre_of_mass_height(g)},
                 {"delta_z_m", dem::mean_abs_height_spread(g)}};
-  j["charging"] = {{"chi_e", c.charging.chi_e}, {"eta", c.charging.eta}, {"implemented", false}};
+  j["charging"] = {{"chi_e", c.charging.chi_e},
+                   {"eta", c.charging.eta},
+                   {"on", run.charging_on()},
+                   {"domain_radius", dem::to_string(c.charging.domain_radius)},
+                   {"first_touch", dem::to_string(c.charging.first_touch)}};
   if (n <= 10) {
     J grains = J::array();
     for (std::size_t i = 0; i < n; ++i) {

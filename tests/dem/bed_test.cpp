@@ -177,13 +177,25 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
   ASSERT_TRUE(fs::exists(dir / "b" / "checkpoint.h5"));
   ASSERT_EQ(sh(bin + " -q dem --config " + cfg + " --out " + (dir / "b").string() + " --resume"), 0);
   io::H5Reader a(dir / "a" / "dem.h5"), b(dir / "b" / "dem.h5");
+  // The default config charges (chi_e = eta = 1): the resumed run carries the
+  // charge model's state too (electrostatic caches, first-touch rule).
   for (const char* ds : {"/particles/all/position/value", "/particles/all/velocity/value",
-                         "/timeseries/kinetic_energy_J", "/timeseries/collisions"})
+                         "/timeseries/kinetic_energy_J", "/timeseries/collisions",
+                         "/particles/all/charge/value", "/particles/all/polarisation/value",
+                         "/timeseries/q_bar_C", "/timeseries/first_touches",
+                         "/observables/abs_charge_C"})
     EXPECT_EQ(a.read(ds).data, b.read(ds).data) << ds;
   const auto sa = io::read_json(dir / "a" / "summary.json"), sb = io::read_json(dir / "b" / "summary.json");
   EXPECT_EQ(sa["steps"], sb["steps"]);
   EXPECT_FALSE(fs::exists(dir / "b" / ".dem.h5.partial")) << "the stream is renamed to dem.h5";
-  EXPECT_TRUE(sa["rate_log10_per_s"].is_null());
+  EXPECT_EQ(sa["rate_log10_per_s"], sb["rate_log10_per_s"]);
+  EXPECT_TRUE(sa["rate_log10_per_s"].is_number());
+  EXPECT_TRUE(sa["rate_log10_stderr_per_s"].is_number());
+  EXPECT_EQ(sa["first_touches"], sb["first_touches"]);
+  EXPECT_GT(sa["first_touches"].get<int>(), 0);
+  // Charge is conserved by neutralisation (to round-off of the sums).
+  EXPECT_NEAR(sa["total_charge_C"]["final"].get<double>(), sa["total_charge_C"]["initial"].get<double>(),
+              1e-12 * 60 * 6 * 1e-14);
   EXPECT_TRUE(sa.contains("notes"));
   EXPECT_FALSE(sa.contains("final_grains")) << "only for <= 10 grains";
   // The XDMF names the H5MD datasets ParaView will read.

@@ -313,28 +313,3 @@ TEST(ChargeModel, ExplicitGrainInsideItsOwnDomainRadiusIsRefusedNamingTheOption)
     EXPECT_NE(std::string(e.what()).find("charging.domain_radius"), std::string::npos) << e.what();
   }
 }
-
-// Qualitative (paper Fig. 2): polarisation feeds charge back. Disabled in the
-// suite because it needs ~6 minutes on one core (40 grains in 6 mm with the
-// direct 3×3 sum); run it with --gtest_also_run_disabled_tests. Measured: after
-// 12000 settling and 30000 kicked steps (84 ms) q̄ is 0.797 of its initial
-// value at χe = η = 1 and 0.209 at χe = 0.05, η = 1: neutralisation still
-// averages the initial charges away in so small and short a run, far less
-// so at full polarisation. Growth itself (q̄ rising) was not reached at this
-// size and length.
-TEST(ChargeModel, DISABLED_SmallBedKeepsMoreChargeAtFullPolarisationThanAtSmallPolarisation) {
-  auto q_ratio = [](double chi_e) {
-    DemConfig c = small_bed(chi_e, 1.0, 5);
-    c.bed.grains = 40;
-    c.box.lx_m = c.box.ly_m = 0.006;
-    Simulation sim(c);
-    install_charging(sim);
-    kicked(sim, 12000);
-    const double q0 = mean_abs_grain_charge_C(sim.state());
-    for (int k = 0; k < 30000; ++k) sim.step_forward();
-    return mean_abs_grain_charge_C(sim.state()) / q0;
-  };
-  const double full = q_ratio(1.0), small = q_ratio(0.05);
-  std::printf("q_bar ratio after 30000 steps: chi_e = 1: %.3f, chi_e = 0.05: %.3f\n", full, small);
-  EXPECT_GT(full, 2.0 * small);
-}

@@ -44,7 +44,28 @@ std::string config_fingerprint(const DemConfig& cfg) {
   return buf;
 }
 
-DemRun::DemRun(std::unique_ptr<Simulation> sim) : sim_(std::move(sim)) { set_intervals(); }
+DemRun::DemRun(std::unique_ptr<Simulation> sim) : sim_(std::move(sim)) {
+  set_intervals();
+  install_charge_model();
+}
+
+namespace {
+bool scene_has_charges(const DemConfig& cfg) {
+  for (const auto& g : cfg.grains)
+    for (double q : g.charges_pC)
+      if (q != 0.0) return true;
+  return false;
+}
+}  // namespace
+
+void DemRun::install_charge_model() {
+  const DemConfig& c = sim_->config();
+  // Nothing to model when χe = η = 0 and no grain carries charge: the
+  // mechanics pay nothing for it.
+  if (!c.charging.active() && !scene_has_charges(c)) return;
+  charging_ = install_charging(*sim_);
+  initial_total_charge_C_ = total_charge_C(sim_->state());
+}
 
 DemRun::DemRun(const DemConfig& cfg) : DemRun(std::make_unique<Simulation>(cfg)) {
   if (cfg.run.settle) {
@@ -88,6 +109,11 @@ void DemRun::end_settling(const char* reason, RunObserver* observer) {
       : top > 6 * rbar
           ? packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m, 2 * rbar, top - 2 * rbar)
           : packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m, 0.0, top);
+  // Paper Methods: after settling, "we then add charges uniformly
+  // distributed on [−10⁻², 10⁻²] pC to all six domains". An explicit scene
+  // keeps the charges it gives.
+  if (charging_on() && c.grains.empty()) assign_initial_charges(*sim_);
+  if (charging_on()) initial_total_charge_C_ = total_charge_C(sim_->state());
   sim_->set_kicks_enabled(c.run.kick);
   if (total_steps() <= sim_->step()) phase_ = Phase::kDone;
   if (observer) observer->on_phase(*this, phase_);
@@ -111,6 +137,11 @@ Sample DemRun::current_sample() const {
   r.wall_contacts = s.stats().wall_contacts;
   r.collisions = s.total_contacts();
   r.wall_collisions = s.total_wall_contacts();
+  if (charging_on()) {
+    r.q_bar_C = mean_abs_grain_charge_C(g);
+    r.total_charge_C = total_charge_C(g);
+    r.first_touches = charging_.neutralisation->first_touches();
+  }
   return r;
 }
 
@@ -174,6 +205,9 @@ RunCheckpoint DemRun::checkpoint_state() const {
   cp.wall_s = wall_s_;
   cp.grains = s.state();
   cp.contacts = s.contacts();
+  cp.charging = charging_on();
+  if (cp.charging) cp.charge_state = export_charging(charging_);
+  cp.initial_total_charge_C = initial_total_charge_C_;
   return cp;
 }
 
@@ -185,9 +219,15 @@ std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunC
       g.charges_C.size() != n || g.force_N.size() != n)
     throw InputError("checkpoint holds " + std::to_string(g.size()) + " grains, the config " +
                      std::to_string(n));
-  GrainState& s = sim->mutable_state();
-  // Radii and masses come from the config (same config, same bed); the rest
-  // is the checkpointed state.
+  // The charge model is installed first (it evaluates forces once); then the
+  // checkpointed state, the charge model's state and the contact history
+  // replace what the config built. restore() does not re-evaluate: the
+  // checkpoint's forces are the ones the next half kick needs.
+  std::unique_ptr<DemRun> run(new DemRun(std::move(sim)));
+  if (run->charging_on() != cp.charging)
+    throw InputError("the checkpoint's charge model state does not match the config");
+  GrainState& s = run->sim_->mutable_state();
+  // Radii and masses come from the config (same config, same bed).
   s.position_m = g.position_m;
   s.velocity_m_s = g.velocity_m_s;
   s.angular_velocity_rad_s = g.angular_velocity_rad_s;
@@ -195,9 +235,10 @@ std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunC
   s.charges_C = g.charges_C;
   s.force_N = g.force_N;
   s.torque_Nm = g.torque_Nm;
-  sim->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
-  sim->set_kicks_enabled(cp.kicks_enabled);
-  std::unique_ptr<DemRun> run(new DemRun(std::move(sim)));
+  if (cp.charging) import_charging(run->charging_, cp.charge_state);
+  run->initial_total_charge_C_ = cp.initial_total_charge_C;
+  run->sim_->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
+  run->sim_->set_kicks_enabled(cp.kicks_enabled);
   run->phase_ = cp.phase;
   run->settle_ = cp.settle;
   run->wall_s_ = cp.wall_s;

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/dem/charge.hpp"
 #include "selfcharge/dem/config.hpp"
 #include "selfcharge/dem/simulation.hpp"
 
@@ -41,6 +42,10 @@ struct Sample {
   double max_overlap_rel = 0, max_speed_m_s = 0;
   std::int64_t contacts = 0, wall_contacts = 0;
   std::int64_t collisions = 0, wall_collisions = 0;  // cumulative first touches
+  // Charging (zero when the charge model is off).
+  double q_bar_C = 0;          // (1/N) Σ_i |Σ_k q_ik|, paper Eq. 3
+  double total_charge_C = 0;   // Σ_ik q_ik (conserved)
+  std::int64_t first_touches = 0;  // cumulative neutralisation events
 };
 
 // How the settling phase ended (summary.json "settle").
@@ -63,6 +68,9 @@ struct RunCheckpoint {
   double wall_s = 0;  // wall time spent so far (not part of the physics)
   GrainState grains;  // positions, velocities, spins, orientations, charges, forces
   std::vector<PairContact> contacts;  // contact history (LAMMPS' restart lesson)
+  bool charging = false;              // the charge model is installed
+  ChargingCheckpoint charge_state;    // its electrostatic and first-touch state
+  double initial_total_charge_C = 0;  // Σ q right after the initial charges
 };
 
 class DemRun;
@@ -99,12 +107,20 @@ class DemRun {
   double wall_s() const { return wall_s_; }
   std::uint64_t total_steps() const;  // planned total (known once settling ended)
   Sample current_sample() const;
+  // The charge model (electrostatics term and neutralisation hook) when it is
+  // on: χe > 0 or η > 0, or charges given in an explicit scene.
+  bool charging_on() const { return charging_.electrostatics != nullptr; }
+  const Charging& charging() const { return charging_; }
+  double initial_total_charge_C() const { return initial_total_charge_C_; }
 
  private:
   explicit DemRun(std::unique_ptr<Simulation> sim);
+  void install_charge_model();
   void set_intervals();
   void end_settling(const char* reason, RunObserver* observer);
   std::unique_ptr<Simulation> sim_;
+  Charging charging_;
+  double initial_total_charge_C_ = 0;
   Phase phase_ = Phase::kSettling;
   SettleInfo settle_;
   double wall_s_ = 0.0;
