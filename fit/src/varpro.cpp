@@ -2,6 +2,7 @@
 #include "selfcharge/fit/varpro.hpp"
 
 #include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -73,7 +74,12 @@ const char* to_string(Loss loss) {
 }
 
 const char* to_string(Polish polish) {
-  return polish == Polish::kCeres ? "ceres" : "gauss-newton";
+  switch (polish) {
+    case Polish::kCeres: return "ceres";
+    case Polish::kGaussNewton: return "gauss-newton";
+    case Polish::kTinySolver: return "tiny-solver";
+  }
+  return "?";
 }
 
 bool LossOptions::IsValid(std::string* error) const {
@@ -593,29 +599,13 @@ double projected_objective(const SeparableModel& model, std::span<const double> 
   return f;
 }
 
-SeparableFitResult fit_separable(const SeparableModel& model, std::span<const double> x,
-                                 std::span<const double> y, std::span<const double> weights,
-                                 const SeparableFitOptions& options) {
-  std::string err;
-  if (!options.IsValid(&err)) throw InputError("separable fit options: " + err);
-  const int K = model.num_linear();
-  const std::size_t n = x.size();
-  if (y.size() != n || (!weights.empty() && weights.size() != n))
-    throw InputError("separable fit: x, y (and weights) differ in length");
-  if (K < 1 || n < std::size_t(K) + 2)
-    throw InputError("separable fit: need at least " + std::to_string(K + 2) + " points (got " +
-                     std::to_string(n) + ")");
-  for (std::size_t i = 0; i < n; ++i)
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i]) ||
-        (!weights.empty() && !(std::isfinite(weights[i]) && weights[i] > 0)))
-      throw InputError("separable fit: point " + std::to_string(i) +
-                       " is not finite (or its weight is not > 0)");
+namespace {
 
-  Workspace ws(model, x, y, weights, options.loss);
-  SeparableFitResult res;
-  res.dof = static_cast<int>(n) - K - 1;
-
-  // 1. Global grid over u = log θ.
+// Stage 1 of fit_separable(): the global search. A log-spaced grid over
+// u = log θ brackets the minimum of the projected objective; Brent refines
+// the best bracket and any other grid minimum within 10% of it (two basins
+// of nearly equal depth: refine both). Returns the best θ (≥ the lower bound).
+double global_search(Workspace& ws, const SeparableFitOptions& options, SeparableFitResult& res) {
   const double u0 = std::log(options.theta_grid_min), u1 = std::log(options.theta_grid_max);
   const double decades = (u1 - u0) / std::log(10.0);
   const int m = std::max(3, static_cast<int>(std::ceil(decades * options.grid_points_per_decade)) + 1);
@@ -632,9 +622,7 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     gf.insert(gf.begin() + pos, ws.objective(*options.theta_start));
   }
   const int mm = static_cast<int>(gu.size());
-  int jbest = static_cast<int>(std::min_element(gf.begin(), gf.end()) - gf.begin());
-  // Candidates: the best grid point and any other local minimum of the grid
-  // within 10% of it (two basins of nearly equal depth: refine both).
+  const int jbest = static_cast<int>(std::min_element(gf.begin(), gf.end()) - gf.begin());
   std::vector<int> cand{jbest};
   for (int j = 0; j < mm; ++j) {
     if (j == jbest) continue;
@@ -642,7 +630,6 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     const bool right = j == mm - 1 || gf[j] <= gf[j + 1];
     if (left && right && gf[j] <= 1.1 * gf[jbest] && cand.size() < 3) cand.push_back(j);
   }
-  // 2. Brent in each bracket [u_{j−1}, u_{j+1}].
   double best_u = gu[jbest], best_f = gf[jbest];
   int best_j = jbest;
   for (int j : cand) {
@@ -660,169 +647,261 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
   res.theta_at_grid_min = best_j == 0 && best_u - gu.front() < 0.05 * grid_step;
   res.theta_at_grid_max = best_j == mm - 1 && gu.back() - best_u < 0.05 * grid_step;
   res.objective_evaluations = ws.evaluations;
+  return std::max(std::exp(best_u), options.theta_lower_bound);
+}
 
-  double theta = std::max(std::exp(best_u), options.theta_lower_bound);
-  ws.objective(theta);
-  std::vector<double> c = ws.c;
-
-  // 3. Polish all K+1 parameters.
-  Eigen::MatrixXd cov_unscaled;
-  bool cov_ok = false;
-  if (options.polish == Polish::kCeres) {
-    double th = theta;
-    SeparableCost cost(ws);
-    ceres::Problem::Options popt;
-    popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(popt);
-    ceres::HuberLoss huber(options.loss.scale);
-    ceres::CauchyLoss cauchy(options.loss.scale);
-    ceres::LossFunction* lf = options.loss.kind == Loss::kHuber    ? &huber
-                              : options.loss.kind == Loss::kCauchy ? static_cast<ceres::LossFunction*>(&cauchy)
-                                                                   : nullptr;
-    std::vector<std::unique_ptr<SeparablePointCost>> point_costs;
-    if (lf) {
-      for (std::size_t i = 0; i < n; ++i) {
-        point_costs.push_back(std::make_unique<SeparablePointCost>(ws, static_cast<int>(i)));
-        problem.AddResidualBlock(point_costs.back().get(), lf, &th, c.data());
-      }
-    } else {
-      problem.AddResidualBlock(&cost, nullptr, &th, c.data());
-    }
-    problem.SetParameterLowerBound(&th, 0, options.theta_lower_bound);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.minimizer_type = ceres::TRUST_REGION;
-    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.max_num_iterations = options.max_iterations;
-    // The start is at the VarPro optimum. A relative step of 1e-11 of ‖x‖
-    // ends LM after ~3 iterations with ≥ 8 NIST digits; tighter parameter
-    // tolerances only add rejected steps (the cost no longer decreases beyond
-    // rounding), ~7 µs each in Ceres.
-    so.function_tolerance = 1e-15;
-    so.parameter_tolerance = 1e-11;
-    so.gradient_tolerance = 1e-20;
-    so.num_threads = 1;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    res.converged = summary.termination_type == ceres::CONVERGENCE;
-    res.iterations = static_cast<int>(summary.iterations.size());
-    res.message = summary.message;
-    theta = th;
-    if (options.compute_covariance) {
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::DENSE_SVD;
-      co.num_threads = 1;
-      ceres::Covariance covariance(co);
-      std::vector<std::pair<const double*, const double*>> blocks{
-          {&th, &th}, {&th, c.data()}, {c.data(), c.data()}};
-      if (covariance.Compute(blocks, &problem)) {
-        cov_unscaled.resize(K + 1, K + 1);
-        double tt;
-        std::vector<double> tc(K), cc(std::size_t(K) * K);
-        covariance.GetCovarianceBlock(&th, &th, &tt);
-        covariance.GetCovarianceBlock(&th, c.data(), tc.data());
-        covariance.GetCovarianceBlock(c.data(), c.data(), cc.data());
-        cov_unscaled(0, 0) = tt;
-        for (int k = 0; k < K; ++k) {
-          cov_unscaled(0, 1 + k) = cov_unscaled(1 + k, 0) = tc[k];
-          for (int l = 0; l < K; ++l) cov_unscaled(1 + k, 1 + l) = cc[k * K + l];
-        }
-        cov_ok = true;
-      }
+// Stage 2a: Ceres LM on all K+1 parameters (DENSE_QR) and ceres::Covariance.
+void polish_ceres(Workspace& ws, const SeparableFitOptions& options, double& theta,
+                  std::vector<double>& c, SeparableFitResult& res, Eigen::MatrixXd& cov_unscaled,
+                  bool& cov_ok) {
+  const int K = ws.K;
+  const std::size_t n = std::size_t(ws.n);
+  double th = theta;
+  SeparableCost cost(ws);
+  ceres::Problem::Options popt;
+  popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(popt);
+  ceres::HuberLoss huber(options.loss.scale);
+  ceres::CauchyLoss cauchy(options.loss.scale);
+  ceres::LossFunction* lf = options.loss.kind == Loss::kHuber    ? &huber
+                            : options.loss.kind == Loss::kCauchy ? static_cast<ceres::LossFunction*>(&cauchy)
+                                                                 : nullptr;
+  std::vector<std::unique_ptr<SeparablePointCost>> point_costs;
+  if (lf) {
+    for (std::size_t i = 0; i < n; ++i) {
+      point_costs.push_back(std::make_unique<SeparablePointCost>(ws, static_cast<int>(i)));
+      problem.AddResidualBlock(point_costs.back().get(), lf, &th, c.data());
     }
   } else {
-    // Gauss–Newton with step halving on the column-equilibrated Jacobian.
-    // The projected minimum is already the optimum to ~brent_tolerance, so
-    // this takes one or two steps; the QR factor of the last iteration (at a
-    // point that the final step moves by < 1e-10 relative) gives the covariance.
-    Eigen::VectorXd p(K + 1), r, rt, d, pt;
-    p[0] = theta;
-    for (int k = 0; k < K; ++k) p[1 + k] = c[k];
-    Eigen::MatrixXd J;
-    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(static_cast<Eigen::Index>(n), K + 1);
-    residual_jacobian(ws, p, r, nullptr);
-    double f = cost_of(options.loss, r);
-    res.converged = false;
-    res.message = "gauss-newton: iteration limit";
-    bool have_qr = false;
-    int it = 0;
-    for (; it < options.max_iterations; ++it) {
-      residual_jacobian(ws, p, r, &J);
-      robust_rows(options.loss, r, &J);
-      d = J.colwise().norm().transpose();
-      for (Eigen::Index j = 0; j < d.size(); ++j)
-        if (!(d[j] > 0) || !std::isfinite(d[j])) d[j] = 1;
-      J = J * d.cwiseInverse().asDiagonal();
-      qr.setThreshold(1e-12);
-      qr.compute(J);
-      have_qr = true;
-      const Eigen::VectorXd step = -(qr.solve(r)).cwiseQuotient(d);
-      if ((step.cwiseAbs().array() <= 1e-10 * (p.cwiseAbs().array() + 1e-300)).all()) {
-        pt = p + step;
-        pt[0] = std::max(pt[0], options.theta_lower_bound);
-        residual_jacobian(ws, pt, rt, nullptr);
-        if (cost_of(options.loss, rt) <= f) p = pt;
-        res.converged = true;
-        res.message = "gauss-newton: converged (step < 1e-10 relative)";
-        ++it;
+    problem.AddResidualBlock(&cost, nullptr, &th, c.data());
+  }
+  problem.SetParameterLowerBound(&th, 0, options.theta_lower_bound);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.max_num_iterations = options.max_iterations;
+  // The start is at the VarPro optimum. A relative step of 1e-11 of ‖x‖
+  // ends LM after ~3 iterations with ≥ 8 NIST digits; tighter parameter
+  // tolerances only add rejected steps (the cost no longer decreases beyond
+  // rounding), ~7 µs each in Ceres.
+  so.function_tolerance = 1e-15;
+  so.parameter_tolerance = 1e-11;
+  so.gradient_tolerance = 1e-20;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  res.converged = summary.termination_type == ceres::CONVERGENCE;
+  res.iterations = static_cast<int>(summary.iterations.size());
+  res.message = summary.message;
+  theta = th;
+  if (!options.compute_covariance) return;
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks{
+      {&th, &th}, {&th, c.data()}, {c.data(), c.data()}};
+  if (!covariance.Compute(blocks, &problem)) return;
+  cov_unscaled.resize(K + 1, K + 1);
+  double tt;
+  std::vector<double> tc(K), cc(std::size_t(K) * K);
+  covariance.GetCovarianceBlock(&th, &th, &tt);
+  covariance.GetCovarianceBlock(&th, c.data(), tc.data());
+  covariance.GetCovarianceBlock(c.data(), c.data(), cc.data());
+  cov_unscaled(0, 0) = tt;
+  for (int k = 0; k < K; ++k) {
+    cov_unscaled(0, 1 + k) = cov_unscaled(1 + k, 0) = tc[k];
+    for (int l = 0; l < K; ++l) cov_unscaled(1 + k, 1 + l) = cc[k * K + l];
+  }
+  cov_ok = true;
+}
+
+// Stage 2b: Gauss–Newton with step halving on the column-equilibrated
+// Jacobian. The projected minimum is already the optimum to ~brent_tolerance,
+// so this takes one or two steps; the QR factor of the last iteration (at a
+// point that the final step moves by < 1e-10 relative) gives the covariance.
+void polish_gauss_newton(Workspace& ws, const SeparableFitOptions& options, double& theta,
+                         std::vector<double>& c, SeparableFitResult& res,
+                         Eigen::MatrixXd& cov_unscaled, bool& cov_ok) {
+  const int K = ws.K;
+  const Eigen::Index n = ws.n;
+  Eigen::VectorXd p(K + 1), r, rt, d, pt;
+  p[0] = theta;
+  for (int k = 0; k < K; ++k) p[1 + k] = c[k];
+  Eigen::MatrixXd J;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(n, K + 1);
+  residual_jacobian(ws, p, r, nullptr);
+  double f = cost_of(options.loss, r);
+  res.converged = false;
+  res.message = "gauss-newton: iteration limit";
+  bool have_qr = false;
+  int it = 0;
+  for (; it < options.max_iterations; ++it) {
+    residual_jacobian(ws, p, r, &J);
+    robust_rows(options.loss, r, &J);
+    d = J.colwise().norm().transpose();
+    for (Eigen::Index j = 0; j < d.size(); ++j)
+      if (!(d[j] > 0) || !std::isfinite(d[j])) d[j] = 1;
+    J = J * d.cwiseInverse().asDiagonal();
+    qr.setThreshold(1e-12);
+    qr.compute(J);
+    have_qr = true;
+    const Eigen::VectorXd step = -(qr.solve(r)).cwiseQuotient(d);
+    if ((step.cwiseAbs().array() <= 1e-10 * (p.cwiseAbs().array() + 1e-300)).all()) {
+      pt = p + step;
+      pt[0] = std::max(pt[0], options.theta_lower_bound);
+      residual_jacobian(ws, pt, rt, nullptr);
+      if (cost_of(options.loss, rt) <= f) p = pt;
+      res.converged = true;
+      res.message = "gauss-newton: converged (step < 1e-10 relative)";
+      ++it;
+      break;
+    }
+    double lambda = 1.0, ft = f;
+    bool improved = false;
+    for (int h = 0; h < 30; ++h) {
+      pt = p + lambda * step;
+      pt[0] = std::max(pt[0], options.theta_lower_bound);
+      residual_jacobian(ws, pt, rt, nullptr);
+      ft = cost_of(options.loss, rt);
+      if (std::isfinite(ft) && ft <= f) {
+        improved = true;
         break;
       }
-      double lambda = 1.0, ft = f;
-      bool improved = false;
-      for (int h = 0; h < 30; ++h) {
-        pt = p + lambda * step;
-        pt[0] = std::max(pt[0], options.theta_lower_bound);
-        residual_jacobian(ws, pt, rt, nullptr);
-        ft = cost_of(options.loss, rt);
-        if (std::isfinite(ft) && ft <= f) {
-          improved = true;
-          break;
-        }
-        lambda *= 0.5;
+      lambda *= 0.5;
+    }
+    if (!improved) {
+      // No decrease along the Gauss–Newton direction even for tiny steps:
+      // the cost is at its minimum to rounding.
+      res.converged = true;
+      res.message = "gauss-newton: converged (no further decrease)";
+      ++it;
+      break;
+    }
+    const double df = f - ft;
+    p = pt;
+    f = ft;
+    if (df <= 1e-15 * f) {
+      // The cost no longer changes: the remaining steps are rounding.
+      res.converged = true;
+      res.message = "gauss-newton: converged (cost change < 1e-15 relative)";
+      ++it;
+      break;
+    }
+  }
+  res.iterations = it;
+  theta = p[0];
+  for (int k = 0; k < K; ++k) c[k] = p[1 + k];
+  if (options.compute_covariance && have_qr) cov_ok = covariance_from_qr(qr, d, &cov_unscaled);
+}
+
+// TinySolver functor: P = K + 1 parameters (θ, c) fixed at compile time,
+// residuals w_i (Σ c_k φ_ik − y_i) of dynamic length; Jacobian column-major.
+template <int P>
+struct TinySeparable {
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = P };
+  Workspace* ws;
+  int NumResiduals() const { return ws->n; }
+  bool operator()(const double* p, double* r, double* J) const {
+    const int n = ws->n;
+    const std::size_t N = std::size_t(n);
+    ws->model.Basis(ws->x, p[0], ws->phi.data(), J ? ws->dphi.data() : nullptr);
+    for (int i = 0; i < n; ++i) {
+      const double wi = ws->weight(i);
+      double m = 0, dm = 0;
+      for (int k = 0; k < P - 1; ++k) {
+        m += p[1 + k] * ws->phi[k * N + i];
+        if (J) dm += p[1 + k] * ws->dphi[k * N + i];
       }
-      if (!improved) {
-        // No decrease along the Gauss–Newton direction even for tiny steps:
-        // the cost is at its minimum to rounding.
-        res.converged = true;
-        res.message = "gauss-newton: converged (no further decrease)";
-        ++it;
-        break;
-      }
-      const double df = f - ft;
-      p = pt;
-      f = ft;
-      if (df <= 1e-15 * f) {
-        // The cost no longer changes: the remaining steps are rounding.
-        res.converged = true;
-        res.message = "gauss-newton: converged (cost change < 1e-15 relative)";
-        ++it;
-        break;
+      r[i] = wi * (m - ws->y[i]);
+      if (!std::isfinite(r[i])) return false;
+      if (J) {
+        J[i] = wi * dm;
+        for (int k = 0; k < P - 1; ++k) J[(1 + k) * N + i] = wi * ws->phi[k * N + i];
       }
     }
-    res.iterations = it;
-    theta = p[0];
-    for (int k = 0; k < K; ++k) c[k] = p[1 + k];
-    if (options.compute_covariance && have_qr) cov_ok = covariance_from_qr(qr, d, &cov_unscaled);
+    return true;
   }
+};
 
-  // 4. Statistics at the solution.
+// Stage 2c: ceres::TinySolver (LM on the normal equations, everything sized
+// at compile time, no problem set-up). From the VarPro optimum it needs one
+// or two steps; the covariance comes from the Householder QR of the
+// column-equilibrated Jacobian at the solution, as in the Gauss–Newton path
+// (the normal equations would square its condition number). Squared loss,
+// K ≤ 2 only; returns false when it does not apply or does not converge
+// inside the bound θ ≥ lower bound (the caller then runs Ceres).
+// TinySolver::Solve() reads its cost before checking that the first
+// evaluation succeeded (GCC sees it may be uninitialised); the start here is
+// the finite VarPro optimum, so that first evaluation cannot fail.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+template <int P>
+bool polish_tiny(Workspace& ws, const SeparableFitOptions& options, double start_cost,
+                 double& theta, std::vector<double>& c, SeparableFitResult& res,
+                 Eigen::MatrixXd& cov_unscaled, bool& cov_ok) {
+  TinySeparable<P> fn{&ws};
+  ceres::TinySolver<TinySeparable<P>> solver;
+  solver.options.max_num_iterations = options.max_iterations;
+  // Same stopping rules as the Ceres path: relative step 1e-11, and a cost
+  // change below 1e-15 of the cost (TinySolver's tolerance is absolute).
+  solver.options.parameter_tolerance = 1e-11;
+  solver.options.function_tolerance = 1e-15 * std::max(start_cost, 1e-300);
+  solver.options.gradient_tolerance = 1e-20;
+  solver.options.cost_threshold = 0;
+  Eigen::Matrix<double, P, 1> p;
+  p[0] = theta;
+  for (int k = 0; k < P - 1; ++k) p[1 + k] = c[std::size_t(k)];
+  const auto& summary = solver.Solve(fn, &p);
+  using TS = ceres::TinySolver<TinySeparable<P>>;
+  const bool ok = summary.status == TS::GRADIENT_TOO_SMALL ||
+                  summary.status == TS::RELATIVE_STEP_SIZE_TOO_SMALL ||
+                  summary.status == TS::COST_TOO_SMALL || summary.status == TS::COST_CHANGE_TOO_SMALL;
+  if (!ok || !(p[0] >= options.theta_lower_bound) || !p.allFinite()) return false;
+  res.converged = true;
+  res.iterations = summary.iterations;
+  res.message = "tiny-solver: converged";
+  theta = p[0];
+  for (int k = 0; k < P - 1; ++k) c[std::size_t(k)] = p[1 + k];
+  if (!options.compute_covariance) return true;
+  Eigen::Matrix<double, Eigen::Dynamic, P> J(ws.n, P);
+  Eigen::VectorXd r(ws.n);
+  fn(p.data(), r.data(), J.data());
+  Eigen::VectorXd d = J.colwise().norm().transpose();
+  for (Eigen::Index j = 0; j < d.size(); ++j)
+    if (!(d[j] > 0) || !std::isfinite(d[j])) d[j] = 1;
+  const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Js.rows(), P);
+  qr.setThreshold(1e-12);
+  qr.compute(Js);
+  cov_ok = covariance_from_qr(qr, d, &cov_unscaled);
+  return true;
+}
+#pragma GCC diagnostic pop
+
+// Stage 3: residuals, RSS, cost, s² and the scaled covariance at the solution.
+void finish_statistics(Workspace& ws, const SeparableFitOptions& options, double theta,
+                       const std::vector<double>& c, const Eigen::MatrixXd& cov_unscaled,
+                       bool cov_ok, SeparableFitResult& res) {
+  const int K = ws.K;
+  const std::size_t n = std::size_t(ws.n);
   res.theta = theta;
   res.linear = c;
   Eigen::VectorXd p(K + 1), r;
   p[0] = theta;
-  for (int k = 0; k < K; ++k) p[1 + k] = c[k];
+  for (int k = 0; k < K; ++k) p[1 + k] = c[std::size_t(k)];
   residual_jacobian(ws, p, r, nullptr);
   res.rss = r.squaredNorm();
   res.cost = cost_of(options.loss, r);
   res.s2 = res.dof > 0 ? 2.0 * res.cost / res.dof : kNaN;
   res.residuals.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double wi = ws.weight(static_cast<int>(i));
-    res.residuals[i] = -r[static_cast<Eigen::Index>(i)] / wi;
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    res.residuals[i] = -r[static_cast<Eigen::Index>(i)] / ws.weight(static_cast<int>(i));
   const std::size_t P = std::size_t(K) + 1;
   res.covariance.assign(P * P, kNaN);
   if (cov_ok)
@@ -836,6 +915,57 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     res.status = SeparableStatus::kRankDeficient;
   else
     res.status = SeparableStatus::kConverged;
+}
+
+void check_separable_inputs(const SeparableModel& model, std::span<const double> x,
+                            std::span<const double> y, std::span<const double> weights,
+                            const SeparableFitOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throw InputError("SeparableFitOptions: " + err);
+  const int K = model.num_linear();
+  const std::size_t n = x.size();
+  if (y.size() != n || (!weights.empty() && weights.size() != n))
+    throw InputError("separable fit: x, y (and weights) differ in length");
+  if (K < 1 || n < std::size_t(K) + 2)
+    throw InputError("separable fit: need at least " + std::to_string(K + 2) + " points (got " +
+                     std::to_string(n) + ")");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i]) ||
+        (!weights.empty() && !(std::isfinite(weights[i]) && weights[i] > 0)))
+      throw InputError("separable fit: point " + std::to_string(i) +
+                       " is not finite (or its weight is not > 0)");
+}
+
+}  // namespace
+
+SeparableFitResult fit_separable(const SeparableModel& model, std::span<const double> x,
+                                 std::span<const double> y, std::span<const double> weights,
+                                 const SeparableFitOptions& options) {
+  check_separable_inputs(model, x, y, weights, options);
+  Workspace ws(model, x, y, weights, options.loss);
+  SeparableFitResult res;
+  res.dof = static_cast<int>(x.size()) - ws.K - 1;
+  double theta = global_search(ws, options, res);
+  const double start_cost = 0.5 * ws.objective(theta);
+  std::vector<double> c = ws.c;
+  Eigen::MatrixXd cov_unscaled;
+  bool cov_ok = false;
+  bool done = false;
+  if (options.polish == Polish::kTinySolver && options.loss.kind == Loss::kSquared) {
+    if (ws.K == 2)
+      done = polish_tiny<3>(ws, options, start_cost, theta, c, res, cov_unscaled, cov_ok);
+    else if (ws.K == 1)
+      done = polish_tiny<2>(ws, options, start_cost, theta, c, res, cov_unscaled, cov_ok);
+  }
+  if (!done && options.polish == Polish::kGaussNewton) {
+    polish_gauss_newton(ws, options, theta, c, res, cov_unscaled, cov_ok);
+    done = true;
+  }
+  if (!done) {
+    c = ws.c;
+    polish_ceres(ws, options, theta, c, res, cov_unscaled, cov_ok);
+  }
+  finish_statistics(ws, options, theta, c, cov_unscaled, cov_ok, res);
   return res;
 }
 

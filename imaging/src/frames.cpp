@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
@@ -26,7 +27,7 @@ Combine parse_combine(const std::string& s) {
   if (s == "mean") return Combine::Mean;
   if (s == "max") return Combine::Max;
   if (s == "sum") return Combine::Sum;
-  throw InputError("--combine must be mean, max or sum (got '" + s + "')");
+  throw InputError("SuperpositionOptions.combine must be mean, max or sum (got '" + s + "')");
 }
 
 const char* to_string(Combine c) {
@@ -43,10 +44,31 @@ bool SuperpositionOptions::IsValid(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!std::isfinite(window_s) || window_s <= 0) return bad("--window-s must be > 0");
-  if (!std::isfinite(t0_s) || t0_s < 0) return bad("--t0-s must be >= 0");
-  if (!std::isfinite(fps) || fps < 0) return bad("--fps must be > 0");
+  if (!std::isfinite(window_s) || window_s <= 0) return bad("SuperpositionOptions.window_s must be > 0");
+  if (!std::isfinite(t0_s) || t0_s < 0) return bad("SuperpositionOptions.t0_s must be >= 0");
+  if (!std::isfinite(fps) || fps < 0)
+    return bad("SuperpositionOptions.fps must be > 0 (or 0: the container's clock)");
+  if (rotate_deg != 0 && rotate_deg != 90 && rotate_deg != 180 && rotate_deg != 270)
+    return bad("SuperpositionOptions.rotate_deg must be 0, 90, 180 or 270 (got " +
+               std::to_string(rotate_deg) + ")");
+  if (roi_x < 0 || roi_w < 0) return bad("SuperpositionOptions.roi_x and roi_w must be >= 0");
   return true;
+}
+
+Flip parse_flip(const std::string& s) {
+  if (s == "none" || s.empty()) return Flip::None;
+  if (s == "h" || s == "horizontal") return Flip::Horizontal;
+  if (s == "v" || s == "vertical") return Flip::Vertical;
+  throw InputError("SuperpositionOptions.flip must be none, horizontal or vertical (got '" + s + "')");
+}
+
+const char* to_string(Flip f) {
+  switch (f) {
+    case Flip::None: return "none";
+    case Flip::Horizontal: return "horizontal";
+    case Flip::Vertical: return "vertical";
+  }
+  return "?";
 }
 
 namespace {
@@ -61,7 +83,8 @@ bool is_image_file(const fs::path& p) {
 // Sequential frame source over the three input kinds.
 class FrameReader {
  public:
-  explicit FrameReader(const std::string& input) {
+  FrameReader(const std::string& input, int rotate_deg, Flip flip)
+      : rotate_deg_(rotate_deg), flip_(flip) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     // FFmpeg's own log (e.g. "[mjpeg] overread" on a truncated file) would break
     // the one-line error contract; OpenCV passes this level to av_log_set_level.
@@ -136,7 +159,7 @@ class FrameReader {
       gray = raw;
     if (gray.depth() != CV_8U && gray.depth() != CV_16U)
       throw InputError("frame depth not supported (8- or 16-bit grayscale/colour expected)");
-    return gray;
+    return orient(gray);
   }
 
  private:
@@ -146,6 +169,24 @@ class FrameReader {
   std::size_t index_ = 0;
   cv::VideoCapture cap_;
   double announced_frames_ = 0, container_fps_ = 0;
+  int rotate_deg_ = 0;
+  Flip flip_ = Flip::None;
+
+  // SuperpositionOptions::rotate_deg (clockwise) then flip. Runs on the
+  // prefetch thread, so it overlaps the window arithmetic.
+  cv::Mat orient(const cv::Mat& m) const {
+    cv::Mat r;
+    switch (rotate_deg_) {
+      case 90: cv::rotate(m, r, cv::ROTATE_90_CLOCKWISE); break;
+      case 180: cv::rotate(m, r, cv::ROTATE_180); break;
+      case 270: cv::rotate(m, r, cv::ROTATE_90_COUNTERCLOCKWISE); break;
+      default: r = m;
+    }
+    if (flip_ == Flip::None) return r;
+    cv::Mat f;
+    cv::flip(r, f, flip_ == Flip::Horizontal ? 1 : 0);  // OpenCV: 1 mirrors columns, 0 rows
+    return f;
+  }
 };
 
 // Decodes ahead on a second thread: decoding (FFmpeg/imread + gray) and the
@@ -225,75 +266,313 @@ Image to_image(const cv::Mat& m32) {
   return img;
 }
 
+// Stage 1 of superpose(): the time of each frame. Nominal (i / fps over the
+// frames kept) or the container's presentation time, repairing the zeros
+// FFmpeg reports for the frames flushed from an H.264 decoder at the end of a
+// stream. The container's timestamps are also kept when the nominal clock is
+// used: the stream accounting (gaps, truncation) always rests on them.
+class FrameClock {
+ public:
+  FrameClock(bool nominal, double fps, const std::string& input)
+      : nominal_(nominal), fps_(fps), input_(input) {}
+
+  // Container time of the frame just decoded (NaN if none), after repair.
+  double container_time(double pos_ms) {
+    double t = pos_ms / 1000.0;
+    const bool bad = !std::isfinite(t) || (have_last_ && t <= last_container_);
+    if (bad && have_last_ && container_ok_ && fps_ > 0) {
+      t = last_container_ + 1.0 / fps_;
+      ++repaired_;
+    } else if (bad) {
+      container_ok_ = false;
+    }
+    if (container_ok_) {
+      if (!have_first_) first_container_ = t;
+      have_first_ = true;
+      if (have_last_) container_dt_.push_back(t - last_container_);
+      last_container_ = t;
+    }
+    have_last_ = true;
+    return container_ok_ ? t : std::nan("");
+  }
+
+  // Time used for the windows of the `index`-th kept frame.
+  double window_time(double container_t, int index) const {
+    if (nominal_ || !container_ok_) {
+      if (!(fps_ > 0))
+        throw InputError("video " + input_ +
+                         " has no usable timestamps or frame rate: set SuperpositionOptions.fps");
+      return index / fps_;
+    }
+    return container_t;
+  }
+
+  // More than 5% repaired: the clock is not the container's.
+  void finish(int frames) {
+    if (container_ok_ && repaired_ > frames / 20) container_ok_ = false;
+  }
+
+  bool nominal_ = false;
+  double fps_ = 0;
+  std::string input_;
+  bool container_ok_ = true, have_last_ = false, have_first_ = false;
+  int repaired_ = 0;
+  double first_container_ = 0, last_container_ = 0;
+  std::vector<double> container_dt_;
+};
+
+// Stage 2: one window's running sums (the combined image, the per-frame row
+// means over the ROI columns and their squares) and its flush into the set.
+class WindowAccumulator {
+ public:
+  WindowAccumulator(const SuperpositionOptions& o, SuperpositionSet& out) : o_(o), out_(out) {}
+
+  void start(long k, cv::Size size) {
+    current_ = k;
+    acc_ = cv::Mat::zeros(size, CV_32F);
+    rsum_.assign(static_cast<std::size_t>(size.height), 0.0);
+    rsum2_.assign(static_cast<std::size_t>(size.height), 0.0);
+    frows_.clear();
+    n_ = 0;
+    tsum_ = 0;
+  }
+
+  void add(const cv::Mat& f, double t) {
+    if (o_.combine != Combine::Max) {
+      const int rx = o_.roi_w > 0 ? o_.roi_x : 0, rw = o_.roi_w > 0 ? o_.roi_w : f.cols;
+      if (rx + rw > f.cols)
+        throw InputError("SuperpositionOptions.roi_x/roi_w reach outside the " +
+                         std::to_string(f.cols) + " px wide frame");
+      cv::reduce(f.colRange(rx, rx + rw), rowmean_, 1, cv::REDUCE_AVG, CV_64F);
+      for (int y = 0; y < f.rows; ++y) {
+        const double v = rowmean_.at<double>(y, 0);
+        rsum_[static_cast<std::size_t>(y)] += v;
+        rsum2_[static_cast<std::size_t>(y)] += v * v;
+        if (o_.combine == Combine::Mean) frows_.push_back(static_cast<float>(v));
+      }
+      cv::accumulate(f, acc_);
+    } else {
+      cv::Mat f32;
+      f.convertTo(f32, CV_32F);
+      cv::max(acc_, f32, acc_);
+    }
+    tsum_ += t;
+    ++n_;
+  }
+
+  long current() const { return current_; }
+  int count() const { return n_; }
+  void discard() { n_ = 0; frows_.clear(); }
+
+  void flush() {
+    if (n_ == 0) return;
+    cv::Mat img;
+    acc_.convertTo(img, CV_32F, o_.combine == Combine::Mean ? 1.0 / n_ : 1.0);
+    out_.images.push_back(to_image(img));
+    out_.t_start_s.push_back(o_.t0_s + static_cast<double>(current_) * o_.window_s);
+    out_.t_mid_s.push_back(tsum_ / n_);
+    out_.frame_count.push_back(n_);
+    out_.frames_used += n_;
+    if (o_.combine != Combine::Max) {
+      std::vector<double> se(rsum_.size());
+      const double n = n_;
+      for (std::size_t y = 0; y < se.size(); ++y) {
+        const double mean = rsum_[y] / n;
+        const double var = n > 1 ? std::max(0.0, (rsum2_[y] - n * mean * mean) / (n - 1)) : 0.0;
+        se[y] = std::sqrt(var / n) * (o_.combine == Combine::Sum ? n : 1.0);
+      }
+      out_.row_stderr.push_back(std::move(se));
+    }
+    if (o_.combine == Combine::Mean) out_.frame_rows.push_back(std::move(frows_));
+    frows_.clear();
+    n_ = 0;
+    tsum_ = 0;
+  }
+
+ private:
+  const SuperpositionOptions& o_;
+  SuperpositionSet& out_;
+  cv::Mat acc_, rowmean_;
+  std::vector<double> rsum_, rsum2_;
+  std::vector<float> frows_;
+  long current_ = -1;
+  int n_ = 0;
+  double tsum_ = 0;
+};
+
+// Stage 3: which bits of a 16-bit file carry data (SuperpositionSet::
+// effective_bit_depth). The maximum bounds low-aligned data; the OR of all
+// samples shows low bits that are never set (high-aligned data).
+struct BitUsage {
+  unsigned max = 0, any = 0;
+  void add(const cv::Mat& f) {
+    if (f.depth() != CV_16U) return;
+    for (int y = 0; y < f.rows; ++y) {
+      const std::uint16_t* p = f.ptr<std::uint16_t>(y);
+      unsigned m = max, a = any;
+      for (int x = 0; x < f.cols; ++x) {
+        m = std::max<unsigned>(m, p[x]);
+        a |= p[x];
+      }
+      max = m;
+      any = a;
+    }
+  }
+  void report(SuperpositionSet& out) const {
+    if (out.bit_depth != 16) {
+      out.effective_bit_depth = out.bit_depth;
+      return;
+    }
+    int top = 0, low_zero = 0;
+    while (top < 16 && (max >> top) != 0) ++top;
+    while (low_zero < 16 && any != 0 && ((any >> low_zero) & 1u) == 0) ++low_zero;
+    // Camera depths come in even sizes (10, 12, 14 bits): round up to one.
+    auto camera_bits = [](int b) { return std::min(16, std::max(8, b + (b & 1))); };
+    if (low_zero >= 2 && top == 16) {
+      out.effective_bit_depth = camera_bits(16 - low_zero);
+      out.bit_alignment = "high";
+      out.gray_max = 65535.0;
+    } else if (top <= 14 && top > 0) {
+      out.effective_bit_depth = camera_bits(top);
+      out.bit_alignment = "low";
+      out.gray_max = std::ldexp(1.0, out.effective_bit_depth) - 1.0;
+    } else {
+      out.effective_bit_depth = 16;
+    }
+    if (out.effective_bit_depth < 16)
+      out.notes.push_back("16-bit frames carry " + std::to_string(out.effective_bit_depth) +
+                          "-bit data (" + (out.bit_alignment == "low" ? "in the low bits, max " +
+                          std::to_string(max) : std::string("in the high bits")) +
+                          "); gray levels stay in the file's units");
+  }
+};
+
+bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
+  if (a.empty() || b.empty() || a.size() != b.size() || a.type() != b.type()) return false;
+  const std::size_t row = static_cast<std::size_t>(a.cols) * a.elemSize();
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), row) != 0) return false;
+  return true;
+}
+
+// Stage 4: the stream's frame accounting from the container's timestamps —
+// gaps, the frame interval, truncation — and the notes that explain them.
+// Returns the frame interval of the clock used for the windows.
+double account_stream(const FrameReader& reader, const FrameClock& clock, const std::string& input,
+                      const SuperpositionOptions& opt, int decoded, SuperpositionSet& out) {
+  double fps = clock.fps_;
+  const bool video = reader.kind() == "video";
+  const bool stamps = video && clock.container_ok_ && !clock.container_dt_.empty();
+  // The interval of the container's slots: its nominal rate when the decoded
+  // frames are never closer than that (drop-frame AVIs code only some slots,
+  // so their median spacing is a multiple of it), else the median spacing.
+  double dt_med = fps > 0 ? 1.0 / fps : 0.0;
+  if (stamps) {
+    std::vector<double> d = clock.container_dt_;
+    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+    dt_med = d[d.size() / 2];
+  }
+  double slot = dt_med;
+  if (stamps && reader.container_fps() > 0) {
+    const double c = 1.0 / reader.container_fps();
+    if (dt_med >= 0.9 * c) slot = c;
+  }
+  if (stamps && slot > 0) {
+    for (double d : clock.container_dt_)
+      if (d > 1.5 * slot) {
+        ++out.timestamp_gaps;
+        out.frames_missing += static_cast<int>(std::lround(d / slot)) - 1;
+      }
+  }
+  if (out.frames_missing > 0)
+    out.notes.push_back(std::to_string(out.frames_missing) + " frame slot(s) of " +
+                        std::to_string(slot) + " s have no coded frame (" +
+                        std::to_string(out.timestamp_gaps) +
+                        " gap(s) in the timestamps: dropped frames, null chunks of a drop-frame AVI)");
+  if (out.frames_repeated > 0)
+    out.notes.push_back(std::to_string(out.frames_repeated) +
+                        " decoded frame(s) repeat the previous one exactly" +
+                        (opt.keep_repeated_frames ? std::string(" (kept)") :
+                         std::string(" and are left out of the windows")));
+  if (clock.container_ok_ && clock.repaired_ > 0)
+    out.notes.push_back(std::to_string(clock.repaired_) +
+                        " frame(s) had no increasing container timestamp; their time continues the "
+                        "clock by 1/fps");
+
+  out.frames_announced = video ? static_cast<int>(std::lround(reader.announced_frames())) : 0;
+  if (video && reader.announced_frames() > 0 && reader.container_fps() > 0)
+    out.duration_s = reader.announced_frames() / reader.container_fps();
+  std::string truncation;
+  if (stamps && out.duration_s > 0) {
+    // Judged from the stream: does the last timestamp reach the duration?
+    out.stream_end_s = clock.last_container_ + slot;
+    const double covered = out.stream_end_s - std::min(clock.first_container_, 0.0);
+    if (covered < out.duration_s - 1.5 * slot) {
+      char buf[300];
+      std::snprintf(buf, sizeof buf,
+                    "video %s stops at %.3f s of the %.3f s its container announces (%d frames "
+                    "decoded; truncated or corrupt file?)",
+                    input.c_str(), out.stream_end_s, out.duration_s, decoded);
+      truncation = buf;
+    }
+  } else if (video && reader.announced_frames() > 0 &&
+             decoded + out.frames_missing < reader.announced_frames() - 1) {
+    // No usable timestamps: only the count is left to judge by.
+    truncation = "video " + input + " ended after " + std::to_string(decoded) + " of the " +
+                 std::to_string(out.frames_announced) +
+                 " frames its container announces (truncated or corrupt file?)";
+  }
+  if (!truncation.empty()) {
+    if (!opt.allow_truncated)
+      throw InputError(truncation + "; set SuperpositionOptions.allow_truncated to analyse the decoded frames");
+    out.truncated = true;
+    out.notes.push_back(truncation);
+  }
+  if (!clock.container_ok_ && video && !clock.nominal_) {
+    out.time_source = "nominal";
+    out.notes.push_back("container timestamps missing or not increasing; used the container's "
+                        "frame rate " + std::to_string(fps) + " fps");
+  }
+  const bool window_clock_is_container = video && !clock.nominal_ && clock.container_ok_;
+  double dt = window_clock_is_container && slot > 0 ? slot : (fps > 0 ? 1.0 / fps : dt_med);
+  if (!(dt > 0)) dt = dt_med;
+  out.fps = clock.nominal_ ? fps : 1.0 / dt;
+  if (out.stream_end_s == 0) out.stream_end_s = clock.last_container_ + dt;
+  return dt;
+}
+
 }  // namespace
 
 SuperpositionSet superpose(const std::string& input, const SuperpositionOptions& opt,
                            const std::function<void(int)>& on_frame) {
   std::string err;
   if (!opt.IsValid(&err)) throw InputError(err);
-  FrameReader reader(input);
+  FrameReader reader(input, opt.rotate_deg, opt.flip);
   SuperpositionSet out;
   out.input_kind = reader.kind();
 
-  // Clock: --fps (nominal) if given; else container timestamps for videos.
-  bool nominal = opt.fps > 0;
+  // Clock: SuperpositionOptions::fps (nominal) if given; else container timestamps for videos.
+  const bool nominal = opt.fps > 0;
   double fps = opt.fps;
   if (!nominal) {
     if (reader.kind() != "video")
-      throw InputError("image sequences carry no timestamps: pass --fps (the paper's camera ran at 110)");
+      throw InputError("image sequences carry no timestamps: SuperpositionOptions.fps must be > 0 "
+                       "for an image sequence (the paper's camera ran at 110)");
     fps = reader.container_fps();
   }
   out.time_source = nominal ? "nominal" : "container";
-
   const double W = opt.window_s;
   if (fps > 0 && W * fps < 1.0 - 1e-9)
-    throw InputError("--window-s " + std::to_string(W) + " is shorter than one frame (1/fps = " +
-                     std::to_string(1.0 / fps) + " s)");
+    throw InputError("SuperpositionOptions.window_s " + std::to_string(W) +
+                     " is shorter than one frame (1/fps = " + std::to_string(1.0 / fps) + " s)");
 
-  cv::Mat acc;
-  // Per-frame row means over the ROI columns: sums and sums of squares per window.
-  std::vector<double> rsum, rsum2;
-  std::vector<float> frows;
-  cv::Mat rowmean;
-  int in_window = 0;
-  long current = -1;  // window index being accumulated
-  double tsum = 0;
+  FrameClock clock(nominal, fps, input);
+  WindowAccumulator win(opt, out);
+  BitUsage bits;
+  cv::Mat prev;
+  int decoded = 0, type = -1;
   double last_t = -1;
-  std::vector<double> frame_dt;
-  int frames = 0;
-  int type = -1;
   cv::Size size;
-
-  auto flush = [&](long k) {
-    if (in_window == 0) return;
-    cv::Mat img;
-    if (opt.combine == Combine::Mean)
-      acc.convertTo(img, CV_32F, 1.0 / in_window);
-    else
-      acc.convertTo(img, CV_32F);
-    out.images.push_back(to_image(img));
-    out.t_start_s.push_back(opt.t0_s + static_cast<double>(k) * W);
-    out.t_mid_s.push_back(tsum / in_window);
-    out.frame_count.push_back(in_window);
-    out.frames_used += in_window;
-    if (opt.combine != Combine::Max) {
-      std::vector<double> se(rsum.size());
-      double n = in_window;
-      for (std::size_t y = 0; y < se.size(); ++y) {
-        double mean = rsum[y] / n;
-        double var = n > 1 ? std::max(0.0, (rsum2[y] - n * mean * mean) / (n - 1)) : 0.0;
-        se[y] = std::sqrt(var / n) * (opt.combine == Combine::Sum ? n : 1.0);
-      }
-      out.row_stderr.push_back(std::move(se));
-    }
-    if (opt.combine == Combine::Mean) out.frame_rows.push_back(std::move(frows));
-    frows.clear();
-    in_window = 0;
-    tsum = 0;
-  };
-
-  bool container_clock_ok = true;
-  int repaired_timestamps = 0;
   Prefetcher prefetch(reader);
   for (;;) {
     double pos_ms = std::nan("");
@@ -305,119 +584,62 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
       out.bit_depth = f.depth() == CV_16U ? 16 : 8;
       out.gray_max = f.depth() == CV_16U ? 65535.0 : 255.0;
     } else if (f.type() != type || f.size() != size) {
-      throw InputError("frame " + std::to_string(frames) + " of " + input +
+      throw InputError("frame " + std::to_string(decoded) + " of " + input +
                        " differs in size or bit depth from the first frame");
     }
-    double t;
-    if (nominal) {
-      t = frames / fps;
-    } else {
-      // The container's presentation time of this frame. OpenCV reports the
-      // position after read(); for FFmpeg that is the pts of the frame read.
-      t = pos_ms / 1000.0;
-      bool bad = !std::isfinite(t) || (frames > 0 && t <= last_t);
-      if (bad && frames > 0 && container_clock_ok && fps > 0) {
-        // FFmpeg reports 0 for the frames flushed from an H.264 decoder at the
-        // end of a stream: continue the clock by one nominal interval and say so.
-        t = last_t + 1.0 / fps;
-        ++repaired_timestamps;
-      } else if (bad) {
-        container_clock_ok = false;
-      }
-      if (!container_clock_ok) {
-        if (!(fps > 0))
-          throw InputError("video " + input + " has no usable timestamps or frame rate: pass --fps");
-        t = frames / fps;
-      }
+    const double tc = reader.kind() == "video" ? clock.container_time(pos_ms) : std::nan("");
+    ++decoded;
+    if (on_frame) on_frame(decoded);
+    const bool repeat = same_pixels(f, prev);
+    prev = f;
+    if (repeat) {
+      ++out.frames_repeated;
+      if (!opt.keep_repeated_frames) continue;
     }
-    if (frames > 0) frame_dt.push_back(t - last_t);
+    bits.add(f);
+    // A repeat still occupies its slot on the nominal clock.
+    const double t = clock.window_time(tc, decoded - 1);
     last_t = t;
-    ++frames;
-    if (on_frame) on_frame(frames);
     if (t + 1e-9 < opt.t0_s) continue;
-    long k = static_cast<long>(std::floor((t - opt.t0_s) / W + 1e-9));
-    if (k != current) {
-      flush(current);
-      current = k;
-      acc = cv::Mat::zeros(size, CV_32F);
-      rsum.assign(static_cast<std::size_t>(size.height), 0.0);
-      rsum2.assign(static_cast<std::size_t>(size.height), 0.0);
+    const long k = static_cast<long>(std::floor((t - opt.t0_s) / W + 1e-9));
+    if (k != win.current()) {
+      win.flush();
+      win.start(k, size);
     }
-    if (opt.combine != Combine::Max) {
-      int rx = opt.roi_w > 0 ? opt.roi_x : 0, rw = opt.roi_w > 0 ? opt.roi_w : size.width;
-      if (rx + rw > size.width) throw InputError("--roi reaches outside the frame");
-      cv::reduce(f.colRange(rx, rx + rw), rowmean, 1, cv::REDUCE_AVG, CV_64F);
-      for (int y = 0; y < size.height; ++y) {
-        double v = rowmean.at<double>(y, 0);
-        rsum[static_cast<std::size_t>(y)] += v;
-        rsum2[static_cast<std::size_t>(y)] += v * v;
-        if (opt.combine == Combine::Mean) frows.push_back(static_cast<float>(v));
-      }
-    }
-    if (opt.combine == Combine::Max) {
-      cv::Mat f32;
-      f.convertTo(f32, CV_32F);
-      cv::max(acc, f32, acc);
-    } else {
-      cv::accumulate(f, acc);
-    }
-    tsum += t;
-    ++in_window;
+    win.add(f, t);
   }
-  out.frames_read = frames;
-  if (frames == 0) throw InputError("no frame could be decoded from " + input);
-  if (container_clock_ok && repaired_timestamps > 0)
-    out.notes.push_back(std::to_string(repaired_timestamps) +
-                        " frame(s) had no increasing container timestamp; their time continues the "
-                        "clock by 1/fps");
-  if (container_clock_ok && repaired_timestamps > frames / 20) {
-    container_clock_ok = false;  // more than 5% repaired: the clock is not the container's
-  }
-  if (!container_clock_ok) {
-    out.time_source = "nominal";
-    out.notes.push_back("container timestamps missing or not increasing; used the container's "
-                        "frame rate " + std::to_string(fps) + " fps");
-  }
-  if (reader.kind() == "video" && reader.announced_frames() > 0 &&
-      frames < reader.announced_frames() - 1) {
-    std::string msg = "video " + input + " ended after " + std::to_string(frames) + " of the " +
-                      std::to_string(static_cast<long>(reader.announced_frames())) +
-                      " frames its container announces (truncated or corrupt file?)";
-    if (!opt.allow_truncated) throw InputError(msg + "; pass --allow-truncated to analyse the decoded frames");
-    out.notes.push_back(msg);
-  }
-  // Frame interval from the clock actually used: the median spacing.
-  double dt = 1.0 / fps;
-  if (!frame_dt.empty()) {
-    std::vector<double> d = frame_dt;
-    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-    dt = d[d.size() / 2];
-  }
-  if (!(fps > 0)) fps = 1.0 / dt;
-  out.fps = nominal ? fps : 1.0 / dt;
+  out.frames_read = decoded;
+  if (decoded == 0) throw InputError("no frame could be decoded from " + input);
+  clock.finish(decoded);
+  bits.report(out);
+  const double dt = account_stream(reader, clock, input, opt, decoded, out);
   if (W < dt * (1.0 - 1e-6))
-    throw InputError("--window-s " + std::to_string(W) + " is shorter than one frame (" +
-                     std::to_string(dt) + " s)");
+    throw InputError("SuperpositionOptions.window_s " + std::to_string(W) +
+                     " is shorter than one frame (" + std::to_string(dt) + " s)");
   // The window holding the last frame is complete only if the stream reaches
-  // its end: last frame time + one frame interval >= window end.
-  if (in_window > 0) {
-    double end = opt.t0_s + static_cast<double>(current + 1) * W;
-    if (last_t + dt >= end - 1e-6 * dt) {
-      flush(current);
+  // its end: stream end (last frame + one interval, or the container's
+  // duration when the stream reaches it) >= window end.
+  if (win.count() > 0) {
+    const double end = opt.t0_s + static_cast<double>(win.current() + 1) * W;
+    double reach = last_t + dt;
+    if (!nominal && clock.container_ok_ && !out.truncated && out.duration_s > 0)
+      reach = std::max(reach, out.duration_s);
+    if (reach >= end - 1e-6 * dt) {
+      win.flush();
     } else {
-      frows.clear();
       ++out.dropped_partial_windows;
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "dropped the partial last window (%d frames of the %.0f a full window holds)",
-                    in_window, W / dt);
+                    win.count(), W / dt);
       out.notes.push_back(buf);
-      in_window = 0;
+      win.discard();
     }
   }
   if (out.images.empty())
-    throw InputError("no complete " + std::to_string(W) + " s window in " + input + " after --t0-s " +
-                     std::to_string(opt.t0_s) + " (" + std::to_string(frames) + " frames)");
+    throw InputError("no complete " + std::to_string(W) + " s window in " + input +
+                     " after SuperpositionOptions.t0_s " + std::to_string(opt.t0_s) + " (" +
+                     std::to_string(decoded) + " frames)");
   return out;
 }
 

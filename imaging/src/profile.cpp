@@ -16,16 +16,16 @@ Roi parse_roi(const std::string& s) {
   std::istringstream is(s);
   if (!(is >> r.x >> c1 >> r.y >> c2 >> r.w >> c3 >> r.h) || c1 != ',' || c2 != ',' || c3 != ',' ||
       !is.eof())
-    throw InputError("--roi must be x,y,w,h in pixels (got '" + s + "')");
+    throw InputError("ROI must be x,y,w,h in pixels (got '" + s + "')");
   if (r.x < 0 || r.y < 0 || r.w <= 0 || r.h <= 0)
-    throw InputError("--roi needs x,y >= 0 and w,h > 0 (got '" + s + "')");
+    throw InputError("ROI needs x,y >= 0 and w,h > 0 (got '" + s + "')");
   return r;
 }
 
 Roi resolve_roi(const Roi& roi, int width, int height) {
   if (roi.w == 0 || roi.h == 0) return Roi{0, 0, width, height};
   if (roi.x + roi.w > width || roi.y + roi.h > height)
-    throw InputError("--roi " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
+    throw InputError("ROI " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
                      std::to_string(roi.w) + "," + std::to_string(roi.h) +
                      " reaches outside the " + std::to_string(width) + "x" +
                      std::to_string(height) + " frame");
@@ -66,7 +66,7 @@ double detect_plate_row(const Image& img, const Roi& roi) {
       best = y;
     }
   }
-  if (!(gbest > 0)) throw InputError("no horizontal edge found for the plate; pass --plate-row");
+  if (!(gbest > 0)) throw InputError("no horizontal edge found for the plate inside the ROI; give the plate row explicitly");
   // Sub-pixel: parabola through |g| at best-1, best, best+1.
   double delta = 0;
   if (best > lo && best + 2 < m.size()) {
@@ -320,7 +320,7 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
   if (!(lb.upper > lb.floor))
     throw InputError("no gray level lies between the noisy region (" + std::to_string(lb.floor) +
                      ") and the bed (" + std::to_string(lb.upper) +
-                     "): the bed is not brighter than the background; check --roi/--plate-row or pass --level");
+                     "): the bed is not brighter than the background; check the ROI and plate row, or use a manual level");
   double best = -1;
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
@@ -351,12 +351,12 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
     }
   }
   if (!(best > 0))
-    throw InputError("no gray level is crossed by every superposition; pass --level VALUE");
+    throw InputError("no gray level is crossed by every superposition; use a manual level");
   return c;
 }
 
 LevelChoice manual_level(const RowProfiles& p, double value) {
-  if (!std::isfinite(value)) throw InputError("--level must be 'auto' or a finite gray value");
+  if (!std::isfinite(value)) throw InputError("manual gray level must be finite (got " + std::to_string(value) + ")");
   LevelChoice c;
   c.mode = "manual";
   c.value = value;

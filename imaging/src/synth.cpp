@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
+#include <vector>
 
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
@@ -21,18 +22,21 @@ bool SynthOptions::IsValid(std::string* error) const {
     return false;
   };
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!std::isfinite(a_per_s) || a_per_s < 0) return bad("--a-per-s must be >= 0");
-  if (!pos(h0_px) || !std::isfinite(h1_px) || h1_px < 0) return bad("--h0-px must be > 0 and --h1-px >= 0");
-  if (!pos(duration_s)) return bad("--duration-s must be > 0");
-  if (!pos(fps)) return bad("--fps must be > 0");
+  if (!std::isfinite(a_per_s) || a_per_s < 0) return bad("SynthOptions.a_per_s must be >= 0");
+  if (!pos(h0_px) || !std::isfinite(h1_px) || h1_px < 0) return bad("SynthOptions.h0_px must be > 0 and SynthOptions.h1_px >= 0");
+  if (!pos(duration_s)) return bad("SynthOptions.duration_s must be > 0");
+  if (!pos(fps)) return bad("SynthOptions.fps must be > 0");
   if (width < 32 || height < 32 || width > 8192 || height > 8192)
-    return bad("--width/--height must be in 32..8192");
-  if (!(plate_top_frac > 0.3 && plate_top_frac < 0.98)) return bad("plate_top_frac must be in (0.3, 0.98)");
+    return bad("SynthOptions.width and height must be in 32..8192");
+  if (!(plate_top_frac > 0.3 && plate_top_frac < 0.98)) return bad("SynthOptions.plate_top_frac must be in (0.3, 0.98)");
   if (!pos(grain_radius_px) || !std::isfinite(noise_gray) || noise_gray < 0)
-    return bad("grain radius must be > 0 and --noise >= 0");
-  if (outliers_per_frame < 0 || !(hoppers_per_100px >= 0)) return bad("counts must be >= 0");
+    return bad("SynthOptions.grain_radius_px must be > 0 and SynthOptions.noise_gray >= 0");
+  if (outliers_per_frame < 0 || !(hoppers_per_100px >= 0)) return bad("SynthOptions.outliers_per_frame and hoppers_per_100px must be >= 0");
   if (format != "auto" && format != "mjpg" && format != "h264" && format != "png" && format != "tiff16")
-    return bad("--format must be auto, mjpg, h264, png or tiff16 (got '" + format + "')");
+    return bad("SynthOptions.format must be auto, mjpg, h264, png or tiff16 (got '" + format + "')");
+  if (!std::isfinite(prelaunch_s) || prelaunch_s < 0 || prelaunch_s >= duration_s)
+    return bad("SynthOptions.prelaunch_s must be >= 0 and shorter than duration_s");
+  if (!std::isfinite(arc_frames) || arc_frames < 0) return bad("SynthOptions.arc_frames must be >= 0");
   return true;
 }
 
@@ -43,7 +47,7 @@ std::string resolve_format(const std::string& path, const std::string& f) {
   if (e == ".avi") return "mjpg";
   if (e == ".mp4" || e == ".mkv") return "h264";
   if (e.empty()) return "png";
-  throw InputError("cannot tell the format from '" + path + "': use .avi, .mp4, a directory name, or --format");
+  throw InputError("cannot tell the format from '" + path + "': use .avi, .mp4, a directory name, or set SynthOptions.format");
 }
 
 // Anti-aliased disk of value v (max blend) on a float canvas: coverage by
@@ -67,6 +71,80 @@ void disk(cv::Mat& img, double cx, double cy, double r, float v) {
     }
   }
 }
+// Scale of the height distribution at time t (synth.hpp).
+double synth_scale(const SynthOptions& o, double t) {
+  if (t < o.prelaunch_s) return o.h0_px + o.h1_px * t / o.prelaunch_s;
+  return o.h0_px + o.h1_px * std::exp(-o.a_per_s * (t - o.prelaunch_s));
+}
+
+// The hopping grains of each frame as (x, z) pairs, z above the resting
+// layer: redrawn every frame (arc_frames = 0), or on ballistic arcs.
+class Hoppers {
+ public:
+  Hoppers(const SynthOptions& o, std::mt19937_64& rng) : o_(o), rng_(rng) {
+    s0_ = o.h0_px + o.h1_px;
+    n_per_s_ = o.hoppers_per_100px * o.width / 100.0 / s0_;  // grains in the air per px of scale
+    if (o.arc_frames > 0) g_ = 8.0 * s0_ * o.fps * o.fps / (o.arc_frames * o.arc_frames);
+  }
+
+  const std::vector<double>& positions(double t, double s) {
+    xz_.clear();
+    if (o_.arc_frames > 0) return ballistic(t, s);
+    std::poisson_distribution<int> P(n_per_s_ * s);
+    const int n = P(rng_);
+    for (int k = 0; k < n; ++k) {
+      const double z = s * E_(rng_);  // drawn before x: the stream of earlier versions
+      xz_.push_back(U_(rng_) * o_.width);
+      xz_.push_back(z);
+    }
+    return xz_;
+  }
+
+ private:
+  struct Grain {
+    double x, t_launch, apex, flight;
+  };
+  double flight_time(double apex) const { return 2.0 * std::sqrt(2.0 * apex / g_); }
+
+  const std::vector<double>& ballistic(double t, double s) {
+    if (!started_) {
+      // Steady state at t = 0: Gamma(3/2, s) apexes, uniform phase (synth.hpp).
+      std::poisson_distribution<int> P(n_per_s_ * s);
+      std::gamma_distribution<double> G(1.5, s);
+      for (int k = 0, n = P(rng_); k < n; ++k) {
+        const double apex = G(rng_), T = flight_time(apex);
+        grains_.push_back({U_(rng_) * o_.width, t - U_(rng_) * T, apex, T});
+      }
+      started_ = true;
+    } else {
+      // Launch rate R = N(s) / E[T] with E[T] = 2 sqrt(2 s / g) Γ(3/2) for
+      // exponential apexes: by Little's law N(s) grains are then in the air.
+      const double dt = 1.0 / o_.fps;
+      const double mean_T = 2.0 * std::sqrt(2.0 * s / g_) * 0.886226925452758;
+      std::poisson_distribution<int> P(n_per_s_ * s / mean_T * dt);
+      for (int k = 0, n = P(rng_); k < n; ++k) {
+        const double apex = s * E_(rng_);
+        grains_.push_back({U_(rng_) * o_.width, t - U_(rng_) * dt, apex, flight_time(apex)});
+      }
+    }
+    std::erase_if(grains_, [&](const Grain& q) { return t > q.t_launch + q.flight; });
+    for (const Grain& q : grains_) {
+      const double u = 2.0 * (t - q.t_launch) / q.flight - 1.0;  // -1 at launch, +1 at landing
+      xz_.push_back(q.x);
+      xz_.push_back(q.apex * (1.0 - u * u));
+    }
+    return xz_;
+  }
+
+  const SynthOptions& o_;
+  std::mt19937_64& rng_;
+  std::uniform_real_distribution<double> U_{0.0, 1.0};
+  std::exponential_distribution<double> E_{1.0};
+  double s0_ = 0, n_per_s_ = 0, g_ = 0;
+  bool started_ = false;
+  std::vector<Grain> grains_;
+  std::vector<double> xz_;
+};
 }  // namespace
 
 SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
@@ -81,13 +159,12 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
   const int plate_top = static_cast<int>(std::lround(o.plate_top_frac * o.height));
   truth.plate_row = plate_top - 0.5;  // edge between row plate_top-1 (bed) and plate_top (plate)
   const double bed_surface = plate_top - o.bed_px;  // image y of the top of the resting layer
-  const double s0 = o.h0_px + o.h1_px;
   const int frames = static_cast<int>(std::floor(o.duration_s * o.fps + 1e-9));
   const double bg = 0.05, plate = 0.20, grain = 1.0;
 
   fs::path final_path(out_path);
   if (final_path.has_parent_path() && !fs::exists(final_path.parent_path()))
-    throw InputError("directory of --out " + out_path + " does not exist");
+    throw InputError("directory of " + out_path + " does not exist");
   if (fs::exists(final_path))
     throw InputError(out_path + " already exists; remove it or choose another name");
   AtomicFile tmp(final_path);
@@ -116,7 +193,6 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
 
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::exponential_distribution<double> E(1.0);
   cv::RNG cvrng(o.seed * 2654435761ULL + 1);
   // Fixed texture of the resting layer and plate (same every frame).
   cv::Mat base(o.height, o.width, CV_32F, cv::Scalar(bg));
@@ -126,17 +202,14 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
   base.rowRange(plate_top, o.height).setTo(plate);  // grains do not hang over the plate edge
 
   cv::Mat img, noise(o.height, o.width, CV_32F), out8, out16;
-  const double n_per_s = o.hoppers_per_100px * o.width / 100.0 / s0;  // hoppers per px of scale
+  Hoppers hoppers(o, rng);
   for (int i = 0; i < frames; ++i) {
-    double t = i / o.fps;
-    double s = o.h0_px + o.h1_px * std::exp(-o.a_per_s * t);
+    const double t = i / o.fps;
+    const double s = synth_scale(o, t);
     base.copyTo(img);
-    std::poisson_distribution<int> P(n_per_s * s);
-    int n = P(rng);
-    for (int k = 0; k < n; ++k) {
-      double z = s * E(rng);  // height above the resting layer
-      disk(img, U(rng) * o.width, bed_surface - z, o.grain_radius_px, static_cast<float>(grain));
-    }
+    const auto& grains = hoppers.positions(t, s);
+    for (std::size_t k = 0; k + 1 < grains.size(); k += 2)
+      disk(img, grains[k], bed_surface - grains[k + 1], o.grain_radius_px, static_cast<float>(grain));
     for (int k = 0; k < o.outliers_per_frame; ++k) {
       double z = 3 * s + U(rng) * std::max(1.0, bed_surface - 3 * s);
       disk(img, U(rng) * o.width, bed_surface - z, o.grain_radius_px, static_cast<float>(grain));

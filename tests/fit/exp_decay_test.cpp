@@ -24,7 +24,7 @@ std::vector<double> exact(const std::vector<double>& t, double a, double h0, dou
 }
 
 TEST(VarProFit, ExactModelRecoversAllParameters) {
-  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton}) {
+  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton, Polish::kTinySolver}) {
     const auto t = linspace(0, 6, 30);
     const auto h = exact(t, 1.31, 20.0, 35.0);
     ExpDecayOptions o;

@@ -141,7 +141,7 @@ TEST(FitHardCases, TimeStartingAt1e4Seconds) {
   const auto t = uniform_t(30, 0.2, 1e4);
   std::vector<double> h(t.size());
   for (std::size_t i = 0; i < t.size(); ++i) h[i] = 20 + 35 * std::exp(-1.31 * (t[i] - 1e4));
-  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton}) {
+  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton, Polish::kTinySolver}) {
     ExpDecayOptions o;
     o.polish = polish;
     const auto r = fit_exp_decay(t, h, {}, o);

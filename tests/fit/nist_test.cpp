@@ -88,7 +88,7 @@ TEST_P(NistStrd, CertifiedParametersAndStandardDeviationsFromBothStarts) {
   const auto p = read_nist(GetParam());
   const ExpRiseBasis basis;
   const double xmin = p.x.front(), xmax = p.x.back();
-  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton}) {
+  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton, Polish::kTinySolver}) {
     for (int s = 0; s < 2; ++s) {
       SeparableFitOptions o;
       o.theta_grid_min = 1e-4 / xmax;

@@ -42,8 +42,9 @@ struct ExpDecayOptions {
   // Robust loss on the (weighted) residuals; scale in units of h (or of
   // standard errors when weighted). See varpro.hpp.
   LossOptions loss;
-  // Polish path: Ceres LM (default, the reference) or Gauss–Newton in Eigen.
-  Polish polish = Polish::kCeres;
+  // Polish path: ceres::TinySolver (default), Ceres LM (the reference, and
+  // the fallback of TinySolver for robust losses) or Gauss–Newton in Eigen.
+  Polish polish = Polish::kTinySolver;
   // Optional user start (a, h0, h1); only a matters to the global search,
   // which always runs as well.
   std::optional<std::array<double, 3>> initial;

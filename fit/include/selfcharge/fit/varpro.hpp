@@ -73,7 +73,13 @@ struct LossOptions {
 //          the covariance from the QR factor of the same Jacobian; the same
 //          mathematics without Ceres' per-problem set-up cost (for the bootstrap
 //          and other inner loops).
-enum class Polish { kCeres, kGaussNewton };
+//  kTinySolver: ceres::TinySolver (Ceres' header-only LM, sizes fixed at
+//          compile time, no problem set-up) with the covariance from the QR
+//          factor of the Jacobian at its solution. The default: the same
+//          solution as kCeres to ~1e-10 relative (bench/fit) at a fraction
+//          of the cost. Squared loss and K ≤ 2 only; robust losses, K > 2,
+//          or a solution that would leave θ ≥ theta_lower_bound fall back to kCeres.
+enum class Polish { kCeres, kGaussNewton, kTinySolver };
 const char* to_string(Polish polish);
 
 struct SeparableFitOptions {
@@ -92,7 +98,7 @@ struct SeparableFitOptions {
   // always searched as well, the better of the two wins.
   std::optional<double> theta_start;
   LossOptions loss;
-  Polish polish = Polish::kCeres;
+  Polish polish = Polish::kTinySolver;
   int max_iterations = 200;
   bool compute_covariance = true;
   bool IsValid(std::string* error) const;

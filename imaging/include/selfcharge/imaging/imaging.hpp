@@ -2,6 +2,7 @@
 // Drop-tower frames in, bed heights out (DESIGN.md §3, paper Fig. 7a–c).
 // Pixels exist only in this module; OpenCV is private to it. Heights leave in
 // px above the plate; the caller converts to mm with a calibration.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -22,6 +23,14 @@ enum class Combine { Mean, Max, Sum };
 Combine parse_combine(const std::string& s);  // "mean"|"max"|"sum", InputError otherwise
 const char* to_string(Combine c);
 
+// Orientation of the frames before anything else reads them: the analysis
+// wants the plate at the bottom and gravity pointing down the rows. Cameras
+// mounted sideways or upside down (plate at the top or at a side) are turned
+// by `rotate_deg` clockwise, then mirrored by `flip`.
+enum class Flip { None, Horizontal, Vertical };
+Flip parse_flip(const std::string& s);  // "none"|"h"|"horizontal"|"v"|"vertical", InputError otherwise
+const char* to_string(Flip f);
+
 struct SuperpositionOptions {
   // Window length W in seconds; the paper's time-lapse images are 200 ms (22 frames at 110 fps).
   double window_s = 0.2;
@@ -38,6 +47,17 @@ struct SuperpositionOptions {
   // Columns over which per-frame row means are taken for the profile noise
   // estimate (see SuperpositionSet::row_stderr); w == 0: all columns.
   int roi_x = 0, roi_w = 0;
+  // Clockwise rotation in degrees (0, 90, 180 or 270) and mirror applied to
+  // every frame as it is decoded (see Flip). roi_x/roi_w refer to the turned frame.
+  int rotate_deg = 0;
+  Flip flip = Flip::None;
+  // A decoded frame identical to the one before it carries no new exposure
+  // (capture software repeating a frame it dropped, or an encoder duplicating
+  // frames to keep a constant rate). Counting it would weight that instant
+  // twice and, worse, make the jackknife over frames overconfident, so repeats
+  // are left out of the windows and counted (SuperpositionSet::frames_repeated)
+  // unless this is set.
+  bool keep_repeated_frames = false;
   bool IsValid(std::string* error) const;
 };
 
@@ -51,8 +71,27 @@ struct SuperpositionSet {
   double fps = 0;                          // nominal or derived from timestamps
   std::string time_source;                 // "container" | "nominal"
   std::string input_kind;                  // "video" | "directory" | "pattern"
-  int bit_depth = 8;
+  int bit_depth = 8;       // bits per sample of the container (8 or 16)
+  // Bits the data actually use: high-speed cameras store 10/12/14-bit samples
+  // in 16-bit files, either in the low bits (max <= 2^b - 1) or shifted to the
+  // top (the low 16 - b bits always 0). Detected over all frames; gray_max is
+  // 2^b - 1 for low-aligned data, 65535 otherwise.
+  int effective_bit_depth = 8;
+  std::string bit_alignment = "full";  // "full" | "low" (values < 2^b) | "high" (low bits zero)
   double gray_max = 255;
+  // Frame accounting (videos). A drop-frame AVI announces every slot of its
+  // constant-rate index but codes only some (null chunks repeat the previous
+  // picture); the decoder returns the coded frames with their true
+  // timestamps. Truncation is judged from the stream: the last timestamp
+  // against the container's duration, or a decoder error — never from the
+  // index count alone.
+  int frames_announced = 0;   // the container's frame count (0 if unknown)
+  double duration_s = 0;      // the container's duration, announced / fps (0 if unknown)
+  double stream_end_s = 0;    // last decoded timestamp + one frame interval
+  int frames_repeated = 0;    // decoded frames identical to their predecessor
+  int frames_missing = 0;     // frame slots the clock skips (gaps > 1.5 intervals, null chunks)
+  int timestamp_gaps = 0;     // number of such gaps
+  bool truncated = false;     // stream ends before the container's duration (allow_truncated)
   int dropped_partial_windows = 0;
   std::vector<std::string> notes;          // things the user should know (dropped windows, ...)
   // Standard error of each window's mean row profile, from the scatter of the
@@ -174,6 +213,72 @@ LevelChoice manual_level(const RowProfiles& p, double value);
 // repeated crossings, which first-order propagation misses.
 std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
                                              const CrossingOptions& options = {});
+
+// Start of the experiment ("t0 auto"). Real footage starts before the plate
+// launches the bed: heights first rise (or sit at rest), peak when the grains
+// are launched, then decay (paper Fig. 7c starts its fit at the launch). The
+// decay starts at the window of maximum height; to keep one bright outlier
+// window from taking that role, the heights are first smoothed by a running
+// median of `median_points`, and the earliest window whose smoothed height
+// is within `tolerance_sigma` combined standard errors of the maximum (or
+// exactly the maximum without errors) is taken, so a flat top starts the fit
+// at its beginning.
+struct DecayStartOptions {
+  int median_points = 3;         // odd, >= 1
+  double tolerance_sigma = 0.0;  // 0: the maximum itself
+  // At least this many windows must follow the start (the fit needs >= 4).
+  int min_points_after = 4;
+  bool IsValid(std::string* error) const;
+};
+struct DecayStart {
+  bool found = false;
+  std::size_t index = 0;   // first window of the decay
+  double t_s = 0;          // its time (the t given, e.g. t_start_s or t_mid_s)
+  double peak_height = 0;  // smoothed height there
+  std::size_t skipped = 0; // windows before it (left out of the fit)
+};
+DecayStart find_decay_start(std::span<const double> t_s, std::span<const double> height,
+                            std::span<const double> height_stderr = {},
+                            const DecayStartOptions& options = {});
+
+// Level sensitivity: the decay rate a(level) fitted at gray levels across the
+// range the automatic rule considered ([noise_floor, upper_limit] of the
+// LevelChoice), so the reader sees whether the result depends on the level.
+// The fit is passed in (imaging does not depend on the fit module): the
+// analysis gives fit_exp_decay; tests may give anything.
+struct RateEstimate {
+  bool ok = false;
+  double a_per_s = 0, a_stderr = 0;
+  std::array<double, 2> a_ci95{0, 0};
+};
+using RateFit = std::function<RateEstimate(std::span<const double> t_s, std::span<const double> h,
+                                           std::span<const double> h_stderr)>;
+struct LevelSensitivityOptions {
+  int levels = 12;  // gray levels, evenly inside [noise_floor, upper_limit]
+  CrossingOptions crossing;
+  bool IsValid(std::string* error) const;
+};
+struct LevelSensitivity {
+  std::vector<double> level;                    // gray level
+  std::vector<double> a_per_s, a_stderr;        // NaN where the fit failed
+  std::vector<double> a_ci95_lo, a_ci95_hi;
+  std::vector<int> points;                      // superpositions crossed at that level
+  double chosen_level = 0;
+  RateEstimate chosen;                          // the fit at the chosen level
+  double a_min = 0, a_max = 0;                  // over the levels whose fit succeeded
+  // Largest |a(level) - a(chosen)| in units of the chosen fit's stderr, and the
+  // verdict: true when some level's a lies outside the chosen 95% interval,
+  // i.e. a moves by more than its own interval across the range.
+  double max_shift_sigma = 0;
+  bool sensitive = false;
+  std::string verdict;  // one sentence for the summary
+};
+// `t_s` holds one time per superposition (t_mid_s). Levels not crossed by
+// every superposition use the superpositions that are crossed (points < n);
+// fewer than 4 crossed: no fit at that level.
+LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double> t_s,
+                                   const LevelChoice& choice, const RateFit& fit,
+                                   const LevelSensitivityOptions& options = {});
 
 // A strip of superpositions side by side (paper Fig. 7a) as an 8-bit PNG, with
 // the plate row (blue) and each crossing height (red) drawn; written atomically.

@@ -34,6 +34,19 @@ struct SynthOptions {
   // "mjpg", "h264", "png" (8-bit frame directory), "tiff16" (16-bit frame directory).
   std::string format = "auto";
   int mjpg_quality = 90;
+  // Pre-launch phase: for t < prelaunch_s the scale rises linearly from h0 to
+  // h0 + h1 (the plate starting to shake the bed up), then decays,
+  //   s(t) = h0 + h1 exp(-a (t - prelaunch_s)).
+  // The truth for find_decay_start(); 0: the decay starts at t = 0.
+  double prelaunch_s = 0;
+  // Ballistic grains: > 0 makes the hoppers persist on parabolic arcs instead
+  // of being redrawn every frame, so consecutive frames are correlated as in
+  // a real bed. A grain with its apex at h0 + h1 stays airborne `arc_frames`
+  // frames. Apexes at launch are exponential with scale s(t) and launches a
+  // Poisson process of rate proportional to sqrt(s): grains in flight then have
+  // Gamma(3/2, s) apexes and uniform phases, whose snapshot height density is
+  // exactly exp(-z/s)/s — the same truth as the independent frames.
+  double arc_frames = 0;
   bool IsValid(std::string* error) const;
 };
 
