@@ -1,12 +1,14 @@
-// Speed against error for the exponential-decay fit (issue 3 "Benchmark").
+// Speed against error for the exponential-decay fit.
 //
 // One set of datasets, every method: 100 noisy h0 + h1 e^{−a t} series of 30
 // points (a log-uniform in [0.3, 3] 1/s, σ = 0.5), fitted by
 //   - naive Ceres LM on (a, h0, h1) from the fixed start (1, 1, 1), with
 //     ceres::Covariance (what one writes without the global search),
-//   - VarPro + Ceres LM (fit_exp_decay's default polish), covariance, with and
-//     without the profile-likelihood interval,
+//   - VarPro + Ceres LM (Polish::kCeres, the reference polish), covariance,
+//     with and without the profile-likelihood interval,
 //   - VarPro + Gauss–Newton in Eigen (Polish::kGaussNewton), covariance,
+//   - VarPro + ceres::TinySolver (Polish::kTinySolver, fit_exp_decay's
+//     default), covariance, with and without the profile interval,
 //   - scipy.optimize.curve_fit from p0 = (1, 1, 1) when /usr/bin/python3 has
 //     scipy (bench/fit/scipy_curve_fit.py).
 // Google Benchmark times one fit per iteration (median of 5 repetitions);
@@ -120,7 +122,7 @@ const std::vector<Method>& methods() {
        [](const Dataset& s) {
          return fit_exp_decay(s.t, s.h, {}, varpro_options(Polish::kCeres, false)).a_per_s;
        }},
-      {"VarPro + Ceres LM, covariance + profile CI (default)",
+      {"VarPro + Ceres LM, covariance + profile CI (default before TinySolver)",
        [](const Dataset& s) {
          return fit_exp_decay(s.t, s.h, {}, varpro_options(Polish::kCeres, true)).a_per_s;
        }},
@@ -131,6 +133,14 @@ const std::vector<Method>& methods() {
       {"VarPro + Gauss-Newton, covariance + profile CI",
        [](const Dataset& s) {
          return fit_exp_decay(s.t, s.h, {}, varpro_options(Polish::kGaussNewton, true)).a_per_s;
+       }},
+      {"VarPro + TinySolver, covariance",
+       [](const Dataset& s) {
+         return fit_exp_decay(s.t, s.h, {}, varpro_options(Polish::kTinySolver, false)).a_per_s;
+       }},
+      {"VarPro + TinySolver, covariance + profile CI (default)",
+       [](const Dataset& s) {
+         return fit_exp_decay(s.t, s.h, {}, varpro_options(Polish::kTinySolver, true)).a_per_s;
        }},
   };
   return m;

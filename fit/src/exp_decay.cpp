@@ -175,6 +175,11 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
   so.theta_lower_bound = 0.0;
   so.loss = options.loss;
   so.polish = options.polish;
+  // The TinySolver polish converges quadratically from anywhere in the basin,
+  // so Brent only has to land in it: 1e-6 saves ~12 of ~60 objective
+  // evaluations and changes a by < 1e-10 relative (bench/fit). The Ceres
+  // reference path keeps the tighter default.
+  if (options.polish == Polish::kTinySolver) so.brent_tolerance = 1e-6;
   if (options.initial && (*options.initial)[0] > 0) so.theta_start = (*options.initial)[0];
   const ExpDecayBasis basis;
   const SeparableFitResult fr = fit_separable(basis, x, y, w, so);
@@ -250,11 +255,12 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
     // Root of f(a) = f_cut between a point inside the set and one outside,
     // in log a, by the Illinois variant of regula falsi (Dowell & Jarratt,
     // BIT 11, 168 (1971)): superlinear, and it never leaves the bracket.
-    auto bisect = [&](double inside, double outside) {
+    // f is known at both ends already (g = f − f_cut there). 1e-10 in log a
+    // is far below any digit an interval is quoted to.
+    auto bisect = [&](double inside, double g0, double outside, double g1) {
       double u0 = std::log(inside), u1 = std::log(outside);
-      double g0 = f(inside) - f_cut, g1 = f(outside) - f_cut;
       int side = 0;
-      for (int it = 0; it < 100 && std::fabs(u1 - u0) > 1e-11; ++it) {
+      for (int it = 0; it < 100 && std::fabs(u1 - u0) > 1e-10; ++it) {
         const double um = (std::isfinite(g1) && g1 != g0) ? u1 - g1 * (u1 - u0) / (g1 - g0)
                                                            : 0.5 * (u0 + u1);
         const double gm = f(std::exp(um)) - f_cut;
@@ -273,15 +279,19 @@ ExpDecayResult fit_exp_decay(std::span<const double> t, std::span<const double> 
       return std::exp(0.5 * (u0 + u1));
     };
     const double a_hat = std::max(r.a_per_s, so.theta_grid_min);
+    const double g_hat = (a_hat == r.a_per_s ? f_min : f(a_hat)) - f_cut;
     // Lower end: a → 0+ is the straight-line limit; evaluate just above it.
     const double a_floor = 1e-6 * so.theta_grid_min;
-    const double lo = f(a_floor) <= f_cut ? 0.0 : bisect(a_hat, a_floor);
+    const double g_floor = f(a_floor) - f_cut;
+    const double lo = g_floor <= 0 ? 0.0 : bisect(a_hat, g_hat, a_floor, g_floor);
     double hi = kInf;
-    for (double a = a_hat * 2; a <= so.theta_grid_max * 1e3; a *= 2)
-      if (f(a) > f_cut) {
-        hi = bisect(a_hat, a);
+    for (double a = a_hat * 2; a <= so.theta_grid_max * 1e3; a *= 2) {
+      const double g = f(a) - f_cut;
+      if (g > 0) {
+        hi = bisect(a_hat, g_hat, a, g);
         break;
       }
+    }
     r.a_ci95_profile = {lo, hi};
   } else {
     r.a_ci95_profile = {kNaN, kNaN};

@@ -160,13 +160,24 @@ struct Workspace {
   bool sums_ready = false;
   double so0 = 0, my0 = 0, syy0 = 0;  // Σω, ȳ, Σω(y − ȳ)² (fixed data sums)
   int evaluations = 0;
+  // Fused search path: φ = {1, e^{−θx}} on uniformly spaced x (checked once here).
+  bool fused = false;
+  double fused_dx = 0;
 
   Workspace(const SeparableModel& m, std::span<const double> xx, std::span<const double> yy,
             std::span<const double> ww, const LossOptions& l)
       : model(m), x(xx), y(yy), w(ww), loss(l), n(static_cast<int>(xx.size())),
         K(m.num_linear()), phi(std::size_t(n) * K), dphi(std::size_t(n) * K),
         a(std::size_t(n) * K), q(std::size_t(n) * K), r(std::size_t(K) * K), c(K), u(n),
-        rhs(n), resid(n), qtb(K), keep(K), constant_first(m.first_basis_is_constant()) {}
+        rhs(n), resid(n), qtb(K), keep(K), constant_first(m.first_basis_is_constant()) {
+    if (dynamic_cast<const ExpDecayBasis*>(&m) != nullptr && n >= 3) {
+      fused_dx = (x[n - 1] - x[0]) / (n - 1);
+      const double tol = 1e-12 * (std::fabs(x[0]) + std::fabs(x[n - 1]));
+      fused = true;
+      for (int i = 1; fused && i < n; ++i)
+        fused = std::fabs(x[i] - (x[0] + fused_dx * i)) <= tol;
+    }
+  }
 
   double weight(int i) const { return w.empty() ? 1.0 : w[i]; }
 
@@ -279,6 +290,47 @@ struct Workspace {
     return std::max(0.0, syy0 - (dependent ? 0.0 : c[1] * sey));
   }
 
+  void data_sums() {
+    if (sums_ready) return;
+    so0 = 0;
+    double sy = 0;
+    for (int i = 0; i < n; ++i) {
+      const double o = omega(i, false);
+      so0 += o;
+      sy += o * y[i];
+    }
+    my0 = sy / so0;
+    syy0 = 0;
+    for (int i = 0; i < n; ++i) syy0 += omega(i, false) * (y[i] - my0) * (y[i] - my0);
+    sums_ready = true;
+  }
+
+  // intercept_rss() for ExpDecayBasis on uniform x in one pass without
+  // storing φ: e_i = e_0 r^i, and the centring uses the deviations
+  // d_i = e_i − e_0, whose sums Σd² − (Σd)²/Σω lose at most a factor 4 (the
+  // ratio mean²/variance of a ramp), not the digits e_i − ē would lose to
+  // e_i ≈ 1 at small θ: the same accuracy as the two-pass form at half the
+  // work (the search is most of the fit's time, bench/fit).
+  double fused_rss(double theta) {
+    data_sums();
+    const double ratio = std::exp(-theta * fused_dx), e0 = std::exp(-theta * x[0]);
+    double e = e0, sd = 0, sdd = 0, sdy = 0, sdy0 = 0, see0 = 0;
+    for (int i = 0; i < n; ++i, e *= ratio) {
+      const double o = w.empty() ? 1.0 : w[i] * w[i], d = e - e0, yc = y[i] - my0;
+      sd += o * d;
+      sdd += o * d * d;
+      sdy += o * d * yc;
+      sdy0 += o * yc;
+      see0 += o * e * e;
+    }
+    const double md = sd / so0;
+    const double see = sdd - sd * md, sey = sdy - md * sdy0;
+    const bool dependent = !(see > 1e-26 * see0 && see > 0);
+    c[1] = dependent ? 0.0 : sey / see;
+    c[0] = my0 - c[1] * (e0 + md);
+    return std::max(0.0, syy0 - (dependent ? 0.0 : c[1] * sey));
+  }
+
   void solve_gram_schmidt(bool use_u) {
     const std::size_t N = std::size_t(n);
     for (int k = 0; k < K; ++k)
@@ -356,6 +408,10 @@ struct Workspace {
   double objective(double theta) {
     ++evaluations;
     if (!std::isfinite(theta)) return std::numeric_limits<double>::infinity();
+    if (fused && loss.kind == Loss::kSquared) {
+      const double f = fused_rss(theta);
+      return std::isfinite(f) ? f : std::numeric_limits<double>::infinity();
+    }
     model.Basis(x, theta, phi.data(), nullptr);
     if (loss.kind == Loss::kSquared && K == 2 && constant_first) {
       const double f = intercept_rss();
@@ -562,11 +618,11 @@ double cost_of(const LossOptions& loss, const Eigen::VectorXd& r) {
 // (JᵀJ)^{-1} from the QR factor of the column-equilibrated J·D^{-1}: the
 // condition number enters once, not squared as in the normal equations.
 // Returns false when J is numerically rank-deficient.
-bool covariance_from_qr(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
-                        const Eigen::VectorXd& d, Eigen::MatrixXd* cov) {
+template <class QR, class D>
+bool covariance_from_qr(const QR& qr, const D& d, Eigen::MatrixXd* cov) {
   const Eigen::Index p = d.size();
   if (qr.rank() < p) return false;
-  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p).template triangularView<Eigen::Upper>();
   const Eigen::MatrixXd Rinv =
       R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
   const Eigen::MatrixXd cp = Rinv * Rinv.transpose();
@@ -872,14 +928,14 @@ bool polish_tiny(Workspace& ws, const SeparableFitOptions& options, double start
   Eigen::Matrix<double, Eigen::Dynamic, P> J(ws.n, P);
   Eigen::VectorXd r(ws.n);
   fn(p.data(), r.data(), J.data());
-  Eigen::VectorXd d = J.colwise().norm().transpose();
+  Eigen::Matrix<double, P, 1> d = J.colwise().norm().transpose();
   for (Eigen::Index j = 0; j < d.size(); ++j)
     if (!(d[j] > 0) || !std::isfinite(d[j])) d[j] = 1;
-  const Eigen::MatrixXd Js = J * d.cwiseInverse().asDiagonal();
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Js.rows(), P);
+  J = J * d.cwiseInverse().asDiagonal();
+  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, P>> qr(J.rows(), P);
   qr.setThreshold(1e-12);
-  qr.compute(Js);
-  cov_ok = covariance_from_qr(qr, d, &cov_unscaled);
+  qr.compute(J);
+  cov_ok = covariance_from_qr(qr, Eigen::VectorXd(d), &cov_unscaled);
   return true;
 }
 #pragma GCC diagnostic pop

@@ -98,6 +98,49 @@ TEST(VarProFit, CeresAndGaussNewtonCovariancesAgree) {
   }
 }
 
+TEST(VarProFit, TinySolverMatchesTheCeresReferenceIncludingIntervals) {
+  // The default polish (TinySolver + QR covariance) against the Ceres LM +
+  // ceres::Covariance reference on noisy data, several rates: the same
+  // minimum, covariance and profile interval to the digits they are quoted to.
+  for (double a : {0.3, 1.31, 4.0}) {
+    const auto t = linspace(0, 6, 30);
+    auto h = exact(t, a, 20.0, 35.0);
+    std::mt19937 rng(static_cast<unsigned>(a * 100));
+    std::normal_distribution<double> N(0.0, 0.5);
+    for (double& v : h) v += N(rng);
+    ExpDecayOptions oc, ot;
+    oc.polish = Polish::kCeres;
+    ASSERT_EQ(ot.polish, Polish::kTinySolver);  // the default
+    const auto rc = fit_exp_decay(t, h, {}, oc), rt = fit_exp_decay(t, h, {}, ot);
+    SCOPED_TRACE(a);
+    EXPECT_EQ(rt.polish, "tiny-solver");
+    EXPECT_TRUE(rt.converged);
+    EXPECT_NEAR(rt.a_per_s, rc.a_per_s, 1e-8 * rc.a_per_s);
+    for (int k = 0; k < 9; ++k)
+      EXPECT_NEAR(rt.covariance[k], rc.covariance[k], 1e-6 * std::fabs(rc.covariance[k]) + 1e-15) << k;
+    EXPECT_NEAR(rt.a_ci95_profile[0], rc.a_ci95_profile[0], 1e-7 * rc.a_per_s);
+    EXPECT_NEAR(rt.a_ci95_profile[1], rc.a_ci95_profile[1], 1e-7 * rc.a_per_s);
+  }
+}
+
+TEST(VarProFit, TinySolverFallsBackToCeresForRobustLoss) {
+  const auto t = linspace(0, 6, 30);
+  auto h = exact(t, 1.31, 20.0, 35.0);
+  h[7] += 10;  // one outlier
+  ExpDecayOptions o;
+  o.loss.kind = Loss::kHuber;
+  o.loss.scale = 1.0;
+  const auto r = fit_exp_decay(t, h, {}, o);
+  ExpDecayOptions oc = o;
+  oc.polish = Polish::kCeres;
+  const auto rc = fit_exp_decay(t, h, {}, oc);
+  EXPECT_TRUE(r.converged);
+  // TinySolver has no loss functions: the Ceres path ran (from a Brent point
+  // 1e-6 rather than 1e-8 close, hence not bit for bit).
+  EXPECT_NEAR(r.a_per_s, rc.a_per_s, 1e-8 * rc.a_per_s);
+  EXPECT_NEAR(r.a_stderr, rc.a_stderr, 1e-6 * rc.a_stderr);
+}
+
 TEST(VarProFit, StandardErrorMatchesFiniteDifferenceHessian) {
   // s² (JᵀJ)^{-1} against the inverse of a finite-difference Hessian of
   // RSS/2 computed from the model formula alone (small-residual data, where
