@@ -556,8 +556,8 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   double fps = opt.fps;
   if (!nominal) {
     if (reader.kind() != "video")
-      throw InputError("image sequences carry no timestamps: SuperpositionOptions.fps must be > 0 "
-                       "for an image sequence (the paper's camera ran at 110)");
+      throw InputError("SuperpositionOptions.fps must be > 0 for an image sequence: frames carry "
+                       "no timestamps (the paper's camera ran at 110)");
     fps = reader.container_fps();
   }
   out.time_source = nominal ? "nominal" : "container";
@@ -590,6 +590,10 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
     const double tc = reader.kind() == "video" ? clock.container_time(pos_ms) : std::nan("");
     ++decoded;
     if (on_frame) on_frame(decoded);
+    // A repeat still occupies its slot: on the nominal clock, and as the
+    // stream's last frame when the window end is judged.
+    const double t = clock.window_time(tc, decoded - 1);
+    last_t = t;
     const bool repeat = same_pixels(f, prev);
     prev = f;
     if (repeat) {
@@ -597,9 +601,6 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
       if (!opt.keep_repeated_frames) continue;
     }
     bits.add(f);
-    // A repeat still occupies its slot on the nominal clock.
-    const double t = clock.window_time(tc, decoded - 1);
-    last_t = t;
     if (t + 1e-9 < opt.t0_s) continue;
     const long k = static_cast<long>(std::floor((t - opt.t0_s) / W + 1e-9));
     if (k != win.current()) {

@@ -49,7 +49,13 @@ TEST(FitCli, JsonObjectRecoversRateAndCarriesNewFields) {
   const auto r = run("fit " + csv.string() + " --json --bootstrap --seed 3");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto j = selfcharge::io::Json::parse(r.out);
-  EXPECT_NEAR(j["a_per_s"].get<double>(), 1.31, 0.05);
+  // Against the synthetic truth a = 1.31, in the fit's own units: within
+  // 3 standard errors, and inside the reported 95% interval.
+  const double a = j["a_per_s"].get<double>(), se = j["a_stderr"].get<double>();
+  EXPECT_GT(se, 0.0);
+  EXPECT_LT(std::fabs(a - 1.31), 3 * se) << a << " +/- " << se;
+  EXPECT_LE(j["a_ci95"][0].get<double>(), 1.31);
+  EXPECT_GE(j["a_ci95"][1].get<double>(), 1.31);
   EXPECT_TRUE(j["weighted"].get<bool>());
   EXPECT_EQ(j["a_ci95_method"], "block_bootstrap");
   EXPECT_TRUE(j.contains("a_ci95_profile"));
@@ -65,7 +71,13 @@ TEST(FitCli, ColumnsLossAndTable) {
   const auto csv = write_csv("cols.csv", "time,height,err", 0.8, 30, 0.1);
   const auto r = run("fit " + csv.string() + " --t-col time --h-col height --h-err-col err --loss huber --loss-scale 2");
   ASSERT_EQ(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find("a  = 0.8"), std::string::npos) << r.out;
+  // The table line "a  = VALUE +/- STDERR 1/s": the value against the truth 0.8.
+  const auto pos = r.out.find("a  = ");
+  ASSERT_NE(pos, std::string::npos) << r.out;
+  double a = 0, se = 0;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + pos, "a  = %lf +/- %lf", &a, &se), 2) << r.out;
+  EXPECT_GT(se, 0.0);
+  EXPECT_LT(std::fabs(a - 0.8), 3 * se) << a << " +/- " << se;
   std::filesystem::remove(csv);
 }
 

@@ -61,11 +61,17 @@ TEST(FitCoverage, IndependentNoiseCovers95Percent) {
 }
 
 TEST(FitCoverage, BlockBootstrapKeepsCoverageUnderAr1Noise) {
-  const auto c = run(1000, 60, 0.2, 0.5, 0.5, true, 777);
-  std::printf("AR(1) rho=0.5, 1000 datasets: Wald %.1f%%, profile %.1f%%, bootstrap %.1f%%\n",
-              100 * c.frac(c.wald), 100 * c.frac(c.profile), 100 * c.frac(c.boot));
-  EXPECT_LT(c.frac(c.wald), 0.90);
-  EXPECT_GE(c.frac(c.boot), 0.90);
+  // Held out from the calibration of the block length (the factor 1.5 in
+  // exp_decay.cpp was tuned with rho = 0.5 at N = 30 and 60, docs/fit.md):
+  // here rho = 0.3 at N = 45 and rho = 0.7 at N = 90, seeds unused there.
+  for (const auto& [rho, n] : {std::pair{0.3, 45}, std::pair{0.7, 90}}) {
+    const auto c = run(600, n, 0.2, 0.5, rho, true, 9001 + static_cast<std::uint64_t>(n));
+    std::printf("AR(1) rho=%.1f N=%d, 600 datasets: Wald %.1f%%, profile %.1f%%, bootstrap %.1f%%\n",
+                rho, n, 100 * c.frac(c.wald), 100 * c.frac(c.profile), 100 * c.frac(c.boot));
+    EXPECT_LT(c.frac(c.wald), 0.92);
+    EXPECT_GE(c.frac(c.boot), 0.90);
+    EXPECT_LE(c.frac(c.boot), 0.985);
+  }
 }
 
 TEST(FitCoverage, BlockBootstrapIsNotInflatedUnderIndependentNoise) {
