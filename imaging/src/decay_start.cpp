@@ -65,7 +65,8 @@ DecayStart find_decay_start(std::span<const double> t, std::span<const double> h
   d.index = start;
   d.t_s = t[start];
   d.peak_height = sm[start];
-  d.skipped = start;
+  d.fit_from = start == 0 ? 0 : std::min(start + 1, last);
+  d.skipped = d.fit_from;
   return d;
 }
 
@@ -134,8 +135,26 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
       if (s.chosen.a_stderr > 0)
         s.max_shift_sigma = std::max(s.max_shift_sigma,
                                      std::abs(r.a_per_s - s.chosen.a_per_s) / s.chosen.a_stderr);
-      if (r.a_per_s < s.chosen.a_ci95[0] || r.a_per_s > s.chosen.a_ci95[1]) s.sensitive = true;
+      if (r.a_per_s < s.chosen.a_ci95[0] || r.a_per_s > s.chosen.a_ci95[1]) ++s.outside_chosen_interval;
     }
+  }
+  // Weighted scatter of a(level) about its weighted mean (see the header).
+  double sw = 0, swa = 0;
+  int m = 0;
+  for (std::size_t i = 0; i < s.level.size(); ++i)
+    if (std::isfinite(s.a_per_s[i]) && s.a_stderr[i] > 0) {
+      const double w = 1.0 / (s.a_stderr[i] * s.a_stderr[i]);
+      sw += w;
+      swa += w * s.a_per_s[i];
+      ++m;
+    }
+  if (m >= 2) {
+    const double mean = swa / sw;
+    for (std::size_t i = 0; i < s.level.size(); ++i)
+      if (std::isfinite(s.a_per_s[i]) && s.a_stderr[i] > 0)
+        s.chi2 += std::pow((s.a_per_s[i] - mean) / s.a_stderr[i], 2);
+    s.chi2_dof = m - 1;
+    s.sensitive = s.chi2 > s.chi2_dof + 3.0 * std::sqrt(2.0 * s.chi2_dof);
   }
   char buf[300];
   if (!s.chosen.ok) {
@@ -145,11 +164,11 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
   } else {
     std::snprintf(buf, sizeof buf,
                   "a ranges over [%.4g, %.4g] 1/s across gray levels %.4g..%.4g (chosen %.4g: "
-                  "a = %.4g, 95%% [%.4g, %.4g]); largest shift %.2f stderr: %s",
+                  "a = %.4g, 95%% [%.4g, %.4g]); scatter chi2 = %.1f for %d dof: %s",
                   s.a_min, s.a_max, lo, hi, choice.value, s.chosen.a_per_s, s.chosen.a_ci95[0],
-                  s.chosen.a_ci95[1], s.max_shift_sigma,
-                  s.sensitive ? "a depends on the level by more than its own interval"
-                              : "a is stable within its interval");
+                  s.chosen.a_ci95[1], s.chi2, s.chi2_dof,
+                  s.sensitive ? "a depends on the level beyond its own errors"
+                              : "a does not depend on the level beyond its own errors");
     s.verdict = buf;
   }
   return s;

@@ -237,9 +237,43 @@ void smooth(std::span<const double> in, double sigma, std::vector<double>& out) 
 }
 }  // namespace
 
+namespace {
+// Integrated autocorrelation time of the jackknife pseudo-values, pooled over
+// windows (each centred on its own mean): tau = 1 + 2 sum rho_k while rho_k > 0.
+double pooled_correlation_time(const std::vector<std::vector<double>>& series) {
+  double c0 = 0;
+  std::size_t longest = 0;
+  for (const auto& v : series) {
+    double m = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) c0 += (x - m) * (x - m);
+    longest = std::max(longest, v.size());
+  }
+  if (!(c0 > 0)) return 1.0;
+  double tau = 1.0;
+  for (std::size_t k = 1; k < longest / 3; ++k) {
+    double ck = 0;
+    for (const auto& v : series) {
+      if (v.size() <= k) continue;
+      double m = 0;
+      for (double x : v) m += x;
+      m /= static_cast<double>(v.size());
+      for (std::size_t i = 0; i + k < v.size(); ++i) ck += (v[i] - m) * (v[i + k] - m);
+    }
+    const double rho = ck / c0;
+    if (!(rho > 0)) break;
+    tau += 2 * rho;
+  }
+  return std::max(1.0, tau);
+}
+}  // namespace
+
 std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
                                              const CrossingOptions& o) {
   std::vector<CrossingHeight> out;
+  std::vector<std::vector<double>> pseudo;  // jackknife pseudo-values per window
+  std::vector<std::size_t> jackknifed;      // windows whose stderr is a jackknife
   const std::size_t nh = p.height_px.size();
   std::vector<double> loo(nh), sm(nh);
   for (std::size_t k = 0; k < p.profile.size(); ++k) {
@@ -259,11 +293,13 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       const auto& mean = p.profile[k];
       double n = static_cast<double>(nf), s1 = 0, s2 = 0;
       std::size_t ok = 0;
+      std::vector<double> hi(nf);
       for (std::size_t i = 0; i < nf; ++i) {
         for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
         smooth(loo, o.smooth_rows, sm);
         auto ci = crossing_height(p.height_px, sm, level, start, e, o);
         if (!ci.found) continue;
+        hi[i] = ci.height_px;
         s1 += ci.height_px;
         s2 += ci.height_px * ci.height_px;
         ++ok;
@@ -271,9 +307,20 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       if (ok == nf) {
         double m = s1 / n;
         c.stderr_px = std::sqrt(std::max(0.0, (n - 1) / n * (s2 - n * m * m)));
+        // Pseudo-values n h - (n-1) h_(i): their mean's variance is the jackknife's.
+        for (double& v : hi) v = n * c.height_px - (n - 1) * v;
+        pseudo.push_back(std::move(hi));
+        jackknifed.push_back(k);
       }
     }
     out.push_back(c);
+  }
+  if (o.correlated_frames && !pseudo.empty()) {
+    const double tau = pooled_correlation_time(pseudo);
+    for (std::size_t k : jackknifed) {
+      out[k].stderr_px *= std::sqrt(tau);
+      out[k].frame_correlation_time = tau;
+    }
   }
   return out;
 }
@@ -322,9 +369,14 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
                      ") and the bed (" + std::to_string(lb.upper) +
                      "): the bed is not brighter than the background; check the ROI and plate row, or use a manual level");
   double best = -1;
+  // Scored without the frame-correlation factor: tau is estimated per level
+  // and noisy, and scoring by it favoured levels where it came out low (the
+  // noise floor's edge, where a is biased: +6% on a synthetic video, measured).
+  CrossingOptions scoring = o.crossing;
+  scoring.correlated_frames = false;
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
-    auto hs = crossing_heights(p, L, o.crossing);
+    auto hs = crossing_heights(p, L, scoring);
     double mean = 0, var = 0, err2 = 0;
     bool ok = true;
     for (auto& h : hs) {

@@ -161,6 +161,7 @@ struct CrossingHeight {
   double stderr_px = 0;
   double slope_per_px = 0;  // dp/dh at the crossing (negative)
   double ambiguity_px = 0;  // spread of repeated crossings near the first
+  double frame_correlation_time = 1;  // tau applied to the jackknife variance (CrossingOptions)
 };
 struct CrossingOptions {
   int fit_rows = 4;
@@ -172,6 +173,15 @@ struct CrossingOptions {
   // 2.00). On an exponential profile of scale s the smoothing moves the
   // crossing by sigma^2 / (2 s) px (0.13 px at s = 15). 0 disables it.
   double smooth_rows = 2.0;
+  // Frames correlated in time (grains on arcs spanning several frames, paper
+  // §2: flights of tens of ms at 110 fps) make the jackknife over frames,
+  // which treats them as independent, too small. With this set,
+  // crossing_heights() multiplies each jackknife variance by the integrated
+  // autocorrelation time tau = 1 + 2 sum_k rho_k of the jackknife
+  // pseudo-values (Sokal's estimator of the variance of a mean of a
+  // correlated series; lags summed while rho_k > 0, pooled over all
+  // windows, tau >= 1), reported in CrossingHeight::frame_correlation_time.
+  bool correlated_frames = true;
 };
 // `profile_stderr` (same length as profile, may be empty) is the per-row noise.
 CrossingHeight crossing_height(std::span<const double> height_px, std::span<const double> profile,
@@ -217,14 +227,17 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
 // Start of the experiment ("t0 auto"). Real footage starts before the plate
 // launches the bed: heights first rise (or sit at rest), peak when the grains
 // are launched, then decay (paper Fig. 7c starts its fit at the launch). The
-// decay starts at the window of maximum height; to keep one bright outlier
-// window from taking that role, the heights are first smoothed by a running
-// median of `median_points`, and the earliest window whose smoothed height
+// decay starts at the window of maximum height (optionally after a running
+// median of `median_points`), and the earliest window whose height
 // is within `tolerance_sigma` combined standard errors of the maximum (or
 // exactly the maximum without errors) is taken, so a flat top starts the fit
 // at its beginning.
 struct DecayStartOptions {
-  int median_points = 3;         // odd, >= 1
+  // Odd, >= 1. 1 (default): no smoothing. A running median of 3 flattens the
+  // sharp peak of a fast decay (the peak and its neighbours tie), which moved
+  // the start one window early in the tests; use it only for footage with
+  // single-window spikes higher than the peak.
+  int median_points = 1;
   double tolerance_sigma = 0.0;  // 0: the maximum itself
   // At least this many windows must follow the start (the fit needs >= 4).
   int min_points_after = 4;
@@ -235,7 +248,13 @@ struct DecayStart {
   std::size_t index = 0;   // first window of the decay
   double t_s = 0;          // its time (the t given, e.g. t_start_s or t_mid_s)
   double peak_height = 0;  // smoothed height there
-  std::size_t skipped = 0; // windows before it (left out of the fit)
+  // First window to fit: the peak window may still hold part of the rise
+  // (the launch falls inside it), so the fit starts one window later unless
+  // the peak is the first window. Measured on the pre-launch synthetic video
+  // of the tests: fitting from the peak window biased a by -11% (1.166 vs
+  // 1.31), from the next window it does not.
+  std::size_t fit_from = 0;
+  std::size_t skipped = 0; // windows before fit_from (left out of the fit)
 };
 DecayStart find_decay_start(std::span<const double> t_s, std::span<const double> height,
                             std::span<const double> height_stderr = {},
@@ -266,10 +285,19 @@ struct LevelSensitivity {
   double chosen_level = 0;
   RateEstimate chosen;                          // the fit at the chosen level
   double a_min = 0, a_max = 0;                  // over the levels whose fit succeeded
-  // Largest |a(level) - a(chosen)| in units of the chosen fit's stderr, and the
-  // verdict: true when some level's a lies outside the chosen 95% interval,
-  // i.e. a moves by more than its own interval across the range.
+  // Largest |a(level) - a(chosen)| in units of the chosen fit's stderr.
   double max_shift_sigma = 0;
+  int outside_chosen_interval = 0;  // levels whose a lies outside the chosen 95% interval
+  // Whether a depends on the level beyond the noise of each a(level): the
+  // weighted scatter chi2 = sum (a_L - a_mean)^2 / se_L^2 over the levels
+  // with a fit, against its dof (levels - 1). The a(level) of one video are
+  // positively correlated (same frames), which makes chi2 smaller under
+  // "no dependence": the test errs towards not flagging. Flagged when chi2 >
+  // dof + 3 sqrt(2 dof) (about p < 0.01); counting levels outside the chosen
+  // interval instead flags honest videos (12 noisy estimates, some fall
+  // outside by chance — measured on the synthetic video of the tests).
+  double chi2 = 0;
+  int chi2_dof = 0;
   bool sensitive = false;
   std::string verdict;  // one sentence for the summary
 };
