@@ -210,7 +210,7 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
     }
   c.ambiguity_px = last - h_lin;
   c.found = true;
-  c.height_px = height;
+  c.height_px = height + o.crossing_position * c.ambiguity_px;
   c.slope_per_px = slope;
   c.stderr_px = std::sqrt(std::max(0.0, var_h) + c.ambiguity_px * c.ambiguity_px / 12.0);
   return c;
@@ -238,8 +238,23 @@ void smooth(std::span<const double> in, double sigma, std::vector<double>& out) 
 }  // namespace
 
 namespace {
-// Integrated autocorrelation time of the jackknife pseudo-values, pooled over
-// windows (each centred on its own mean): tau = 1 + 2 sum rho_k while rho_k > 0.
+// Residuals of v about its least-squares line in the index.
+void detrend(std::vector<double>& v) {
+  const double n = static_cast<double>(v.size()), ic = (n - 1) / 2;
+  double my = 0, sxy = 0, sxx = 0;
+  for (double x : v) my += x;
+  my /= n;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double di = static_cast<double>(i) - ic;
+    sxy += di * (v[i] - my);
+    sxx += di * di;
+  }
+  const double b = sxx > 0 ? sxy / sxx : 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] -= my + b * (static_cast<double>(i) - ic);
+}
+
+// Integrated autocorrelation time of the detrended pseudo-values, pooled over
+// windows: tau = 1 + 2 sum rho_k while rho_k > 0.
 double pooled_correlation_time(const std::vector<std::vector<double>>& series) {
   double c0 = 0;
   std::size_t longest = 0;
@@ -307,10 +322,21 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       if (ok == nf) {
         double m = s1 / n;
         c.stderr_px = std::sqrt(std::max(0.0, (n - 1) / n * (s2 - n * m * m)));
-        // Pseudo-values n h - (n-1) h_(i): their mean's variance is the jackknife's.
-        for (double& v : hi) v = n * c.height_px - (n - 1) * v;
-        pseudo.push_back(std::move(hi));
-        jackknifed.push_back(k);
+        if (nf >= 4) {
+          // Pseudo-values n h - (n-1) h_(i) (their mean's variance is the
+          // jackknife's) less their linear trend in the frame index: within
+          // a window s(t) still decays, so the frames are not identically
+          // distributed and the trend — signal, not noise — would inflate the
+          // variance (chi2/dof ~0.6 at a = 0.5 on synthetic videos, measured)
+          // and look like frame correlation (tau = 2 for independent frames).
+          for (double& v : hi) v = n * c.height_px - (n - 1) * v;
+          detrend(hi);
+          double rss = 0;
+          for (double v : hi) rss += v * v;
+          c.stderr_px = std::sqrt(rss / ((n - 2) * n));
+          pseudo.push_back(std::move(hi));
+          jackknifed.push_back(k);
+        }
       }
     }
     out.push_back(c);
@@ -396,10 +422,27 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
     }
     c.candidates.push_back(L);
     c.scores.push_back(score);
-    if (score > best) {
-      best = score;
-      c.value = L;
-      c.score = score;
+    best = std::max(best, score);
+  }
+  // The maximum of the smoothed score curve (running mean over
+  // score_smooth_frac of the candidates; a level whose neighbours were not
+  // crossed everywhere scores 0 and pulls its neighbours down). The raw
+  // curve is noisy from level to level, and its argmax selects the level
+  // where this realisation's noise happens to spread the heights most: that
+  // selection biased a by -2.6% at a = 0.5 (6 synthetic videos, fixed levels
+  // -0.7%), measured in docs/imaging.md.
+  const int nc = static_cast<int>(c.scores.size());
+  const int half = std::max(0, static_cast<int>(std::lround(o.score_smooth_frac * nc / 2)));
+  double best_smooth = -1;
+  for (int i = 0; i < nc; ++i) {
+    double sum = 0;
+    int m = 0;
+    for (int k = std::max(0, i - half); k <= std::min(nc - 1, i + half); ++k, ++m) sum += c.scores[static_cast<std::size_t>(k)];
+    const double sm = sum / m;
+    if (c.scores[static_cast<std::size_t>(i)] > 0 && sm > best_smooth) {
+      best_smooth = sm;
+      c.value = c.candidates[static_cast<std::size_t>(i)];
+      c.score = c.scores[static_cast<std::size_t>(i)];
     }
   }
   if (!(best > 0))

@@ -182,6 +182,9 @@ struct CrossingOptions {
   // correlated series; lags summed while rho_k > 0, pooled over all
   // windows, tau >= 1), reported in CrossingHeight::frame_correlation_time.
   bool correlated_frames = true;
+  // Where in the zone of repeated crossings (ambiguity_rows above the first)
+  // the height is placed: 0 = the first crossing, 1 = the last, 0.5 = midway.
+  double crossing_position = 0.0;
 };
 // `profile_stderr` (same length as profile, may be empty) is the per-row noise.
 CrossingHeight crossing_height(std::span<const double> height_px, std::span<const double> profile,
@@ -199,7 +202,8 @@ std::size_t bed_peak_index(std::span<const double> profile);
 //    region (their row-to-row scatter there);
 //  - among levels above it and below 90% of the weakest bed peak, take the one
 //    that maximises discrimination = std over superpositions of the crossing
-//    heights divided by their RMS uncertainty.
+//    heights divided by their RMS uncertainty, after smoothing that score
+//    curve over neighbouring levels (LevelOptions::score_smooth_frac).
 struct LevelChoice {
   double value = 0;
   std::string mode;  // "auto" | "manual"
@@ -210,6 +214,9 @@ struct LevelChoice {
 struct LevelOptions {
   double noise_k = 3.0;  // noisy region: below background + noise_k * sigma
   int candidates = 60;
+  // The score curve is smoothed over this fraction of the candidates before
+  // its maximum is taken (see choose_level); 0: the raw maximum.
+  double score_smooth_frac = 0.2;
   CrossingOptions crossing;
 };
 LevelChoice choose_level(const RowProfiles& p, const LevelOptions& options = {});
