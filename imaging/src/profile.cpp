@@ -253,9 +253,22 @@ void detrend(std::vector<double>& v) {
   for (std::size_t i = 0; i < v.size(); ++i) v[i] -= my + b * (static_cast<double>(i) - ic);
 }
 
-// Integrated autocorrelation time of the detrended pseudo-values, pooled over
-// windows: tau = 1 + 2 sum rho_k while rho_k > 0.
-double pooled_correlation_time(const std::vector<std::vector<double>>& series) {
+// Integrated autocorrelation time tau = 1 + 2 sum rho_k (lags summed while
+// rho_k > 0, at most 30) of the per-frame profile at each window's crossing,
+// the windows joined into one series in time order. Each window's values are
+// taken relative to their own linear trend (s(t) decays within the window:
+// signal, not noise). Centring a series of n values biases every rho_k by
+// about -tau/n, which on 22-frame windows swallowed most of a correlation of
+// 8-frame arcs (tau from the jackknife pseudo-values of each window alone:
+// chi2/dof 1.9, measured); on the joined series the correlations are summed
+// across window boundaries, where the bias is that of the whole series.
+double pooled_correlation_time(std::vector<std::vector<double>> series) {
+  std::vector<double> all;
+  for (auto& v : series) {
+    detrend(v);
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  series.assign(1, std::move(all));
   double c0 = 0;
   std::size_t longest = 0;
   for (const auto& v : series) {
@@ -267,7 +280,7 @@ double pooled_correlation_time(const std::vector<std::vector<double>>& series) {
   }
   if (!(c0 > 0)) return 1.0;
   double tau = 1.0;
-  for (std::size_t k = 1; k < longest / 3; ++k) {
+  for (std::size_t k = 1; k < std::min<std::size_t>(31, longest / 3); ++k) {
     double ck = 0;
     for (const auto& v : series) {
       if (v.size() <= k) continue;
@@ -334,8 +347,26 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
           double rss = 0;
           for (double v : hi) rss += v * v;
           c.stderr_px = std::sqrt(rss / ((n - 2) * n));
-          pseudo.push_back(std::move(hi));
           jackknifed.push_back(k);
+          // Each frame's profile averaged over the rows the crossing is
+          // computed from (the line fit's +-fit_rows, widened by the
+          // smoothing): the series the correlation time is estimated from.
+          // A single row misses it: grains cross a row quickly, while the
+          // slow part — the number of grains in the air, renewed once per
+          // flight — moves all rows together (tau 1.04 from one row on a
+          // video with 8-frame arcs, measured).
+          const auto jc = std::min(nh - 1, static_cast<std::size_t>(
+              std::lower_bound(p.height_px.begin(), p.height_px.end(), c.height_px) - p.height_px.begin()));
+          const std::size_t half = static_cast<std::size_t>(std::max(1, o.fit_rows)) +
+                                   static_cast<std::size_t>(std::ceil(2 * o.smooth_rows));
+          const std::size_t r0 = jc > half ? jc - half : 0, r1 = std::min(nh, jc + half + 1);
+          std::vector<double> at_crossing(nf);
+          for (std::size_t i = 0; i < nf; ++i) {
+            double sum = 0;
+            for (std::size_t r = r0; r < r1; ++r) sum += fr[i * nh + r];
+            at_crossing[i] = sum / static_cast<double>(r1 - r0);
+          }
+          pseudo.push_back(std::move(at_crossing));
         }
       }
     }
