@@ -30,8 +30,10 @@ bool GrowthRateOptions::IsValid(std::string* error) const {
   return true;
 }
 
-GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
-                           const GrowthRateOptions& options) {
+namespace {
+
+void check_growth_inputs(std::span<const double> t, std::span<const double> log10_y,
+                         const GrowthRateOptions& options) {
   std::string err;
   if (!options.IsValid(&err)) throw InputError("growth-rate options: " + err);
   const std::size_t n = t.size();
@@ -48,26 +50,33 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
     if (i > 0 && !(t[i] > t[i - 1]))
       throw InputError("growth rate: t must increase strictly (t[" + std::to_string(i) + "])");
   }
-  // Prefix sums of centred time (t − t0) for numerical stability of the
-  // window regressions; y is centred on its first value likewise.
-  const double t0 = t[0], y0 = log10_y[0];
-  std::vector<double> S1(n + 1, 0), St(n + 1, 0), Sy(n + 1, 0), Stt(n + 1, 0), Sty(n + 1, 0),
-      Syy(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double u = t[i] - t0, v = log10_y[i] - y0;
-    S1[i + 1] = S1[i] + 1;
-    St[i + 1] = St[i] + u;
-    Sy[i + 1] = Sy[i] + v;
-    Stt[i + 1] = Stt[i] + u * u;
-    Sty[i + 1] = Sty[i] + u * v;
-    Syy[i + 1] = Syy[i] + v * v;
+}
+
+// Window regressions of log10 y on t from prefix sums of centred time
+// (t − t0) and y (y − y0), for numerical stability; the window search.
+class WindowSearch {
+ public:
+  WindowSearch(std::span<const double> time, std::span<const double> log10_y,
+               const GrowthRateOptions& opts)
+      : t(time), options(opts), n(time.size()), t0(time[0]), y0(log10_y[0]), S1(n + 1, 0),
+        St(n + 1, 0), Sy(n + 1, 0), Stt(n + 1, 0), Sty(n + 1, 0), Syy(n + 1, 0),
+        tol2(opts.tolerance_log10 * opts.tolerance_log10) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = time[i] - t0, v = log10_y[i] - y0;
+      S1[i + 1] = S1[i] + 1;
+      St[i + 1] = St[i] + u;
+      Sy[i + 1] = Sy[i] + v;
+      Stt[i + 1] = Stt[i] + u * u;
+      Sty[i + 1] = Sty[i] + u * v;
+      Syy[i + 1] = Syy[i] + v * v;
+    }
   }
-  const double tol2 = options.tolerance_log10 * options.tolerance_log10;
-  // Window [i, j) statistics from the prefix sums; false when it does not qualify.
+
   struct Win {
     double slope, intercept, ms, r2;
   };
-  auto window = [&](std::size_t i, std::size_t j, Win* w) {
+  // Window [i, j) statistics; false when it does not qualify.
+  bool window(std::size_t i, std::size_t j, Win* w) const {
     const double m = S1[j] - S1[i];
     // Window means and central moments (differences of prefix sums; the
     // centring above keeps the cancellation small).
@@ -88,11 +97,12 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
     w->ms = ms;
     w->r2 = cyy > 0 ? 1.0 - rss / cyy : 1.0;
     return true;
-  };
-  // Search windows [i, i + len) with i in [i_lo, i_hi] and i + len in
-  // [j_lo, j_hi]: first the longest qualifying length L, then the lowest RMS
-  // among lengths ≥ (1 − slack) L.
-  auto search = [&](std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) {
+  }
+
+  // Windows [i, i + len) with i in [i_lo, i_hi] and i + len in [j_lo, j_hi]:
+  // first the longest qualifying length L, then the lowest RMS among lengths
+  // ≥ (1 − slack) L.
+  GrowthRate search(std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) const {
     GrowthRate best;
     const std::size_t len_max = j_hi - i_lo;
     std::size_t L = 0;
@@ -130,6 +140,26 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
       }
     }
     return best;
+  }
+
+ private:
+  std::span<const double> t;
+  const GrowthRateOptions& options;
+  std::size_t n;
+  double t0, y0;
+  std::vector<double> S1, St, Sy, Stt, Sty, Syy;
+  double tol2;
+};
+
+}  // namespace
+
+GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
+                           const GrowthRateOptions& options) {
+  check_growth_inputs(t, log10_y, options);
+  const std::size_t n = t.size();
+  const WindowSearch ws(t, log10_y, options);
+  auto search = [&](std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) {
+    return ws.search(i_lo, i_hi, j_lo, j_hi);
   };
 
   // Long series: O(N²) windows get slow beyond a few thousand points, so the

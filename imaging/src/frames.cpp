@@ -343,14 +343,15 @@ class WindowAccumulator {
       if (rx + rw > f.cols)
         throw InputError("SuperpositionOptions.roi_x/roi_w reach outside the " +
                          std::to_string(f.cols) + " px wide frame");
-      cv::reduce(f.colRange(rx, rx + rw), rowmean_, 1, cv::REDUCE_AVG, CV_64F);
+      // One pass per row: the window sum and the row mean over the ROI
+      // columns together (cv::accumulate + cv::reduce read each frame twice).
       for (int y = 0; y < f.rows; ++y) {
-        const double v = rowmean_.at<double>(y, 0);
+        const double v = f.depth() == CV_8U ? add_row<std::uint8_t>(f, y, rx, rw)
+                                            : add_row<std::uint16_t>(f, y, rx, rw);
         rsum_[static_cast<std::size_t>(y)] += v;
         rsum2_[static_cast<std::size_t>(y)] += v * v;
         if (o_.combine == Combine::Mean) frows_.push_back(static_cast<float>(v));
       }
-      cv::accumulate(f, acc_);
     } else {
       cv::Mat f32;
       f.convertTo(f32, CV_32F);
@@ -358,6 +359,18 @@ class WindowAccumulator {
     }
     tsum_ += t;
     ++n_;
+  }
+
+  // Adds row y of f to the window sum; returns its mean over [rx, rx + rw).
+  template <class T>
+  double add_row(const cv::Mat& f, int y, int rx, int rw) {
+    const T* src = f.ptr<T>(y);
+    float* dst = acc_.ptr<float>(y);
+    for (int x = 0; x < f.cols; ++x) dst[x] += static_cast<float>(src[x]);
+    // Integer sum: exact, and the row mean is what cv::reduce gave.
+    std::uint64_t sum = 0;
+    for (int x = rx; x < rx + rw; ++x) sum += src[x];
+    return static_cast<double>(sum) / rw;
   }
 
   long current() const { return current_; }
@@ -392,7 +405,7 @@ class WindowAccumulator {
  private:
   const SuperpositionOptions& o_;
   SuperpositionSet& out_;
-  cv::Mat acc_, rowmean_;
+  cv::Mat acc_;
   std::vector<double> rsum_, rsum2_;
   std::vector<float> frows_;
   long current_ = -1;
@@ -541,6 +554,26 @@ double account_stream(const FrameReader& reader, const FrameClock& clock, const 
   return dt;
 }
 
+// Stage 5: the window holding the last frame is complete only if the stream
+// reaches its end: `reach` (last frame + one interval, or the container's
+// duration when the stream reaches it) >= window end. Else it is dropped.
+void close_last_window(WindowAccumulator& win, const SuperpositionOptions& opt, double dt,
+                       double reach, SuperpositionSet& out) {
+  if (win.count() == 0) return;
+  const double end = opt.t0_s + static_cast<double>(win.current() + 1) * opt.window_s;
+  if (reach >= end - 1e-6 * dt) {
+    win.flush();
+    return;
+  }
+  ++out.dropped_partial_windows;
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "dropped the partial last window (%d frames of the %.0f a full window holds)",
+                win.count(), opt.window_s / dt);
+  out.notes.push_back(buf);
+  win.discard();
+}
+
 }  // namespace
 
 SuperpositionSet superpose(const std::string& input, const SuperpositionOptions& opt,
@@ -617,26 +650,10 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   if (W < dt * (1.0 - 1e-6))
     throw InputError("SuperpositionOptions.window_s " + std::to_string(W) +
                      " is shorter than one frame (" + std::to_string(dt) + " s)");
-  // The window holding the last frame is complete only if the stream reaches
-  // its end: stream end (last frame + one interval, or the container's
-  // duration when the stream reaches it) >= window end.
-  if (win.count() > 0) {
-    const double end = opt.t0_s + static_cast<double>(win.current() + 1) * W;
-    double reach = last_t + dt;
-    if (!nominal && clock.container_ok_ && !out.truncated && out.duration_s > 0)
-      reach = std::max(reach, out.duration_s);
-    if (reach >= end - 1e-6 * dt) {
-      win.flush();
-    } else {
-      ++out.dropped_partial_windows;
-      char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "dropped the partial last window (%d frames of the %.0f a full window holds)",
-                    win.count(), W / dt);
-      out.notes.push_back(buf);
-      win.discard();
-    }
-  }
+  double reach = last_t + dt;
+  if (!nominal && clock.container_ok_ && !out.truncated && out.duration_s > 0)
+    reach = std::max(reach, out.duration_s);
+  close_last_window(win, opt, dt, reach, out);
   if (out.images.empty())
     throw InputError("no complete " + std::to_string(W) + " s window in " + input +
                      " after SuperpositionOptions.t0_s " + std::to_string(opt.t0_s) + " (" +
