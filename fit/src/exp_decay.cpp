@@ -322,17 +322,54 @@ void profile_interval(const Prepared& d, const ExpDecayOptions& options,
   };
   const double a_hat = std::max(r.a_per_s, so.theta_grid_min);
   const double g_hat = (a_hat == r.a_per_s ? f_min : f(a_hat)) - f_cut;
+  // The Wald ends a ± t·stderr are where the profile ends lie when f is
+  // close to quadratic: tried first, they give the root finder a tight
+  // bracket (a few evaluations instead of ~10 over a wide one). The result
+  // does not depend on them: only the bracket does.
+  const double wald_lo = r.a_per_s - tq * r.a_stderr, wald_hi = r.a_per_s + tq * r.a_stderr;
+  const bool wald_ok = std::isfinite(r.a_stderr) && r.a_stderr > 0;
   // Lower end: a → 0+ is the straight-line limit; evaluate just above it.
   const double a_floor = 1e-6 * so.theta_grid_min;
-  const double g_floor = f(a_floor) - f_cut;
-  const double lo = g_floor <= 0 ? 0.0 : bisect(a_hat, g_hat, a_floor, g_floor);
+  double lo = 0.0;
+  double inside = a_hat, g_inside = g_hat;
+  bool bracketed = false;
+  if (wald_ok && wald_lo > a_floor && wald_lo < a_hat) {
+    const double g = f(wald_lo) - f_cut;
+    if (g > 0) {
+      lo = bisect(a_hat, g_hat, wald_lo, g);
+      bracketed = true;
+    } else {
+      inside = wald_lo;
+      g_inside = g;
+    }
+  }
+  if (!bracketed) {
+    const double g_floor = f(a_floor) - f_cut;
+    lo = g_floor <= 0 ? 0.0 : bisect(inside, g_inside, a_floor, g_floor);
+  }
   double hi = kInf;
-  for (double a = a_hat * 2; a <= so.theta_grid_max * 1e3; a *= 2) {
+  inside = a_hat;
+  g_inside = g_hat;
+  double a = a_hat * 2;
+  if (wald_ok && wald_hi > a_hat) {
+    const double g = f(wald_hi) - f_cut;
+    if (g > 0) {
+      hi = bisect(a_hat, g_hat, wald_hi, g);
+      a = kInf;  // done
+    } else {
+      inside = wald_hi;
+      g_inside = g;
+      a = wald_hi * 2;
+    }
+  }
+  for (; a <= so.theta_grid_max * 1e3; a *= 2) {
     const double g = f(a) - f_cut;
     if (g > 0) {
-      hi = bisect(a_hat, g_hat, a, g);
+      hi = bisect(inside, g_inside, a, g);
       break;
     }
+    inside = a;
+    g_inside = g;
   }
   r.a_ci95_profile = {lo, hi};
 }

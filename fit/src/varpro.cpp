@@ -163,6 +163,8 @@ struct Workspace {
   // Fused search path: φ = {1, e^{−θx}} on uniformly spaced x (checked once here).
   bool fused = false;
   double fused_dx = 0;
+  std::vector<double> fused_ow, fused_oyc;
+  double fused_sdy0 = 0;
 
   Workspace(const SeparableModel& m, std::span<const double> xx, std::span<const double> yy,
             std::span<const double> ww, const LossOptions& l)
@@ -313,19 +315,40 @@ struct Workspace {
   // work (the search is most of the fit's time, bench/fit).
   double fused_rss(double theta) {
     data_sums();
-    const double ratio = std::exp(-theta * fused_dx), e0 = std::exp(-theta * x[0]);
-    double e = e0, sd = 0, sdd = 0, sdy = 0, sdy0 = 0, see0 = 0;
-    for (int i = 0; i < n; ++i, e *= ratio) {
-      const double o = w.empty() ? 1.0 : w[i] * w[i], d = e - e0, yc = y[i] - my0;
-      sd += o * d;
-      sdd += o * d * d;
-      sdy += o * d * yc;
-      sdy0 += o * yc;
-      see0 += o * e * e;
+    if (fused_ow.empty()) {
+      // Per-point ω and ω(y − ȳ), fixed for the data.
+      fused_ow.resize(std::size_t(n));
+      fused_oyc.resize(std::size_t(n));
+      fused_sdy0 = 0;
+      for (int i = 0; i < n; ++i) {
+        fused_ow[std::size_t(i)] = omega(i, false);
+        fused_oyc[std::size_t(i)] = fused_ow[std::size_t(i)] * (y[i] - my0);
+        fused_sdy0 += fused_oyc[std::size_t(i)];
+      }
     }
-    const double md = sd / so0;
-    const double see = sdd - sd * md, sey = sdy - md * sdy0;
-    const bool dependent = !(see > 1e-26 * see0 && see > 0);
+    const double ratio = std::exp(-theta * fused_dx), e0 = std::exp(-theta * x[0]);
+    // Two interleaved chains (even and odd i, step ratio²): the running
+    // product and the sums are latency-bound, two chains halve that.
+    const double r2 = ratio * ratio;
+    double ea = e0, eb = e0 * ratio;
+    double sd[2] = {0, 0}, sdd[2] = {0, 0}, sdy[2] = {0, 0}, see0[2] = {0, 0};
+    auto add = [&](int k, std::size_t i, double e) {
+      const double o = fused_ow[i], d = e - e0;
+      sd[k] += o * d;
+      sdd[k] += o * d * d;
+      sdy[k] += fused_oyc[i] * d;
+      see0[k] += o * e * e;
+    };
+    std::size_t i = 0;
+    const std::size_t N = std::size_t(n);
+    for (; i + 1 < N; i += 2, ea *= r2, eb *= r2) {
+      add(0, i, ea);
+      add(1, i + 1, eb);
+    }
+    if (i < N) add(0, i, ea);
+    const double sdt = sd[0] + sd[1], md = sdt / so0;
+    const double see = (sdd[0] + sdd[1]) - sdt * md, sey = (sdy[0] + sdy[1]) - md * fused_sdy0;
+    const bool dependent = !(see > 1e-26 * (see0[0] + see0[1]) && see > 0);
     c[1] = dependent ? 0.0 : sey / see;
     c[0] = my0 - c[1] * (e0 + md);
     return std::max(0.0, syy0 - (dependent ? 0.0 : c[1] * sey));
