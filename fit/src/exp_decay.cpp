@@ -218,7 +218,7 @@ void fill_parameters(const Prepared& d, const ExpDecayOptions& options,
   r.weighted = weighted;
   r.loss = to_string(options.loss.kind);
   r.loss_scale = options.loss.kind == Loss::kSquared ? 0.0 : options.loss.scale;
-  r.polish = to_string(options.polish);
+  r.polish = to_string(fr.polish_used);  // what ran: TinySolver falls back to Ceres for robust losses
   r.iterations = fr.iterations;
   r.converged = fr.converged;
   r.dof = fr.dof;

@@ -1036,13 +1036,16 @@ SeparableFitResult fit_separable(const SeparableModel& model, std::span<const do
     else if (ws.K == 1)
       done = polish_tiny<2>(ws, options, start_cost, theta, c, res, cov_unscaled, cov_ok);
   }
+  if (done) res.polish_used = Polish::kTinySolver;
   if (!done && options.polish == Polish::kGaussNewton) {
     polish_gauss_newton(ws, options, theta, c, res, cov_unscaled, cov_ok);
+    res.polish_used = Polish::kGaussNewton;
     done = true;
   }
   if (!done) {
     c = ws.c;
     polish_ceres(ws, options, theta, c, res, cov_unscaled, cov_ok);
+    res.polish_used = Polish::kCeres;
   }
   finish_statistics(ws, options, theta, c, cov_unscaled, cov_ok, res);
   return res;

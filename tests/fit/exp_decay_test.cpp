@@ -135,6 +135,7 @@ TEST(VarProFit, TinySolverFallsBackToCeresForRobustLoss) {
   oc.polish = Polish::kCeres;
   const auto rc = fit_exp_decay(t, h, {}, oc);
   EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.polish, "ceres");
   // TinySolver has no loss functions: the Ceres path ran (from a Brent point
   // 1e-6 rather than 1e-8 close, hence not bit for bit).
   EXPECT_NEAR(r.a_per_s, rc.a_per_s, 1e-8 * rc.a_per_s);

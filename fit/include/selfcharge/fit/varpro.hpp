@@ -127,6 +127,7 @@ struct SeparableFitResult {
   int iterations = 0;
   int objective_evaluations = 0;   // projected-objective evaluations (grid + Brent)
   std::string message;             // polish termination, for BriefReport
+  Polish polish_used = Polish::kCeres;  // the path that ran (kTinySolver may fall back to kCeres)
   std::vector<double> residuals;   // y − model (unweighted), input order
 };
 
