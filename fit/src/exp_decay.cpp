@@ -55,6 +55,10 @@ double percentile(std::vector<double> v, double p) {
 }
 }  // namespace
 
+const char* to_string(CovarianceScale s) {
+  return s == CovarianceScale::kResidual ? "residual" : "at_least_errors";
+}
+
 bool BootstrapOptions::IsValid(std::string* error) const {
   if (enabled && replicates < 20) {
     if (error) *error = "bootstrap replicates must be >= 20";
@@ -227,7 +231,17 @@ void fill_parameters(const Prepared& d, const ExpDecayOptions& options,
   r.h0 = fr.linear[0];
   r.h1_at_t_ref = fr.linear[1];
   r.h1 = r.h1_at_t_ref * std::exp(r.a_per_s * t_min);
-  for (std::size_t k = 0; k < 9; ++k) r.covariance_ref[k] = fr.covariance[k];
+  // fr.covariance is (JᵀJ)⁻¹ s²; the PDG rule replaces s² by max(1, s²).
+  r.covariance_factor = fr.s2;
+  r.covariance_scale = options.covariance_scale == CovarianceScale::kAtLeastErrors && weighted
+                           ? "at_least_errors"
+                           : "residual";
+  double rescale = 1.0;
+  if (r.covariance_scale == "at_least_errors" && fr.s2 > 0 && fr.s2 < 1) {
+    rescale = 1.0 / fr.s2;
+    r.covariance_factor = 1.0;
+  }
+  for (std::size_t k = 0; k < 9; ++k) r.covariance_ref[k] = fr.covariance[k] * rescale;
   // Covariance of (a, h0, h1 = h1_ref e^{a t_ref}) by the Jacobian G of that map.
   {
     const double e = std::exp(r.a_per_s * t_min);

@@ -207,5 +207,35 @@ TEST(VarProFit, ModelStderrIsTheDeltaMethodBand) {
   EXPECT_NEAR(r.model_stderr(1e3), r.h0_stderr, 1e-9);
 }
 
+TEST(VarProFit, AtLeastErrorsScaleNeverShrinksTheGivenErrors) {
+  // Weighted data whose stated errors (1.0) are 10x the actual scatter (0.1):
+  // chi2/dof ~ 0.01. The residual scale gives stderr from the scatter; the
+  // PDG scale keeps the stated errors: its covariance is the residual one
+  // divided by s^2 exactly, and its stderr is that of (J^T W J)^-1 alone.
+  const auto t = linspace(0, 6, 30);
+  auto h = exact(t, 1.31, 20.0, 35.0);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N(0.0, 0.1);
+  for (double& v : h) v += N(rng);
+  const std::vector<double> e(t.size(), 1.0);
+  ExpDecayOptions o;
+  const auto rr = fit_exp_decay(t, h, e, o);
+  o.covariance_scale = CovarianceScale::kAtLeastErrors;
+  const auto rp = fit_exp_decay(t, h, e, o);
+  const double s2 = rr.s * rr.s;
+  ASSERT_LT(s2, 0.1);
+  EXPECT_EQ(rp.covariance_scale, "at_least_errors");
+  EXPECT_DOUBLE_EQ(rp.covariance_factor, 1.0);
+  EXPECT_NEAR(rp.a_per_s, rr.a_per_s, 1e-12);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(rp.covariance[k], rr.covariance[k] / s2, 1e-9 * std::fabs(rr.covariance[k] / s2) + 1e-15);
+  // Errors understated (scatter 0.1, stated 0.01): both scales inflate alike.
+  const std::vector<double> small(t.size(), 0.01);
+  o.covariance_scale = CovarianceScale::kResidual;
+  const auto ur = fit_exp_decay(t, h, small, o);
+  o.covariance_scale = CovarianceScale::kAtLeastErrors;
+  const auto up = fit_exp_decay(t, h, small, o);
+  EXPECT_NEAR(up.a_stderr, ur.a_stderr, 1e-12 * ur.a_stderr);
+}
+
 }  // namespace
 }  // namespace selfcharge::fit

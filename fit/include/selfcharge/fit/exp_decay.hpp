@@ -37,8 +37,20 @@ struct BootstrapOptions {
   bool IsValid(std::string* error) const;
 };
 
+// How the covariance of a weighted fit is scaled. kResidual: by s² =
+// χ²/dof, as for unweighted data (scipy's absolute_sigma=False): the errors
+// only set relative weights. kAtLeastErrors: by max(1, χ²/dof), the Particle
+// Data Group's scale factor (PDG, Review of Particle Physics, Introduction
+// §5.2): the given errors are taken as a floor, inflated when the residuals
+// show more scatter, never shrunk when a realisation happens to lie closer
+// to the curve (which made a 95% interval miss a = 0.5 on a synthetic video
+// with χ²/dof = 0.31, docs/imaging.md). Unweighted fits always use s².
+enum class CovarianceScale { kResidual, kAtLeastErrors };
+const char* to_string(CovarianceScale s);
+
 struct ExpDecayOptions {
   bool use_weights = true;  // weight by 1/h_stderr^2 when h_stderr is given
+  CovarianceScale covariance_scale = CovarianceScale::kResidual;
   // Robust loss on the (weighted) residuals; scale in units of h (or of
   // standard errors when weighted). See varpro.hpp.
   LossOptions loss;
@@ -91,6 +103,8 @@ struct ExpDecayResult {
   std::string polish = "ceres";
   int iterations = 0;
   bool weighted = false;
+  std::string covariance_scale = "residual";  // "residual" | "at_least_errors"
+  double covariance_factor = 0;  // the factor applied to (JᵀJ)⁻¹: s² or max(1, s²)
   // Bootstrap (when enabled): standard deviation of the refitted a, the
   // interval a ± t_{0.975, N/l − 1}·a_stderr_bootstrap (reported as a_ci95),
   // and the plain 2.5/97.5% percentile interval of the refits.
