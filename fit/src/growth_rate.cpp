@@ -33,6 +33,167 @@ bool GrowthRateOptions::IsValid(std::string* error) const {
 
 namespace {
 
+void check_growth_inputs(std::span<const double> t, std::span<const double> log10_y,
+                         const GrowthRateOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throw InputError("growth-rate options: " + err);
+  const std::size_t n = t.size();
+  if (log10_y.size() != n)
+    throw InputError("growth rate: t and log10 y differ in length (" + std::to_string(n) + " vs " +
+                     std::to_string(log10_y.size()) + ")");
+  if (n < options.min_points)
+    throw InputError("growth rate: need at least " + std::to_string(options.min_points) +
+                     " points (got " + std::to_string(n) + ")");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(t[i]) || !std::isfinite(log10_y[i]))
+      throw InputError("growth rate: point " + std::to_string(i) +
+                       " is not finite (log10 of a zero or negative value?)");
+    if (i > 0 && !(t[i] > t[i - 1]))
+      throw InputError("growth rate: t must increase strictly (t[" + std::to_string(i) + "])");
+  }
+}
+
+// Window regressions of log10 y on t from prefix sums of centred time
+// (t − t0) and y (y − y0), for numerical stability; the window search.
+class WindowSearch {
+ public:
+  WindowSearch(std::span<const double> time, std::span<const double> log10_y,
+               const GrowthRateOptions& opts)
+      : t(time), options(opts), n(time.size()), t0(time[0]), y0(log10_y[0]), S1(n + 1, 0),
+        St(n + 1, 0), Sy(n + 1, 0), Stt(n + 1, 0), Sty(n + 1, 0), Syy(n + 1, 0),
+        tol2(opts.tolerance_log10 * opts.tolerance_log10) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = time[i] - t0, v = log10_y[i] - y0;
+      S1[i + 1] = S1[i] + 1;
+      St[i + 1] = St[i] + u;
+      Sy[i + 1] = Sy[i] + v;
+      Stt[i + 1] = Stt[i] + u * u;
+      Sty[i + 1] = Sty[i] + u * v;
+      Syy[i + 1] = Syy[i] + v * v;
+    }
+  }
+
+  struct Win {
+    double slope, intercept, ms, r2;
+  };
+  // Window [i, j) statistics; false when it does not qualify.
+  bool window(std::size_t i, std::size_t j, Win* w) const {
+    const double m = S1[j] - S1[i];
+    // Window means and central moments (differences of prefix sums; the
+    // centring above keeps the cancellation small).
+    const double mt = (St[j] - St[i]) / m, my = (Sy[j] - Sy[i]) / m;
+    const double ctt = (Stt[j] - Stt[i]) - m * mt * mt;
+    const double cty = (Sty[j] - Sty[i]) - m * mt * my;
+    const double cyy = (Syy[j] - Syy[i]) - m * my * my;
+    if (!(ctt > 0)) return false;
+    const double slope = cty / ctt;
+    const double rss = std::max(0.0, cyy - slope * cty);
+    const double ms = rss / m;
+    if (ms > tol2) return false;
+    if (std::fabs(slope) * (t[j - 1] - t[i]) < options.min_change_log10) return false;
+    if (options.direction == GrowthRateOptions::Direction::kGrowth && !(slope > 0)) return false;
+    if (options.direction == GrowthRateOptions::Direction::kDecay && !(slope < 0)) return false;
+    w->slope = slope;
+    w->intercept = (y0 + my) - slope * (mt + t0);
+    w->ms = ms;
+    w->r2 = cyy > 0 ? 1.0 - rss / cyy : 1.0;
+    return true;
+  }
+
+  // Windows [i, i + len) with i in [i_lo, i_hi] and i + len in [j_lo, j_hi]:
+  // first the longest qualifying length L, then the lowest RMS among lengths
+  // ≥ (1 − slack) L.
+  GrowthRate search(std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) const {
+    GrowthRate best;
+    const std::size_t len_max = j_hi - i_lo;
+    std::size_t L = 0;
+    for (std::size_t len = len_max; len >= options.min_points && L == 0; --len) {
+      Win w;
+      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i)
+        if (i + len >= j_lo && window(i, i + len, &w)) {
+          L = len;
+          break;
+        }
+    }
+    if (L == 0) return best;
+    const auto L_min = std::max<std::size_t>(
+        options.min_points,
+        static_cast<std::size_t>(std::ceil((1.0 - options.length_slack) * static_cast<double>(L))));
+    const double rms_eps = 1e-3 * options.tolerance_log10;
+    double best_rms = std::numeric_limits<double>::infinity();
+    for (std::size_t len = L; len >= L_min; --len) {
+      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i) {
+        Win w;
+        if (i + len < j_lo || !window(i, i + len, &w)) continue;
+        const double rms = std::sqrt(w.ms);
+        if (!(rms < best_rms - rms_eps) && best.found) continue;
+        best_rms = rms;
+        best.found = true;
+        best.rate_log10 = w.slope;
+        best.rate_ln = w.slope * std::numbers::ln10;
+        best.intercept_log10 = w.intercept;
+        best.t_begin = t[i];
+        best.t_end = t[i + len - 1];
+        best.i_begin = i;
+        best.i_end = i + len;
+        best.r2 = w.r2;
+        best.rms_log10 = rms;
+      }
+    }
+    return best;
+  }
+
+ private:
+  std::span<const double> t;
+  const GrowthRateOptions& options;
+  std::size_t n;
+  double t0, y0;
+  std::vector<double> S1, St, Sy, Stt, Sty, Syy;
+  double tol2;
+};
+
+}  // namespace
+
+static GrowthRate choose_window(std::span<const double> t, std::span<const double> log10_y,
+                           const GrowthRateOptions& options) {
+  check_growth_inputs(t, log10_y, options);
+  const std::size_t n = t.size();
+  const WindowSearch ws(t, log10_y, options);
+  auto search = [&](std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) {
+    return ws.search(i_lo, i_hi, j_lo, j_hi);
+  };
+
+  // Long series: O(N²) windows get slow beyond a few thousand points, so the
+  // window is first chosen on every k-th point (N/k ≤ 1000), then its ends
+  // are refined at full resolution within ±2k points of the coarse ends.
+  constexpr std::size_t kExactLimit = 3000, kCoarse = 1000;
+  if (n > kExactLimit) {
+    const std::size_t k = (n + kCoarse - 1) / kCoarse;
+    std::vector<double> tc, yc;
+    for (std::size_t i = 0; i < n; i += k) {
+      tc.push_back(t[i]);
+      yc.push_back(log10_y[i]);
+    }
+    GrowthRateOptions oc = options;
+    oc.min_points = std::max<std::size_t>(3, options.min_points / k);
+    const GrowthRate coarse = choose_window(tc, yc, oc);
+    if (!coarse.found) return coarse;
+    const std::size_t ib = coarse.i_begin * k, ie = (coarse.i_end - 1) * k + 1;
+    const std::size_t i_lo = ib > 2 * k ? ib - 2 * k : 0;
+    const std::size_t i_hi = std::min(n - 1, ib + 2 * k);
+    const std::size_t j_lo = ie > 2 * k ? ie - 2 * k : 0;
+    const std::size_t j_hi = std::min(n, ie + 2 * k);
+    const GrowthRate fine = search(i_lo, i_hi, std::max(j_lo, i_lo + options.min_points), j_hi);
+    if (fine.found) return fine;
+    GrowthRate mapped = coarse;  // indices back on the full series
+    mapped.i_begin = ib;
+    mapped.i_end = ie;
+    return mapped;
+  }
+  return search(0, n - options.min_points, options.min_points, n);
+}
+
+namespace {
 // Two-sided 95% quantile of Student's t with nu degrees of freedom
 // (Cornish–Fisher expansion about the normal quantile; error < 2e-3 for
 // nu >= 3, exact enough for an interval).
@@ -88,9 +249,6 @@ void add_uncertainty(std::span<const double> t, std::span<const double> y, Growt
   g.rate_log10_ci95[1] = g.rate_log10 + q * g.rate_log10_stderr;
 }
 
-GrowthRate choose_window(std::span<const double> t, std::span<const double> log10_y,
-                         const GrowthRateOptions& options);
-
 }  // namespace
 
 GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> log10_y,
@@ -99,140 +257,5 @@ GrowthRate fit_growth_rate(std::span<const double> t, std::span<const double> lo
   add_uncertainty(t, log10_y, g);
   return g;
 }
-
-namespace {
-GrowthRate choose_window(std::span<const double> t, std::span<const double> log10_y,
-                           const GrowthRateOptions& options) {
-  std::string err;
-  if (!options.IsValid(&err)) throw InputError("growth-rate options: " + err);
-  const std::size_t n = t.size();
-  if (log10_y.size() != n)
-    throw InputError("growth rate: t and log10 y differ in length (" + std::to_string(n) + " vs " +
-                     std::to_string(log10_y.size()) + ")");
-  if (n < options.min_points)
-    throw InputError("growth rate: need at least " + std::to_string(options.min_points) +
-                     " points (got " + std::to_string(n) + ")");
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(t[i]) || !std::isfinite(log10_y[i]))
-      throw InputError("growth rate: point " + std::to_string(i) +
-                       " is not finite (log10 of a zero or negative value?)");
-    if (i > 0 && !(t[i] > t[i - 1]))
-      throw InputError("growth rate: t must increase strictly (t[" + std::to_string(i) + "])");
-  }
-  // Prefix sums of centred time (t − t0) for numerical stability of the
-  // window regressions; y is centred on its first value likewise.
-  const double t0 = t[0], y0 = log10_y[0];
-  std::vector<double> S1(n + 1, 0), St(n + 1, 0), Sy(n + 1, 0), Stt(n + 1, 0), Sty(n + 1, 0),
-      Syy(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double u = t[i] - t0, v = log10_y[i] - y0;
-    S1[i + 1] = S1[i] + 1;
-    St[i + 1] = St[i] + u;
-    Sy[i + 1] = Sy[i] + v;
-    Stt[i + 1] = Stt[i] + u * u;
-    Sty[i + 1] = Sty[i] + u * v;
-    Syy[i + 1] = Syy[i] + v * v;
-  }
-  const double tol2 = options.tolerance_log10 * options.tolerance_log10;
-  // Window [i, j) statistics from the prefix sums; false when it does not qualify.
-  struct Win {
-    double slope, intercept, ms, r2;
-  };
-  auto window = [&](std::size_t i, std::size_t j, Win* w) {
-    const double m = S1[j] - S1[i];
-    // Window means and central moments (differences of prefix sums; the
-    // centring above keeps the cancellation small).
-    const double mt = (St[j] - St[i]) / m, my = (Sy[j] - Sy[i]) / m;
-    const double ctt = (Stt[j] - Stt[i]) - m * mt * mt;
-    const double cty = (Sty[j] - Sty[i]) - m * mt * my;
-    const double cyy = (Syy[j] - Syy[i]) - m * my * my;
-    if (!(ctt > 0)) return false;
-    const double slope = cty / ctt;
-    const double rss = std::max(0.0, cyy - slope * cty);
-    const double ms = rss / m;
-    if (ms > tol2) return false;
-    if (std::fabs(slope) * (t[j - 1] - t[i]) < options.min_change_log10) return false;
-    if (options.direction == GrowthRateOptions::Direction::kGrowth && !(slope > 0)) return false;
-    if (options.direction == GrowthRateOptions::Direction::kDecay && !(slope < 0)) return false;
-    w->slope = slope;
-    w->intercept = (y0 + my) - slope * (mt + t0);
-    w->ms = ms;
-    w->r2 = cyy > 0 ? 1.0 - rss / cyy : 1.0;
-    return true;
-  };
-  // Search windows [i, i + len) with i in [i_lo, i_hi] and i + len in
-  // [j_lo, j_hi]: first the longest qualifying length L, then the lowest RMS
-  // among lengths ≥ (1 − slack) L.
-  auto search = [&](std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) {
-    GrowthRate best;
-    const std::size_t len_max = j_hi - i_lo;
-    std::size_t L = 0;
-    for (std::size_t len = len_max; len >= options.min_points && L == 0; --len) {
-      Win w;
-      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i)
-        if (i + len >= j_lo && window(i, i + len, &w)) {
-          L = len;
-          break;
-        }
-    }
-    if (L == 0) return best;
-    const auto L_min = std::max<std::size_t>(
-        options.min_points,
-        static_cast<std::size_t>(std::ceil((1.0 - options.length_slack) * static_cast<double>(L))));
-    const double rms_eps = 1e-3 * options.tolerance_log10;
-    double best_rms = std::numeric_limits<double>::infinity();
-    for (std::size_t len = L; len >= L_min; --len) {
-      for (std::size_t i = i_lo; i <= i_hi && i + len <= j_hi; ++i) {
-        Win w;
-        if (i + len < j_lo || !window(i, i + len, &w)) continue;
-        const double rms = std::sqrt(w.ms);
-        if (!(rms < best_rms - rms_eps) && best.found) continue;
-        best_rms = rms;
-        best.found = true;
-        best.rate_log10 = w.slope;
-        best.rate_ln = w.slope * std::numbers::ln10;
-        best.intercept_log10 = w.intercept;
-        best.t_begin = t[i];
-        best.t_end = t[i + len - 1];
-        best.i_begin = i;
-        best.i_end = i + len;
-        best.r2 = w.r2;
-        best.rms_log10 = rms;
-      }
-    }
-    return best;
-  };
-
-  // Long series: O(N²) windows get slow beyond a few thousand points, so the
-  // window is first chosen on every k-th point (N/k ≤ 1000), then its ends
-  // are refined at full resolution within ±2k points of the coarse ends.
-  constexpr std::size_t kExactLimit = 3000, kCoarse = 1000;
-  if (n > kExactLimit) {
-    const std::size_t k = (n + kCoarse - 1) / kCoarse;
-    std::vector<double> tc, yc;
-    for (std::size_t i = 0; i < n; i += k) {
-      tc.push_back(t[i]);
-      yc.push_back(log10_y[i]);
-    }
-    GrowthRateOptions oc = options;
-    oc.min_points = std::max<std::size_t>(3, options.min_points / k);
-    const GrowthRate coarse = choose_window(tc, yc, oc);
-    if (!coarse.found) return coarse;
-    const std::size_t ib = coarse.i_begin * k, ie = (coarse.i_end - 1) * k + 1;
-    const std::size_t i_lo = ib > 2 * k ? ib - 2 * k : 0;
-    const std::size_t i_hi = std::min(n - 1, ib + 2 * k);
-    const std::size_t j_lo = ie > 2 * k ? ie - 2 * k : 0;
-    const std::size_t j_hi = std::min(n, ie + 2 * k);
-    const GrowthRate fine = search(i_lo, i_hi, std::max(j_lo, i_lo + options.min_points), j_hi);
-    if (fine.found) return fine;
-    GrowthRate mapped = coarse;  // indices back on the full series
-    mapped.i_begin = ib;
-    mapped.i_end = ie;
-    return mapped;
-  }
-  return search(0, n - options.min_points, options.min_points, n);
-}
-
-}  // namespace
 
 }  // namespace selfcharge::fit

@@ -16,16 +16,16 @@ Roi parse_roi(const std::string& s) {
   std::istringstream is(s);
   if (!(is >> r.x >> c1 >> r.y >> c2 >> r.w >> c3 >> r.h) || c1 != ',' || c2 != ',' || c3 != ',' ||
       !is.eof())
-    throw InputError("--roi must be x,y,w,h in pixels (got '" + s + "')");
+    throw InputError("ROI must be x,y,w,h in pixels (got '" + s + "')");
   if (r.x < 0 || r.y < 0 || r.w <= 0 || r.h <= 0)
-    throw InputError("--roi needs x,y >= 0 and w,h > 0 (got '" + s + "')");
+    throw InputError("ROI needs x,y >= 0 and w,h > 0 (got '" + s + "')");
   return r;
 }
 
 Roi resolve_roi(const Roi& roi, int width, int height) {
   if (roi.w == 0 || roi.h == 0) return Roi{0, 0, width, height};
   if (roi.x + roi.w > width || roi.y + roi.h > height)
-    throw InputError("--roi " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
+    throw InputError("ROI " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
                      std::to_string(roi.w) + "," + std::to_string(roi.h) +
                      " reaches outside the " + std::to_string(width) + "x" +
                      std::to_string(height) + " frame");
@@ -66,7 +66,7 @@ double detect_plate_row(const Image& img, const Roi& roi) {
       best = y;
     }
   }
-  if (!(gbest > 0)) throw InputError("no horizontal edge found for the plate; pass --plate-row");
+  if (!(gbest > 0)) throw InputError("no horizontal edge found for the plate inside the ROI; give the plate row explicitly");
   // Sub-pixel: parabola through |g| at best-1, best, best+1.
   double delta = 0;
   if (best > lo && best + 2 < m.size()) {
@@ -210,7 +210,7 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
     }
   c.ambiguity_px = last - h_lin;
   c.found = true;
-  c.height_px = height;
+  c.height_px = height + o.crossing_position * c.ambiguity_px;
   c.slope_per_px = slope;
   c.stderr_px = std::sqrt(std::max(0.0, var_h) + c.ambiguity_px * c.ambiguity_px / 12.0);
   return c;
@@ -237,9 +237,71 @@ void smooth(std::span<const double> in, double sigma, std::vector<double>& out) 
 }
 }  // namespace
 
+namespace {
+// Residuals of v about its least-squares line in the index.
+void detrend(std::vector<double>& v) {
+  const double n = static_cast<double>(v.size()), ic = (n - 1) / 2;
+  double my = 0, sxy = 0, sxx = 0;
+  for (double x : v) my += x;
+  my /= n;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double di = static_cast<double>(i) - ic;
+    sxy += di * (v[i] - my);
+    sxx += di * di;
+  }
+  const double b = sxx > 0 ? sxy / sxx : 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] -= my + b * (static_cast<double>(i) - ic);
+}
+
+// Integrated autocorrelation time tau = 1 + 2 sum rho_k (lags summed while
+// rho_k > 0, at most 30) of the per-frame profile at each window's crossing,
+// the windows joined into one series in time order. Each window's values are
+// taken relative to their own linear trend (s(t) decays within the window:
+// signal, not noise). Centring a series of n values biases every rho_k by
+// about -tau/n, which on 22-frame windows swallowed most of a correlation of
+// 8-frame arcs (tau from the jackknife pseudo-values of each window alone:
+// chi2/dof 1.9, measured); on the joined series the correlations are summed
+// across window boundaries, where the bias is that of the whole series.
+double pooled_correlation_time(std::vector<std::vector<double>> series) {
+  std::vector<double> all;
+  for (auto& v : series) {
+    detrend(v);
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  series.assign(1, std::move(all));
+  double c0 = 0;
+  std::size_t longest = 0;
+  for (const auto& v : series) {
+    double m = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) c0 += (x - m) * (x - m);
+    longest = std::max(longest, v.size());
+  }
+  if (!(c0 > 0)) return 1.0;
+  double tau = 1.0;
+  for (std::size_t k = 1; k < std::min<std::size_t>(31, longest / 3); ++k) {
+    double ck = 0;
+    for (const auto& v : series) {
+      if (v.size() <= k) continue;
+      double m = 0;
+      for (double x : v) m += x;
+      m /= static_cast<double>(v.size());
+      for (std::size_t i = 0; i + k < v.size(); ++i) ck += (v[i] - m) * (v[i + k] - m);
+    }
+    const double rho = ck / c0;
+    if (!(rho > 0)) break;
+    tau += 2 * rho;
+  }
+  return std::max(1.0, tau);
+}
+}  // namespace
+
 std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
                                              const CrossingOptions& o) {
   std::vector<CrossingHeight> out;
+  std::vector<std::vector<double>> pseudo;  // jackknife pseudo-values per window
+  std::vector<std::size_t> jackknifed;      // windows whose stderr is a jackknife
   const std::size_t nh = p.height_px.size();
   std::vector<double> loo(nh), sm(nh);
   for (std::size_t k = 0; k < p.profile.size(); ++k) {
@@ -259,11 +321,13 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       const auto& mean = p.profile[k];
       double n = static_cast<double>(nf), s1 = 0, s2 = 0;
       std::size_t ok = 0;
+      std::vector<double> hi(nf);
       for (std::size_t i = 0; i < nf; ++i) {
         for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
         smooth(loo, o.smooth_rows, sm);
         auto ci = crossing_height(p.height_px, sm, level, start, e, o);
         if (!ci.found) continue;
+        hi[i] = ci.height_px;
         s1 += ci.height_px;
         s2 += ci.height_px * ci.height_px;
         ++ok;
@@ -271,9 +335,49 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       if (ok == nf) {
         double m = s1 / n;
         c.stderr_px = std::sqrt(std::max(0.0, (n - 1) / n * (s2 - n * m * m)));
+        if (nf >= 4) {
+          // Pseudo-values n h - (n-1) h_(i) (their mean's variance is the
+          // jackknife's) less their linear trend in the frame index: within
+          // a window s(t) still decays, so the frames are not identically
+          // distributed and the trend — signal, not noise — would inflate the
+          // variance (chi2/dof ~0.6 at a = 0.5 on synthetic videos, measured)
+          // and look like frame correlation (tau = 2 for independent frames).
+          for (double& v : hi) v = n * c.height_px - (n - 1) * v;
+          detrend(hi);
+          double rss = 0;
+          for (double v : hi) rss += v * v;
+          c.stderr_px = std::sqrt(rss / ((n - 2) * n));
+          jackknifed.push_back(k);
+          // Each frame's profile averaged over the rows the crossing is
+          // computed from (the line fit's +-fit_rows, widened by the
+          // smoothing): the series the correlation time is estimated from.
+          // A single row misses it: grains cross a row quickly, while the
+          // slow part — the number of grains in the air, renewed once per
+          // flight — moves all rows together (tau 1.04 from one row on a
+          // video with 8-frame arcs, measured).
+          const auto jc = std::min(nh - 1, static_cast<std::size_t>(
+              std::lower_bound(p.height_px.begin(), p.height_px.end(), c.height_px) - p.height_px.begin()));
+          const std::size_t half = static_cast<std::size_t>(std::max(1, o.fit_rows)) +
+                                   static_cast<std::size_t>(std::ceil(2 * o.smooth_rows));
+          const std::size_t r0 = jc > half ? jc - half : 0, r1 = std::min(nh, jc + half + 1);
+          std::vector<double> at_crossing(nf);
+          for (std::size_t i = 0; i < nf; ++i) {
+            double sum = 0;
+            for (std::size_t r = r0; r < r1; ++r) sum += fr[i * nh + r];
+            at_crossing[i] = sum / static_cast<double>(r1 - r0);
+          }
+          pseudo.push_back(std::move(at_crossing));
+        }
       }
     }
     out.push_back(c);
+  }
+  if (o.correlated_frames && !pseudo.empty()) {
+    const double tau = pooled_correlation_time(pseudo);
+    for (std::size_t k : jackknifed) {
+      out[k].stderr_px *= std::sqrt(tau);
+      out[k].frame_correlation_time = tau;
+    }
   }
   return out;
 }
@@ -320,11 +424,16 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
   if (!(lb.upper > lb.floor))
     throw InputError("no gray level lies between the noisy region (" + std::to_string(lb.floor) +
                      ") and the bed (" + std::to_string(lb.upper) +
-                     "): the bed is not brighter than the background; check --roi/--plate-row or pass --level");
+                     "): the bed is not brighter than the background; check the ROI and plate row, or use a manual level");
   double best = -1;
+  // Scored without the frame-correlation factor: tau is estimated per level
+  // and noisy, and scoring by it favoured levels where it came out low (the
+  // noise floor's edge, where a is biased: +6% on a synthetic video, measured).
+  CrossingOptions scoring = o.crossing;
+  scoring.correlated_frames = false;
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
-    auto hs = crossing_heights(p, L, o.crossing);
+    auto hs = crossing_heights(p, L, scoring);
     double mean = 0, var = 0, err2 = 0;
     bool ok = true;
     for (auto& h : hs) {
@@ -344,19 +453,36 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
     }
     c.candidates.push_back(L);
     c.scores.push_back(score);
-    if (score > best) {
-      best = score;
-      c.value = L;
-      c.score = score;
+    best = std::max(best, score);
+  }
+  // The maximum of the smoothed score curve (running mean over
+  // score_smooth_frac of the candidates; a level whose neighbours were not
+  // crossed everywhere scores 0 and pulls its neighbours down). The raw
+  // curve is noisy from level to level, and its argmax selects the level
+  // where this realisation's noise happens to spread the heights most: that
+  // selection biased a by -2.6% at a = 0.5 (6 synthetic videos, fixed levels
+  // -0.7%), measured in docs/imaging.md.
+  const int nc = static_cast<int>(c.scores.size());
+  const int half = std::max(0, static_cast<int>(std::lround(o.score_smooth_frac * nc / 2)));
+  double best_smooth = -1;
+  for (int i = 0; i < nc; ++i) {
+    double sum = 0;
+    int m = 0;
+    for (int k = std::max(0, i - half); k <= std::min(nc - 1, i + half); ++k, ++m) sum += c.scores[static_cast<std::size_t>(k)];
+    const double sm = sum / m;
+    if (c.scores[static_cast<std::size_t>(i)] > 0 && sm > best_smooth) {
+      best_smooth = sm;
+      c.value = c.candidates[static_cast<std::size_t>(i)];
+      c.score = c.scores[static_cast<std::size_t>(i)];
     }
   }
   if (!(best > 0))
-    throw InputError("no gray level is crossed by every superposition; pass --level VALUE");
+    throw InputError("no gray level is crossed by every superposition; use a manual level");
   return c;
 }
 
 LevelChoice manual_level(const RowProfiles& p, double value) {
-  if (!std::isfinite(value)) throw InputError("--level must be 'auto' or a finite gray value");
+  if (!std::isfinite(value)) throw InputError("manual gray level must be finite (got " + std::to_string(value) + ")");
   LevelChoice c;
   c.mode = "manual";
   c.value = value;

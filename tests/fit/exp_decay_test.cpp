@@ -24,7 +24,7 @@ std::vector<double> exact(const std::vector<double>& t, double a, double h0, dou
 }
 
 TEST(VarProFit, ExactModelRecoversAllParameters) {
-  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton}) {
+  for (Polish polish : {Polish::kCeres, Polish::kGaussNewton, Polish::kTinySolver}) {
     const auto t = linspace(0, 6, 30);
     const auto h = exact(t, 1.31, 20.0, 35.0);
     ExpDecayOptions o;
@@ -98,6 +98,50 @@ TEST(VarProFit, CeresAndGaussNewtonCovariancesAgree) {
   }
 }
 
+TEST(VarProFit, TinySolverMatchesTheCeresReferenceIncludingIntervals) {
+  // The default polish (TinySolver + QR covariance) against the Ceres LM +
+  // ceres::Covariance reference on noisy data, several rates: the same
+  // minimum, covariance and profile interval to the digits they are quoted to.
+  for (double a : {0.3, 1.31, 4.0}) {
+    const auto t = linspace(0, 6, 30);
+    auto h = exact(t, a, 20.0, 35.0);
+    std::mt19937 rng(static_cast<unsigned>(a * 100));
+    std::normal_distribution<double> N(0.0, 0.5);
+    for (double& v : h) v += N(rng);
+    ExpDecayOptions oc, ot;
+    oc.polish = Polish::kCeres;
+    ASSERT_EQ(ot.polish, Polish::kTinySolver);  // the default
+    const auto rc = fit_exp_decay(t, h, {}, oc), rt = fit_exp_decay(t, h, {}, ot);
+    SCOPED_TRACE(a);
+    EXPECT_EQ(rt.polish, "tiny-solver");
+    EXPECT_TRUE(rt.converged);
+    EXPECT_NEAR(rt.a_per_s, rc.a_per_s, 1e-8 * rc.a_per_s);
+    for (int k = 0; k < 9; ++k)
+      EXPECT_NEAR(rt.covariance[k], rc.covariance[k], 1e-6 * std::fabs(rc.covariance[k]) + 1e-15) << k;
+    EXPECT_NEAR(rt.a_ci95_profile[0], rc.a_ci95_profile[0], 1e-7 * rc.a_per_s);
+    EXPECT_NEAR(rt.a_ci95_profile[1], rc.a_ci95_profile[1], 1e-7 * rc.a_per_s);
+  }
+}
+
+TEST(VarProFit, TinySolverFallsBackToCeresForRobustLoss) {
+  const auto t = linspace(0, 6, 30);
+  auto h = exact(t, 1.31, 20.0, 35.0);
+  h[7] += 10;  // one outlier
+  ExpDecayOptions o;
+  o.loss.kind = Loss::kHuber;
+  o.loss.scale = 1.0;
+  const auto r = fit_exp_decay(t, h, {}, o);
+  ExpDecayOptions oc = o;
+  oc.polish = Polish::kCeres;
+  const auto rc = fit_exp_decay(t, h, {}, oc);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.polish, "ceres");
+  // TinySolver has no loss functions: the Ceres path ran (from a Brent point
+  // 1e-6 rather than 1e-8 close, hence not bit for bit).
+  EXPECT_NEAR(r.a_per_s, rc.a_per_s, 1e-8 * rc.a_per_s);
+  EXPECT_NEAR(r.a_stderr, rc.a_stderr, 1e-6 * rc.a_stderr);
+}
+
 TEST(VarProFit, StandardErrorMatchesFiniteDifferenceHessian) {
   // s² (JᵀJ)^{-1} against the inverse of a finite-difference Hessian of
   // RSS/2 computed from the model formula alone (small-residual data, where
@@ -161,6 +205,36 @@ TEST(VarProFit, ModelStderrIsTheDeltaMethodBand) {
   EXPECT_NEAR(r.model_stderr(0.0), std::sqrt(C[4] + C[8] + 2 * C[5]), 1e-12);
   // Far out the band is that of h0 alone.
   EXPECT_NEAR(r.model_stderr(1e3), r.h0_stderr, 1e-9);
+}
+
+TEST(VarProFit, AtLeastErrorsScaleNeverShrinksTheGivenErrors) {
+  // Weighted data whose stated errors (1.0) are 10x the actual scatter (0.1):
+  // chi2/dof ~ 0.01. The residual scale gives stderr from the scatter; the
+  // PDG scale keeps the stated errors: its covariance is the residual one
+  // divided by s^2 exactly, and its stderr is that of (J^T W J)^-1 alone.
+  const auto t = linspace(0, 6, 30);
+  auto h = exact(t, 1.31, 20.0, 35.0);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N(0.0, 0.1);
+  for (double& v : h) v += N(rng);
+  const std::vector<double> e(t.size(), 1.0);
+  ExpDecayOptions o;
+  const auto rr = fit_exp_decay(t, h, e, o);
+  o.covariance_scale = CovarianceScale::kAtLeastErrors;
+  const auto rp = fit_exp_decay(t, h, e, o);
+  const double s2 = rr.s * rr.s;
+  ASSERT_LT(s2, 0.1);
+  EXPECT_EQ(rp.covariance_scale, "at_least_errors");
+  EXPECT_DOUBLE_EQ(rp.covariance_factor, 1.0);
+  EXPECT_NEAR(rp.a_per_s, rr.a_per_s, 1e-12);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(rp.covariance[k], rr.covariance[k] / s2, 1e-9 * std::fabs(rr.covariance[k] / s2) + 1e-15);
+  // Errors understated (scatter 0.1, stated 0.01): both scales inflate alike.
+  const std::vector<double> small(t.size(), 0.01);
+  o.covariance_scale = CovarianceScale::kResidual;
+  const auto ur = fit_exp_decay(t, h, small, o);
+  o.covariance_scale = CovarianceScale::kAtLeastErrors;
+  const auto up = fit_exp_decay(t, h, small, o);
+  EXPECT_NEAR(up.a_stderr, ur.a_stderr, 1e-12 * ur.a_stderr);
 }
 
 }  // namespace
