@@ -19,6 +19,9 @@ struct AnalyzeArgs {
   std::string roi;
   std::string level = "auto";
   std::string loss = "squared";
+  std::string t0 = "0";
+  std::string flip = "none";
+  bool no_sensitivity = false;
 };
 
 const FlagNames kFlags = {
@@ -27,7 +30,12 @@ const FlagNames kFlags = {
     {"px_per_mm", "--px-per-mm"}, {"level", "--level"}, {"noise_k", "--noise-k"},
     {"allow_truncated", "--allow-truncated"}, {"loss", "--loss"}, {"loss_scale", "--loss-scale"},
     {"bootstrap", "--bootstrap"}, {"replicates", "--bootstrap-replicates"},
-    {"block_length", "--block-length"}, {"seed", "--seed"}};
+    {"block_length", "--block-length"}, {"seed", "--seed"},
+    {"SuperpositionOptions.window_s", "--window-s"}, {"SuperpositionOptions.t0_s", "--t0-s"},
+    {"SuperpositionOptions.fps", "--fps"}, {"SuperpositionOptions.combine", "--combine"},
+    {"SuperpositionOptions.rotate_deg", "--rotate"}, {"SuperpositionOptions.flip", "--flip"},
+    {"SuperpositionOptions.roi_x", "--roi"}, {"SuperpositionOptions.allow_truncated", "--allow-truncated"},
+    {"rotate_deg", "--rotate"}, {"flip", "--flip"}};
 
 void run(AnalyzeArgs& a) {
   pipeline::AnalyzeOptions& o = a.o;
@@ -37,6 +45,18 @@ void run(AnalyzeArgs& a) {
     o.superposition.fps = *a.fps;
   }
   o.superposition.combine = imaging::parse_combine(a.combine);
+  o.superposition.flip = imaging::parse_flip(a.flip);
+  o.level_sensitivity = !a.no_sensitivity;
+  if (a.t0 == "auto") {
+    o.t0_auto = true;
+    o.superposition.t0_s = 0;
+  } else {
+    std::istringstream is(a.t0);
+    double v = 0;
+    if (!(is >> v) || !is.eof() || !std::isfinite(v))
+      throw InputError("{t0_s} must be 'auto' or a time in s (got '" + a.t0 + "')");
+    o.superposition.t0_s = v;
+  }
   if (!a.roi.empty()) o.roi = imaging::parse_roi(a.roi);
   if (a.level != "auto") {
     std::istringstream is(a.level);
@@ -50,6 +70,9 @@ void run(AnalyzeArgs& a) {
   if (context().quiet) return;
   for (const auto& n : r.notes) std::fprintf(stderr, "analyze: note: %s\n", n.c_str());
   for (const auto& w : r.fit.warnings) std::fprintf(stderr, "analyze: fit warning: %s\n", w.c_str());
+  if (o.t0_auto)
+    std::fprintf(stderr, "analyze: the decay starts at t = %.4g s; the fit starts at window %zu\n",
+                 r.summary["t0_auto"]["t_s"].get<double>(), r.fit_from);
   std::fprintf(stderr, "analyze: a = %.4g +- %.2g 1/s (95%% CI %.4g..%.4g), r2 = %.4f, %zu heights -> %s\n",
                r.fit.a_per_s, r.fit.a_stderr, r.fit.a_ci95[0], r.fit.a_ci95[1], r.fit.r2, r.h.size(),
                a.out.out.c_str());
@@ -64,7 +87,15 @@ const RegisterCommand reg{"analyze", 10, [](CLI::App& app) {
   add_out_options(sub, a->out);
   sub->add_option("--fps", a->fps, "nominal frame rate; required for image sequences, overrides a video's clock");
   sub->add_option("--window-s", o.superposition.window_s, "superposition window [s]")->capture_default_str();
-  sub->add_option("--t0-s", o.superposition.t0_s, "start of the first window [s]")->capture_default_str();
+  sub->add_option("--t0-s", a->t0,
+                  "start of the first window [s], or auto: the fit starts where the bed's decay starts")
+      ->capture_default_str();
+  sub->add_option("--rotate", o.superposition.rotate_deg,
+                  "rotate frames clockwise by 0|90|180|270 degrees so the plate is at the bottom")
+      ->capture_default_str();
+  sub->add_option("--flip", a->flip, "mirror frames: none|horizontal|vertical")->capture_default_str();
+  sub->add_flag("--no-level-sensitivity", a->no_sensitivity,
+                "skip the fit of a at every gray level the automatic rule considered");
   sub->add_option("--combine", a->combine, "mean|max|sum over each window")->capture_default_str();
   sub->add_option("--roi", a->roi, "region of interest x,y,w,h [px] (default: whole frame)");
   sub->add_option("--plate-row", o.plate_row, "image row of the plate surface [px] (default: detected)");

@@ -37,7 +37,9 @@ void run_fit(const FitArgs& a) {
   o.use_weights = !a.no_weights;
   o.loss.kind = fit::loss_from_string(a.loss);
   o.loss.scale = a.loss_scale;
-  o.polish = a.polish == "ceres" ? fit::Polish::kCeres : fit::Polish::kGaussNewton;
+  o.polish = a.polish == "ceres"          ? fit::Polish::kCeres
+             : a.polish == "tiny-solver" ? fit::Polish::kTinySolver
+                                         : fit::Polish::kGaussNewton;
   o.bootstrap.enabled = a.bootstrap;
   o.bootstrap.replicates = a.replicates;
   o.bootstrap.block_length = a.block_length;
@@ -70,8 +72,10 @@ const RegisterCommand reg{"fit", 40, [](CLI::App& app) {
   sub->add_option("--loss-scale", args->loss_scale,
                   "robust loss scale, in units of h (of standard errors when weighted)")
       ->capture_default_str();
-  sub->add_option("--polish", args->polish, "ceres (LM, default) | gauss-newton (Eigen, faster)")
-      ->check(CLI::IsMember({"ceres", "gauss-newton"}))->capture_default_str();
+  sub->add_option("--polish", args->polish,
+                  "ceres (Ceres LM problem, default) | tiny-solver (ceres::TinySolver, ~3x faster) | "
+                  "gauss-newton (Eigen)")
+      ->check(CLI::IsMember({"ceres", "tiny-solver", "gauss-newton"}))->capture_default_str();
   sub->add_flag("--bootstrap", args->bootstrap,
                 "residual block bootstrap for a's interval (for autocorrelated residuals)");
   sub->add_option("--bootstrap-replicates", args->replicates, "bootstrap refits")->capture_default_str();

@@ -74,7 +74,20 @@ const RegisterCommand reg{"synth", 30, [](CLI::App& app) {
   sub->add_option("--grain-radius-px", o.grain_radius_px, "grain radius [px]")->capture_default_str();
   sub->add_option("--mjpg-quality", o.mjpg_quality, "MJPG quality 1..100")->capture_default_str();
   sub->add_option("--seed", o.seed, "random seed")->capture_default_str();
-  sub->callback([args] { run_synth(*args); });
+  sub->add_option("--prelaunch-s", o.prelaunch_s,
+                  "a rising, pre-launch phase of this length before the decay starts [s]")->capture_default_str();
+  sub->add_option("--arc-frames", o.arc_frames,
+                  "grains fly on ballistic arcs lasting this many frames (frames correlated in time; 0: independent)")
+      ->capture_default_str();
+  static const FlagNames flags = {
+      {"SynthOptions.format", "--format"}, {"SynthOptions.a_per_s", "--a-per-s"},
+      {"SynthOptions.h0_px", "--h0-px"}, {"SynthOptions.h1_px", "--h1-px"},
+      {"SynthOptions.duration_s", "--duration-s"}, {"SynthOptions.fps", "--fps"},
+      {"SynthOptions.width", "--width"}, {"SynthOptions.noise_gray", "--noise"},
+      {"SynthOptions.outliers_per_frame", "--outliers"}, {"SynthOptions.grain_radius_px", "--grain-radius-px"},
+      {"SynthOptions.prelaunch_s", "--prelaunch-s"}, {"SynthOptions.arc_frames", "--arc-frames"},
+      {"SynthOptions.plate_top_frac", "plate position"}};
+  sub->callback([args] { with_flag_names(flags, [&] { run_synth(*args); }); });
 }};
 
 }  // namespace

@@ -27,7 +27,7 @@ Combine parse_combine(const std::string& s) {
   if (s == "mean") return Combine::Mean;
   if (s == "max") return Combine::Max;
   if (s == "sum") return Combine::Sum;
-  throw InputError("SuperpositionOptions.combine must be mean, max or sum (got '" + s + "')");
+  throw InputError("{SuperpositionOptions.combine} must be mean, max or sum (got '" + s + "')");
 }
 
 const char* to_string(Combine c) {
@@ -44,14 +44,14 @@ bool SuperpositionOptions::IsValid(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!std::isfinite(window_s) || window_s <= 0) return bad("SuperpositionOptions.window_s must be > 0");
-  if (!std::isfinite(t0_s) || t0_s < 0) return bad("SuperpositionOptions.t0_s must be >= 0");
+  if (!std::isfinite(window_s) || window_s <= 0) return bad("{SuperpositionOptions.window_s} must be > 0");
+  if (!std::isfinite(t0_s) || t0_s < 0) return bad("{SuperpositionOptions.t0_s} must be >= 0");
   if (!std::isfinite(fps) || fps < 0)
-    return bad("SuperpositionOptions.fps must be > 0 (or 0: the container's clock)");
+    return bad("{SuperpositionOptions.fps} must be > 0 (or 0: the container's clock)");
   if (rotate_deg != 0 && rotate_deg != 90 && rotate_deg != 180 && rotate_deg != 270)
-    return bad("SuperpositionOptions.rotate_deg must be 0, 90, 180 or 270 (got " +
+    return bad("{SuperpositionOptions.rotate_deg} must be 0, 90, 180 or 270 (got " +
                std::to_string(rotate_deg) + ")");
-  if (roi_x < 0 || roi_w < 0) return bad("SuperpositionOptions.roi_x and roi_w must be >= 0");
+  if (roi_x < 0 || roi_w < 0) return bad("{SuperpositionOptions.roi_x} and roi_w must be >= 0");
   return true;
 }
 
@@ -59,7 +59,7 @@ Flip parse_flip(const std::string& s) {
   if (s == "none" || s.empty()) return Flip::None;
   if (s == "h" || s == "horizontal") return Flip::Horizontal;
   if (s == "v" || s == "vertical") return Flip::Vertical;
-  throw InputError("SuperpositionOptions.flip must be none, horizontal or vertical (got '" + s + "')");
+  throw InputError("{SuperpositionOptions.flip} must be none, horizontal or vertical (got '" + s + "')");
 }
 
 const char* to_string(Flip f) {
@@ -301,7 +301,7 @@ class FrameClock {
     if (nominal_ || !container_ok_) {
       if (!(fps_ > 0))
         throw InputError("video " + input_ +
-                         " has no usable timestamps or frame rate: set SuperpositionOptions.fps");
+                         " has no usable timestamps or frame rate: set {SuperpositionOptions.fps}");
       return index / fps_;
     }
     return container_t;
@@ -341,7 +341,7 @@ class WindowAccumulator {
     if (o_.combine != Combine::Max) {
       const int rx = o_.roi_w > 0 ? o_.roi_x : 0, rw = o_.roi_w > 0 ? o_.roi_w : f.cols;
       if (rx + rw > f.cols)
-        throw InputError("SuperpositionOptions.roi_x/roi_w reach outside the " +
+        throw InputError("{SuperpositionOptions.roi_x}/roi_w reach outside the " +
                          std::to_string(f.cols) + " px wide frame");
       // One pass per row: the window sum and the row mean over the ROI
       // columns together (cv::accumulate + cv::reduce read each frame twice).
@@ -537,7 +537,7 @@ double account_stream(const FrameReader& reader, const FrameClock& clock, const 
   }
   if (!truncation.empty()) {
     if (!opt.allow_truncated)
-      throw InputError(truncation + "; set SuperpositionOptions.allow_truncated to analyse the decoded frames");
+      throw InputError(truncation + "; set {SuperpositionOptions.allow_truncated} to analyse the decoded frames");
     out.truncated = true;
     out.notes.push_back(truncation);
   }
@@ -589,14 +589,14 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   double fps = opt.fps;
   if (!nominal) {
     if (reader.kind() != "video")
-      throw InputError("SuperpositionOptions.fps must be > 0 for an image sequence: frames carry "
+      throw InputError("{SuperpositionOptions.fps} must be > 0 for an image sequence: frames carry "
                        "no timestamps (the paper's camera ran at 110)");
     fps = reader.container_fps();
   }
   out.time_source = nominal ? "nominal" : "container";
   const double W = opt.window_s;
   if (fps > 0 && W * fps < 1.0 - 1e-9)
-    throw InputError("SuperpositionOptions.window_s " + std::to_string(W) +
+    throw InputError("{SuperpositionOptions.window_s} " + std::to_string(W) +
                      " is shorter than one frame (1/fps = " + std::to_string(1.0 / fps) + " s)");
 
   FrameClock clock(nominal, fps, input);
@@ -648,7 +648,7 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   bits.report(out);
   const double dt = account_stream(reader, clock, input, opt, decoded, out);
   if (W < dt * (1.0 - 1e-6))
-    throw InputError("SuperpositionOptions.window_s " + std::to_string(W) +
+    throw InputError("{SuperpositionOptions.window_s} " + std::to_string(W) +
                      " is shorter than one frame (" + std::to_string(dt) + " s)");
   double reach = last_t + dt;
   if (!nominal && clock.container_ok_ && !out.truncated && out.duration_s > 0)
@@ -656,7 +656,7 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   close_last_window(win, opt, dt, reach, out);
   if (out.images.empty())
     throw InputError("no complete " + std::to_string(W) + " s window in " + input +
-                     " after SuperpositionOptions.t0_s " + std::to_string(opt.t0_s) + " (" +
+                     " after {SuperpositionOptions.t0_s} " + std::to_string(opt.t0_s) + " (" +
                      std::to_string(decoded) + " frames)");
   return out;
 }

@@ -22,21 +22,21 @@ bool SynthOptions::IsValid(std::string* error) const {
     return false;
   };
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!std::isfinite(a_per_s) || a_per_s < 0) return bad("SynthOptions.a_per_s must be >= 0");
-  if (!pos(h0_px) || !std::isfinite(h1_px) || h1_px < 0) return bad("SynthOptions.h0_px must be > 0 and SynthOptions.h1_px >= 0");
-  if (!pos(duration_s)) return bad("SynthOptions.duration_s must be > 0");
-  if (!pos(fps)) return bad("SynthOptions.fps must be > 0");
+  if (!std::isfinite(a_per_s) || a_per_s < 0) return bad("{SynthOptions.a_per_s} must be >= 0");
+  if (!pos(h0_px) || !std::isfinite(h1_px) || h1_px < 0) return bad("{SynthOptions.h0_px} must be > 0 and {SynthOptions.h1_px} >= 0");
+  if (!pos(duration_s)) return bad("{SynthOptions.duration_s} must be > 0");
+  if (!pos(fps)) return bad("{SynthOptions.fps} must be > 0");
   if (width < 32 || height < 32 || width > 8192 || height > 8192)
-    return bad("SynthOptions.width and height must be in 32..8192");
-  if (!(plate_top_frac > 0.3 && plate_top_frac < 0.98)) return bad("SynthOptions.plate_top_frac must be in (0.3, 0.98)");
+    return bad("{SynthOptions.width} and height must be in 32..8192");
+  if (!(plate_top_frac > 0.3 && plate_top_frac < 0.98)) return bad("{SynthOptions.plate_top_frac} must be in (0.3, 0.98)");
   if (!pos(grain_radius_px) || !std::isfinite(noise_gray) || noise_gray < 0)
-    return bad("SynthOptions.grain_radius_px must be > 0 and SynthOptions.noise_gray >= 0");
-  if (outliers_per_frame < 0 || !(hoppers_per_100px >= 0)) return bad("SynthOptions.outliers_per_frame and hoppers_per_100px must be >= 0");
+    return bad("{SynthOptions.grain_radius_px} must be > 0 and {SynthOptions.noise_gray} >= 0");
+  if (outliers_per_frame < 0 || !(hoppers_per_100px >= 0)) return bad("{SynthOptions.outliers_per_frame} and hoppers_per_100px must be >= 0");
   if (format != "auto" && format != "mjpg" && format != "h264" && format != "png" && format != "tiff16")
-    return bad("SynthOptions.format must be auto, mjpg, h264, png or tiff16 (got '" + format + "')");
+    return bad("{SynthOptions.format} must be auto, mjpg, h264, png or tiff16 (got '" + format + "')");
   if (!std::isfinite(prelaunch_s) || prelaunch_s < 0 || prelaunch_s >= duration_s)
-    return bad("SynthOptions.prelaunch_s must be >= 0 and shorter than duration_s");
-  if (!std::isfinite(arc_frames) || arc_frames < 0) return bad("SynthOptions.arc_frames must be >= 0");
+    return bad("{SynthOptions.prelaunch_s} must be >= 0 and shorter than duration_s");
+  if (!std::isfinite(arc_frames) || arc_frames < 0) return bad("{SynthOptions.arc_frames} must be >= 0");
   return true;
 }
 
@@ -47,7 +47,7 @@ std::string resolve_format(const std::string& path, const std::string& f) {
   if (e == ".avi") return "mjpg";
   if (e == ".mp4" || e == ".mkv") return "h264";
   if (e.empty()) return "png";
-  throw InputError("cannot tell the format from '" + path + "': use .avi, .mp4, a directory name, or set SynthOptions.format");
+  throw InputError("cannot tell the format from '" + path + "': use .avi, .mp4, a directory name, or set {SynthOptions.format}");
 }
 
 // Anti-aliased disk of value v (max blend) on a float canvas: coverage by

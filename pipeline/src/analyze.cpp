@@ -56,8 +56,61 @@ struct Stages {
   double to_unit = 1.0;
   std::string unit;
   std::vector<double> t, h, herr;
+  imaging::DecayStart decay_start;
+  std::size_t fit_from = 0;
   fit::ExpDecayResult fit;
+  bool have_sensitivity = false;
+  imaging::LevelSensitivity sensitivity;
 };
+
+// The fit of h0 + h1 exp(-a t) on heights [from, end).
+fit::ExpDecayResult fit_from(const AnalyzeOptions& o, const Stages& s, std::size_t from) {
+  auto tail = [&](const std::vector<double>& v) {
+    return std::span<const double>(v).subspan(from);
+  };
+  return fit::fit_exp_decay(tail(s.t), tail(s.h), tail(s.herr), o.fit);
+}
+
+// The start of the decay (t0 auto): the fit starts at its fit_from window.
+void decay_start_stage(const AnalyzeOptions& o, Stages& s) {
+  if (!o.t0_auto) return;
+  s.decay_start = imaging::find_decay_start(s.set.t_start_s, s.h, s.herr);
+  if (!s.decay_start.found)
+    throw InputError("{t0_s} auto: no start of the decay found in the heights; give {t0_s} as a time");
+  s.fit_from = s.decay_start.fit_from;
+  if (s.h.size() - s.fit_from < 4)
+    throw InputError("{t0_s} auto: the decay starts at window " + std::to_string(s.fit_from) +
+                     ", leaving fewer than 4 heights to fit; give {t0_s} as a time");
+}
+
+// a as a function of the gray level, over the range the automatic rule
+// considered (the level is chosen from the same data that is fitted).
+void sensitivity_stage(const AnalyzeOptions& o, Stages& s) {
+  if (!o.level_sensitivity) return;
+  imaging::RowProfiles p = s.profiles;
+  auto drop = [&](auto& v) {
+    if (v.size() > s.fit_from) v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(s.fit_from));
+  };
+  drop(p.profile);
+  drop(p.stderr_);
+  drop(p.frames);
+  const std::vector<double> t(s.t.begin() + static_cast<std::ptrdiff_t>(s.fit_from), s.t.end());
+  const fit::ExpDecayOptions fo = o.fit;
+  s.sensitivity = imaging::level_sensitivity(
+      p, t, s.level,
+      [&fo](std::span<const double> tt, std::span<const double> h, std::span<const double> e) {
+        // Heights in px here: a does not depend on the height unit.
+        const auto r = fit::fit_exp_decay(tt, h, e, fo);
+        imaging::RateEstimate est;
+        est.ok = r.converged;
+        est.a_per_s = r.a_per_s;
+        est.a_stderr = r.a_stderr;
+        est.a_ci95 = r.a_ci95;
+        return est;
+      },
+      o.level_sensitivity_options);
+  s.have_sensitivity = true;
+}
 
 // 1. Superpositions (paper Fig. 7a).
 void superpose_stage(const AnalyzeOptions& o, const JobContext& ctx, Stages& s) {
@@ -161,6 +214,40 @@ io::Json summary_json(const AnalyzeOptions& o, const Stages& s) {
   j["roi"] = {s.roi.x, s.roi.y, s.roi.w, s.roi.h};
   j["t_convention"] = "t_s is the mean timestamp of the frames in each window (window mid-time)";
   j["dropped_partial_windows"] = set.dropped_partial_windows;
+  j["frames_announced"] = set.frames_announced;
+  j["frames_repeated"] = set.frames_repeated;
+  j["frames_missing"] = set.frames_missing;
+  j["timestamp_gaps"] = set.timestamp_gaps;
+  j["truncated"] = set.truncated;
+  j["duration_s"] = set.duration_s;
+  j["effective_bit_depth"] = set.effective_bit_depth;
+  j["bit_alignment"] = set.bit_alignment;
+  j["rotate_deg"] = o.superposition.rotate_deg;
+  j["flip"] = imaging::to_string(o.superposition.flip);
+  j["fit_from"] = s.fit_from;
+  if (o.t0_auto)
+    j["t0_auto"] = {{"index", s.decay_start.index}, {"t_s", s.decay_start.t_s},
+                    {"fit_from", s.decay_start.fit_from}, {"skipped", s.decay_start.skipped},
+                    {"peak_height", s.decay_start.peak_height * s.to_unit}};
+  if (s.have_sensitivity) {
+    const auto& v = s.sensitivity;
+    auto arr = [](const std::vector<double>& x) {
+      io::Json a = io::Json::array();
+      for (double d : x) a.push_back(std::isfinite(d) ? io::Json(d) : io::Json(nullptr));
+      return a;
+    };
+    j["level_sensitivity"] = {{"levels", arr(v.level)},
+                              {"a_per_s", arr(v.a_per_s)},
+                              {"a_stderr", arr(v.a_stderr)},
+                              {"points", v.points},
+                              {"a_min", v.a_min},
+                              {"a_max", v.a_max},
+                              {"max_shift_sigma", v.max_shift_sigma},
+                              {"chi2", v.chi2},
+                              {"chi2_dof", v.chi2_dof},
+                              {"consistent", !v.sensitive},
+                              {"verdict", v.verdict}};
+  }
   j["notes"] = set.notes;
   j["config"] = config_json(o, s);
   j["version"] = version_text();
@@ -210,7 +297,7 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   for (int i = 0; i <= 200; ++i) {
     const double tt = s.t.front() + (s.t.back() - s.t.front()) * i / 200.0;
     tm.push_back(tt);
-    hm.push_back(s.fit.model(tt));
+    hm.push_back(s.fit.model(tt));  // over the whole range (t0 auto: the fit covers [fit_from, end))
     hsd.push_back(s.fit.model_stderr(tt));
   }
   w.write("fit/model_t", std::span<const double>(tm), {tm.size()}, {"s", "time"});
@@ -219,7 +306,8 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
           {s.unit, "1-sigma band of the model"});
   w.write("fit/residuals", std::span<const double>(s.fit.residuals), {s.fit.residuals.size()},
           {s.unit, "h - model"});
-  w.write("fit/t", std::span<const double>(s.t), {K}, {"s", "window mid-time"});
+  const std::vector<double> fit_t(s.t.begin() + static_cast<std::ptrdiff_t>(s.fit_from), s.t.end());
+  w.write("fit/t", std::span<const double>(fit_t), {fit_t.size()}, {"s", "window mid-time of the fitted heights"});
   // Dimension scales: xarray/netCDF readers get named dimensions and
   // coordinates (ds.gray.sel(t=1.0, method="nearest")).
   std::vector<std::int32_t> rows(H), cols(Wd);
@@ -238,6 +326,21 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   for (const char* d : {"heights/h", "heights/h_stderr"}) w.attach_scale(d, 0, "heights/t");
   for (const char* d : {"fit/model_h", "fit/model_h_stderr"}) w.attach_scale(d, 0, "fit/model_t");
   w.attach_scale("fit/residuals", 0, "fit/t");
+  if (s.have_sensitivity) {
+    const auto& v = s.sensitivity;
+    const std::size_t L = v.level.size();
+    w.write("level_sensitivity/level", std::span<const double>(v.level), {L}, {gray, "gray level"});
+    w.write("level_sensitivity/a_per_s", std::span<const double>(v.a_per_s), {L}, {"1/s", "fitted a at the level"});
+    w.write("level_sensitivity/a_stderr", std::span<const double>(v.a_stderr), {L}, {"1/s", "its standard error"});
+    w.write("level_sensitivity/a_ci95_lo", std::span<const double>(v.a_ci95_lo), {L}, {"1/s", "95% interval, low"});
+    w.write("level_sensitivity/a_ci95_hi", std::span<const double>(v.a_ci95_hi), {L}, {"1/s", "95% interval, high"});
+    const std::vector<std::int32_t> pts(v.points.begin(), v.points.end());
+    w.write("level_sensitivity/points", std::span<const std::int32_t>(pts), {L}, {"1", "superpositions crossed"});
+    for (const char* d : {"level_sensitivity/a_per_s", "level_sensitivity/a_stderr", "level_sensitivity/a_ci95_lo",
+                          "level_sensitivity/a_ci95_hi", "level_sensitivity/points"})
+      w.attach_scale(d, 0, "level_sensitivity/level");
+    w.set_attr("level_sensitivity", "verdict", v.verdict);
+  }
   w.set_attr("fit", "json", fit_to_json(s.fit).dump());
   w.set_attr("fit", "a_per_s", s.fit.a_per_s);
   w.set_attr("fit", "a_stderr", s.fit.a_stderr);
@@ -262,7 +365,9 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   superpose_stage(o, ctx, s);
   plate_stage(o, s);
   height_stage(o, s);
-  s.fit = fit::fit_exp_decay(s.t, s.h, s.herr, o.fit);  // 5. the fit
+  decay_start_stage(o, s);
+  s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
+  sensitivity_stage(o, s);
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
@@ -275,6 +380,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
                               {o.superposition.window_s, o.px_per_mm});
     plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
     plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
+    if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
   });
   try {
     write_analysis_h5(out.file("analysis.h5"), o, s, r.summary["config"], ctx);
@@ -296,7 +402,10 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   r.h_stderr = s.herr;
   r.unit = s.unit;
   r.fit = s.fit;
+  r.fit_from = s.fit_from;
   r.notes = s.set.notes;
+  if (s.have_sensitivity && s.sensitivity.sensitive)
+    r.notes.push_back("a depends on the gray level beyond its noise: " + s.sensitivity.verdict);
   return r;
 }
 

@@ -1,6 +1,7 @@
 #include "analyze_plots.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "selfcharge/io/plot.hpp"
@@ -70,6 +71,28 @@ void plot_height_fit(const std::filesystem::path& png, const std::vector<double>
      << "set title ''\nset xlabel 't [s]'\nset ylabel 'residual [" << unit << "]'\nset size 1,0.3\n"
      << "plot $d using 1:4:3 with yerrorbars pt 7 ps 0.6 lc rgb 'black' notitle, 0 with lines lc rgb 'gray' notitle\n"
      << "unset multiplot\n";
+  io::render_png(gp.str(), png);
+}
+
+void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v) {
+  std::vector<double> L, a, lo, hi;
+  for (std::size_t k = 0; k < v.level.size(); ++k)
+    if (std::isfinite(v.a_per_s[k])) {
+      L.push_back(v.level[k]);
+      a.push_back(v.a_per_s[k]);
+      lo.push_back(v.a_ci95_lo[k]);
+      hi.push_back(v.a_ci95_hi[k]);
+    }
+  if (L.empty()) return;
+  std::ostringstream gp;
+  gp << io::datablock("s", {L, a, lo, hi})
+     << "set title 'a against the gray level (the level is chosen from the same data)'\n"
+     << "set xlabel 'gray level'\nset ylabel 'a (1/s)'\nset grid\nset key top left\n"
+     << "set arrow 1 from " << v.chosen_level << ", graph 0 to " << v.chosen_level
+     << ", graph 1 nohead dt 2 lw 2 lc rgb 'black'\n"
+     << "set label 1 sprintf('chosen %.4g', " << v.chosen_level << ") at " << v.chosen_level
+     << ", graph 0.95 left offset 0.5,0\n"
+     << "plot $s using 1:2:3:4 with yerrorbars pt 7 lc rgb '#1b9e77' title '" << (v.sensitive ? "a(level): depends on the level" : "a(level): within its noise") << "'\n";
   io::render_png(gp.str(), png);
 }
 

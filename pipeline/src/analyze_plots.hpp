@@ -15,4 +15,6 @@ void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles&
 void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
                      const std::vector<double>& h, const std::vector<double>& herr,
                      const fit::ExpDecayResult& fr, const std::string& unit);
+// a(level) with its 95% intervals, the chosen level marked.
+void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v);
 }  // namespace selfcharge::pipeline

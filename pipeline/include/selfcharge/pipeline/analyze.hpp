@@ -32,7 +32,21 @@ struct AnalyzeOptions {
   // Gray level of the height; unset: chosen automatically (DESIGN.md §3).
   std::optional<double> level;
   imaging::LevelOptions level_options;
-  fit::ExpDecayOptions fit;
+  // Find where the bed's decay starts (imaging::find_decay_start) and fit
+  // from there; superposition.t0_s then only sets where the windows begin.
+  bool t0_auto = false;
+  // Fit a at every gray level the automatic rule considered (a(level)), and
+  // warn when a moves by more than its noise across them.
+  bool level_sensitivity = true;
+  imaging::LevelSensitivityOptions level_sensitivity_options;
+  // The fit. Its covariance is scaled by max(1, chi2/dof): an accidentally
+  // small scatter must not shrink a's interval below what the height errors
+  // allow (measured on slow-decay H.264 videos, docs/imaging.md).
+  fit::ExpDecayOptions fit = [] {
+    fit::ExpDecayOptions f;
+    f.covariance_scale = fit::CovarianceScale::kAtLeastErrors;
+    return f;
+  }();
   // Messages name these fields in braces ({window_s}, {plate_row}, …).
   bool IsValid(std::string* error) const;
 };
@@ -43,6 +57,7 @@ struct AnalyzeResult {
   double plate_row = 0;
   imaging::LevelChoice level;
   std::vector<double> t_s, h, h_stderr;
+  std::size_t fit_from = 0;  // first height in the fit (t0_auto)
   std::string unit;  // "px" or "mm"
   fit::ExpDecayResult fit;
   std::vector<std::string> notes;  // about the input (dropped windows, …)
