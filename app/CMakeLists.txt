@@ -4,4 +4,4 @@
 find_package(CLI11 REQUIRED)
 file(GLOB SELFCHARGE_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(selfcharge ${SELFCHARGE_APP_SOURCES})
-target_link_libraries(selfcharge PRIVATE CLI11::CLI11 selfcharge_pipeline selfcharge_warnings)
+target_link_libraries(selfcharge PRIVATE CLI11::CLI11 selfcharge_pipeline selfcharge_sweep selfcharge_warnings)

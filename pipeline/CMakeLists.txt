@@ -6,9 +6,22 @@ add_library(selfcharge_pipeline STATIC
   src/version.cpp src/fit_json.cpp
   src/analyze.cpp src/analyze_plots.cpp
   src/turing.cpp src/turing_plots.cpp
-  src/dem.cpp src/dem_output.cpp)
+  src/dem.cpp src/dem_output.cpp
+  src/compare.cpp src/compare_report.cpp)
 target_include_directories(selfcharge_pipeline PUBLIC include)
 target_link_libraries(selfcharge_pipeline
   PUBLIC selfcharge_core selfcharge_io selfcharge_imaging selfcharge_fit selfcharge_turing
-         selfcharge_dem
+         selfcharge_dem selfcharge_compare
   PRIVATE selfcharge_warnings)
+
+# selfcharge_sweep: the sweep job (parameter grids over the turing and dem
+# jobs, MPI ranks and shards, the merged rate map). MPI is PRIVATE here and
+# seen by src/sweep_mpi.cpp only; toml++ by src/sweep_config.cpp only.
+find_package(MPI REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+add_library(selfcharge_sweep STATIC
+  src/sweep.cpp src/sweep_config.cpp src/sweep_merge.cpp src/sweep_mpi.cpp)
+target_include_directories(selfcharge_sweep PUBLIC include)
+target_link_libraries(selfcharge_sweep
+  PUBLIC selfcharge_pipeline
+  PRIVATE selfcharge_compare MPI::MPI_C tomlplusplus::tomlplusplus selfcharge_warnings)

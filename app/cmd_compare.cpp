@@ -1,0 +1,58 @@
+// `selfcharge compare --measured DIR_OR_JSON --sim MAP.h5 [--sim ...] --out DIR`
+// (CONTRACT.md): flags -> CompareOptions -> pipeline::run_compare.
+#include "cli_util.hpp"
+#include "command.hpp"
+#include "selfcharge/pipeline/compare.hpp"
+
+namespace selfcharge::app {
+namespace {
+
+struct CompareArgs {
+  pipeline::CompareOptions o;
+  std::vector<std::string> measured, sims;
+  double time_scale_s = 0;  // 0: none
+  OutOptions out;
+};
+
+const FlagNames kFlags = {{"measured", "--measured"},
+                          {"sim", "--sim"},
+                          {"exponent_n", "--exponent-n"},
+                          {"turing_time_scale_s", "--turing-time-scale-s"},
+                          {"time_scale_source", "--time-scale-source"},
+                          {"z", "--z"}};
+
+void run(CompareArgs& a) {
+  for (const std::string& m : a.measured) {
+    const auto eq = m.find('=');
+    if (eq == std::string::npos) a.o.measured.push_back({"", m});
+    else a.o.measured.push_back({m.substr(0, eq), m.substr(eq + 1)});
+  }
+  for (const std::string& s : a.sims) a.o.maps.emplace_back(s);
+  if (a.time_scale_s != 0) a.o.conventions.turing_time_scale_s = a.time_scale_s;
+  a.o.output = {a.out.out, a.out.force};
+  pipeline::run_compare(a.o, context());
+}
+
+const RegisterCommand reg{"compare", 80, [](CLI::App& app) {
+  auto a = std::make_shared<CompareArgs>();
+  auto& c = a->o.conventions;
+  CLI::App* sub = app.add_subcommand(
+      "compare",
+      "measured decay rate(s) against simulated rate maps, with the conventions stated (log base, a_h = n a_q, "
+      "Turing time scale): the consistent parameter region; writes report.html, report.md, summary.json");
+  sub->add_option("--measured", a->measured,
+                  "analyze output directory or fit JSON, optionally LABEL=PATH; repeat for several (the first is "
+                  "the primary)")->required();
+  sub->add_option("--sim", a->sims, "rate_map.h5 of selfcharge sweep or turing --map; repeat for several")->required();
+  add_out_options(sub, a->out);
+  sub->add_option("--exponent-n", c.exponent_n, "n of a_h = n a_q (2: F ~ q^2)")->capture_default_str();
+  sub->add_option("--turing-time-scale-s", a->time_scale_s,
+                  "seconds per Turing model time unit (default: none, Turing maps compared by onset side only)");
+  sub->add_option("--time-scale-source", a->o.time_scale_source,
+                  "where the Turing time scale comes from, in words (required with --turing-time-scale-s)");
+  sub->add_option("--z", c.z, "half-width of a map point's interval in standard errors")->capture_default_str();
+  sub->callback([a] { with_flag_names(kFlags, [&] { run(*a); }); });
+}};
+
+}  // namespace
+}  // namespace selfcharge::app

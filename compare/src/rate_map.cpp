@@ -1,0 +1,132 @@
+// Rate maps from HDF5: a sweep's rate_map.h5 (`selfcharge sweep`, docs/sweep.md)
+// or the dispersion map of `selfcharge turing --map` (docs/turing.md).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "selfcharge/compare/compare.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/io/h5.hpp"
+
+namespace selfcharge::compare {
+
+namespace {
+
+std::string attr_or(const io::H5Reader& r, const std::string& key, const std::string& fallback) {
+  try {
+    return r.attr_string("/", key);
+  } catch (const InputError&) {
+    return fallback;
+  }
+}
+
+std::vector<double> read_1d(const io::H5Reader& r, const std::filesystem::path& p, const std::string& name) {
+  io::Dataset d = r.read(name);
+  if (d.dims.size() != 1 || d.data.empty())
+    throw InputError("{sim} " + p.string() + ": axis dataset /" + name + " is not a non-empty 1-D array");
+  return d.data;
+}
+
+std::vector<double> read_2d(const io::H5Reader& r, const std::filesystem::path& p, const std::string& name,
+                            std::size_t ny, std::size_t nx) {
+  io::Dataset d = r.read(name);
+  if (d.dims.size() != 2 || d.dims[0] != ny || d.dims[1] != nx)
+    throw InputError("{sim} " + p.string() + ": /" + name + " is not a [" + std::to_string(ny) + "][" +
+                     std::to_string(nx) + "] array over the axes");
+  return d.data;
+}
+
+}  // namespace
+
+RateMap read_rate_map(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  if (!fs::is_regular_file(path)) throw InputError("{sim} " + path.string() + " does not exist (give a rate_map.h5)");
+  std::unique_ptr<io::H5Reader> rp;
+  try {
+    rp = std::make_unique<io::H5Reader>(path);
+  } catch (const InputError&) {
+    throw InputError("{sim} " + path.string() + " is not an HDF5 file (give a rate_map.h5 of selfcharge sweep or turing --map)");
+  }
+  const io::H5Reader& r = *rp;
+  RateMap m;
+  m.source = path;
+  const bool sweep_file = r.exists("done");
+  if (r.exists("chi_e") && r.exists("eta")) {
+    m.simulator = "dem";
+    m.x_name = "chi_e";
+    m.y_name = "eta";
+    m.x_label = "polarizability chi_e";
+    m.y_label = "neutralization efficiency eta";
+  } else if (r.exists("A") && r.exists("A_minus_B")) {
+    m.simulator = "turing";
+    m.x_name = "A";
+    m.y_name = "A_minus_B";
+    m.x_label = "A [1/model time]";
+    m.y_label = "A - B [1/model time]";
+  } else {
+    throw InputError("{sim} " + path.string() +
+                     " has neither the DEM axes (/chi_e, /eta) nor the Turing axes (/A, /A_minus_B); not a rate map");
+  }
+  m.x = read_1d(r, path, m.x_name);
+  m.y = read_1d(r, path, m.y_name);
+  const std::size_t nx = m.x.size(), ny = m.y.size();
+  auto pick = [&](std::initializer_list<const char*> names) -> std::string {
+    for (const char* n : names)
+      if (r.exists(n)) return n;
+    return "";
+  };
+  if (m.simulator == "dem") {
+    m.rate_source = pick({"rate_log10_per_s"});
+    m.time_unit = "s";
+    if (m.rate_source.empty())
+      throw InputError("{sim} " + path.string() + ": a DEM map needs /rate_log10_per_s");
+    m.rate_log10 = read_2d(r, path, m.rate_source, ny, nx);
+    if (r.exists("rate_log10_stderr_per_s")) m.rate_log10_stderr = read_2d(r, path, "rate_log10_stderr_per_s", ny, nx);
+  } else {
+    m.time_unit = "model time unit";
+    if (r.exists("rate_log10")) {
+      m.rate_source = "rate_log10";
+      m.rate_log10 = read_2d(r, path, "rate_log10", ny, nx);
+      if (r.exists("rate_log10_stderr")) m.rate_log10_stderr = read_2d(r, path, "rate_log10_stderr", ny, nx);
+    } else {
+      // A `turing --map` file: fitted rates when the map ran the solver, the
+      // exact dispersion rate otherwise.
+      if (r.exists("rate_fit_log10")) {
+        auto f = read_2d(r, path, "rate_fit_log10", ny, nx);
+        if (std::any_of(f.begin(), f.end(), [](double v) { return std::isfinite(v); })) {
+          m.rate_source = "rate_fit_log10";
+          m.rate_log10 = std::move(f);
+        }
+      }
+      if (m.rate_source.empty()) {
+        if (!r.exists("rate_dispersion_log10"))
+          throw InputError("{sim} " + path.string() +
+                           ": a Turing map needs /rate_log10, /rate_fit_log10 or /rate_dispersion_log10");
+        m.rate_source = "rate_dispersion_log10";
+        m.rate_log10 = read_2d(r, path, "rate_dispersion_log10", ny, nx);
+        m.notes.push_back("rates are the exact dispersion rates (no fitted runs in this map)");
+      }
+    }
+    if (r.exists("onset")) {
+      auto o = read_2d(r, path, "onset", ny, nx);
+      m.onset.assign(o.begin(), o.end());
+    }
+  }
+  if (m.rate_log10_stderr.empty()) m.rate_log10_stderr.assign(nx * ny, std::nan(""));
+  if (sweep_file) {
+    auto d = read_2d(r, path, "done", ny, nx);
+    m.done.assign(d.begin(), d.end());
+  } else {
+    m.done.assign(nx * ny, 1);
+  }
+  m.bed = attr_or(r, "bed", m.simulator == "turing" ? "the linear reaction-diffusion model (paper Eq. 4)" : "unknown bed");
+  if (m.simulator == "turing" && !sweep_file) {
+    try {
+      m.bed += ", Dp = " + std::to_string(r.attr_double("/", "Dp")) + ", Dc = " + std::to_string(r.attr_double("/", "Dc"));
+    } catch (const InputError&) {
+    }
+  }
+  return m;
+}
+
+}  // namespace selfcharge::compare

@@ -1,0 +1,49 @@
+#pragma once
+// The compare job (DESIGN.md §7, CONTRACT.md `selfcharge compare`): measured
+// decay rates (analyze directories or fit JSONs) against simulated rate maps
+// (sweep or turing --map rate_map.h5), with the conventions stated and
+// applied (compare/compare.hpp). Writes DIR/report.html (self-contained:
+// figures as data URIs), DIR/report.md (figures beside it), the PNGs and
+// DIR/summary.json.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "selfcharge/compare/compare.hpp"
+#include "selfcharge/io/json.hpp"
+#include "selfcharge/pipeline/job.hpp"
+
+namespace selfcharge::pipeline {
+
+struct MeasuredInput {
+  std::string label;           // empty: the directory or file name
+  std::filesystem::path path;  // analyze DIR or fit JSON
+};
+
+struct CompareOptions {
+  // One or more measurements; the first is the one summary.json "measured"
+  // and each map's "consistent" refer to (all are in "measurements").
+  std::vector<MeasuredInput> measured;
+  std::vector<std::filesystem::path> maps;  // one or more rate_map.h5
+  OutputOptions output;
+  // Exponent n of a_h = n·a_q, Turing time scale, z of the intervals.
+  compare::Conventions conventions;
+  // Where the Turing time scale comes from, in words (shown in the report);
+  // required when a time scale is given.
+  std::string time_scale_source;
+  bool IsValid(std::string* error) const;
+};
+
+struct CompareResult {
+  std::vector<compare::Measurement> measurements;
+  std::vector<compare::RateMap> maps;
+  // [map][measurement]
+  std::vector<std::vector<compare::Consistency>> consistency;
+  io::Json summary;
+};
+
+// Reads every input first (InputError, nothing written, on a bad one), then
+// writes the report. Throws RuntimeError when an output cannot be written.
+CompareResult run_compare(const CompareOptions& options, const JobContext& context);
+
+}  // namespace selfcharge::pipeline

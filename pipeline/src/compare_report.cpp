@@ -1,0 +1,274 @@
+// report.md and report.html of the compare job from one document model.
+#include "compare_report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "selfcharge/core/constants.hpp"
+
+namespace selfcharge::pipeline {
+
+namespace {
+
+using compare::Measurement;
+using compare::RateMap;
+
+struct Element {
+  enum Kind { kH1, kH2, kH3, kPara, kTable, kFigure, kPre } kind;
+  std::string text;                            // heading, paragraph, caption, pre text
+  std::vector<std::vector<std::string>> rows;  // table (first row: header)
+  std::string file;                            // figure
+};
+using Doc = std::vector<Element>;
+
+std::string g(double v, const char* fmt = "%.4g") {
+  if (!std::isfinite(v)) return "n/a";
+  char b[48];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+std::string interval(double lo, double hi) { return "[" + g(lo) + ", " + g(hi) + "]"; }
+
+Doc build(const ReportData& d) {
+  const CompareOptions& o = *d.options;
+  const CompareResult& r = *d.result;
+  const compare::Conventions& c = o.conventions;
+  Doc doc;
+  auto h1 = [&](std::string t) { doc.push_back({Element::kH1, std::move(t), {}, ""}); };
+  auto h2 = [&](std::string t) { doc.push_back({Element::kH2, std::move(t), {}, ""}); };
+  auto h3 = [&](std::string t) { doc.push_back({Element::kH3, std::move(t), {}, ""}); };
+  auto para = [&](std::string t) { doc.push_back({Element::kPara, std::move(t), {}, ""}); };
+  auto table = [&](std::vector<std::vector<std::string>> rows) { doc.push_back({Element::kTable, "", std::move(rows), ""}); };
+  auto figure = [&](const std::string& file, std::string caption) {
+    if (!file.empty()) doc.push_back({Element::kFigure, std::move(caption), {}, file});
+  };
+  auto pre = [&](std::string t) { doc.push_back({Element::kPre, std::move(t), {}, ""}); };
+
+  h1("selfcharge compare: measured decay rate against simulated charging rates");
+  // The verdicts first: one sentence per map.
+  h2("Verdict");
+  for (std::size_t k = 0; k < r.maps.size(); ++k) {
+    std::string s = r.consistency[k][0].sentence;
+    if (!d.flip_sentences[k].empty()) s += " " + d.flip_sentences[k];
+    para(std::string(r.maps[k].simulator == "dem" ? "DEM" : "Turing") + " (" + r.maps[k].source.string() + "): " + s);
+  }
+
+  h2("Conventions");
+  table({{"quantity", "convention"},
+         {"measured a", "natural-log rate of h(t) = h0 + h1 exp(-a t), 1/s (paper Fig. 7c)"},
+         {"simulated rates", "slopes of log10 of the mean charge, decades per time unit (paper Figs. 2c, 6c); rate_ln = rate_log10 * ln 10"},
+         {"height vs charge", "a_h = n * a_q with n = " + g(c.exponent_n) + " (h ~ KE/F and F ~ q^n; n = 2 for F ~ q^2)"},
+         {"measured a on a map", "a_q,log10 = a / (n ln 10) = a / " + g(c.exponent_n * constants::ln10) + " decades/s"},
+         {"Turing time scale",
+          c.has_time_scale() ? g(c.turing_time_scale_s) + " s per model time unit (" + o.time_scale_source + ")"
+                             : "none given: Turing maps are compared only by the dimensionless onset side (a measured growth is consistent with the points that grow)"},
+         {"intervals", "measured: its 95% interval; map point: rate ± " + g(c.z) + " standard errors (its value alone when no error is known); consistent when they overlap"}});
+  para("Without the exponent the paper set a = 1.31 1/s beside log10 slopes directly; with n = 2 it is " +
+       g(1.31 / (2 * constants::ln10), "%.3f") + " decades/s of charge, a factor 2 ln 10 = 4.6 apart.");
+
+  h2("Measurements");
+  std::vector<std::vector<std::string>> mt = {
+      {"label", "source", "a [1/s]", "95% interval", "r^2", "a_q [decades/s]", "a_q 95% interval"}};
+  for (const Measurement& m : r.measurements)
+    mt.push_back({m.label, m.source.string() + " (" + m.kind + ")", g(m.a_per_s) + " ± " + g(m.a_stderr),
+                  interval(m.a_ci95_lo, m.a_ci95_hi), g(m.r2),
+                  g(compare::height_rate_to_charge_log10(m.a_per_s, c)),
+                  interval(compare::height_rate_to_charge_log10(m.a_ci95_lo, c),
+                           compare::height_rate_to_charge_log10(m.a_ci95_hi, c))});
+  table(mt);
+  for (const Measurement& m : r.measurements)
+    for (const auto& w : m.warnings) para("Note on " + m.label + ": " + w);
+  if (r.measurements.size() > 1) {
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < r.measurements.size(); ++i)
+      for (std::size_t j = i + 1; j < r.measurements.size(); ++j, ++k) {
+        const auto& df = d.differences[k];
+        para(r.measurements[j].label + " minus " + r.measurements[i].label + ": " + g(df.delta) + " ± " + g(df.sigma) +
+             " 1/s (z = " + g(df.z_score, "%.2f") + "): " +
+             (df.differ ? "they differ at the " + g(c.z) + "-sigma level."
+                        : "they do not differ at the " + g(c.z) + "-sigma level."));
+      }
+    figure(d.figures.count("measurements") ? d.figures.at("measurements") : "", "The measurements side by side.");
+  }
+  h3("h(t) and its fit");
+  if (d.figures.count("fit")) figure(d.figures.at("fit"), "Bed height at the chosen gray level with the fitted h0 + h1 exp(-a t).");
+  else para("No h(t) data: every measurement is a fit JSON (only its fit object is known).");
+
+  h3("Sensitivity to the gray level");
+  for (const Measurement& m : r.measurements) {
+    if (!m.level_sensitivity) {
+      para(m.label + ": the input holds no level_sensitivity, so the dependence of a on the chosen gray level is not known here; "
+           "the comparison below uses the chosen level only.");
+      continue;
+    }
+    const auto& l = *m.level_sensitivity;
+    std::vector<std::vector<std::string>> lt = {{"gray level", "a [1/s]", "stderr [1/s]"}};
+    for (std::size_t i = 0; i < l.levels.size(); ++i) lt.push_back({g(l.levels[i]), g(l.a_per_s[i]), g(l.a_stderr[i])});
+    para(m.label + ": a at gray levels around the chosen one (" + g(m.level) + "); the analyze job judged them " +
+         (l.consistent ? "consistent with each other." : "NOT consistent with each other."));
+    table(lt);
+  }
+  if (d.figures.count("levels")) figure(d.figures.at("levels"), "a against the gray level.");
+
+  h2("Rate maps");
+  para("The simulated beds are not the experiment's. Experiment: 125-150 um hollow glass spheres (0.14 g/cm^3, about 1e-6 g "
+       "each) vibrated at 2 kHz on a plate under microgravity, a bed of about 9 diameters. Each map says which bed it comes from.");
+  for (std::size_t k = 0; k < r.maps.size(); ++k) {
+    const RateMap& map = r.maps[k];
+    const compare::Consistency& k0 = r.consistency[k][0];
+    h3(std::string(map.simulator == "dem" ? "DEM" : "Turing") + " map: " + map.source.string());
+    std::size_t done = 0, rated = 0;
+    for (std::size_t i = 0; i < map.rate_log10.size(); ++i) {
+      done += map.done[i] != 0;
+      rated += map.done[i] && std::isfinite(map.rate_log10[i]);
+    }
+    table({{"", ""},
+           {"bed / model", map.bed},
+           {"parameters", map.x_name + " (" + std::to_string(map.nx()) + " values, " + g(map.x.front()) + " to " +
+                              g(map.x.back()) + ") x " + map.y_name + " (" + std::to_string(map.ny()) + " values, " +
+                              g(map.y.front()) + " to " + g(map.y.back()) + ")"},
+           {"points", std::to_string(done) + " of " + std::to_string(map.rate_log10.size()) + " computed, " +
+                          std::to_string(rated) + " with a rate"},
+           {"rates from", map.rate_source + ", decades per " + map.time_unit},
+           {"compared by", k0.mode == compare::CompareMode::kRate
+                               ? "rate: the measured a is " + g(k0.target) + " decades per " + map.time_unit +
+                                     ", 95% band " + interval(k0.target_lo, k0.target_hi)
+                               : "onset side only (no time scale for model time units)"}});
+    for (const auto& n : map.notes) para("Note: " + n);
+    for (std::size_t j = 0; j < r.measurements.size(); ++j)
+      para(r.measurements[j].label + ": " + r.consistency[k][j].sentence);
+    if (!d.flip_sentences[k].empty()) para(d.flip_sentences[k]);
+    figure(d.map_figures[k],
+           "Rate map (colour), the measured rate of " + r.measurements.front().label +
+               " as an iso-line (solid) with its 95% band (dashed) where it crosses the map, the consistent points "
+               "circled red, points without a rate marked x" +
+               (map.onset.empty() ? std::string(".") : std::string(", the predicted no-growth region (onset false) hatched violet.")));
+  }
+
+  h2("Versions and inputs");
+  pre(d.summary->value("version", std::string()) + "\ncommand: " + d.summary->value("command_line", std::string()));
+  for (const auto& p : o.maps) pre("map: " + p.string());
+  for (const auto& m : o.measured) pre("measured: " + m.path.string());
+  return doc;
+}
+
+std::string md_cell(const std::string& s) {
+  std::string o;
+  for (char ch : s) o += ch == '|' ? std::string("\\|") : std::string(1, ch);
+  return o;
+}
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    switch (ch) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += ch;
+    }
+  }
+  return o;
+}
+
+std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8) |
+                       static_cast<unsigned char>(in[i + 2]);
+    out += t[(v >> 18) & 63];
+    out += t[(v >> 12) & 63];
+    out += t[(v >> 6) & 63];
+    out += t[v & 63];
+  }
+  if (i + 1 == in.size()) {
+    const unsigned v = static_cast<unsigned char>(in[i]) << 16;
+    out += t[(v >> 18) & 63];
+    out += t[(v >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == in.size()) {
+    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8);
+    out += t[(v >> 18) & 63];
+    out += t[(v >> 12) & 63];
+    out += t[(v >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string report_markdown(const ReportData& d) {
+  std::ostringstream s;
+  for (const Element& e : build(d)) {
+    switch (e.kind) {
+      case Element::kH1: s << "# " << e.text << "\n\n"; break;
+      case Element::kH2: s << "## " << e.text << "\n\n"; break;
+      case Element::kH3: s << "### " << e.text << "\n\n"; break;
+      case Element::kPara: s << e.text << "\n\n"; break;
+      case Element::kPre: s << "```\n" << e.text << "\n```\n\n"; break;
+      case Element::kFigure: s << "![" << e.text << "](" << e.file << ")\n\n*" << e.text << "*\n\n"; break;
+      case Element::kTable:
+        for (std::size_t i = 0; i < e.rows.size(); ++i) {
+          s << "|";
+          for (const auto& cell : e.rows[i]) s << " " << md_cell(cell) << " |";
+          s << "\n";
+          if (i == 0) {
+            s << "|";
+            for (std::size_t k = 0; k < e.rows[0].size(); ++k) s << "---|";
+            s << "\n";
+          }
+        }
+        s << "\n";
+        break;
+    }
+  }
+  return s.str();
+}
+
+std::string report_html(const ReportData& d, const std::filesystem::path& dir) {
+  std::ostringstream s;
+  s << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+    << "<title>selfcharge compare report</title>\n<style>\n"
+    << "body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;line-height:1.45;color:#222}\n"
+    << "table{border-collapse:collapse;margin:0.5em 0 1em}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left;vertical-align:top}\n"
+    << "th{background:#eee}figure{margin:1em 0}img{max-width:100%;border:1px solid #ddd}figcaption{font-size:90%;color:#444}\n"
+    << "pre{background:#f6f6f6;padding:0.5em;white-space:pre-wrap}\n</style></head><body>\n";
+  for (const Element& e : build(d)) {
+    switch (e.kind) {
+      case Element::kH1: s << "<h1>" << html_escape(e.text) << "</h1>\n"; break;
+      case Element::kH2: s << "<h2>" << html_escape(e.text) << "</h2>\n"; break;
+      case Element::kH3: s << "<h3>" << html_escape(e.text) << "</h3>\n"; break;
+      case Element::kPara: s << "<p>" << html_escape(e.text) << "</p>\n"; break;
+      case Element::kPre: s << "<pre>" << html_escape(e.text) << "</pre>\n"; break;
+      case Element::kFigure: {
+        std::ifstream in(dir / e.file, std::ios::binary);
+        std::stringstream bytes;
+        bytes << in.rdbuf();
+        s << "<figure><img alt=\"" << html_escape(e.file) << "\" src=\"data:image/png;base64," << base64(bytes.str())
+          << "\"><figcaption>" << html_escape(e.text) << "</figcaption></figure>\n";
+        break;
+      }
+      case Element::kTable:
+        s << "<table>\n";
+        for (std::size_t i = 0; i < e.rows.size(); ++i) {
+          s << "<tr>";
+          for (const auto& cell : e.rows[i]) s << (i == 0 ? "<th>" : "<td>") << html_escape(cell) << (i == 0 ? "</th>" : "</td>");
+          s << "</tr>\n";
+        }
+        s << "</table>\n";
+        break;
+    }
+  }
+  s << "</body></html>\n";
+  return s.str();
+}
+
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,310 @@
+// The sweep job (sweep.hpp): prepare DIR, run this process's share of the
+// pending points, merge. Per-point work is the normal turing/dem job.
+#include "selfcharge/pipeline/sweep.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "sweep_mpi.hpp"
+#include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
+#include "selfcharge/core/progress.hpp"
+#include "selfcharge/pipeline/dem.hpp"
+
+namespace selfcharge::pipeline {
+
+namespace fs = std::filesystem;
+
+bool SweepOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (output.out_dir.empty()) return fail("{out_dir} is empty");
+  if (shard_count < 1) return fail("{shard} count must be >= 1 (got " + std::to_string(shard_count) + ")");
+  if (shard_index < 0 || shard_index >= shard_count)
+    return fail("{shard} index must be in [0, " + std::to_string(shard_count) + ") (got " +
+                std::to_string(shard_index) + ")");
+  if (threads < 0) return fail("{threads} must be >= 0");
+  if (merge_only && (max_points || point_max_steps))
+    return fail("{merge_only} runs no point; it does not take {max_points} or {point_max_steps}");
+  return true;
+}
+
+std::string sweep_point_name(std::size_t index) {
+  char b[16];
+  std::snprintf(b, sizeof b, "p%05zu", index);
+  return b;
+}
+
+namespace {
+
+std::string fingerprint(const SweepConfig& c) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char ch : s) {
+      h ^= ch;
+      h *= 1099511628211ull;
+    }
+  };
+  mix(to_string(c.simulator));
+  mix(c.source_text);
+  if (c.simulator == SweepSimulator::kDem) mix(c.dem.source_text);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+fs::path point_dir(const fs::path& dir, std::size_t i) { return dir / "points" / sweep_point_name(i); }
+bool point_done(const fs::path& dir, std::size_t i) { return fs::exists(point_dir(dir, i) / "summary.json"); }
+
+std::uint64_t point_seed(const SweepConfig& c, std::size_t i) { return c.seed + c.seed_stride * i; }
+
+// Rank 0: check DIR against this config, clear it with force, record the config.
+void prepare_dir(const SweepConfig& c, const SweepOptions& o) {
+  const fs::path dir = o.output.out_dir;
+  const fs::path record = dir / "sweep.json";
+  const std::string fp = fingerprint(c);
+  std::error_code ec;
+  if (fs::exists(record)) {
+    const io::Json old = io::read_json(record);
+    if (old.value("fingerprint", "") != fp) {
+      if (!o.output.force)
+        throw InputError("{out_dir} " + dir.string() +
+                         " holds a sweep of another config; give a new {out_dir}, or {force} to discard it");
+      for (const char* name : {"points", "rate_map.h5", "rate_map.png", "rate_map.gp", "summary.json"})
+        fs::remove_all(dir / name, ec);
+    }
+  } else if (fs::exists(dir / "summary.json") && !o.output.force) {
+    throw InputError("{out_dir} " + dir.string() + " holds another output (summary.json, no sweep.json); give a new {out_dir} or {force}");
+  }
+  fs::create_directories(dir / "points", ec);
+  if (ec) throw InputError("{out_dir} " + dir.string() + " cannot be created: " + ec.message());
+  io::Json j;
+  j["simulator"] = to_string(c.simulator);
+  j["fingerprint"] = fp;
+  j["points"] = c.points();
+  j["parameters"] = {c.x.name, c.y.name};
+  j[c.x.name] = c.x.values;
+  j[c.y.name] = c.y.values;
+  j["config"] = c.source_text;
+  if (c.simulator == SweepSimulator::kDem) {
+    j["dem_config_source"] = c.dem_source;
+    j["dem_config"] = c.dem.source_text;
+  }
+  io::write_json(record, j);
+}
+
+}  // namespace
+
+// The bed or model a map's rates come from, in words (the report quotes it).
+std::string sweep_bed_text(const SweepConfig& c) {
+  char b[512];
+  if (c.simulator == SweepSimulator::kTuring) {
+    std::snprintf(b, sizeof b,
+                  "linear reaction-diffusion model (paper Eq. 4), Dp = %g, Dc = %g, grid %dx%dx%d, dx = %g, "
+                  "exact solver, t_end = %g model time units",
+                  c.turing.parameters.Dp, c.turing.parameters.Dc, c.turing.grid.nx, c.turing.grid.ny,
+                  c.turing.grid.nz, c.turing.grid.dx, c.turing.run.t_end);
+    return b;
+  }
+  const auto& d = c.dem;
+  const double g = std::sqrt(d.run.gravity_m_s2.x * d.run.gravity_m_s2.x + d.run.gravity_m_s2.y * d.run.gravity_m_s2.y +
+                             d.run.gravity_m_s2.z * d.run.gravity_m_s2.z);
+  if (!d.grains.empty())
+    std::snprintf(b, sizeof b, "DEM explicit scene of %zu grains, |g| = %g m/s^2, t_end = %g s (config %s)",
+                  d.grains.size(), g, d.run.t_end_s, c.dem_source.c_str());
+  else
+    std::snprintf(b, sizeof b,
+                  "DEM bed of %d grains, mean radius %g mm (sd %g%%), density %g kg/m^3, box %g x %g mm, "
+                  "|g| = %g m/s^2, kick %s, t_end = %g s (config %s)",
+                  d.bed.grains, d.bed.radius_mean_m * 1e3, d.bed.radius_sd_rel * 100, d.bed.density_kg_m3,
+                  d.box.lx_m * 1e3, d.box.ly_m * 1e3, g,
+                  d.run.kick_speed_m_s > 0 ? (format_number(d.run.kick_speed_m_s) + " m/s").c_str()
+                                           : ("2.7 sqrt(2 g R)" + std::string("")).c_str(),
+                  d.run.t_end_s, c.dem_source.c_str());
+  return b;
+}
+
+void run_turing_point(const SweepConfig& c, std::size_t i, std::size_t ix, std::size_t iy, const fs::path& pdir) {
+  TuringOptions o = c.turing;
+  o.parameters.A = c.x.values[ix];
+  o.parameters.B = c.x.values[ix] - c.y.values[iy];
+  o.seed = point_seed(c, i);
+  o.output = {pdir, true};
+  o.map = false;
+  o.solver = TuringSolver::kExact;
+  if (o.parameters.B < 0) {
+    // Outside the model (B is a rate >= 0): a finished point without a rate,
+    // as the turing --map file marks it.
+    fs::create_directories(pdir);
+    io::write_json(pdir / "summary.json",
+                   io::Json{{"status", "outside the model: B = A - (A - B) < 0"},
+                            {"parameters", {{"A", o.parameters.A}, {"B", o.parameters.B}}},
+                            {"rate_log10", nullptr},
+                            {"rate_dispersion", nullptr},
+                            {"onset", nullptr}});
+    return;
+  }
+  JobContext ctx;
+  ctx.quiet = true;
+  ctx.command_line = "selfcharge sweep turing (point " + sweep_point_name(i) + ")";
+  run_turing(o, ctx);
+}
+
+// false: stopped by point_max_steps (its checkpoint continues it).
+bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, std::size_t ix, std::size_t iy,
+                   const fs::path& pdir) {
+  dem::DemConfig cfg = c.dem;
+  cfg.charging.chi_e = c.x.values[ix];
+  cfg.charging.eta = c.y.values[iy];
+  cfg.run.seed = point_seed(c, i);
+  // The checkpoint's fingerprint is of the text: make it the point's own.
+  char tag[160];
+  std::snprintf(tag, sizeof tag, "\n# selfcharge sweep point %s: chi_e = %.17g, eta = %.17g, seed = %llu\n",
+                sweep_point_name(i).c_str(), cfg.charging.chi_e, cfg.charging.eta,
+                static_cast<unsigned long long>(cfg.run.seed));
+  cfg.source_text += tag;
+  DemOptions d;
+  d.output = {pdir, true};
+  d.resume = fs::exists(pdir / "checkpoint.h5");
+  d.max_steps = so.point_max_steps;
+  d.threads = so.threads;
+  JobContext ctx;
+  ctx.quiet = true;
+  ctx.command_line = "selfcharge sweep dem (point " + sweep_point_name(i) + ")";
+  return run_dem(cfg, d, ctx).finished;
+}
+
+}  // namespace
+
+SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  const SweepConfig c = load_sweep_config(o.config, o.simulator);
+  const auto start = std::chrono::steady_clock::now();
+  SweepComm comm;
+  SweepResult r;
+  r.rank = comm.rank();
+  r.ranks = comm.size();
+  r.points = c.points();
+  const fs::path dir = o.output.out_dir;
+
+  // Rank 0 prepares DIR and lists this shard's pending points; a failure
+  // there is every rank's failure (the message is broadcast).
+  std::string failure;
+  std::vector<std::uint64_t> pending;
+  if (comm.rank() == 0) {
+    try {
+      if (o.merge_only) {
+        if (!fs::exists(dir / "sweep.json"))
+          throw InputError("{merge_only}: " + dir.string() + " holds no sweep (no sweep.json)");
+        const io::Json old = io::read_json(dir / "sweep.json");
+        if (old.value("fingerprint", "") != fingerprint(c))
+          throw InputError("{merge_only}: " + dir.string() + " holds a sweep of another config");
+      } else {
+        prepare_dir(c, o);
+        for (std::size_t i = 0; i < c.points(); ++i)
+          if (i % static_cast<std::size_t>(o.shard_count) == static_cast<std::size_t>(o.shard_index)) {
+            if (point_done(dir, i)) ++r.skipped;
+            else pending.push_back(i);
+          }
+      }
+    } catch (const std::exception& e) {
+      failure = dynamic_cast<const InputError*>(&e) ? "I" + static_cast<const InputError&>(e).marked()
+                                                    : "R" + std::string(e.what());
+    }
+  }
+  comm.broadcast(failure);
+  if (!failure.empty()) {
+    if (failure[0] == 'I') throw InputError(failure.substr(1));
+    throw RuntimeError(failure.substr(1));
+  }
+  comm.broadcast(pending);
+  std::vector<std::uint64_t> skipped{r.skipped};
+  comm.broadcast(skipped);
+  r.skipped = skipped[0];
+
+  // Rank k takes pending[k], pending[k + R], …
+  std::vector<std::size_t> mine;
+  for (std::size_t k = static_cast<std::size_t>(comm.rank()); k < pending.size(); k += static_cast<std::size_t>(comm.size()))
+    mine.push_back(pending[k]);
+  const bool talk = !ctx.quiet && comm.rank() == 0;
+  if (talk && !o.merge_only)
+    std::fprintf(stderr, "sweep %s: %zu points (%s x %s), shard %d/%d: %zu finished before, %zu to run on %d rank%s\n",
+                 to_string(c.simulator), c.points(), c.x.name.c_str(), c.y.name.c_str(), o.shard_index, o.shard_count,
+                 static_cast<std::size_t>(r.skipped), pending.size(), comm.size(), comm.size() == 1 ? "" : "s");
+  std::size_t errors = 0, interrupted = 0;
+  std::string first_error;
+  {
+    // Whole-sweep progress on rank 0: points of this shard finished on disk.
+    Progress progress("sweep", pending.size(), "points", !talk, 5.0);
+    std::uint64_t budget = o.max_points;
+    for (std::size_t i : mine) {
+      if (o.max_points && budget == 0) break;
+      const std::size_t ix = i % c.x.values.size(), iy = i / c.x.values.size();
+      const fs::path pdir = point_dir(dir, i);
+      const fs::path errfile = dir / "points" / (sweep_point_name(i) + ".error.txt");
+      try {
+        bool finished = true;
+        if (c.simulator == SweepSimulator::kTuring) run_turing_point(c, i, ix, iy, pdir);
+        else finished = run_dem_point(c, o, i, ix, iy, pdir);
+        if (finished) {
+          ++r.computed;
+          std::error_code ec;
+          fs::remove(errfile, ec);
+        } else {
+          ++interrupted;
+        }
+      } catch (const std::exception& e) {
+        ++errors;
+        if (first_error.empty()) first_error = sweep_point_name(i) + ": " + e.what();
+        write_text_atomic(errfile, std::string(e.what()) + "\n");
+        if (!ctx.quiet)
+          std::fprintf(stderr, "sweep: point %s (%s = %g, %s = %g) failed: %s\n", sweep_point_name(i).c_str(),
+                       c.x.name.c_str(), c.x.values[ix], c.y.name.c_str(), c.y.values[iy], e.what());
+      }
+      if (budget) --budget;
+      if (talk) {
+        std::size_t now = 0;
+        for (std::size_t p : pending) now += point_done(dir, p);
+        progress.update(now);
+      }
+    }
+    if (talk) {
+      std::size_t now = 0;
+      for (std::size_t p : pending) now += point_done(dir, p);
+      progress.update(now);
+      progress.finish();
+    }
+  }
+  const std::uint64_t total_errors = comm.sum(errors);
+  r.computed = static_cast<std::size_t>(comm.sum(r.computed));
+  comm.barrier();
+  if (comm.rank() == 0) {
+    JobContext mctx = ctx;
+    r.summary = merge_sweep(c, dir, mctx);
+    r.summary["computed_now"] = r.computed;
+    r.summary["ranks"] = comm.size();
+    r.summary["shard"] = {o.shard_index, o.shard_count};
+    r.summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    io::write_json(dir / "summary.json", r.summary);
+    r.points_done = r.summary["points_done"].get<std::size_t>();
+    r.merged = true;
+    if (talk)
+      std::fprintf(stderr, "sweep: %zu of %zu points finished; wrote %s\n", r.points_done, r.points,
+                   (dir / "rate_map.h5").string().c_str());
+  }
+  comm.barrier();
+  if (total_errors > 0)
+    throw RuntimeError("sweep: " + std::to_string(total_errors) + " point(s) failed (" +
+                       (first_error.empty() ? "on another rank" : first_error) +
+                       "); their messages are in DIR/points/*.error.txt and a rerun retries them");
+  (void)interrupted;
+  return r;
+}
+
+}  // namespace selfcharge::pipeline

@@ -1,0 +1,172 @@
+// The sweep's merge step (sweep.hpp): every finished point on disk into
+// rate_map.h5 (dimension scales on both axes, so xarray selects by χe/η or
+// A/A−B), rate_map.png and the summary.
+#include <cmath>
+#include <cstdio>
+
+#include "selfcharge/compare/plots.hpp"
+#include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/io/h5.hpp"
+#include "selfcharge/pipeline/sweep.hpp"
+
+namespace selfcharge::pipeline {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double num(const io::Json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+}
+
+struct Merged {
+  std::size_t nx = 0, ny = 0;
+  std::vector<double> rate, stderr_, disp_ln;
+  std::vector<std::uint8_t> done, onset;
+  std::vector<std::int64_t> seed;
+  std::size_t with_rate = 0, done_count = 0;
+};
+
+// Standard error of a least-squares slope from the RMS residual of n
+// equally spaced points over [t0, t1]: rms / sqrt(Σ(t − t̄)²),
+// Σ(t − t̄)² = n (n² − 1) Δ² / 12 (the Turing fit reports rms and window).
+double slope_stderr(double rms, double t0, double t1, double t_end, int n_out) {
+  const double delta = t_end / n_out;
+  const double n = std::floor((t1 - t0) / delta + 0.5) + 1;
+  if (!(n > 2) || !(delta > 0) || !std::isfinite(rms)) return std::nan("");
+  return rms / std::sqrt(n * (n * n - 1) * delta * delta / 12.0);
+}
+
+
+}  // namespace
+
+io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext& ctx) {
+  Merged m;
+  m.nx = c.x.values.size();
+  m.ny = c.y.values.size();
+  const std::size_t n = m.nx * m.ny;
+  m.rate.assign(n, std::nan(""));
+  m.stderr_.assign(n, std::nan(""));
+  m.disp_ln.assign(n, std::nan(""));
+  m.done.assign(n, 0);
+  m.onset.assign(n, 0);
+  m.seed.assign(n, 0);
+  const bool dem = c.simulator == SweepSimulator::kDem;
+  std::vector<std::string> notes;
+  for (std::size_t i = 0; i < n; ++i) {
+    m.seed[i] = static_cast<std::int64_t>(c.seed + c.seed_stride * i);
+    const fs::path s = dir / "points" / sweep_point_name(i) / "summary.json";
+    if (!fs::exists(s)) continue;
+    const io::Json j = io::read_json(s);
+    m.done[i] = 1;
+    ++m.done_count;
+    if (dem) {
+      m.rate[i] = num(j, "rate_log10_per_s");
+      m.stderr_[i] = num(j, "rate_log10_stderr_per_s");
+    } else {
+      m.rate[i] = num(j, "rate_log10");
+      m.disp_ln[i] = num(j, "rate_dispersion");
+      m.onset[i] = j.contains("onset") && j["onset"].is_boolean() && j["onset"].get<bool>();
+      if (j.contains("fit") && j["fit"].is_object() && std::isfinite(m.rate[i])) {
+        const io::Json& f = j["fit"];
+        const auto w = f.contains("window") ? f["window"] : io::Json::array();
+        if (w.is_array() && w.size() == 2 && w[0].is_number() && w[1].is_number())
+          m.stderr_[i] = slope_stderr(num(f, "rms_log10"), w[0].get<double>(), w[1].get<double>(),
+                                      c.turing.run.t_end, c.turing.run.n_out);
+      }
+    }
+    if (std::isfinite(m.rate[i])) ++m.with_rate;
+  }
+  if (dem && m.done_count > 0 && m.with_rate == 0)
+    notes.push_back("no DEM point has a charging rate (rate_log10_per_s is null in every point's summary.json): "
+                    "the map is all NaN, which says the runs gave no rate, not that the rate is zero");
+  const std::string bed = sweep_bed_text(c);
+  const std::string xs = c.x.name, ys = c.y.name;
+  const std::string tu = dem ? "s" : "model time unit";
+  {
+    io::H5Writer w(dir / "rate_map.h5");
+    w.write(xs, std::span<const double>(c.x.values), {m.nx},
+            {dem ? "1" : "1/model time unit", dem ? "polarizability chi_e (axis 1)" : "polarisation growth rate A (axis 1)"});
+    w.write(ys, std::span<const double>(c.y.values), {m.ny},
+            {dem ? "1" : "1/model time unit", dem ? "neutralization efficiency eta (axis 0)" : "A - B (axis 0)"});
+    std::vector<std::string> names;
+    auto put = [&](const std::string& name, const std::vector<double>& v, const std::string& units,
+                   const std::string& ln) {
+      w.write(name, std::span<const double>(v), {m.ny, m.nx}, {units, ln});
+      names.push_back(name);
+    };
+    std::vector<double> rate_ln(n);
+    for (std::size_t i = 0; i < n; ++i) rate_ln[i] = m.rate[i] * constants::ln10;
+    if (dem) {
+      put("rate_log10_per_s", m.rate, "decades/s", "slope of log10 q-bar over its linear region (NaN: no rate)");
+      put("rate_log10_stderr_per_s", m.stderr_, "decades/s", "standard error of rate_log10_per_s");
+      put("rate_ln_per_s", rate_ln, "1/s", "rate_log10_per_s * ln 10");
+    } else {
+      std::vector<double> disp_log10(n);
+      for (std::size_t i = 0; i < n; ++i) disp_log10[i] = m.disp_ln[i] / constants::ln10;
+      put("rate_log10", m.rate, "decades/model time unit",
+          "fitted slope of log10 mean|C| over its longest linear region (NaN: none or B < 0)");
+      put("rate_log10_stderr", m.stderr_, "decades/model time unit",
+          "standard error of rate_log10 (from the fit's RMS residual and window)");
+      put("rate_ln", rate_ln, "1/model time unit", "rate_log10 * ln 10");
+      put("rate_dispersion_ln", m.disp_ln, "1/model time unit", "largest Re eigenvalue of the discrete operator");
+      put("rate_dispersion_log10", disp_log10, "decades/model time unit", "rate_dispersion_ln / ln 10");
+      w.write("onset", std::span<const std::uint8_t>(m.onset), {m.ny, m.nx},
+              {"1", "paper's onset predicate A*Dc - B*Dp > 0 or A > B (0 = violet no-growth region)"});
+      names.push_back("onset");
+    }
+    w.write("done", std::span<const std::uint8_t>(m.done), {m.ny, m.nx}, {"1", "1: the point's run finished"});
+    w.write("seed", std::span<const std::int64_t>(m.seed), {m.ny, m.nx}, {"1", "seed of the point's run"});
+    names.push_back("done");
+    names.push_back("seed");
+    for (const auto& d : names) {
+      w.attach_scale(d, 0, ys);
+      w.attach_scale(d, 1, xs);
+    }
+    w.set_attr("/", "simulator", std::string(to_string(c.simulator)));
+    w.set_attr("/", "parameters", std::vector<std::string>{xs, ys});
+    w.set_attr("/", "x_axis", xs);
+    w.set_attr("/", "y_axis", ys);
+    w.set_attr("/", "time_unit", tu);
+    w.set_attr("/", "bed", bed);
+    w.set_attr("/", "layout", std::string("2-D datasets are [") + ys + "][" + xs + "], " + xs + " fastest");
+    w.set_attr("/", "points", static_cast<std::int64_t>(n));
+    w.set_attr("/", "points_done", static_cast<std::int64_t>(m.done_count));
+    w.set_attr("/", "sweep_config", c.source_text);
+    w.close();
+  }
+  compare::HeatMapPlot p;
+  p.title = std::string(dem ? "DEM" : "Turing") + " charging rate, " + std::to_string(m.done_count) + "/" +
+            std::to_string(n) + " points: " + bed.substr(0, 90);
+  p.x_label = dem ? "polarizability chi_e" : "A [1/model time unit]";
+  p.y_label = dem ? "neutralization efficiency eta" : "A - B [1/model time unit]";
+  p.cb_label = dem ? "rate [decades of q-bar per s]" : "rate [decades of mean|C| per model time unit]";
+  p.x = c.x.values;
+  p.y = c.y.values;
+  p.values = m.rate;
+  p.no_data.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) p.no_data[i] = !m.done[i];
+  if (!dem) {
+    p.no_growth.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) p.no_growth[i] = m.done[i] && !m.onset[i] && std::isfinite(m.disp_ln[i]);
+  }
+  compare::plot_heat_map(p, dir / "rate_map.png");
+  (void)ctx;
+  io::Json s;
+  s["points"] = n;
+  s["points_done"] = m.done_count;
+  s["parameters"] = {xs, ys};
+  s["rate_map"] = "rate_map.h5";
+  s["simulator"] = to_string(c.simulator);
+  s["points_with_rate"] = m.with_rate;
+  s["axes"] = {{xs, c.x.values}, {ys, c.y.values}};
+  s["rate_unit"] = dem ? "decades/s" : "decades/model time unit";
+  s["bed"] = bed;
+  s["plot"] = "rate_map.png";
+  s["notes"] = notes;
+  s["version"] = version_text();
+  return s;
+}
+
+}  // namespace selfcharge::pipeline
