@@ -25,3 +25,5 @@ target_include_directories(selfcharge_sweep PUBLIC include)
 target_link_libraries(selfcharge_sweep
   PUBLIC selfcharge_pipeline
   PRIVATE selfcharge_compare MPI::MPI_C tomlplusplus::tomlplusplus selfcharge_warnings)
+# The C API only: OpenMPI's deprecated C++ bindings would need libmpi_cxx.
+set_source_files_properties(src/sweep_mpi.cpp PROPERTIES COMPILE_DEFINITIONS "OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")

@@ -29,7 +29,11 @@ std::vector<double> half_widths(const std::vector<double>& v) {
 
 std::string quoted(const std::string& s) {
   std::string o = "\"";
-  for (char c : s) o += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+  for (char c : s) {
+    if (c == '\n') o += "\\n";  // gnuplot's own newline escape in double quotes
+    else if (c == '"' || c == '\\') o += std::string("\\") + c;
+    else o += c;
+  }
   return o + "\"";
 }
 
@@ -72,7 +76,8 @@ bool plot_heat_map(const HeatMapPlot& p, const std::filesystem::path& png) {
     << "set palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', 3 '#5ec962', 4 '#fde725')\n"
     << "set xrange [" << p.x.front() - hx.front() << ":" << p.x.back() + hx.back() << "]\n"
     << "set yrange [" << p.y.front() - hy.front() << ":" << p.y.back() + hy.back() << "]\n"
-    << "set key outside bottom center horizontal noenhanced\nset tics out\n";
+    << "set key outside bottom center horizontal noenhanced\nset tics out\nset format cb '%.3g'\n"
+    << "set rmargin at screen 0.80\n";
   std::vector<std::string> plots;
   if (!cells[0].empty()) {
     s << io::datablock("cells", cells);

@@ -118,7 +118,7 @@ bool plot_measurements(const std::vector<Measurement>& ms, const fs::path& png) 
   }
   std::ostringstream s;
   s << io::datablock("m", {idx, a, lo, hi}) << "set title 'measured a with its 95% interval' noenhanced\n"
-    << "set xtics (" << tics.str() << ") noenhanced\nset xrange [0.5:" << ms.size() + 0.5 << "]\n"
+    << "set xtics (" << tics.str() << ") noenhanced\nset xrange [0.5:" << static_cast<double>(ms.size()) + 0.5 << "]\n"
     << "set ylabel 'a [1/s]'\nset offsets 0, 0, graph 0.2, graph 0.2\nset key off\n"
     << "plot $m using 1:2:3:4 with yerrorbars pt 7 ps 1.5 lw 2 lc rgb '#1f77b4'\n";
   return io::render_png(s.str(), png, {700, 450});

@@ -117,17 +117,22 @@ std::string sweep_bed_text(const SweepConfig& c) {
   if (!d.grains.empty())
     std::snprintf(b, sizeof b, "DEM explicit scene of %zu grains, |g| = %g m/s^2, t_end = %g s (config %s)",
                   d.grains.size(), g, d.run.t_end_s, c.dem_source.c_str());
-  else
+  else {
+    const std::string kick = d.run.kick_speed_m_s > 0 ? format_number(d.run.kick_speed_m_s) + " m/s"
+                                                      : format_number(d.run.kick_factor) + " sqrt(2 g R)";
+    const std::string box = d.box.reading == dem::BoxReading::kExplicit
+                                ? format_number(d.box.lx_m * 1e3) + " x " + format_number(d.box.ly_m * 1e3) + " mm"
+                                : std::string("reading ") + dem::to_string(d.box.reading);
     std::snprintf(b, sizeof b,
-                  "DEM bed of %d grains, mean radius %g mm (sd %g%%), density %g kg/m^3, box %g x %g mm, "
+                  "DEM bed of %d grains, mean radius %g mm (sd %g%%), density %g kg/m^3, box %s, "
                   "|g| = %g m/s^2, kick %s, t_end = %g s (config %s)",
                   d.bed.grains, d.bed.radius_mean_m * 1e3, d.bed.radius_sd_rel * 100, d.bed.density_kg_m3,
-                  d.box.lx_m * 1e3, d.box.ly_m * 1e3, g,
-                  d.run.kick_speed_m_s > 0 ? (format_number(d.run.kick_speed_m_s) + " m/s").c_str()
-                                           : ("2.7 sqrt(2 g R)" + std::string("")).c_str(),
-                  d.run.t_end_s, c.dem_source.c_str());
+                  box.c_str(), g, kick.c_str(), d.run.t_end_s, c.dem_source.c_str());
+  }
   return b;
 }
+
+namespace {
 
 void run_turing_point(const SweepConfig& c, std::size_t i, std::size_t ix, std::size_t iy, const fs::path& pdir) {
   TuringOptions o = c.turing;
