@@ -36,7 +36,7 @@ void describe(const RateMap& map, Consistency& k) {
   } else {
     s << "The measurement is consistent with " << (map.simulator == "dem" ? "the DEM" : "the Turing model") << " at "
       << k.count << " of " << k.with_rate << " points"
-      << (k.mode == CompareMode::kOnsetSide ? " (onset side only: the points that grow)" : "") << ", with "
+      << (k.mode == CompareMode::kOnsetSide ? " (onset side only: the points that grow)" : "") << ", spanning "
       << map.x_name << " " << range_text(k.x_min, k.x_max) << " and " << map.y_name << " "
       << range_text(k.y_min, k.y_max) << ".";
   }

@@ -120,6 +120,7 @@ RateMap read_rate_map(const std::filesystem::path& path) {
     m.done.assign(nx * ny, 1);
   }
   m.bed = attr_or(r, "bed", m.simulator == "turing" ? "the linear reaction-diffusion model (paper Eq. 4)" : "unknown bed");
+  m.config_text = attr_or(r, "sweep_config", "");
   if (m.simulator == "turing" && !sweep_file) {
     try {
       m.bed += ", Dp = " + std::to_string(r.attr_double("/", "Dp")) + ", Dc = " + std::to_string(r.attr_double("/", "Dc"));

@@ -114,7 +114,7 @@ Doc build(const ReportData& d) {
   if (d.figures.count("levels")) figure(d.figures.at("levels"), "a against the gray level.");
 
   h2("Rate maps");
-  para("The simulated beds are not the experiment's. Experiment: 125-150 um hollow glass spheres (0.14 g/cm^3, about 1e-6 g "
+  para("The simulated beds are not the experiment's. Experiment: hollow glass spheres of 125-150 um diameter (0.14 g/cm^3: 1.4e-7 to 2.5e-7 g "
        "each) vibrated at 2 kHz on a plate under microgravity, a bed of about 9 diameters. Each map says which bed it comes from.");
   for (std::size_t k = 0; k < r.maps.size(); ++k) {
     const RateMap& map = r.maps[k];
@@ -142,16 +142,27 @@ Doc build(const ReportData& d) {
       para(r.measurements[j].label + ": " + r.consistency[k][j].sentence);
     if (!d.flip_sentences[k].empty()) para(d.flip_sentences[k]);
     figure(d.map_figures[k],
-           "Rate map (colour), the measured rate of " + r.measurements.front().label +
-               " as an iso-line (solid) with its 95% band (dashed) where it crosses the map, the consistent points "
-               "circled red, points without a rate marked x" +
+           "Rate map (colour, decades per " + map.time_unit + ")" +
+               (k0.mode == compare::CompareMode::kRate
+                    ? ", the measured rate of " + r.measurements.front().label +
+                          " as an iso-line (solid) with its 95% band (dashed) where they cross the map"
+                    : std::string(", compared by onset side only (no iso-line: no time scale)")) +
+               ", the points consistent with " + r.measurements.front().label +
+               " circled red, points without a rate marked x" +
                (map.onset.empty() ? std::string(".") : std::string(", the predicted no-growth region (onset false) hatched violet.")));
   }
 
   h2("Versions and inputs");
-  pre(d.summary->value("version", std::string()) + "\ncommand: " + d.summary->value("command_line", std::string()));
-  for (const auto& p : o.maps) pre("map: " + p.string());
-  for (const auto& m : o.measured) pre("measured: " + m.path.string());
+  std::string inputs = d.summary->value("version", std::string()) + "\ncommand: " +
+                       d.summary->value("command_line", std::string());
+  for (const auto& m : o.measured) inputs += "\nmeasured: " + m.path.string();
+  for (const auto& p : o.maps) inputs += "\nmap: " + p.string();
+  pre(inputs);
+  for (const RateMap& map : r.maps)
+    if (!map.config_text.empty()) {
+      para("Sweep config of " + map.source.string() + ":");
+      pre(map.config_text);
+    }
   return doc;
 }
 

@@ -93,6 +93,7 @@ struct RateMap {
   std::string time_unit;                  // "s" or "model time unit"
   std::string rate_source;                // which dataset the rates come from
   std::string bed;                        // which bed / model the map comes from
+  std::string config_text;                // the sweep config that made it (sweep maps)
   std::vector<std::string> notes;
   std::size_t nx() const { return x.size(); }
   std::size_t ny() const { return y.size(); }
