@@ -1,0 +1,366 @@
+"""End-to-end tests of `selfcharge sweep` and `selfcharge compare` through the
+binary. References are independent of the code under test: hand-made maps
+written here with h5py and their consistent regions computed here from the
+stated conventions; serial runs as the reference of MPI runs; uninterrupted
+runs as the reference of interrupted ones.
+
+usage: compare_cli_test.py GROUP   (SELFCHARGE_BIN, SELFCHARGE_SOURCE set by ctest)
+"""
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+BIN = os.environ.get("SELFCHARGE_BIN", "build/bin/selfcharge")
+SRC = os.environ.get("SELFCHARGE_SOURCE", ".")
+LN10 = math.log(10.0)
+MPI_ENV = {
+    "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+    # A container without network: shared memory between the ranks only.
+    "OMPI_MCA_btl": "self,vader", "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
+    "OMPI_MCA_rmaps_base_oversubscribe": "1", "OMPI_MCA_oob_tcp_if_include": "lo",
+}
+
+
+def run(args, expect=0, env=None):
+    e = dict(os.environ)
+    if env:
+        e.update(env)
+    p = subprocess.run(args, capture_output=True, text=True, env=e, timeout=900)
+    if p.returncode != expect:
+        sys.exit(f"FAIL {' '.join(args)}: exit {p.returncode} (expected {expect})\n{p.stdout}\n{p.stderr}")
+    return p
+
+
+def check(cond, what):
+    if not cond:
+        sys.exit("FAIL " + what)
+    print("ok  " + what)
+
+
+def write_dem_map(path, chi, eta, rate, se, done=None):
+    with h5py.File(path, "w") as f:
+        f["chi_e"] = chi
+        f["eta"] = eta
+        f["rate_log10_per_s"] = rate
+        f["rate_log10_stderr_per_s"] = se
+        f["done"] = np.ones_like(rate, dtype=np.uint8) if done is None else done
+        f.attrs["bed"] = "hand-made test map"
+
+
+def expected_points(chi, eta, rate, se, lo, hi, n=2.0, z=1.96, done=None):
+    """Points whose rate ± z·se overlaps [lo, hi]/(n ln 10) (the stated conventions)."""
+    tlo, thi = lo / (n * LN10), hi / (n * LN10)
+    pts = set()
+    for j, e in enumerate(eta):
+        for i, c in enumerate(chi):
+            r = rate[j, i]
+            if done is not None and not done[j, i]:
+                continue
+            if np.isfinite(r) and r + z * se[j, i] >= tlo and r - z * se[j, i] <= thi:
+                pts.add((float(c), float(e)))
+    return pts
+
+
+def fake_analyze(d, a, lo, hi, se, levels=None):
+    os.makedirs(d, exist_ok=True)
+    t = np.arange(0.1, 4.0, 0.2)
+    h = 1.0 + 2.0 * np.exp(-a * t)
+    s = {"frames": 440, "fps": 110.0, "window_s": 0.2, "plate_row": 400.0,
+         "level": {"value": 110.0, "mode": "auto"},
+         "heights": {"t_s": t.tolist(), "h": h.tolist(), "h_stderr": [0.01] * len(t), "unit": "mm"},
+         "fit": {"converged": True, "a_per_s": a, "a_stderr": se, "a_ci95": [lo, hi], "h0": 1.0, "h1": 2.0,
+                 "r2": 0.998, "warnings": []}}
+    if levels:
+        s["level_sensitivity"] = levels
+    json.dump(s, open(os.path.join(d, "summary.json"), "w"))
+
+
+def group_handmade_map(tmp):
+    chi = np.linspace(0, 1, 5)
+    eta = np.linspace(0, 1, 5)
+    rate = 0.6 * np.outer(eta, chi)          # [eta][chi], decades/s
+    se = np.full_like(rate, 0.005)
+    rate[0, 4] = np.nan                       # a point without a rate
+    done = np.ones_like(rate, dtype=np.uint8)
+    done[4, 0] = 0                            # a point not computed
+    dem = os.path.join(tmp, "dem_map.h5")
+    write_dem_map(dem, chi, eta, rate, se, done)
+    # A Turing map as `turing --map` writes it (dispersion rates, no done).
+    A = np.linspace(0, 0.001, 4)
+    AmB = np.linspace(-0.001, 0, 3)
+    tr = np.outer(np.ones(3), A) * 100.0      # decades per model time unit
+    onset = (np.outer(np.ones(3), A) > 0).astype(np.uint8)
+    tur = os.path.join(tmp, "turing_map.h5")
+    with h5py.File(tur, "w") as f:
+        f["A"] = A
+        f["A_minus_B"] = AmB
+        f["rate_dispersion_log10"] = tr
+        f["onset"] = onset
+    # Primary: an analyze-like directory (taped plate, with a level
+    # sensitivity whose last level flips the DEM judgement); second: a fit JSON.
+    taped = os.path.join(tmp, "taped")
+    fake_analyze(taped, 1.40, 1.34, 1.46, 0.03,
+                 {"levels": [100, 110, 120], "a_per_s": [1.0, 1.40, 2.5], "a_stderr": [0.03, 0.03, 0.03],
+                  "consistent": False})
+    bare = os.path.join(tmp, "bare.json")
+    json.dump({"converged": True, "a_per_s": 1.31, "a_stderr": 0.03, "a_ci95": [1.25, 1.37]}, open(bare, "w"))
+    # Seconds per model time unit that put the taped measurement on the
+    # third A column (rate 100·A[2] decades per unit).
+    tau = (100.0 * A[2]) / (1.40 / (2 * LN10))
+    out = os.path.join(tmp, "cmp")
+    run([BIN, "-q", "compare", "--measured", "taped plate=" + taped, "--measured", "bare plate=" + bare,
+         "--sim", dem, "--sim", tur, "--out", out, "--turing-time-scale-s", repr(tau),
+         "--time-scale-source", "test: chosen to put the measurement on the third A column"])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["measured"]["a_per_s"] == 1.40 and s["measured"]["a_ci95"] == [1.34, 1.46], "measured a and interval")
+    c = s["conventions"]
+    check(c["exponent_n"] == 2 and abs(c["time_scale"]["turing_s_per_model_time_unit"] - tau) < 1e-12,
+          "conventions: n = 2 and the time scale")
+    m0 = s["maps"][0]
+    exp = expected_points(chi, eta, rate, se, 1.34, 1.46, done=done)
+    got = {tuple(p) for p in m0["consistent"]["region"]["points"]}
+    check(m0["consistent"]["any"] and got == exp and len(exp) == 2,
+          f"DEM consistent region is the hand-computed one {sorted(exp)} (got {sorted(got)})")
+    check(m0["level_flip"]["flips"] is True, "a gray level within the sensitivity range flips the DEM judgement")
+    bare_region = {tuple(p) for p in m0["by_measurement"][1]["region"]["points"]}
+    check(bare_region == expected_points(chi, eta, rate, se, 1.25, 1.37, done=done),
+          "the second measurement has its own region")
+    check(s["differences"][0]["differ"] is True and abs(s["differences"][0]["z_score"] + 0.09 / (0.03 * 2 ** 0.5)) < 1e-9,
+          "taped vs bare: differ at 2.12 sigma")
+    m1 = s["maps"][1]
+    # Turing: the measurement is 100·A[2] dec/unit, band ±(0.06/(2 ln10))·tau; no stderr.
+    tlo, thi = 1.34 / (2 * LN10) * tau, 1.46 / (2 * LN10) * tau
+    exp_t = {(float(a), float(d)) for j, d in enumerate(AmB) for i, a in enumerate(A) if tlo <= tr[j, i] <= thi}
+    got_t = {tuple(p) for p in m1["consistent"]["region"]["points"]}
+    check(m1["mode"] == "rate" and got_t == exp_t and len(exp_t) == 3, f"Turing region with a time scale {sorted(exp_t)} (got {sorted(got_t)})")
+    # Without a time scale: onset side.
+    out2 = os.path.join(tmp, "cmp2")
+    run([BIN, "-q", "compare", "--measured", bare, "--sim", tur, "--out", out2])
+    s2 = json.load(open(os.path.join(out2, "summary.json")))
+    check(s2["maps"][0]["mode"] == "onset_side" and s2["maps"][0]["consistent"]["region"]["count"] == int(onset.sum()),
+          "Turing without a time scale: the growing side of the onset")
+    check(s2["conventions"]["time_scale"]["turing_s_per_model_time_unit"] is None, "no time scale recorded as null")
+    html = open(os.path.join(out, "report.html")).read()
+    check("http://" not in html and "https://" not in html and html.count("data:image/png;base64,") >= 4,
+          "report.html is self-contained (figures as data URIs)")
+    md = open(os.path.join(out, "report.md")).read()
+    check("a_h = n * a_q" in md and "flips" in md and "not the experiment" in md, "report.md states conventions, flip, beds")
+    # An existing report is not overwritten without --force.
+    p = run([BIN, "compare", "--measured", bare, "--sim", tur, "--out", out2], expect=2)
+    check("--force" in p.stderr, "refuses to overwrite without --force")
+
+
+def group_bad_inputs(tmp):
+    bare = os.path.join(tmp, "bare.json")
+    json.dump({"converged": True, "a_per_s": 1.31, "a_stderr": 0.03, "a_ci95": [1.25, 1.37]}, open(bare, "w"))
+    empty = os.path.join(tmp, "empty.h5")
+    with h5py.File(empty, "w") as f:
+        f["foo"] = [1.0]
+    nota = os.path.join(tmp, "notameasurement.json")
+    json.dump({"frames": 3}, open(nota, "w"))
+    good = os.path.join(tmp, "good.h5")
+    write_dem_map(good, np.array([0.0, 1.0]), np.array([0.5]), np.array([[0.1, 0.2]]), np.zeros((1, 2)))
+
+    def refuses(args, what):
+        out = os.path.join(tmp, "o_" + str(abs(hash(what))))
+        p = run([BIN] + [a.replace("OUT", out) for a in args], expect=2)
+        lines = p.stderr.strip().splitlines()
+        check(len(lines) == 1 and lines[0].startswith("selfcharge: error:") and not os.path.exists(out),
+              f"{what}: exit 2, one line, nothing written ({lines[-1] if lines else ''})")
+
+    refuses(["compare", "--measured", bare, "--sim", os.path.join(tmp, "missing.h5"), "--out", "OUT"], "missing map")
+    refuses(["compare", "--measured", bare, "--sim", empty, "--out", "OUT"], "map without rate datasets")
+    refuses(["compare", "--measured", bare, "--sim", bare, "--out", "OUT"], "map that is not HDF5")
+    refuses(["compare", "--measured", nota, "--sim", good, "--out", "OUT"], "measured file neither analyze nor fit")
+    refuses(["compare", "--measured", tmp, "--sim", good, "--out", "OUT"], "measured directory without summary.json")
+    refuses(["compare", "--measured", bare, "--sim", good, "--out", "OUT", "--exponent-n", "0"], "exponent 0")
+    refuses(["compare", "--measured", bare, "--sim", good, "--out", "OUT", "--turing-time-scale-s", "2"],
+            "time scale without its source")
+    cfgs = {
+        "unknown key": "[sweep]\nA = [0.0]\nA_minus_B = [0.0]\nfoo = 1\n",
+        "unknown table": "[sweep]\nA = [0.0]\nA_minus_B = [0.0]\n[dem]\n",
+        "empty grid": "[sweep]\nA = { min = 0.0, max = 1.0, n = 0 }\nA_minus_B = [0.0]\n",
+        "huge grid": "[sweep]\nA = { min = 0.0, max = 1.0, n = 400 }\nA_minus_B = { min = -1.0, max = 0.0, n = 400 }\n",
+        "unsorted axis": "[sweep]\nA = [0.2, 0.1]\nA_minus_B = [0.0]\n",
+    }
+    for what, text in cfgs.items():
+        f = os.path.join(tmp, what.replace(" ", "_") + ".toml")
+        open(f, "w").write(text)
+        refuses(["sweep", "turing", "--config", f, "--out", "OUT"], "sweep config: " + what)
+    ok = os.path.join(tmp, "ok.toml")
+    open(ok, "w").write("[sweep]\nA = [0.0]\nA_minus_B = [0.0]\n")
+    refuses(["sweep", "turing", "--config", ok, "--out", "OUT", "--shard", "2/2"], "shard index out of range")
+    refuses(["sweep", "granular", "--config", ok, "--out", "OUT"], "unknown simulator")
+
+
+def turing_cfg(tmp, n=3):
+    f = os.path.join(tmp, "sweep_turing_small.toml")
+    open(f, "w").write(
+        f"[sweep]\nA = {{ min = 0.0, max = 0.001, n = {n} }}\nA_minus_B = {{ min = -0.001, max = 0.0, n = {n} }}\n"
+        "seed_stride = 1\n[turing]\nnx = 8\nny = 8\nnz = 4\nt_end = 5e4\nn_out = 100\n")
+    return f
+
+
+def dem_cfg(tmp):
+    f = os.path.join(tmp, "sweep_dem_tiny.toml")
+    open(f, "w").write(
+        "[sweep]\nchi_e = [0.5, 1.0]\neta = [0.5, 1.0]\nseed_stride = 1\n"
+        "[dem.box]\nlx_m = 0.006\nly_m = 0.006\n[dem.bed]\ngrains = 8\n"
+        "[dem.run]\nsettle_max_s = 0.01\nt_end_s = 0.01\n"
+        "[dem.output]\nsample_interval_s = 0.001\nsnapshot_interval_s = 0.005\ncheckpoint_interval_s = 0.002\n")
+    return f
+
+
+def same_maps(a, b):
+    with h5py.File(a) as fa, h5py.File(b) as fb:
+        if set(fa.keys()) != set(fb.keys()):
+            return False
+        return all(np.array_equal(fa[k][()], fb[k][()], equal_nan=True) for k in fa)
+
+
+def final_grains(d, n):
+    return [json.load(open(os.path.join(d, "points", f"p{i:05d}", "summary.json")))["final_grains"] for i in range(n)]
+
+
+def group_sweep_mpi_equals_serial(tmp):
+    for sim, cfg, n in (("turing", turing_cfg(tmp), 9), ("dem", dem_cfg(tmp), 4)):
+        t0 = time.time()
+        run([BIN, "-q", "sweep", sim, "--config", cfg, "--out", os.path.join(tmp, sim + "_serial")])
+        t1 = time.time()
+        run(["mpirun", "-n", "2", "--allow-run-as-root", "--oversubscribe", BIN, "-q", "sweep", sim, "--config", cfg,
+             "--out", os.path.join(tmp, sim + "_mpi")], env=MPI_ENV)
+        t2 = time.time()
+        print(f"     {sim}: {n} points serial {t1 - t0:.2f} s, mpirun -n 2 {t2 - t1:.2f} s")
+        s = json.load(open(os.path.join(tmp, sim + "_mpi", "summary.json")))
+        check(s["ranks"] == 2 and s["points_done"] == n, f"{sim}: mpirun ran 2 ranks, all {n} points")
+        check(same_maps(os.path.join(tmp, sim + "_serial", "rate_map.h5"), os.path.join(tmp, sim + "_mpi", "rate_map.h5")),
+              f"{sim}: the mpirun map equals the serial map exactly")
+        if sim == "dem":
+            check(final_grains(os.path.join(tmp, "dem_serial"), n) == final_grains(os.path.join(tmp, "dem_mpi"), n),
+                  "dem: every point's final grains are bit-identical under mpirun")
+        with h5py.File(os.path.join(tmp, sim + "_serial", "rate_map.h5")) as f:
+            x = "chi_e" if sim == "dem" else "A"
+            check(f["done"].dims[1][0].name.endswith(x), f"{sim}: rate_map.h5 has the {x} dimension scale")
+    # Shards of a job array, then a merge, give the same map too.
+    cfg = turing_cfg(tmp)
+    out = os.path.join(tmp, "turing_shards")
+    for i in range(3):
+        run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out, "--shard", f"{i}/3"])
+    run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out, "--merge-only"])
+    check(same_maps(os.path.join(tmp, "turing_serial", "rate_map.h5"), os.path.join(out, "rate_map.h5")),
+          "turing: three shards + merge give the serial map")
+
+
+def point_mtimes(d):
+    r = {}
+    for p in sorted(os.listdir(os.path.join(d, "points"))):
+        s = os.path.join(d, "points", p, "summary.json")
+        if os.path.exists(s):
+            r[p] = os.stat(s).st_mtime_ns
+    return r
+
+
+def group_sweep_rerun_completes_missing(tmp):
+    cfg = turing_cfg(tmp)
+    ref = os.path.join(tmp, "ref")
+    run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", ref])
+    # 1. Stopped after 4 points, rerun: only the other 5 run.
+    out = os.path.join(tmp, "stopped")
+    run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out, "--max-points", "4"])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["points_done"] == 4, "stopped sweep: 4 of 9 points done, map merged with the rest missing")
+    before = point_mtimes(out)
+    run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    after = point_mtimes(out)
+    check(s["computed_now"] == 5 and s["points_done"] == 9 and all(after[p] == t for p, t in before.items()),
+          "rerun computed only the 5 missing points and left the finished ones untouched")
+    check(same_maps(os.path.join(ref, "rate_map.h5"), os.path.join(out, "rate_map.h5")), "completed map equals the uninterrupted one")
+    # 2. Killed by a signal in the middle, rerun: only the missing ones.
+    out = os.path.join(tmp, "killed")
+    p = subprocess.Popen([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out])
+    deadline = time.time() + 300
+    while time.time() < deadline and (not os.path.isdir(os.path.join(out, "points")) or len(point_mtimes(out)) < 2):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    done_at_kill = len(point_mtimes(out))
+    run([BIN, "-q", "sweep", "turing", "--config", cfg, "--out", out])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(done_at_kill < 9 and s["computed_now"] == 9 - done_at_kill and s["points_done"] == 9,
+          f"killed after {done_at_kill} points: the rerun computed the other {9 - done_at_kill}")
+    check(same_maps(os.path.join(ref, "rate_map.h5"), os.path.join(out, "rate_map.h5")), "killed + rerun map equals the uninterrupted one")
+    # 3. DEM points stopped mid-run resume from their own checkpoints.
+    cfg = dem_cfg(tmp)
+    dref = os.path.join(tmp, "dem_ref")
+    run([BIN, "-q", "sweep", "dem", "--config", cfg, "--out", dref])
+    out = os.path.join(tmp, "dem_stopped")
+    run([BIN, "-q", "sweep", "dem", "--config", cfg, "--out", out, "--point-max-steps", "1500"])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    ck = all(os.path.exists(os.path.join(out, "points", f"p{i:05d}", "checkpoint.h5")) for i in range(4))
+    check(s["points_done"] == 0 and ck, "DEM points stopped mid-run: none done, each has its checkpoint")
+    run([BIN, "-q", "sweep", "dem", "--config", cfg, "--out", out])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["points_done"] == 4 and final_grains(out, 4) == final_grains(dref, 4),
+          "resumed DEM points end bit-identical to uninterrupted ones")
+    # A different config in the same DIR is refused without --force.
+    other = os.path.join(tmp, "other.toml")
+    open(other, "w").write(open(cfg).read().replace("grains = 8", "grains = 6"))
+    run([BIN, "-q", "sweep", "dem", "--config", other, "--out", out], expect=2)
+    print("ok  a different config in the same DIR is refused without --force")
+
+
+def group_report_in_chromium(tmp):
+    chromium = shutil.which("chromium")
+    if not chromium:
+        sys.exit("FAIL chromium is not installed (scripts/setup-deps.sh installs it)")
+    dem = os.path.join(tmp, "dem_map.h5")
+    chi = np.linspace(0, 1, 4)
+    eta = np.linspace(0, 1, 3)
+    write_dem_map(dem, chi, eta, 0.6 * np.outer(eta, chi), np.full((3, 4), 0.01))
+    meas = os.path.join(tmp, "analyze")
+    fake_analyze(meas, 1.31, 1.25, 1.37, 0.03,
+                 {"levels": [100, 110], "a_per_s": [1.3, 1.35], "a_stderr": [0.03, 0.03], "consistent": True})
+    out = os.path.join(tmp, "cmp")
+    run([BIN, "-q", "compare", "--measured", meas, "--sim", dem, "--out", out])
+    html = open(os.path.join(out, "report.html")).read()
+    n_img = html.count("<img ")
+    probe = os.path.join(tmp, "probe.html")
+    script = ("<script>window.addEventListener('load', function () {"
+              "var r = Array.from(document.images).map(function (i) { return i.complete ? i.naturalWidth : -1; });"
+              "var p = document.createElement('pre'); p.id = 'img-probe'; p.textContent = JSON.stringify(r);"
+              "document.body.appendChild(p); });</script>")
+    open(probe, "w").write(html.replace("</body>", script + "</body>"))
+    profile = tempfile.mkdtemp(prefix="chromium-profile-", dir=tmp)
+    p = run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--user-data-dir=" + profile, "--virtual-time-budget=10000", "--dump-dom", "file://" + probe])
+    import re
+    m = re.search(r'<pre id="img-probe">(.*?)</pre>', p.stdout)
+    check(m is not None, "chromium ran the probe script")
+    widths = json.loads(m.group(1))
+    check(len(widths) == n_img and n_img >= 3 and all(w > 0 for w in widths),
+          f"chromium loaded every image of report.html ({len(widths)} images, widths {widths})")
+
+
+def main():
+    group = sys.argv[1]
+    tmp = tempfile.mkdtemp(prefix="selfcharge-compare-" + group + "-")
+    try:
+        globals()["group_" + group](tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print("PASS", group)
+
+
+if __name__ == "__main__":
+    main()
