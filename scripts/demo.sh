@@ -1,19 +1,48 @@
 #!/usr/bin/env bash
 # The whole chain on sample_data/ with small defaults (CONTRACT.md `make demo`):
-#   1. analyze the sample drop-tower video -> superpositions, profiles, h(t), fit of a
-#   2. the Turing model (exact solver, paper's Fig. 5b parameters) and its rate map
-#   3. a small DEM bed (settle, then kick)
-#   4. out/demo/report.md: what each step measured, with the conventions used.
+#   1. analyze the sample drop-tower video -> h(t), the fit of a        (out/demo/analyze)
+#   2. a small Turing rate map over (A, A - B), 6 x 6 exact runs        (out/demo/sweep_turing)
+#   3. a small DEM sweep over (chi_e, eta) on 2 MPI ranks               (out/demo/sweep_dem)
+#   4. compare: the measured a against both maps, conventions stated    (out/demo/report.html,
+#      report.md, summary.json)
+# A rerun reuses finished sweep points (the sweeps skip them). docs/compare.md
+# and docs/sweep.md say how to scale each step to paper size and onto a cluster.
 set -euo pipefail
 BIN=${1:-build/bin/selfcharge}
 OUT=${2:-out/demo}
 mkdir -p "$OUT"
-echo "== 1/3 analyze sample_data/drop_tower_synth.mp4 -> $OUT/analyze" >&2
+T0=$(date +%s.%N)
+stamp() { python3 -c "import time,sys; print(f'{time.time()-float(sys.argv[1]):.1f}')" "$T0"; }
+TIMES="$OUT/.demo_times.tmp"
+: > "$TIMES"
+
+echo "== 1/4 analyze sample_data/drop_tower_synth.mp4 -> $OUT/analyze" >&2
 "$BIN" analyze sample_data/drop_tower_synth.mp4 --out "$OUT/analyze" --px-per-mm 30 --force
-echo "== 2/3 turing -> $OUT/turing" >&2
-"$BIN" turing --out "$OUT/turing" --map --force
-echo "== 3/3 dem (200 grains, short) -> $OUT/dem" >&2
-"$BIN" dem --config sample_data/dem_small_bed.toml --out "$OUT/dem" --force
-/usr/bin/python3 scripts/demo_report.py "$OUT" > "$OUT/.report.md.tmp"
-mv "$OUT/.report.md.tmp" "$OUT/report.md"
-echo "demo: report at $OUT/report.md" >&2
+echo "analyze $(stamp)" >> "$TIMES"
+
+echo "== 2/4 sweep turing (6 x 6 points) -> $OUT/sweep_turing" >&2
+"$BIN" sweep turing --config sample_data/sweep_turing.toml --out "$OUT/sweep_turing" --force
+echo "sweep_turing $(stamp)" >> "$TIMES"
+
+echo "== 3/4 sweep dem (2 x 2 points of a 12-grain bed) on 2 ranks -> $OUT/sweep_dem" >&2
+if command -v mpirun >/dev/null 2>&1; then
+  # OpenMPI in a container: shared memory between the ranks, no network;
+  # running as root needs the two ALLOW variables.
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader \
+  OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1 \
+    mpirun -n 2 "$BIN" sweep dem --config sample_data/sweep_dem.toml --out "$OUT/sweep_dem" --force
+else
+  echo "demo: mpirun not found; the DEM sweep runs on one process" >&2
+  "$BIN" sweep dem --config sample_data/sweep_dem.toml --out "$OUT/sweep_dem" --force
+fi
+echo "sweep_dem $(stamp)" >> "$TIMES"
+
+echo "== 4/4 compare -> $OUT/report.html" >&2
+"$BIN" compare --measured "sample video=$OUT/analyze" \
+  --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" --out "$OUT" --force
+echo "compare $(stamp)" >> "$TIMES"
+
+/usr/bin/python3 scripts/demo_report.py "$OUT" "$TIMES" > "$OUT/.demo.md.tmp"
+mv "$OUT/.demo.md.tmp" "$OUT/demo.md"
+rm -f "$TIMES"
+echo "demo: report at $OUT/report.html (and report.md); the steps and their times in $OUT/demo.md" >&2

@@ -23,6 +23,8 @@ PKGS=(
   paraview python3-paraview                 # tests: dem.xdmf opened by pvbatch (Xdmf3 reader)
   imagej default-jre-headless               # tests: superpositions.tif opened by ImageJ
   libtiff-dev                               # imaging: the ImageJ TIFF stack
+  openmpi-bin libopenmpi-dev                # sweep: points over MPI ranks (mpirun)
+  chromium                                  # tests: report.html rendered headless, every image loaded
 )
 
 missing=()
