@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <exception>
+#include <string>
 
 #include "selfcharge/core/error.hpp"
 
@@ -19,7 +20,16 @@ bool launched_by_mpirun() {
 }  // namespace
 
 SweepComm::SweepComm() {
-  if (!launched_by_mpirun()) return;
+  if (!launched_by_mpirun()) {
+    // Several tasks of one srun step without an MPI wire-up would each run
+    // every point, into the same directories.
+    const char* n = std::getenv("SLURM_STEP_NUM_TASKS");
+    if (n && std::atoi(n) > 1)
+      throw InputError("sweep: started as " + std::string(n) +
+                       " Slurm tasks without MPI (no PMI/PMIx); use srun --mpi=pmix or mpirun, or one task per "
+                       "shard with {shard}");
+    return;
+  }
   int initialized = 0;
   MPI_Initialized(&initialized);
   if (!initialized && MPI_Init(nullptr, nullptr) != MPI_SUCCESS)
