@@ -121,6 +121,9 @@ RateMap read_rate_map(const std::filesystem::path& path) {
   }
   m.bed = attr_or(r, "bed", m.simulator == "turing" ? "the linear reaction-diffusion model (paper Eq. 4)" : "unknown bed");
   m.config_text = attr_or(r, "sweep_config", "");
+  const std::string dem_config = attr_or(r, "dem_config", "");
+  if (!dem_config.empty())
+    m.config_text += "\n# ---- the DEM config of every point (" + attr_or(r, "dem_config_source", "") + ") ----\n" + dem_config;
   if (m.simulator == "turing" && !sweep_file) {
     try {
       m.bed += ", Dp = " + std::to_string(r.attr_double("/", "Dp")) + ", Dc = " + std::to_string(r.attr_double("/", "Dc"));

@@ -205,63 +205,109 @@ io::Json region_json(const RateMap& map, const Consistency& k) {
   return {{"any", k.any}, {"mode", compare::to_string(k.mode)}, {"region", r}};
 }
 
-}  // namespace
-
-CompareResult run_compare(const CompareOptions& o, const JobContext& ctx) {
-  std::string err;
-  if (!o.IsValid(&err)) throw InputError(err);
+// Stage 1: every input read (InputError before anything is written), every
+// map judged against every measurement.
+CompareResult judge(const CompareOptions& o) {
   CompareResult res;
-  // Every input is read before anything is written.
   for (const MeasuredInput& in : o.measured) res.measurements.push_back(compare::read_measurement(in.path, in.label));
   for (const auto& p : o.maps) res.maps.push_back(compare::read_rate_map(p));
-  const compare::Conventions& c = o.conventions;
   for (const RateMap& map : res.maps) {
     std::vector<Consistency> row;
     for (const Measurement& m : res.measurements)
-      row.push_back(compare::consistent_region(map, m.a_per_s, m.a_ci95_lo, m.a_ci95_hi, c));
+      row.push_back(compare::consistent_region(map, m.a_per_s, m.a_ci95_lo, m.a_ci95_hi, o.conventions));
     res.consistency.push_back(std::move(row));
   }
+  return res;
+}
 
-  OutputDir out(o.output.out_dir, o.output.force);
-  ReportData rd;
-  rd.options = &o;
-  rd.result = &res;
+// Stage 2: the figures (a missing gnuplot leaves them out, never fails the run).
+void draw_figures(const CompareOptions& o, const CompareResult& res, const OutputDir& out, ReportData& rd) {
   if (plot_fits(res.measurements, out.file("fit.png"))) rd.figures["fit"] = "fit.png";
   if (plot_levels(res.measurements, out.file("level_sensitivity.png"))) rd.figures["levels"] = "level_sensitivity.png";
-  if (plot_measurements(res.measurements, out.file("measurements.png"))) rd.figures["measurements"] = "measurements.png";
-  const Measurement& primary = res.measurements.front();
+  if (res.measurements.size() > 1 && plot_measurements(res.measurements, out.file("measurements.png")))
+    rd.figures["measurements"] = "measurements.png";
+  for (std::size_t k = 0; k < res.maps.size(); ++k) {
+    const std::string png = "map_" + std::to_string(k + 1) + "_" + res.maps[k].simulator + ".png";
+    const bool ok = plot_map(res.maps[k], res.consistency[k][0], res.measurements.front(), o.conventions, out.file(png));
+    rd.map_figures.push_back(ok ? png : "");
+  }
+}
 
+io::Json measurement_json(const Measurement& m, const compare::Conventions& c) {
+  return io::Json{{"label", m.label},
+                  {"source", m.source.string()},
+                  {"kind", m.kind},
+                  {"a_per_s", m.a_per_s},
+                  {"a_stderr", m.a_stderr},
+                  {"a_ci95", {m.a_ci95_lo, m.a_ci95_hi}},
+                  {"r2", m.r2},
+                  {"a_q_log10_per_s", compare::height_rate_to_charge_log10(m.a_per_s, c)},
+                  {"a_q_log10_ci95",
+                   {compare::height_rate_to_charge_log10(m.a_ci95_lo, c),
+                    compare::height_rate_to_charge_log10(m.a_ci95_hi, c)}},
+                  {"level_sensitivity", m.level_sensitivity ? io::Json("present") : io::Json("absent")},
+                  {"warnings", m.warnings}};
+}
+
+io::Json conventions_json(const CompareOptions& o) {
+  const compare::Conventions& c = o.conventions;
+  return {{"log_base", {{"measured", "e (a is the natural-log rate of h)"}, {"maps", "10 (decades of the mean charge)"}}},
+          {"rate_ln_from_log10", "rate_ln = rate_log10 * ln 10"},
+          {"exponent_n", c.exponent_n},
+          {"relation", "a_h = n * a_q (h ~ KE/F, F ~ q^n)"},
+          {"measured_to_map", "a_q,log10 = a / (n ln 10)"},
+          {"time_scale",
+           {{"turing_s_per_model_time_unit", c.has_time_scale() ? io::Json(c.turing_time_scale_s) : io::Json(nullptr)},
+            {"source", c.has_time_scale() ? o.time_scale_source
+                                          : std::string("none: Turing maps are compared by the onset side only")},
+            {"dem", "seconds (simulated time)"}}},
+          {"z", c.z}};
+}
+
+io::Json map_json(const CompareResult& res, std::size_t k, const compare::Conventions& c, ReportData& rd) {
+  const RateMap& map = res.maps[k];
+  std::size_t done = 0;
+  for (int d : map.done) done += d != 0;
+  const Consistency& k0 = res.consistency[k][0];
+  io::Json mj;
+  mj["file"] = map.source.string();
+  mj["simulator"] = map.simulator;
+  mj["bed"] = map.bed;
+  mj["parameters"] = {map.x_name, map.y_name};
+  mj["time_unit"] = map.time_unit;
+  mj["rate_source"] = map.rate_source;
+  mj["points"] = map.x.size() * map.y.size();
+  mj["points_done"] = done;
+  mj["mode"] = compare::to_string(k0.mode);
+  mj["measured_in_map_units"] = {{"value", k0.target}, {"ci95", {k0.target_lo, k0.target_hi}},
+                                 {"unit", "decades/" + map.time_unit}};
+  const io::Json reg = region_json(map, k0);
+  mj["consistent"] = {{"any", reg["any"]}, {"region", reg["region"]}};
+  io::Json by = io::Json::array();
+  for (std::size_t j = 0; j < res.measurements.size(); ++j) {
+    io::Json e = region_json(map, res.consistency[k][j]);
+    e["label"] = res.measurements[j].label;
+    e["sentence"] = res.consistency[k][j].sentence;
+    by.push_back(e);
+  }
+  mj["by_measurement"] = by;
+  std::string flip_sentence;
+  mj["level_flip"] = level_flip(map, res.measurements.front(), k0, c, &flip_sentence);
+  rd.flip_sentences.push_back(flip_sentence);
+  mj["sentence"] = k0.sentence;
+  mj["notes"] = map.notes;
+  mj["figure"] = rd.map_figures[k];
+  return mj;
+}
+
+// Stage 3: summary.json (CONTRACT.md keys first).
+io::Json summary_json(const CompareOptions& o, const CompareResult& res, const JobContext& ctx, ReportData& rd) {
+  const compare::Conventions& c = o.conventions;
   io::Json s;
-  auto mjson = [&](const Measurement& m) {
-    return io::Json{{"label", m.label},
-                    {"source", m.source.string()},
-                    {"kind", m.kind},
-                    {"a_per_s", m.a_per_s},
-                    {"a_stderr", m.a_stderr},
-                    {"a_ci95", {m.a_ci95_lo, m.a_ci95_hi}},
-                    {"r2", m.r2},
-                    {"a_q_log10_per_s", compare::height_rate_to_charge_log10(m.a_per_s, c)},
-                    {"a_q_log10_ci95",
-                     {compare::height_rate_to_charge_log10(m.a_ci95_lo, c),
-                      compare::height_rate_to_charge_log10(m.a_ci95_hi, c)}},
-                    {"level_sensitivity", m.level_sensitivity ? io::Json("present") : io::Json("absent")},
-                    {"warnings", m.warnings}};
-  };
-  s["measured"] = mjson(primary);
-  s["conventions"] = {
-      {"log_base", {{"measured", "e (a is the natural-log rate of h)"}, {"maps", "10 (decades of the mean charge)"}}},
-      {"rate_ln_from_log10", "rate_ln = rate_log10 * ln 10"},
-      {"exponent_n", c.exponent_n},
-      {"relation", "a_h = n * a_q (h ~ KE/F, F ~ q^n)"},
-      {"measured_to_map", "a_q,log10 = a / (n ln 10)"},
-      {"time_scale",
-       {{"turing_s_per_model_time_unit", c.has_time_scale() ? io::Json(c.turing_time_scale_s) : io::Json(nullptr)},
-        {"source", c.has_time_scale() ? o.time_scale_source
-                                      : std::string("none: Turing maps are compared by the onset side only")},
-        {"dem", "seconds (simulated time)"}}},
-      {"z", c.z}};
+  s["measured"] = measurement_json(res.measurements.front(), c);
+  s["conventions"] = conventions_json(o);
   io::Json ms = io::Json::array();
-  for (const Measurement& m : res.measurements) ms.push_back(mjson(m));
+  for (const Measurement& m : res.measurements) ms.push_back(measurement_json(m, c));
   s["measurements"] = ms;
   io::Json diffs = io::Json::array();
   for (std::size_t i = 0; i < res.measurements.size(); ++i)
@@ -277,59 +323,37 @@ CompareResult run_compare(const CompareOptions& o, const JobContext& ctx) {
     }
   s["differences"] = diffs;
   io::Json maps = io::Json::array();
-  for (std::size_t k = 0; k < res.maps.size(); ++k) {
-    const RateMap& map = res.maps[k];
-    const std::string png = "map_" + std::to_string(k + 1) + "_" + map.simulator + ".png";
-    if (plot_map(map, res.consistency[k][0], primary, c, out.file(png))) rd.map_figures.push_back(png);
-    else rd.map_figures.push_back("");
-    std::size_t done = 0;
-    for (int d : map.done) done += d != 0;
-    io::Json mj;
-    mj["file"] = map.source.string();
-    mj["simulator"] = map.simulator;
-    mj["bed"] = map.bed;
-    mj["parameters"] = {map.x_name, map.y_name};
-    mj["time_unit"] = map.time_unit;
-    mj["rate_source"] = map.rate_source;
-    mj["points"] = map.x.size() * map.y.size();
-    mj["points_done"] = done;
-    const Consistency& k0 = res.consistency[k][0];
-    mj["mode"] = compare::to_string(k0.mode);
-    mj["measured_in_map_units"] = {{"value", k0.target}, {"ci95", {k0.target_lo, k0.target_hi}},
-                                   {"unit", "decades/" + map.time_unit}};
-    const io::Json reg = region_json(map, k0);
-    mj["consistent"] = {{"any", reg["any"]}, {"region", reg["region"]}};
-    io::Json by = io::Json::array();
-    for (std::size_t j = 0; j < res.measurements.size(); ++j) {
-      io::Json e = region_json(map, res.consistency[k][j]);
-      e["label"] = res.measurements[j].label;
-      e["sentence"] = res.consistency[k][j].sentence;
-      by.push_back(e);
-    }
-    mj["by_measurement"] = by;
-    std::string flip_sentence;
-    mj["level_flip"] = level_flip(map, primary, k0, c, &flip_sentence);
-    rd.flip_sentences.push_back(flip_sentence);
-    mj["sentence"] = k0.sentence;
-    mj["notes"] = map.notes;
-    mj["figure"] = rd.map_figures.back();
-    maps.push_back(mj);
-  }
+  for (std::size_t k = 0; k < res.maps.size(); ++k) maps.push_back(map_json(res, k, c, rd));
   s["maps"] = maps;
   s["report"] = "report.html";
   s["report_md"] = "report.md";
   s["version"] = version_text();
   s["command_line"] = ctx.command_line;
-  rd.summary = &s;
+  return s;
+}
+
+}  // namespace
+
+CompareResult run_compare(const CompareOptions& o, const JobContext& ctx) {
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(err);
+  CompareResult res = judge(o);
+  OutputDir out(o.output.out_dir, o.output.force);
+  ReportData rd;
+  rd.options = &o;
+  rd.result = &res;
+  draw_figures(o, res, out, rd);
+  res.summary = summary_json(o, res, ctx, rd);
+  rd.summary = &res.summary;
   write_text_atomic(out.file("report.md"), report_markdown(rd));
   write_text_atomic(out.file("report.html"), report_html(rd, out.path()));
-  io::write_json(out.file("summary.json"), s);
+  io::write_json(out.file("summary.json"), res.summary);
   out.commit();
   if (!ctx.quiet) {
-    for (const auto& mj : s["maps"]) std::fprintf(stderr, "compare: %s\n", mj["sentence"].get<std::string>().c_str());
+    for (const auto& mj : res.summary["maps"])
+      std::fprintf(stderr, "compare: %s\n", mj["sentence"].get<std::string>().c_str());
     std::fprintf(stderr, "compare: wrote %s\n", out.file("report.html").string().c_str());
   }
-  res.summary = s;
   return res;
 }
 

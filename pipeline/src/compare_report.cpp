@@ -32,100 +32,126 @@ std::string g(double v, const char* fmt = "%.4g") {
 
 std::string interval(double lo, double hi) { return "[" + g(lo) + ", " + g(hi) + "]"; }
 
-Doc build(const ReportData& d) {
-  const CompareOptions& o = *d.options;
-  const CompareResult& r = *d.result;
-  const compare::Conventions& c = o.conventions;
-  Doc doc;
-  auto h1 = [&](std::string t) { doc.push_back({Element::kH1, std::move(t), {}, ""}); };
-  auto h2 = [&](std::string t) { doc.push_back({Element::kH2, std::move(t), {}, ""}); };
-  auto h3 = [&](std::string t) { doc.push_back({Element::kH3, std::move(t), {}, ""}); };
-  auto para = [&](std::string t) { doc.push_back({Element::kPara, std::move(t), {}, ""}); };
-  auto table = [&](std::vector<std::vector<std::string>> rows) { doc.push_back({Element::kTable, "", std::move(rows), ""}); };
-  auto figure = [&](const std::string& file, std::string caption) {
-    if (!file.empty()) doc.push_back({Element::kFigure, std::move(caption), {}, file});
-  };
-  auto pre = [&](std::string t) { doc.push_back({Element::kPre, std::move(t), {}, ""}); };
-
-  h1("selfcharge compare: measured decay rate against simulated charging rates");
-  // The verdicts first: one sentence per map.
-  h2("Verdict");
-  for (std::size_t k = 0; k < r.maps.size(); ++k) {
-    std::string s = r.consistency[k][0].sentence;
-    if (!d.flip_sentences[k].empty()) s += " " + d.flip_sentences[k];
-    para(std::string(r.maps[k].simulator == "dem" ? "DEM" : "Turing") + " (" + r.maps[k].source.string() + "): " + s);
+// The document, built section by section.
+class Builder {
+ public:
+  explicit Builder(const ReportData& d) : d_(d), o_(*d.options), r_(*d.result), c_(o_.conventions) {}
+  Doc build() {
+    h1("selfcharge compare: measured decay rate against simulated charging rates");
+    verdict();
+    conventions();
+    measurements();
+    fit_and_levels();
+    maps();
+    versions();
+    return doc_;
   }
 
-  h2("Conventions");
-  table({{"quantity", "convention"},
-         {"measured a", "natural-log rate of h(t) = h0 + h1 exp(-a t), 1/s (paper Fig. 7c)"},
-         {"simulated rates", "slopes of log10 of the mean charge, decades per time unit (paper Figs. 2c, 6c); rate_ln = rate_log10 * ln 10"},
-         {"height vs charge", "a_h = n * a_q with n = " + g(c.exponent_n) + " (h ~ KE/F and F ~ q^n; n = 2 for F ~ q^2)"},
-         {"measured a on a map", "a_q,log10 = a / (n ln 10) = a / " + g(c.exponent_n * constants::ln10) + " decades/s"},
-         {"Turing time scale",
-          c.has_time_scale() ? g(c.turing_time_scale_s) + " s per model time unit (" + o.time_scale_source + ")"
-                             : "none given: Turing maps are compared only by the dimensionless onset side (a measured growth is consistent with the points that grow)"},
-         {"intervals", "measured: its 95% interval; map point: rate ± " + g(c.z) + " standard errors (its value alone when no error is known); consistent when they overlap"}});
-  para("Without the exponent the paper set a = 1.31 1/s beside log10 slopes directly; with n = 2 it is " +
-       g(1.31 / (2 * constants::ln10), "%.3f") + " decades/s of charge, a factor 2 ln 10 = 4.6 apart.");
-
-  h2("Measurements");
-  std::vector<std::vector<std::string>> mt = {
-      {"label", "source", "a [1/s]", "95% interval", "r^2", "a_q [decades/s]", "a_q 95% interval"}};
-  for (const Measurement& m : r.measurements)
-    mt.push_back({m.label, m.source.string() + " (" + m.kind + ")", g(m.a_per_s) + " ± " + g(m.a_stderr),
-                  interval(m.a_ci95_lo, m.a_ci95_hi), g(m.r2),
-                  g(compare::height_rate_to_charge_log10(m.a_per_s, c)),
-                  interval(compare::height_rate_to_charge_log10(m.a_ci95_lo, c),
-                           compare::height_rate_to_charge_log10(m.a_ci95_hi, c))});
-  table(mt);
-  for (const Measurement& m : r.measurements)
-    for (const auto& w : m.warnings) para("Note on " + m.label + ": " + w);
-  if (r.measurements.size() > 1) {
-    std::size_t k = 0;
-    for (std::size_t i = 0; i < r.measurements.size(); ++i)
-      for (std::size_t j = i + 1; j < r.measurements.size(); ++j, ++k) {
-        const auto& df = d.differences[k];
-        para(r.measurements[j].label + " minus " + r.measurements[i].label + ": " + g(df.delta) + " ± " + g(df.sigma) +
-             " 1/s (z = " + g(df.z_score, "%.2f") + "): " +
-             (df.differ ? "they differ at the " + g(c.z) + "-sigma level."
-                        : "they do not differ at the " + g(c.z) + "-sigma level."));
-      }
-    figure(d.figures.count("measurements") ? d.figures.at("measurements") : "", "The measurements side by side.");
+ private:
+  void h1(std::string t) { doc_.push_back({Element::kH1, std::move(t), {}, ""}); }
+  void h2(std::string t) { doc_.push_back({Element::kH2, std::move(t), {}, ""}); }
+  void h3(std::string t) { doc_.push_back({Element::kH3, std::move(t), {}, ""}); }
+  void para(std::string t) { doc_.push_back({Element::kPara, std::move(t), {}, ""}); }
+  void table(std::vector<std::vector<std::string>> rows) { doc_.push_back({Element::kTable, "", std::move(rows), ""}); }
+  void figure(const std::string& file, std::string caption) {
+    if (!file.empty()) doc_.push_back({Element::kFigure, std::move(caption), {}, file});
   }
-  h3("h(t) and its fit");
-  if (d.figures.count("fit")) figure(d.figures.at("fit"), "Bed height at the chosen gray level with the fitted h0 + h1 exp(-a t).");
-  else para("No h(t) data: every measurement is a fit JSON (only its fit object is known).");
+  void pre(std::string t) { doc_.push_back({Element::kPre, std::move(t), {}, ""}); }
+  std::string figure_file(const char* key) const { return d_.figures.count(key) ? d_.figures.at(key) : ""; }
+  static std::string sim_name(const RateMap& m) { return m.simulator == "dem" ? "DEM" : "Turing"; }
 
-  h3("Sensitivity to the gray level");
-  for (const Measurement& m : r.measurements) {
-    if (!m.level_sensitivity) {
-      para(m.label + ": the input holds no level_sensitivity, so the dependence of a on the chosen gray level is not known here; "
-           "the comparison below uses the chosen level only.");
-      continue;
+  // One sentence per map first.
+  void verdict() {
+    h2("Verdict");
+    for (std::size_t k = 0; k < r_.maps.size(); ++k) {
+      std::string s = r_.consistency[k][0].sentence;
+      if (!d_.flip_sentences[k].empty()) s += " " + d_.flip_sentences[k];
+      para(sim_name(r_.maps[k]) + " (" + r_.maps[k].source.string() + "): " + s);
     }
-    const auto& l = *m.level_sensitivity;
-    std::vector<std::vector<std::string>> lt = {{"gray level", "a [1/s]", "stderr [1/s]"}};
-    for (std::size_t i = 0; i < l.levels.size(); ++i) lt.push_back({g(l.levels[i]), g(l.a_per_s[i]), g(l.a_stderr[i])});
-    para(m.label + ": a at gray levels around the chosen one (" + g(m.level) + "); the analyze job judged them " +
-         (l.consistent ? "consistent with each other." : "NOT consistent with each other."));
-    table(lt);
   }
-  if (d.figures.count("levels")) figure(d.figures.at("levels"), "a against the gray level.");
 
-  h2("Rate maps");
-  para("The simulated beds are not the experiment's. Experiment: hollow glass spheres of 125-150 um diameter (0.14 g/cm^3: 1.4e-7 to 2.5e-7 g "
-       "each) vibrated at 2 kHz on a plate under microgravity, a bed of about 9 diameters. Each map says which bed it comes from.");
-  for (std::size_t k = 0; k < r.maps.size(); ++k) {
-    const RateMap& map = r.maps[k];
-    const compare::Consistency& k0 = r.consistency[k][0];
-    h3(std::string(map.simulator == "dem" ? "DEM" : "Turing") + " map: " + map.source.string());
+  void conventions() {
+    h2("Conventions");
+    table({{"quantity", "convention"},
+           {"measured a", "natural-log rate of h(t) = h0 + h1 exp(-a t), 1/s (paper Fig. 7c)"},
+           {"simulated rates", "slopes of log10 of the mean charge, decades per time unit (paper Figs. 2c, 6c); rate_ln = rate_log10 * ln 10"},
+           {"height vs charge", "a_h = n * a_q with n = " + g(c_.exponent_n) + " (h ~ KE/F and F ~ q^n; n = 2 for F ~ q^2)"},
+           {"measured a on a map", "a_q,log10 = a / (n ln 10) = a / " + g(c_.exponent_n * constants::ln10) + " decades/s"},
+           {"Turing time scale",
+            c_.has_time_scale() ? g(c_.turing_time_scale_s) + " s per model time unit (" + o_.time_scale_source + ")"
+                                : "none given: Turing maps are compared only by the dimensionless onset side (a measured growth is consistent with the points that grow)"},
+           {"intervals", "measured: its 95% interval; map point: rate ± " + g(c_.z) + " standard errors (its value alone when no error is known); consistent when they overlap"}});
+    para("Without the exponent the paper set a = 1.31 1/s beside log10 slopes directly; with n = 2 it is " +
+         g(1.31 / (2 * constants::ln10), "%.3f") + " decades/s of charge, a factor 2 ln 10 = 4.6 apart.");
+  }
+
+  void measurements() {
+    h2("Measurements");
+    std::vector<std::vector<std::string>> mt = {
+        {"label", "source", "a [1/s]", "95% interval", "r^2", "a_q [decades/s]", "a_q 95% interval"}};
+    for (const Measurement& m : r_.measurements)
+      mt.push_back({m.label, m.source.string() + " (" + m.kind + ")", g(m.a_per_s) + " ± " + g(m.a_stderr),
+                    interval(m.a_ci95_lo, m.a_ci95_hi), g(m.r2),
+                    g(compare::height_rate_to_charge_log10(m.a_per_s, c_)),
+                    interval(compare::height_rate_to_charge_log10(m.a_ci95_lo, c_),
+                             compare::height_rate_to_charge_log10(m.a_ci95_hi, c_))});
+    table(mt);
+    for (const Measurement& m : r_.measurements)
+      for (const auto& w : m.warnings) para("Note on " + m.label + ": " + w);
+    if (r_.measurements.size() < 2) return;
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < r_.measurements.size(); ++i)
+      for (std::size_t j = i + 1; j < r_.measurements.size(); ++j, ++k) {
+        const auto& df = d_.differences[k];
+        para(r_.measurements[j].label + " minus " + r_.measurements[i].label + ": " + g(df.delta) + " ± " +
+             g(df.sigma) + " 1/s (z = " + g(df.z_score, "%.2f") + "): " +
+             (df.differ ? "they differ at the " + g(c_.z) + "-sigma level."
+                        : "they do not differ at the " + g(c_.z) + "-sigma level."));
+      }
+    figure(figure_file("measurements"), "The measurements side by side.");
+  }
+
+  void fit_and_levels() {
+    h3("h(t) and its fit");
+    if (d_.figures.count("fit"))
+      figure(figure_file("fit"), "Bed height at the chosen gray level with the fitted h0 + h1 exp(-a t).");
+    else
+      para("No h(t) data: every measurement is a fit JSON (only its fit object is known).");
+    h3("Sensitivity to the gray level");
+    for (const Measurement& m : r_.measurements) {
+      if (!m.level_sensitivity) {
+        para(m.label + ": the input holds no level_sensitivity, so the dependence of a on the chosen gray level is not "
+             "known here; the comparison below uses the chosen level only.");
+        continue;
+      }
+      const auto& l = *m.level_sensitivity;
+      std::vector<std::vector<std::string>> lt = {{"gray level", "a [1/s]", "stderr [1/s]"}};
+      for (std::size_t i = 0; i < l.levels.size(); ++i) lt.push_back({g(l.levels[i]), g(l.a_per_s[i]), g(l.a_stderr[i])});
+      para(m.label + ": a at gray levels around the chosen one (" + g(m.level) + "); the analyze job judged them " +
+           (l.consistent ? "consistent with each other." : "NOT consistent with each other."));
+      table(lt);
+    }
+    figure(figure_file("levels"), "a against the gray level.");
+  }
+
+  void maps() {
+    h2("Rate maps");
+    para("The simulated beds are not the experiment's. Experiment: hollow glass spheres of 125-150 um diameter "
+         "(0.14 g/cm^3: 1.4e-7 to 2.5e-7 g each) vibrated at 2 kHz on a plate under microgravity, a bed of about 9 "
+         "diameters. Each map says which bed it comes from.");
+    for (std::size_t k = 0; k < r_.maps.size(); ++k) one_map(k);
+  }
+
+  void one_map(std::size_t k) {
+    const RateMap& map = r_.maps[k];
+    const compare::Consistency& k0 = r_.consistency[k][0];
+    h3(sim_name(map) + " map: " + map.source.string());
     std::size_t done = 0, rated = 0;
     for (std::size_t i = 0; i < map.rate_log10.size(); ++i) {
       done += map.done[i] != 0;
       rated += map.done[i] && std::isfinite(map.rate_log10[i]);
     }
-    table({{"", ""},
+    table({{"map", sim_name(map)},
            {"bed / model", map.bed},
            {"parameters", map.x_name + " (" + std::to_string(map.nx()) + " values, " + g(map.x.front()) + " to " +
                               g(map.x.back()) + ") x " + map.y_name + " (" + std::to_string(map.ny()) + " values, " +
@@ -138,33 +164,43 @@ Doc build(const ReportData& d) {
                                      ", 95% band " + interval(k0.target_lo, k0.target_hi)
                                : "onset side only (no time scale for model time units)"}});
     for (const auto& n : map.notes) para("Note: " + n);
-    for (std::size_t j = 0; j < r.measurements.size(); ++j)
-      para(r.measurements[j].label + ": " + r.consistency[k][j].sentence);
-    if (!d.flip_sentences[k].empty()) para(d.flip_sentences[k]);
-    figure(d.map_figures[k],
+    for (std::size_t j = 0; j < r_.measurements.size(); ++j)
+      para(r_.measurements[j].label + ": " + r_.consistency[k][j].sentence);
+    if (!d_.flip_sentences[k].empty()) para(d_.flip_sentences[k]);
+    const std::string& first = r_.measurements.front().label;
+    figure(d_.map_figures[k],
            "Rate map (colour, decades per " + map.time_unit + ")" +
                (k0.mode == compare::CompareMode::kRate
-                    ? ", the measured rate of " + r.measurements.front().label +
+                    ? ", the measured rate of " + first +
                           " as an iso-line (solid) with its 95% band (dashed) where they cross the map"
                     : std::string(", compared by onset side only (no iso-line: no time scale)")) +
-               ", the points consistent with " + r.measurements.front().label +
-               " circled red, points without a rate marked x" +
-               (map.onset.empty() ? std::string(".") : std::string(", the predicted no-growth region (onset false) hatched violet.")));
+               ", the points consistent with " + first + " circled red, points without a rate marked x" +
+               (map.onset.empty() ? std::string(".")
+                                  : std::string(", the predicted no-growth region (onset false) hatched violet.")));
   }
 
-  h2("Versions and inputs");
-  std::string inputs = d.summary->value("version", std::string()) + "\ncommand: " +
-                       d.summary->value("command_line", std::string());
-  for (const auto& m : o.measured) inputs += "\nmeasured: " + m.path.string();
-  for (const auto& p : o.maps) inputs += "\nmap: " + p.string();
-  pre(inputs);
-  for (const RateMap& map : r.maps)
-    if (!map.config_text.empty()) {
-      para("Sweep config of " + map.source.string() + ":");
-      pre(map.config_text);
-    }
-  return doc;
-}
+  void versions() {
+    h2("Versions and inputs");
+    std::string inputs = d_.summary->value("version", std::string()) + "\ncommand: " +
+                         d_.summary->value("command_line", std::string());
+    for (const auto& m : o_.measured) inputs += "\nmeasured: " + m.path.string();
+    for (const auto& p : o_.maps) inputs += "\nmap: " + p.string();
+    pre(inputs);
+    for (const RateMap& map : r_.maps)
+      if (!map.config_text.empty()) {
+        para("Sweep config of " + map.source.string() + ":");
+        pre(map.config_text);
+      }
+  }
+
+  const ReportData& d_;
+  const CompareOptions& o_;
+  const CompareResult& r_;
+  const compare::Conventions& c_;
+  Doc doc_;
+};
+
+Doc build(const ReportData& d) { return Builder(d).build(); }
 
 std::string md_cell(const std::string& s) {
   std::string o;

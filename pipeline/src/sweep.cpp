@@ -184,6 +184,106 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
   return run_dem(cfg, d, ctx).finished;
 }
 
+// Stage 1 (rank 0 decides, every rank learns): DIR checked and recorded,
+// this shard's pending points listed. A failure on rank 0 is every rank's
+// failure (its message is broadcast, so all ranks exit with the same code).
+struct Plan {
+  std::vector<std::uint64_t> pending;
+  std::size_t skipped = 0;
+};
+
+Plan plan_sweep(const SweepConfig& c, const SweepOptions& o, const SweepComm& comm) {
+  const fs::path dir = o.output.out_dir;
+  Plan plan;
+  std::string failure;
+  if (comm.rank() == 0) {
+    try {
+      if (o.merge_only) {
+        if (!fs::exists(dir / "sweep.json"))
+          throw InputError("{merge_only}: " + dir.string() + " holds no sweep (no sweep.json)");
+        if (io::read_json(dir / "sweep.json").value("fingerprint", "") != fingerprint(c))
+          throw InputError("{merge_only}: " + dir.string() + " holds a sweep of another config");
+      } else {
+        prepare_dir(c, o);
+        for (std::size_t i = 0; i < c.points(); ++i)
+          if (i % static_cast<std::size_t>(o.shard_count) == static_cast<std::size_t>(o.shard_index)) {
+            if (point_done(dir, i)) ++plan.skipped;
+            else plan.pending.push_back(i);
+          }
+      }
+    } catch (const InputError& e) {
+      failure = "I" + e.marked();
+    } catch (const std::exception& e) {
+      failure = "R" + std::string(e.what());
+    }
+  }
+  comm.broadcast(failure);
+  if (!failure.empty()) {
+    if (failure[0] == 'I') throw InputError(failure.substr(1));
+    throw RuntimeError(failure.substr(1));
+  }
+  comm.broadcast(plan.pending);
+  std::vector<std::uint64_t> skipped{plan.skipped};
+  comm.broadcast(skipped);
+  plan.skipped = skipped[0];
+  return plan;
+}
+
+// Stage 2: this rank's share of the pending points (pending[r], pending[r + R], …).
+struct Tally {
+  std::size_t computed = 0, errors = 0, interrupted = 0;
+  std::string first_error;
+};
+
+Tally run_points(const SweepConfig& c, const SweepOptions& o, const Plan& plan, const SweepComm& comm, bool talk,
+                 bool quiet) {
+  const fs::path dir = o.output.out_dir;
+  Tally t;
+  // Whole-sweep progress on rank 0: points of this shard finished on disk.
+  Progress progress("sweep", plan.pending.size(), "points", !talk, 5.0);
+  auto update = [&] {
+    if (!talk) return;
+    std::size_t now = 0;
+    for (std::size_t p : plan.pending) now += point_done(dir, p);
+    progress.update(now);
+  };
+  std::uint64_t budget = o.max_points;
+  for (std::size_t k = static_cast<std::size_t>(comm.rank()); k < plan.pending.size();
+       k += static_cast<std::size_t>(comm.size())) {
+    if (o.max_points && budget == 0) break;
+    const std::size_t i = plan.pending[k];
+    const std::size_t ix = i % c.x.values.size(), iy = i / c.x.values.size();
+    const fs::path pdir = point_dir(dir, i);
+    const fs::path errfile = dir / "points" / (sweep_point_name(i) + ".error.txt");
+    try {
+      bool finished = true;
+      if (c.simulator == SweepSimulator::kTuring) run_turing_point(c, i, ix, iy, pdir);
+      else finished = run_dem_point(c, o, i, ix, iy, pdir);
+      if (finished) {
+        ++t.computed;
+        std::error_code ec;
+        fs::remove(errfile, ec);
+      } else {
+        ++t.interrupted;
+      }
+    } catch (const std::exception& e) {
+      // A failed point does not stop the sweep; its message stays beside it
+      // and a rerun retries it.
+      ++t.errors;
+      if (t.first_error.empty()) t.first_error = sweep_point_name(i) + ": " + e.what();
+      write_text_atomic(errfile, std::string(e.what()) + "\n");
+      if (!quiet)
+        std::fprintf(stderr, "sweep: point %s (%s = %g, %s = %g) failed: %s\n", sweep_point_name(i).c_str(),
+                     c.x.name.c_str(), c.x.values[ix], c.y.name.c_str(), c.y.values[iy], e.what());
+    }
+    if (budget) --budget;
+    update();
+  }
+  update();
+  if (talk) progress.finish();
+  return t;
+}
+
 }  // namespace
 
 SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
@@ -197,101 +297,20 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
   r.ranks = comm.size();
   r.points = c.points();
   const fs::path dir = o.output.out_dir;
-
-  // Rank 0 prepares DIR and lists this shard's pending points; a failure
-  // there is every rank's failure (the message is broadcast).
-  std::string failure;
-  std::vector<std::uint64_t> pending;
-  if (comm.rank() == 0) {
-    try {
-      if (o.merge_only) {
-        if (!fs::exists(dir / "sweep.json"))
-          throw InputError("{merge_only}: " + dir.string() + " holds no sweep (no sweep.json)");
-        const io::Json old = io::read_json(dir / "sweep.json");
-        if (old.value("fingerprint", "") != fingerprint(c))
-          throw InputError("{merge_only}: " + dir.string() + " holds a sweep of another config");
-      } else {
-        prepare_dir(c, o);
-        for (std::size_t i = 0; i < c.points(); ++i)
-          if (i % static_cast<std::size_t>(o.shard_count) == static_cast<std::size_t>(o.shard_index)) {
-            if (point_done(dir, i)) ++r.skipped;
-            else pending.push_back(i);
-          }
-      }
-    } catch (const std::exception& e) {
-      failure = dynamic_cast<const InputError*>(&e) ? "I" + static_cast<const InputError&>(e).marked()
-                                                    : "R" + std::string(e.what());
-    }
-  }
-  comm.broadcast(failure);
-  if (!failure.empty()) {
-    if (failure[0] == 'I') throw InputError(failure.substr(1));
-    throw RuntimeError(failure.substr(1));
-  }
-  comm.broadcast(pending);
-  std::vector<std::uint64_t> skipped{r.skipped};
-  comm.broadcast(skipped);
-  r.skipped = skipped[0];
-
-  // Rank k takes pending[k], pending[k + R], …
-  std::vector<std::size_t> mine;
-  for (std::size_t k = static_cast<std::size_t>(comm.rank()); k < pending.size(); k += static_cast<std::size_t>(comm.size()))
-    mine.push_back(pending[k]);
+  const Plan plan = plan_sweep(c, o, comm);
+  r.skipped = plan.skipped;
   const bool talk = !ctx.quiet && comm.rank() == 0;
   if (talk && !o.merge_only)
     std::fprintf(stderr, "sweep %s: %zu points (%s x %s), shard %d/%d: %zu finished before, %zu to run on %d rank%s\n",
                  to_string(c.simulator), c.points(), c.x.name.c_str(), c.y.name.c_str(), o.shard_index, o.shard_count,
-                 static_cast<std::size_t>(r.skipped), pending.size(), comm.size(), comm.size() == 1 ? "" : "s");
-  std::size_t errors = 0, interrupted = 0;
-  std::string first_error;
-  {
-    // Whole-sweep progress on rank 0: points of this shard finished on disk.
-    Progress progress("sweep", pending.size(), "points", !talk, 5.0);
-    std::uint64_t budget = o.max_points;
-    for (std::size_t i : mine) {
-      if (o.max_points && budget == 0) break;
-      const std::size_t ix = i % c.x.values.size(), iy = i / c.x.values.size();
-      const fs::path pdir = point_dir(dir, i);
-      const fs::path errfile = dir / "points" / (sweep_point_name(i) + ".error.txt");
-      try {
-        bool finished = true;
-        if (c.simulator == SweepSimulator::kTuring) run_turing_point(c, i, ix, iy, pdir);
-        else finished = run_dem_point(c, o, i, ix, iy, pdir);
-        if (finished) {
-          ++r.computed;
-          std::error_code ec;
-          fs::remove(errfile, ec);
-        } else {
-          ++interrupted;
-        }
-      } catch (const std::exception& e) {
-        ++errors;
-        if (first_error.empty()) first_error = sweep_point_name(i) + ": " + e.what();
-        write_text_atomic(errfile, std::string(e.what()) + "\n");
-        if (!ctx.quiet)
-          std::fprintf(stderr, "sweep: point %s (%s = %g, %s = %g) failed: %s\n", sweep_point_name(i).c_str(),
-                       c.x.name.c_str(), c.x.values[ix], c.y.name.c_str(), c.y.values[iy], e.what());
-      }
-      if (budget) --budget;
-      if (talk) {
-        std::size_t now = 0;
-        for (std::size_t p : pending) now += point_done(dir, p);
-        progress.update(now);
-      }
-    }
-    if (talk) {
-      std::size_t now = 0;
-      for (std::size_t p : pending) now += point_done(dir, p);
-      progress.update(now);
-      progress.finish();
-    }
-  }
-  const std::uint64_t total_errors = comm.sum(errors);
-  r.computed = static_cast<std::size_t>(comm.sum(r.computed));
+                 r.skipped, plan.pending.size(), comm.size(), comm.size() == 1 ? "" : "s");
+  const Tally t = run_points(c, o, plan, comm, talk, ctx.quiet);
+  const std::uint64_t total_errors = comm.sum(t.errors);
+  r.computed = static_cast<std::size_t>(comm.sum(t.computed));
   comm.barrier();
+  // Stage 3: rank 0 merges every finished point on disk.
   if (comm.rank() == 0) {
-    JobContext mctx = ctx;
-    r.summary = merge_sweep(c, dir, mctx);
+    r.summary = merge_sweep(c, dir, ctx);
     r.summary["computed_now"] = r.computed;
     r.summary["ranks"] = comm.size();
     r.summary["shard"] = {o.shard_index, o.shard_count};
@@ -306,9 +325,8 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
   comm.barrier();
   if (total_errors > 0)
     throw RuntimeError("sweep: " + std::to_string(total_errors) + " point(s) failed (" +
-                       (first_error.empty() ? "on another rank" : first_error) +
+                       (t.first_error.empty() ? "on another rank" : t.first_error) +
                        "); their messages are in DIR/points/*.error.txt and a rerun retries them");
-  (void)interrupted;
   return r;
 }
 

@@ -134,6 +134,10 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
     w.set_attr("/", "points", static_cast<std::int64_t>(n));
     w.set_attr("/", "points_done", static_cast<std::int64_t>(m.done_count));
     w.set_attr("/", "sweep_config", c.source_text);
+    if (dem) {
+      w.set_attr("/", "dem_config", c.dem.source_text);
+      w.set_attr("/", "dem_config_source", c.dem_source);
+    }
     w.close();
   }
   compare::HeatMapPlot p;

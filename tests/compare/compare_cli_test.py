@@ -250,6 +250,16 @@ def group_sweep_mpi_equals_serial(tmp):
         with h5py.File(os.path.join(tmp, sim + "_serial", "rate_map.h5")) as f:
             x = "chi_e" if sim == "dem" else "A"
             check(f["done"].dims[1][0].name.endswith(x), f"{sim}: rate_map.h5 has the {x} dimension scale")
+    # xarray (h5netcdf) selects by the parameter coordinates.
+    import xarray as xr
+    ds = xr.open_dataset(os.path.join(tmp, "turing_serial", "rate_map.h5"), engine="h5netcdf", phony_dims="access")
+    with h5py.File(os.path.join(tmp, "turing_serial", "rate_map.h5")) as f:
+        want = f["rate_dispersion_ln"][2, 1]
+    got = float(ds["rate_dispersion_ln"].sel(A=0.0005, A_minus_B=0.0, method="nearest"))
+    check(got == want and ds["rate_log10"].dims == ("A_minus_B", "A"), "xarray selects the Turing map by A and A - B")
+    ds = xr.open_dataset(os.path.join(tmp, "dem_serial", "rate_map.h5"), engine="h5netcdf", phony_dims="access")
+    check(ds["rate_log10_per_s"].dims == ("eta", "chi_e") and int(ds["done"].sel(chi_e=1.0, eta=0.5)) == 1,
+          "xarray selects the DEM map by chi_e and eta")
     # Shards of a job array, then a merge, give the same map too.
     cfg = turing_cfg(tmp)
     out = os.path.join(tmp, "turing_shards")
