@@ -29,6 +29,9 @@ void describe(const RateMap& map, Consistency& k) {
   if (k.with_rate == 0 && k.mode == CompareMode::kRate) {
     s << sim << " (" << map.source.filename().string()
       << ") holds no rate at any point, so it can neither support nor exclude the measurement.";
+  } else if (k.mode == CompareMode::kOnsetSide && k.measured_sign == 0) {
+    s << "The measured interval contains a = 0, so it does not decide between growth and decay: by the onset "
+         "side alone it is consistent with every point of the Turing map.";
   } else if (!k.any) {
     s << "The measurement is not consistent with " << (map.simulator == "dem" ? "the DEM" : "the Turing model")
       << " anywhere on this map (" << k.with_rate << " points with a rate"
@@ -36,7 +39,10 @@ void describe(const RateMap& map, Consistency& k) {
   } else {
     s << "The measurement is consistent with " << (map.simulator == "dem" ? "the DEM" : "the Turing model") << " at "
       << k.count << " of " << k.with_rate << " points"
-      << (k.mode == CompareMode::kOnsetSide ? " (onset side only: the points that grow)" : "") << ", spanning "
+      << (k.mode == CompareMode::kOnsetSide
+              ? (k.measured_sign > 0 ? " (onset side only: the points that grow)" : " (onset side only: the points that do not grow)")
+              : "")
+      << ", spanning "
       << map.x_name << " " << range_text(k.x_min, k.x_max) << " and " << map.y_name << " "
       << range_text(k.y_min, k.y_max) << ".";
   }
@@ -61,6 +67,7 @@ Consistency consistent_region(const RateMap& map, double a, double a_lo, double 
   // height decaying, i.e. the charge growing).
   const bool measured_grows = a_lo > 0;
   const bool measured_decays = a_hi < 0;
+  k.measured_sign = measured_grows ? 1 : measured_decays ? -1 : 0;
   for (std::size_t iy = 0; iy < map.ny(); ++iy)
     for (std::size_t ix = 0; ix < map.nx(); ++ix) {
       const std::size_t i = map.index(ix, iy);

@@ -51,7 +51,9 @@ std::string fingerprint(const SweepConfig& c) {
     }
   };
   mix(to_string(c.simulator));
-  mix(c.source_text);
+  mix(c.canonical_text);
+  // A referenced DEM config counts as written: its points' checkpoints are
+  // keyed by its text.
   if (c.simulator == SweepSimulator::kDem) mix(c.dem.source_text);
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));

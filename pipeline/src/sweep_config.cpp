@@ -227,6 +227,11 @@ SweepConfig parse_sweep_config(std::string_view text, SweepSimulator sim, const 
   SweepConfig c;
   c.simulator = sim;
   c.source_text = std::string(text);
+  {
+    std::ostringstream os;
+    os << toml::toml_formatter{root};
+    c.canonical_text = os.str();
+  }
   std::set<std::string> allowed = {"sweep", sim == SweepSimulator::kDem ? "dem" : "turing"};
   for (const auto& [k, node] : root) {
     (void)node;

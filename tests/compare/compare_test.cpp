@@ -192,3 +192,22 @@ TEST(SweepConfig, RefusesUnknownKeysEmptyAndHugeGrids) {
   EXPECT_EQ(c.dem.bed.grains, 4);
   EXPECT_DOUBLE_EQ(c.y.values[1], 0.5);
 }
+
+TEST(SweepConfig, ReadsAReferencedDemConfigRelativeToItselfAndIgnoresComments) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / "selfcharge_sweep_config_test";
+  fs::remove_all(d);
+  fs::create_directories(d / "sub");
+  std::ofstream(d / "sub" / "bed.toml") << "[bed]\ngrains = 5\n";
+  std::ofstream(d / "sub" / "sweep.toml") << "[sweep]\nchi_e = [1.0]\neta = [0.5, 1.0]\n[dem]\nconfig = \"bed.toml\"\n";
+  std::ofstream(d / "sub" / "sweep2.toml")
+      << "# a comment\n[sweep]\nchi_e = [1.0]   # another\neta = [0.5, 1.0]\n\n[dem]\nconfig = \"bed.toml\"\n";
+  const auto c = pl::load_sweep_config(d / "sub" / "sweep.toml", pl::SweepSimulator::kDem);
+  EXPECT_EQ(c.dem.bed.grains, 5);
+  EXPECT_EQ(c.points(), 2u);
+  const auto c2 = pl::load_sweep_config(d / "sub" / "sweep2.toml", pl::SweepSimulator::kDem);
+  EXPECT_EQ(c.canonical_text, c2.canonical_text);
+  std::ofstream(d / "sub" / "bad.toml") << "[sweep]\nchi_e = [1.0]\neta = [1.0]\n[dem]\nconfig = \"missing.toml\"\n";
+  EXPECT_THROW(pl::load_sweep_config(d / "sub" / "bad.toml", pl::SweepSimulator::kDem), selfcharge::InputError);
+  fs::remove_all(d);
+}

@@ -119,6 +119,9 @@ struct Consistency {
   bool any = false;
   // Bounding ranges of the consistent points; NaN when none.
   double x_min = std::nan(""), x_max = std::nan(""), y_min = std::nan(""), y_max = std::nan("");
+  // Onset-side mode: the measured sign (+1 growth, −1 decay, 0 undecided:
+  // the interval contains 0, so every point with a rate is consistent).
+  int measured_sign = 0;
   std::string sentence;  // one sentence for the report
 };
 

@@ -59,6 +59,9 @@ struct SweepConfig {
   dem::DemConfig dem;    // DEM: the base config of every point
   std::string dem_source;  // where the DEM config came from (file or "embedded")
   std::string source_text; // the sweep TOML as read
+  // The parsed TOML written back (no comments, one layout): what identifies
+  // the sweep, so editing a comment does not orphan finished points.
+  std::string canonical_text;
   std::size_t points() const { return x.values.size() * y.values.size(); }
   bool IsValid(std::string* error) const;
 };
