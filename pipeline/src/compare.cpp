@@ -125,8 +125,9 @@ bool plot_measurements(const std::vector<Measurement>& ms, const fs::path& png) 
 }
 
 std::string map_title(const RateMap& m) {
-  return std::string(m.simulator == "dem" ? "DEM" : "Turing") + " map " + m.source.parent_path().filename().string() +
-         "/" + m.source.filename().string();
+  const std::string parent = m.source.parent_path().filename().string();
+  return std::string(m.simulator == "dem" ? "DEM" : "Turing") + " map " + (parent.empty() ? "" : parent + "/") +
+         m.source.filename().string();
 }
 
 bool plot_map(const RateMap& map, const Consistency& k, const Measurement& m, const compare::Conventions& c,
