@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/random.hpp"
 #include "selfcharge/fit/stats.hpp"
 
 namespace selfcharge::fit {
@@ -27,16 +28,11 @@ std::string fmt_g(double v, int prec = 4) {
   return os.str();
 }
 
-// splitmix64 (Steele, Lea & Flood, OOPSLA 2014): a tiny counter-style generator
-// whose stream is the same on every platform, unlike std distributions.
+// SplitMix64 (core/random.hpp): a stream that is the same on every
+// platform, unlike std distributions.
 struct SplitMix64 {
   std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
+  std::uint64_t next() { return splitmix64_next(state); }
   // Uniform in [0, n) from the top 53 bits (bias < n / 2^53, negligible).
   std::size_t below(std::size_t n) {
     const double u = static_cast<double>(next() >> 11) * 0x1.0p-53;

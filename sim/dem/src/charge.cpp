@@ -22,11 +22,6 @@ std::string num(double v) {
 
 Quat conjugate(const Quat& q) { return {q.w, -q.x, -q.y, -q.z}; }
 
-inline Vec3 min_image(Vec3 d, double lx, double ly) {
-  d.x -= lx * std::nearbyint(d.x / lx);
-  d.y -= ly * std::nearbyint(d.y / ly);
-  return d;
-}
 }  // namespace
 
 Vec3 domain_axis_body(int k) { return kAxes[k]; }

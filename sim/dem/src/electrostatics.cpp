@@ -127,11 +127,6 @@ bool any_charge(const GrainState& s) {
   return false;
 }
 
-inline Vec3 min_image(Vec3 d, double lx, double ly) {
-  d.x -= lx * std::nearbyint(d.x / lx);
-  d.y -= ly * std::nearbyint(d.y / ly);
-  return d;
-}
 
 // Sources seen by a target: a list of (source grain, source centre).
 struct Source {

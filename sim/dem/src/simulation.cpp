@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/random.hpp"
 #include "selfcharge/core/error.hpp"
 
 namespace selfcharge::dem {
@@ -30,31 +31,15 @@ void GrainState::resize(std::size_t n) {
 }
 
 // ---------------------------------------------------------------- random
-namespace {
-std::uint64_t splitmix(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-}  // namespace
-
+// The project's one counter-based generator (core/random.hpp).
 double uniform_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
-                     std::uint64_t counter) {
-  std::uint64_t h = splitmix(seed);
-  h = splitmix(h ^ stream);
-  h = splitmix(h ^ index);
-  h = splitmix(h ^ counter);
-  // 53 random bits -> (0, 1): never exactly 0, so logs are safe.
-  return (static_cast<double>(h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+                      std::uint64_t counter) {
+  return counter_uniform(seed, stream, index, counter);
 }
 
 double normal_random(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,
-                    std::uint64_t counter) {
-  // Box–Muller from two counter-based uniforms.
-  const double u1 = uniform_random(seed, stream, index, 2 * counter);
-  const double u2 = uniform_random(seed, stream, index, 2 * counter + 1);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * constants::pi * u2);
+                     std::uint64_t counter) {
+  return counter_normal(seed, stream, index, counter);
 }
 
 // ---------------------------------------------------------------- impl

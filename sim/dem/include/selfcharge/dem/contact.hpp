@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "selfcharge/core/constants.hpp"
 #include "selfcharge/dem/vec3.hpp"
 
 namespace selfcharge::dem {
@@ -46,8 +47,7 @@ struct WaltonBraunNormal {
   }
   // Contact duration (force > 0) for reduced mass m*.
   double duration(double m_eff) const {
-    const double pi = 3.14159265358979323846;
-    return 0.5 * pi * (std::sqrt(m_eff / k_load) + std::sqrt(m_eff / k_unload));
+    return 0.5 * constants::pi * (std::sqrt(m_eff / k_load) + std::sqrt(m_eff / k_unload));
   }
 };
 

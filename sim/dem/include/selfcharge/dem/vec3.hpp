@@ -74,4 +74,11 @@ inline Quat advance(const Quat& q, const Vec3& omega, double dt) {
   return {r.w * inv, r.x * inv, r.y * inv, r.z * inv};
 }
 
+// Minimum image of a separation in a box periodic in x and y (lengths lx, ly).
+inline Vec3 min_image(Vec3 d, double lx, double ly) {
+  d.x -= lx * std::nearbyint(d.x / lx);
+  d.y -= ly * std::nearbyint(d.y / ly);
+  return d;
+}
+
 }  // namespace selfcharge::dem
