@@ -19,7 +19,6 @@ using dem::Vec3;
 namespace {
 constexpr double kDenseFraction = 0.3;  // "dense part": solid fraction >= 0.3 (about half a random packing)
 double nan() { return std::numeric_limits<double>::quiet_NaN(); }
-double wrap(double d, double l) { return l > 0 ? d - l * std::round(d / l) : d; }
 }  // namespace
 
 std::size_t observable_slices(const dem::DemConfig& cfg) {
@@ -45,6 +44,7 @@ FrameObservables frame_observables(const dem::DemRun& run, std::size_t slices) {
     return std::min(slices - 1, static_cast<std::size_t>(std::max(0.0, z) / D));
   };
   std::vector<double> tops(n);
+  const std::vector<double> nearest = nearest_distances_m(s, lx, ly);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t k = slice_of(s.position_m[i].z);
     f.abs_q_C[k] += std::fabs(net_charge_C(s.charges_C[i]));
@@ -53,14 +53,7 @@ FrameObservables frame_observables(const dem::DemRun& run, std::size_t slices) {
     vsum[k] += s.velocity_m_s[i];
     v2sum[k] += dot(s.velocity_m_s[i], s.velocity_m_s[i]);
     tops[i] = s.position_m[i].z + s.radius_m[i];
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const Vec3 d = s.position_m[j] - s.position_m[i];
-      const double dx = wrap(d.x, lx), dy = wrap(d.y, ly);
-      best = std::min(best, dx * dx + dy * dy + d.z * d.z);
-    }
-    if (n > 1) f.nearest_m[k] += std::sqrt(best);
+    if (n > 1) f.nearest_m[k] += nearest[i];
   }
   for (std::size_t k = 0; k < slices; ++k) {
     const double m = f.grains[k];

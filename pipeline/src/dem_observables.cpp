@@ -40,19 +40,10 @@ double wrap(double d, double l) {
 }
 }  // namespace
 
-double mean_nearest_distance_m(const GrainState& s, double lx, double ly,
-                               std::span<const std::size_t> select) {
+std::vector<double> nearest_distances_m(const GrainState& s, double lx, double ly) {
   const std::size_t n = s.size();
-  if (n < 2) return std::numeric_limits<double>::quiet_NaN();
-  std::vector<std::size_t> all;
-  if (select.empty()) {
-    all.resize(n);
-    for (std::size_t i = 0; i < n; ++i) all[i] = i;
-    select = all;
-  }
-  if (select.empty()) return std::numeric_limits<double>::quiet_NaN();
-  double sum = 0;
-  for (std::size_t i : select) {
+  std::vector<double> out(n, std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < n; ++i) {
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < n; ++j) {
       if (j == i) continue;
@@ -60,9 +51,26 @@ double mean_nearest_distance_m(const GrainState& s, double lx, double ly,
       const double dx = wrap(d.x, lx), dy = wrap(d.y, ly);
       best = std::min(best, dx * dx + dy * dy + d.z * d.z);
     }
-    sum += std::sqrt(best);
+    out[i] = std::sqrt(best);
   }
-  return sum / static_cast<double>(select.size());
+  return out;
+}
+
+double mean_nearest_distance_m(const GrainState& s, double lx, double ly,
+                               std::span<const std::size_t> select) {
+  const std::size_t n = s.size();
+  if (n < 2) return std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> r = nearest_distances_m(s, lx, ly);
+  double sum = 0;
+  std::size_t count = 0;
+  if (select.empty()) {
+    for (double v : r) sum += v;
+    count = n;
+  } else {
+    for (std::size_t i : select) sum += r[i];
+    count = select.size();
+  }
+  return sum / static_cast<double>(count);
 }
 
 double coulomb_gravity_ratio(const GrainState& s, double lx, double ly, double g,

@@ -25,6 +25,9 @@ double mean_abs_charge_C(const dem::GrainState& s);  // q̄
 // Σ|q_i| of the grains with centre in [k·w, (k+1)·w), k = 0..n_slices−1 (the
 // top slice also takes every grain above it).
 std::vector<double> charge_by_height_C(const dem::GrainState& s, double slice_m, std::size_t n_slices);
+// Distance from each grain's centre to its nearest neighbour's (minimum
+// image in x, y; infinity for a grain alone). O(N²): fine for frames.
+std::vector<double> nearest_distances_m(const dem::GrainState& s, double lx_m, double ly_m);
 // Mean nearest-neighbour centre distance over the grains in `select`
 // (empty: all), neighbours searched among all grains; periodic in x, y.
 double mean_nearest_distance_m(const dem::GrainState& s, double lx_m, double ly_m,
