@@ -49,7 +49,6 @@ inline void charge_field_grad(double kq, const Vec3& r, Vec3& e, Sym3& g) {
   g.xx += a - b * r.x * r.x; g.yy += a - b * r.y * r.y; g.zz += a - b * r.z * r.z;
   g.xy -= b * r.x * r.y; g.xz -= b * r.x * r.z; g.yz -= b * r.y * r.z;
 }
-inline double charge_potential(double kq, const Vec3& r) { return kq / norm(r); }
 
 // Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) and, optionally, its
 // gradient ∂_a E_b = k [3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷].
@@ -71,6 +70,36 @@ inline void dipole_field_grad(const Vec3& kp, const Vec3& r, Vec3& e, Sym3& g) {
   g.xy += a * (kp.x * r.y + kp.y * r.x) - c * r.x * r.y;
   g.xz += a * (kp.x * r.z + kp.z * r.x) - c * r.x * r.z;
   g.yz += a * (kp.y * r.z + kp.z * r.y) - c * r.y * r.z;
+}
+// A grain's sources about its centre as a multipole: k_e Q, k_e D and the
+// traceless second moment k_e S (S_ab = Σ q s_a s_b − δ_ab tr/3); the
+// potential is kQ/r + kD·r/r³ + 3/2 r·S·r/r⁵ (r = target − centre).
+struct Multipole {
+  double q = 0;
+  Vec3 d{};
+  Sym3 s{};
+};
+// Field, gradient and potential of a multipole at r = target − centre:
+//   E = A r − D/r³ − 3 S r/r⁵,  A = Q/r³ + 3 (D·r)/r⁵ + 15/2 (r·S·r)/r⁷,
+//   ∂_d E_c = A δ − B r_c r_d + w_c r_d + w_d r_c − 3 S_cd/r⁵,
+//   B = 3Q/r⁵ + 15 (D·r)/r⁷ + 105/2 (r·S·r)/r⁹,  w = 3 D/r⁵ + 15 S r/r⁷.
+inline void multipole_field_grad(const Multipole& m, const Vec3& r, Vec3& e, Sym3& g, double& phi) {
+  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
+  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u;
+  const Vec3 sr = mul(m.s, r);
+  const double pr = dot(m.d, r), srr = dot(sr, r);
+  const double A = m.q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7;
+  const double B = 3.0 * m.q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9;
+  const Vec3 w = (3.0 * i5) * m.d + (15.0 * i7) * sr;
+  const double c5 = 3.0 * i5;
+  e += A * r - i3 * m.d - c5 * sr;
+  g.xx += A - B * r.x * r.x + 2.0 * w.x * r.x - c5 * m.s.xx;
+  g.yy += A - B * r.y * r.y + 2.0 * w.y * r.y - c5 * m.s.yy;
+  g.zz += A - B * r.z * r.z + 2.0 * w.z * r.z - c5 * m.s.zz;
+  g.xy += -B * r.x * r.y + w.x * r.y + w.y * r.x - c5 * m.s.xy;
+  g.xz += -B * r.x * r.z + w.x * r.z + w.z * r.x - c5 * m.s.xz;
+  g.yz += -B * r.y * r.z + w.y * r.z + w.z * r.y - c5 * m.s.yz;
+  phi += m.q * inv_r + pr * i3 + 1.5 * srr * i5;
 }
 // Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
 inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
@@ -164,6 +193,69 @@ inline void add_field_at_charge(const Geometry& g, const Source& src, const Vec3
   for (int l = 0; l < 6; ++l)
     if (g.kq[src.j][l] != 0.0) soft_field_pot(g.kq[src.j][l], at - (src.c + g.off[src.j][l]), eps2, e, phi);
   if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - src.c, e);
+}
+
+// Charge multipoles of every grain (about its centre).
+std::vector<Multipole> charge_multipoles(const Geometry& g) {
+  std::vector<Multipole> mp(g.n);
+  for (std::size_t i = 0; i < g.n; ++i) {
+    Multipole& m = mp[i];
+    m.q = g.kQ[i];
+    m.d = g.ksum_dip[i];
+    Sym3 s{};
+    for (int k = 0; k < 6; ++k) {
+      const double kq = g.kq[i][k];
+      if (kq == 0.0) continue;
+      const Vec3& o = g.off[i][k];
+      s.xx += kq * o.x * o.x; s.yy += kq * o.y * o.y; s.zz += kq * o.z * o.z;
+      s.xy += kq * o.x * o.y; s.xz += kq * o.x * o.z; s.yz += kq * o.y * o.z;
+    }
+    const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+    s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+    m.s = s;
+  }
+  return mp;
+}
+
+// The far zone of every target (all sources of the direct sum whose centre
+// is at least sqrt(cut2) away, the same test and expression as the near
+// list): field, gradient and potential at the centre from per-grain
+// multipoles (`mp`), or, without `mp`, from point dipoles k_e p.
+void far_pass(const std::vector<Vec3>& x, const std::vector<Multipole>* mp, const std::vector<Vec3>* p,
+              double lx, double ly, double cut2, std::vector<Vec3>& e, std::vector<Sym3>& gr,
+              std::vector<double>* phi) {
+  const std::size_t n = x.size();
+  e.assign(n, Vec3{});
+  gr.assign(n, Sym3{});
+  if (phi) phi->assign(n, 0.0);
+  const long ln = static_cast<long>(n);
+#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    const Vec3 xi = x[i];
+    Vec3 ei{};
+    Sym3 gi{};
+    double ph = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3 d = min_image(x[j] - xi, lx, ly);
+      Multipole m{};
+      Vec3 kp{};
+      if (mp) m = (*mp)[j];
+      else kp = kE * (*p)[j];
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = -1; sy <= 1; ++sy) {
+          if (j == i && sx == 0 && sy == 0) continue;
+          const Vec3 rs = d + Vec3{sx * lx, sy * ly, 0.0};
+          if (dot(rs, rs) < cut2) continue;
+          const Vec3 r = -1.0 * rs;
+          if (mp) multipole_field_grad(m, r, ei, gi, ph);
+          else dipole_field_grad(kp, r, ei, gi);
+        }
+    }
+    e[i] = ei;
+    gr[i] = gi;
+    if (phi) (*phi)[i] = ph;
+  }
 }
 
 // Everything one evaluation over a set of sources produces per target.
@@ -463,20 +555,17 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   const int nit = model.dipole_iterations;
   const Geometry g = make_geometry(s, model);
   build_near_list(g);
-  auto far = [&](std::size_t i, auto&& emit) {
-    for_all_sources(g, lx, ly, i, [&](const Source& src) {
-      const Vec3 r = src.c - g.x[i];
-      if (dot(r, r) >= cut2) emit(src);
-    });
-  };
   auto near = [&](std::size_t i, auto&& emit) {
-    for_all_sources(g, lx, ly, i, [&](const Source& src) {
-      const Vec3 r = src.c - g.x[i];
-      if (dot(r, r) < cut2) emit(src);
-    });
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const auto j = static_cast<std::uint32_t>(code / 25);
+      const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
+      emit(Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}});
+    }
   };
-  // The full chain at the refresh, split into near and far parts; the far
-  // parts are cached.
+  // The full chain at the refresh, split into near (exact sources) and far
+  // (per-grain multipoles: charges to quadrupole, induced dipoles exact)
+  // parts; the far parts are cached.
   st.far.assign(w * n, 0.0);
   auto put3 = [&](std::size_t i, std::size_t o, const Vec3& v) {
     st.far[w * i + o] = v.x; st.far[w * i + o + 1] = v.y; st.far[w * i + o + 2] = v.z;
@@ -486,64 +575,42 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     p[0] = v.xx; p[1] = v.yy; p[2] = v.zz; p[3] = v.xy; p[4] = v.xz; p[5] = v.yz;
   };
   for (std::size_t i = 0; i < n; ++i) put3(i, 0, g.x[i]);
+  const std::vector<Multipole> mp = charge_multipoles(g);
   std::vector<Vec3> e0_far, etot_far;
   std::vector<Sym3> g0_far, gtot_far;
-  Induction ind;
-  const bool pol = polarisable(model);
-  centre_field_from_charges(g, far, e0_far, g0_far);
+  std::vector<double> phi_far;
+  far_pass(g.x, &mp, nullptr, lx, ly, cut2, e0_far, g0_far, &phi_far);
+  etot_far = e0_far;
+  gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
     put3(i, 3, e0_far[i]);
     put6(i, 6, g0_far[i]);
   }
-  if (pol) {
-    // The induction chain at the refresh, near and far parts summed; the far
-    // dipole fields of each sweep's increments are cached.
+  if (polarisable(model)) {
     std::vector<Vec3> e0n;
     std::vector<Sym3> g0n;
     centre_field_from_charges(g, near, e0n, g0n);
-    ind.inc.assign(static_cast<std::size_t>(nit) + 1, std::vector<Vec3>(n));
-    for (std::size_t i = 0; i < n; ++i) ind.inc[0][i] = model.alpha[i] * (e0n[i] + e0_far[i]);
-    for (int b = 0; b < nit; ++b) {
+    std::vector<Vec3> inc(n), ef;
+    std::vector<Sym3> gf;
+    for (std::size_t i = 0; i < n; ++i) inc[i] = model.alpha[i] * (e0n[i] + e0_far[i]);
+    // Far field of the total dipole p = Σ_b p'_b: the sweeps' far fields
+    // plus that of the last increment.
+    for (int b = 0; b <= nit; ++b) {
       const auto ub = static_cast<std::size_t>(b);
-      std::vector<Vec3> en, ef;
-      std::vector<Sym3> gn, gf;
-      centre_field_from_dipoles(g, ind.inc[ub], near, en, gn);
-      centre_field_from_dipoles(g, ind.inc[ub], far, ef, gf);
+      far_pass(g.x, nullptr, &inc, lx, ly, cut2, ef, gf, nullptr);
+      for (std::size_t i = 0; i < n; ++i) {
+        etot_far[i] += ef[i];
+        gtot_far[i] += gf[i];
+      }
+      if (b == nit) break;
+      std::vector<Vec3> en;
+      std::vector<Sym3> gn;
+      centre_field_from_dipoles(g, inc, near, en, gn);
       for (std::size_t i = 0; i < n; ++i) {
         put3(i, 12 + 9 * ub, ef[i]);
         put6(i, 15 + 9 * ub, gf[i]);
-        ind.inc[ub + 1][i] = model.alpha[i] * (en[i] + ef[i]);
+        inc[i] = model.alpha[i] * (en[i] + ef[i]);
       }
-    }
-    ind.total.assign(n, Vec3{});
-    for (const auto& v : ind.inc)
-      for (std::size_t i = 0; i < n; ++i) ind.total[i] += v[i];
-  } else {
-    ind.total.assign(n, Vec3{});
-  }
-  // Far field and gradient at each centre from the far charges and the far
-  // dipoles (for the forces on the target's charges), and the far potential.
-  etot_far.assign(n, Vec3{});
-  gtot_far.assign(n, Sym3{});
-  std::vector<double> phi_far(n, 0.0);
-  {
-    const long ln = static_cast<long>(n);
-#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
-    for (long li = 0; li < ln; ++li) {
-      const auto i = static_cast<std::size_t>(li);
-      Vec3 e{};
-      Sym3 gr{};
-      double phi = 0;
-      far(i, [&](const Source& src) {
-        add_charge_field(g, src, g.x[i], e, gr);
-        for (int l = 0; l < 6; ++l)
-          if (g.kq[src.j][l] != 0.0) phi += charge_potential(g.kq[src.j][l], g.x[i] - (src.c + g.off[src.j][l]));
-        const Vec3 kp = kE * ind.total[src.j];
-        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field_grad(kp, g.x[i] - src.c, e, gr);
-      });
-      etot_far[i] = e;
-      gtot_far[i] = gr;
-      phi_far[i] = phi;
     }
   }
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
