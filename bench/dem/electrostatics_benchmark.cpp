@@ -64,7 +64,9 @@ void BM_Direct(benchmark::State& state) {
 BENCHMARK(BM_Direct)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // range(0): threads, range(1): near cutoff in units of 0.5 D̄, range(2): far
-// interval, range(3): near interval (steps).
+// interval, range(3): near interval (steps), range(4): extrapolate the held
+// near forces (1) or hold them (0), range(5): forced far refresh after a
+// displacement of range(5)/10 R̄, range(6): far_theta · 100, range(7): far_cell_rel · 10 (0: defaults).
 void BM_NearFar(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   Snapshot& s = snapshot();
@@ -74,6 +76,10 @@ void BM_NearFar(benchmark::State& state) {
   c.electrostatics.far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.max_far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.near_interval_steps = static_cast<int>(state.range(3));
+  c.electrostatics.near_extrapolate = state.range(4) != 0;
+  c.electrostatics.far_max_displacement_rel = 0.1 * static_cast<double>(state.range(5));
+  if (state.range(6) > 0) c.electrostatics.far_theta = 0.01 * static_cast<double>(state.range(6));
+  if (state.range(7) > 0) c.electrostatics.far_cell_rel = 0.1 * static_cast<double>(state.range(7));
   c.electrostatics.error_check_interval_s = 1e9;  // no checks in the timed loop
   const double rbar = s.sim->radius_mean_m();
   std::unique_ptr<ElectrostaticsTerm> term;
@@ -109,12 +115,11 @@ void BM_NearFar(benchmark::State& state) {
   if (!(stale < 0.05 && after < 0.05)) state.SkipWithError("sanity: force error above 5%");
 }
 BENCHMARK(BM_NearFar)
-    ->Args({1, 6, 64, 1})
-    ->Args({1, 6, 64, 4})
-    ->Args({1, 6, 256, 8})
-    ->Args({1, 4, 64, 4})
-    ->Args({1, 8, 64, 4})
-    ->Args({2, 6, 64, 4})
+    ->Args({1, 6, 256, 32, 1, 2, 1, 20})
+    ->Args({1, 6, 256, 32, 1, 2, 30, 20})
+    ->Args({1, 6, 256, 32, 1, 2, 40, 20})
+    ->Args({1, 6, 256, 32, 1, 2, 50, 20})
+    ->Args({1, 6, 256, 32, 1, 2, 40, 30})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

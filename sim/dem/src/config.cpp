@@ -186,6 +186,13 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
     return fail(error, "electrostatics.near_interval_steps must be >= 1");
   if (!positive(error_check_interval_s))
     return fail(error, "electrostatics.error_check_interval_s must be > 0");
+  if (!positive(far_max_displacement_rel))
+    return fail(error, "electrostatics.far_max_displacement_rel must be > 0 (got " +
+                           num(far_max_displacement_rel) + ")");
+  if (!positive(far_cell_rel))
+    return fail(error, "electrostatics.far_cell_rel must be > 0 (got " + num(far_cell_rel) + ")");
+  if (!(std::isfinite(far_theta) && far_theta > 0 && far_theta <= 1))
+    return fail(error, "electrostatics.far_theta must be in (0, 1] (got " + num(far_theta) + ")");
   return true;
 }
 

@@ -74,32 +74,63 @@ inline void dipole_field_grad(const Vec3& kp, const Vec3& r, Vec3& e, Sym3& g) {
 // A grain's sources about its centre as a multipole: k_e Q, k_e D and the
 // traceless second moment k_e S (S_ab = Σ q s_a s_b − δ_ab tr/3); the
 // potential is kQ/r + kD·r/r³ + 3/2 r·S·r/r⁵ (r = target − centre).
+// Traceless symmetric third moment (octupole): xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz.
+struct Oct {
+  double c[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+};
+constexpr int kOctIdx[10][3] = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {0, 0, 1}, {0, 0, 2},
+                                {0, 1, 1}, {1, 1, 2}, {0, 2, 2}, {1, 2, 2}, {0, 1, 2}};
+inline double comp(const Vec3& v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+inline double comp(const Sym3& s, int a, int b) {
+  if (a == b) return a == 0 ? s.xx : (a == 1 ? s.yy : s.zz);
+  const int m = a + b;  // 1: xy, 2: xz, 3: yz
+  return m == 1 ? s.xy : (m == 2 ? s.xz : s.yz);
+}
+// Traceless projection O_abc = M_abc − (δ_ab T_c + δ_ac T_b + δ_bc T_a)/5, T_c = M_cdd.
+inline Oct traceless(const Oct& m) {
+  const double tx = m.c[0] + m.c[5] + m.c[7], ty = m.c[3] + m.c[1] + m.c[8], tz = m.c[4] + m.c[6] + m.c[2];
+  Oct o = m;
+  o.c[0] -= 0.6 * tx; o.c[1] -= 0.6 * ty; o.c[2] -= 0.6 * tz;
+  o.c[3] -= 0.2 * ty; o.c[4] -= 0.2 * tz; o.c[5] -= 0.2 * tx;
+  o.c[6] -= 0.2 * tz; o.c[7] -= 0.2 * tx; o.c[8] -= 0.2 * ty;
+  return o;
+}
 struct Multipole {
   double q = 0;
   Vec3 d{};
   Sym3 s{};
+  Oct o{};
 };
 // Field, gradient and potential of a multipole at r = target − centre:
 //   E = A r − D/r³ − 3 S r/r⁵,  A = Q/r³ + 3 (D·r)/r⁵ + 15/2 (r·S·r)/r⁷,
 //   ∂_d E_c = A δ − B r_c r_d + w_c r_d + w_d r_c − 3 S_cd/r⁵,
 //   B = 3Q/r⁵ + 15 (D·r)/r⁷ + 105/2 (r·S·r)/r⁹,  w = 3 D/r⁵ + 15 S r/r⁷.
+//   With the traceless octupole O (potential 5/2 O:rrr/r⁷), v = O:rr:
+//   A += 35/2 O:rrr/r⁹, B += 315/2 O:rrr/r¹¹, w += 105/2 v/r⁹,
+//   E −= 15/2 v/r⁷, ∂_d E_c −= 15 (O·r)_cd/r⁷.
 inline void multipole_field_grad(const Multipole& m, const Vec3& r, Vec3& e, Sym3& g, double& phi) {
   const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
-  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u;
+  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
   const Vec3 sr = mul(m.s, r);
-  const double pr = dot(m.d, r), srr = dot(sr, r);
-  const double A = m.q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7;
-  const double B = 3.0 * m.q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9;
-  const Vec3 w = (3.0 * i5) * m.d + (15.0 * i7) * sr;
-  const double c5 = 3.0 * i5;
-  e += A * r - i3 * m.d - c5 * sr;
-  g.xx += A - B * r.x * r.x + 2.0 * w.x * r.x - c5 * m.s.xx;
-  g.yy += A - B * r.y * r.y + 2.0 * w.y * r.y - c5 * m.s.yy;
-  g.zz += A - B * r.z * r.z + 2.0 * w.z * r.z - c5 * m.s.zz;
-  g.xy += -B * r.x * r.y + w.x * r.y + w.y * r.x - c5 * m.s.xy;
-  g.xz += -B * r.x * r.z + w.x * r.z + w.z * r.x - c5 * m.s.xz;
-  g.yz += -B * r.y * r.z + w.y * r.z + w.z * r.y - c5 * m.s.yz;
-  phi += m.q * inv_r + pr * i3 + 1.5 * srr * i5;
+  const double* o = m.o.c;
+  // O·r (symmetric) and v = (O·r)·r.
+  const Sym3 orr{o[0] * r.x + o[3] * r.y + o[4] * r.z, o[5] * r.x + o[1] * r.y + o[6] * r.z,
+                 o[7] * r.x + o[8] * r.y + o[2] * r.z, o[3] * r.x + o[5] * r.y + o[9] * r.z,
+                 o[4] * r.x + o[9] * r.y + o[7] * r.z, o[9] * r.x + o[6] * r.y + o[8] * r.z};
+  const Vec3 v = mul(orr, r);
+  const double pr = dot(m.d, r), srr = dot(sr, r), orrr = dot(v, r);
+  const double A = m.q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
+  const double B = 3.0 * m.q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
+  const Vec3 w = (3.0 * i5) * m.d + (15.0 * i7) * sr + (52.5 * i9) * v;
+  const double c5 = 3.0 * i5, c7 = 15.0 * i7;
+  e += A * r - i3 * m.d - c5 * sr - (7.5 * i7) * v;
+  g.xx += A - B * r.x * r.x + 2.0 * w.x * r.x - c5 * m.s.xx - c7 * orr.xx;
+  g.yy += A - B * r.y * r.y + 2.0 * w.y * r.y - c5 * m.s.yy - c7 * orr.yy;
+  g.zz += A - B * r.z * r.z + 2.0 * w.z * r.z - c5 * m.s.zz - c7 * orr.zz;
+  g.xy += -B * r.x * r.y + w.x * r.y + w.y * r.x - c5 * m.s.xy - c7 * orr.xy;
+  g.xz += -B * r.x * r.z + w.x * r.z + w.z * r.x - c5 * m.s.xz - c7 * orr.xz;
+  g.yz += -B * r.y * r.z + w.y * r.z + w.z * r.y - c5 * m.s.yz - c7 * orr.yz;
+  phi += m.q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
 }
 // Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
 inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
@@ -213,18 +244,176 @@ std::vector<Multipole> charge_multipoles(const Geometry& g) {
     const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
     s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
     m.s = s;
+    Oct o3;
+    for (int k = 0; k < 6; ++k) {
+      const double kq = g.kq[i][k];
+      if (kq == 0.0) continue;
+      const Vec3& of = g.off[i][k];
+      for (int c = 0; c < 10; ++c)
+        o3.c[c] += kq * comp(of, kOctIdx[c][0]) * comp(of, kOctIdx[c][1]) * comp(of, kOctIdx[c][2]);
+    }
+    m.o = traceless(o3);
   }
   return mp;
 }
 
-// The far zone of every target (all sources of the direct sum whose centre
-// is at least sqrt(cut2) away, the same test and expression as the near
-// list): field, gradient and potential at the centre from per-grain
-// multipoles (`mp`), or, without `mp`, from point dipoles k_e p.
-void far_pass(const std::vector<Vec3>& x, const std::vector<Multipole>* mp, const std::vector<Vec3>* p,
-              double lx, double ly, double cut2, std::vector<Vec3>& e, std::vector<Sym3>& gr,
-              std::vector<double>* phi) {
+// Multipole of m about a centre displaced by −δ from the grain (the source
+// sits at δ from the new centre): q, d + q δ, S + traceless(d δᵀ + δ dᵀ + q δ δᵀ).
+inline Multipole shifted(const Multipole& m, const Vec3& dl) {
+  Multipole o;
+  o.q = m.q;
+  o.d = m.d + m.q * dl;
+  Sym3 s{};
+  s.xx = 2 * m.d.x * dl.x + m.q * dl.x * dl.x;
+  s.yy = 2 * m.d.y * dl.y + m.q * dl.y * dl.y;
+  s.zz = 2 * m.d.z * dl.z + m.q * dl.z * dl.z;
+  s.xy = m.d.x * dl.y + m.d.y * dl.x + m.q * dl.x * dl.y;
+  s.xz = m.d.x * dl.z + m.d.z * dl.x + m.q * dl.x * dl.z;
+  s.yz = m.d.y * dl.z + m.d.z * dl.y + m.q * dl.y * dl.z;
+  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+  s += m.s;
+  o.s = s;
+  // Third moment: O + tl(q δδδ + Σ₃ δδd + Σ₃ δS) (S traceless suffices: pure
+  // traces project to zero).
+  Oct t;
+  for (int c = 0; c < 10; ++c) {
+    const int a = kOctIdx[c][0], b = kOctIdx[c][1], k = kOctIdx[c][2];
+    const double da = comp(dl, a), db = comp(dl, b), dk = comp(dl, k);
+    t.c[c] = m.q * da * db * dk + da * db * comp(m.d, k) + da * comp(m.d, b) * dk + comp(m.d, a) * db * dk +
+             da * comp(m.s, b, k) + db * comp(m.s, a, k) + dk * comp(m.s, a, b);
+  }
+  t = traceless(t);
+  for (int c = 0; c < 10; ++c) o.o.c[c] = m.o.c[c] + t.c[c];
+  return o;
+}
+inline void add_to(Multipole& a, const Multipole& b) {
+  a.q += b.q;
+  a.d += b.d;
+  a.s += b.s;
+  for (int c = 0; c < 10; ++c) a.o.c[c] += b.o.c[c];
+}
+inline Multipole minus(const Multipole& a, const Multipole& b) {
+  Multipole o;
+  o.q = a.q - b.q;
+  o.d = a.d - b.d;
+  o.s = Sym3{a.s.xx - b.s.xx, a.s.yy - b.s.yy, a.s.zz - b.s.zz,
+             a.s.xy - b.s.xy, a.s.xz - b.s.xz, a.s.yz - b.s.yz};
+  for (int c = 0; c < 10; ++c) o.o.c[c] = a.o.c[c] - b.o.c[c];
+  return o;
+}
+
+// A cell grid over the (wrapped) grain centres at a refresh. Each cell keeps
+// its grains sorted by x and, separately, by y, with prefix sums of their
+// multipoles about the cell centre, so that the part of a cell on either
+// side of the seam of a target's 3×3 window (x_i ± L/2 in the wrapped frame)
+// is one multipole too.
+struct CellGrid {
+  int nx = 1, ny = 1, nz = 1;
+  double hx = 0, hy = 0, hz = 0, z0 = 0;
+  std::vector<Vec3> centre;            // per cell
+  std::vector<double> radius;          // largest |δ| of its grains
+  std::vector<double> dmin_x, dmax_x, dmin_y, dmax_y;
+  std::vector<std::uint32_t> start;    // per cell, into the orders (n_cells + 1)
+  std::vector<std::uint32_t> by_x, by_y;  // grain indices
+  std::vector<double> dx_sorted, dy_sorted;  // δ.x along by_x, δ.y along by_y
+};
+
+CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, double h) {
+  CellGrid cg;
   const std::size_t n = x.size();
+  cg.nx = std::max(1, static_cast<int>(std::floor(lx / h)));
+  cg.ny = std::max(1, static_cast<int>(std::floor(ly / h)));
+  cg.hx = lx / cg.nx;
+  cg.hy = ly / cg.ny;
+  double zlo = x.empty() ? 0.0 : x[0].z, zhi = zlo;
+  for (const Vec3& v : x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
+  cg.nz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / h)));
+  cg.z0 = zlo;
+  cg.hz = std::max((zhi - zlo) / cg.nz, 1e-300);
+  const std::size_t nc = static_cast<std::size_t>(cg.nx) * static_cast<std::size_t>(cg.ny) * static_cast<std::size_t>(cg.nz);
+  std::vector<std::uint32_t> cell(n);
+  std::vector<Vec3> w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 v = x[i];
+    v.x -= lx * std::floor(v.x / lx);
+    v.y -= ly * std::floor(v.y / ly);
+    w[i] = v;
+    const int cx = std::clamp(static_cast<int>(std::floor(v.x / cg.hx)), 0, cg.nx - 1);
+    const int cy = std::clamp(static_cast<int>(std::floor(v.y / cg.hy)), 0, cg.ny - 1);
+    const int cz = std::clamp(static_cast<int>(std::floor((v.z - zlo) / cg.hz)), 0, cg.nz - 1);
+    cell[i] = static_cast<std::uint32_t>((cz * cg.ny + cy) * cg.nx + cx);
+  }
+  cg.centre.resize(nc);
+  for (int cz = 0; cz < cg.nz; ++cz)
+    for (int cy = 0; cy < cg.ny; ++cy)
+      for (int cx = 0; cx < cg.nx; ++cx)
+        cg.centre[static_cast<std::size_t>((cz * cg.ny + cy) * cg.nx + cx)] =
+            Vec3{(cx + 0.5) * cg.hx, (cy + 0.5) * cg.hy, zlo + (cz + 0.5) * cg.hz};
+  cg.by_x.resize(n);
+  for (std::size_t i = 0; i < n; ++i) cg.by_x[i] = static_cast<std::uint32_t>(i);
+  cg.by_y = cg.by_x;
+  std::sort(cg.by_x.begin(), cg.by_x.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : (w[a].x != w[b].x ? w[a].x < w[b].x : a < b);
+  });
+  std::sort(cg.by_y.begin(), cg.by_y.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : (w[a].y != w[b].y ? w[a].y < w[b].y : a < b);
+  });
+  cg.start.assign(nc + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++cg.start[cell[i] + 1];
+  for (std::size_t c = 0; c < nc; ++c) cg.start[c + 1] += cg.start[c];
+  cg.radius.assign(nc, 0.0);
+  cg.dmin_x.assign(nc, 0.0); cg.dmax_x.assign(nc, 0.0); cg.dmin_y.assign(nc, 0.0); cg.dmax_y.assign(nc, 0.0);
+  cg.dx_sorted.resize(n);
+  cg.dy_sorted.resize(n);
+  for (std::size_t c = 0; c < nc; ++c) {
+    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
+      const Vec3 dl = w[cg.by_x[k]] - cg.centre[c];
+      cg.dx_sorted[k] = dl.x;
+      cg.radius[c] = std::max(cg.radius[c], norm(dl));
+      cg.dy_sorted[k] = (w[cg.by_y[k]] - cg.centre[c]).y;
+    }
+    if (cg.start[c + 1] > cg.start[c]) {
+      cg.dmin_x[c] = cg.dx_sorted[cg.start[c]];
+      cg.dmax_x[c] = cg.dx_sorted[cg.start[c + 1] - 1];
+      cg.dmin_y[c] = cg.dy_sorted[cg.start[c]];
+      cg.dmax_y[c] = cg.dy_sorted[cg.start[c + 1] - 1];
+    }
+  }
+  return cg;
+}
+
+// Far zone of every target from a cell grid: a part of a cell (whole, or the
+// side of the window's seam) whose copy is at least max(radius/θ, cutoff +
+// radius) away acts through its multipole; any other copy is summed grain by
+// grain with the grain's own nearest image, exactly as in the direct sum,
+// keeping the copies at least the cutoff away (the near list's complement).
+void far_pass_cells(const CellGrid& cg, const std::vector<Vec3>& x, const std::vector<Multipole>& mp,
+                    double lx, double ly, double cut, double theta, std::vector<Vec3>& e,
+                    std::vector<Sym3>& gr, std::vector<double>* phi) {
+  const std::size_t n = x.size(), nc = cg.centre.size();
+  const double cut2 = cut * cut;
+  // Prefix sums along both orders (about the cell centres).
+  std::vector<Multipole> px(n + 1), py(n + 1);
+  std::vector<Vec3> w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 v = x[i];
+    v.x -= lx * std::floor(v.x / lx);
+    v.y -= ly * std::floor(v.y / ly);
+    w[i] = v;
+  }
+  std::vector<Multipole> total(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    Multipole ax{}, ay{};
+    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
+      px[k] = ax;
+      py[k] = ay;
+      const std::uint32_t jx = cg.by_x[k], jy = cg.by_y[k];
+      add_to(ax, shifted(mp[jx], w[jx] - cg.centre[c]));
+      add_to(ay, shifted(mp[jy], w[jy] - cg.centre[c]));
+    }
+    total[c] = ax;
+  }
   e.assign(n, Vec3{});
   gr.assign(n, Sym3{});
   if (phi) phi->assign(n, 0.0);
@@ -236,21 +425,56 @@ void far_pass(const std::vector<Vec3>& x, const std::vector<Multipole>* mp, cons
     Vec3 ei{};
     Sym3 gi{};
     double ph = 0;
-    for (std::size_t j = 0; j < n; ++j) {
-      const Vec3 d = min_image(x[j] - xi, lx, ly);
-      Multipole m{};
-      Vec3 kp{};
-      if (mp) m = (*mp)[j];
-      else kp = kE * (*p)[j];
+    auto grain_copy = [&](std::uint32_t j, int sx, int sy) {
+      if (j == i && sx == 0 && sy == 0) return;
+      const Vec3 d = min_image(x[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
+      if (dot(d, d) < cut2) return;
+      multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+    };
+    // One part: grains [k0, k1) of `order` with the same wrap (mx, my) of
+    // their nearest image, multipole m about the cell centre at offset oc.
+    auto part = [&](const std::uint32_t* order, std::uint32_t k0, std::uint32_t k1, int mx, int my,
+                    const Multipole& m, const Vec3& oc, double rad) {
+      if (k1 <= k0) return;
+      const double rmin = std::max(rad / theta, cut + rad * (1.0 + 1e-12) + 1e-12 * cut);
       for (int sx = -1; sx <= 1; ++sx)
         for (int sy = -1; sy <= 1; ++sy) {
-          if (j == i && sx == 0 && sy == 0) continue;
-          const Vec3 rs = d + Vec3{sx * lx, sy * ly, 0.0};
-          if (dot(rs, rs) < cut2) continue;
-          const Vec3 r = -1.0 * rs;
-          if (mp) multipole_field_grad(m, r, ei, gi, ph);
-          else dipole_field_grad(kp, r, ei, gi);
+          const Vec3 rc = oc + Vec3{(sx - mx) * lx, (sy - my) * ly, 0.0};
+          if (dot(rc, rc) >= rmin * rmin) {
+            multipole_field_grad(m, -1.0 * rc, ei, gi, ph);
+          } else {
+            for (std::uint32_t k = k0; k < k1; ++k) grain_copy(order[k], sx, sy);
+          }
         }
+    };
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::uint32_t k0 = cg.start[c], k1 = cg.start[c + 1];
+      if (k1 == k0) continue;
+      const Vec3 oc = min_image(cg.centre[c] - xi, lx, ly);
+      const int nlx = static_cast<int>(std::nearbyint((oc.x + cg.dmin_x[c]) / lx)),
+                nhx = static_cast<int>(std::nearbyint((oc.x + cg.dmax_x[c]) / lx)),
+                nly = static_cast<int>(std::nearbyint((oc.y + cg.dmin_y[c]) / ly)),
+                nhy = static_cast<int>(std::nearbyint((oc.y + cg.dmax_y[c]) / ly));
+      const double rad = cg.radius[c];
+      if (nlx == nhx && nly == nhy) {
+        part(cg.by_x.data(), k0, k1, nlx, nly, total[c], oc, rad);
+      } else if (nly == nhy) {
+        std::uint32_t k = k0;
+        while (k < k1 && static_cast<int>(std::nearbyint((oc.x + cg.dx_sorted[k]) / lx)) == nlx) ++k;
+        const Multipole left = k == k1 ? total[c] : px[k];
+        part(cg.by_x.data(), k0, k, nlx, nly, left, oc, rad);
+        part(cg.by_x.data(), k, k1, nhx, nly, minus(total[c], left), oc, rad);
+      } else if (nlx == nhx) {
+        std::uint32_t k = k0;
+        while (k < k1 && static_cast<int>(std::nearbyint((oc.y + cg.dy_sorted[k]) / ly)) == nly) ++k;
+        const Multipole left = k == k1 ? total[c] : py[k];
+        part(cg.by_y.data(), k0, k, nlx, nly, left, oc, rad);
+        part(cg.by_y.data(), k, k1, nlx, nhy, minus(total[c], left), oc, rad);
+      } else {
+        for (std::uint32_t k = k0; k < k1; ++k)
+          for (int sx = -1; sx <= 1; ++sx)
+            for (int sy = -1; sy <= 1; ++sy) grain_copy(cg.by_x[k], sx, sy);
+      }
     }
     e[i] = ei;
     gr[i] = gi;
@@ -494,6 +718,9 @@ struct ElectrostaticsTerm::Impl {
   // Forces from the near zone now + the far cache.
   void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t);
   bool refresh_due(const GrainState& s, std::uint64_t step) const;
+  // The forces, torques and energy applied at `step` from the held near
+  // evaluations (extrapolated linearly from the last two when allowed).
+  double applied(std::uint64_t step, std::size_t n, std::span<Vec3> f, std::span<Vec3> t, bool add) const;
   void check_and_adapt(const GrainState& s, std::uint64_t step);
 };
 
@@ -512,7 +739,7 @@ ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel
                                                                 : ElectrostaticsMethod::kNearFar;
   m.check_every = static_cast<std::uint64_t>(
       std::max<long long>(1, std::llround(m.opt.error_check_interval_s / dt_s)));
-  m.max_disp = 0.2 * radius_mean_m;
+  m.max_disp = m.opt.far_max_displacement_rel * radius_mean_m;
   m.st.method = static_cast<std::int64_t>(m.method);
   m.st.interval_steps = m.opt.far_interval_steps;
   m.st.near_cutoff_m = m.opt.near_cutoff_rel * 2.0 * radius_mean_m;
@@ -551,7 +778,7 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
 
 void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) {
   const std::size_t n = s.size(), w = stride();
-  const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
+  const double lx = model.lx_m, ly = model.ly_m;
   const int nit = model.dipole_iterations;
   const Geometry g = make_geometry(s, model);
   build_near_list(g);
@@ -579,7 +806,9 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   std::vector<Vec3> e0_far, etot_far;
   std::vector<Sym3> g0_far, gtot_far;
   std::vector<double> phi_far;
-  far_pass(g.x, &mp, nullptr, lx, ly, cut2, e0_far, g0_far, &phi_far);
+  const CellGrid cg = make_cell_grid(g.x, lx, ly, opt.far_cell_rel * 2.0 * radius_mean);
+  const double cut = st.near_cutoff_m, theta = opt.far_theta;
+  far_pass_cells(cg, g.x, mp, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
   etot_far = e0_far;
   gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
@@ -597,7 +826,9 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     // plus that of the last increment.
     for (int b = 0; b <= nit; ++b) {
       const auto ub = static_cast<std::size_t>(b);
-      far_pass(g.x, nullptr, &inc, lx, ly, cut2, ef, gf, nullptr);
+      std::vector<Multipole> dp(n);
+      for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
+      far_pass_cells(cg, g.x, dp, lx, ly, cut, theta, ef, gf, nullptr);
       for (std::size_t i = 0; i < n; ++i) {
         etot_far[i] += ef[i];
         gtot_far[i] += gf[i];
@@ -701,6 +932,30 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
   energy = en;
 }
 
+double ElectrostaticsTerm::Impl::applied(std::uint64_t step, std::size_t n, std::span<Vec3> f,
+                                        std::span<Vec3> t, bool add) const {
+  const double* h = st.held.data();
+  const bool ex = opt.near_extrapolate && st.prev_valid && step > st.last_near_step &&
+                  st.last_near_step > st.prev_near_step;
+  if (!ex) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 fi{h[6 * i], h[6 * i + 1], h[6 * i + 2]}, ti{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
+      if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
+    }
+    return st.held_energy_J;
+  }
+  const double* hp = st.held_prev.data();
+  const double a = static_cast<double>(step - st.last_near_step) /
+                   static_cast<double>(st.last_near_step - st.prev_near_step);
+  double v[6];
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 6; ++k) v[k] = h[6 * i + k] + a * (h[6 * i + k] - hp[6 * i + k]);
+    const Vec3 fi{v[0], v[1], v[2]}, ti{v[3], v[4], v[5]};
+    if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
+  }
+  return st.held_energy_J + a * (st.held_energy_J - st.held_prev_energy_J);
+}
+
 bool ElectrostaticsTerm::Impl::refresh_due(const GrainState& s, std::uint64_t step) const {
   if (!st.cache_valid) return true;
   if (step < st.last_refresh_step) return true;
@@ -726,8 +981,8 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     before = rms_relative_error(f, ref.force_N);
   }
   if (st.near_valid) {
-    std::vector<Vec3> held(s.size());
-    for (std::size_t i = 0; i < s.size(); ++i) held[i] = {st.held[6 * i], st.held[6 * i + 1], st.held[6 * i + 2]};
+    std::vector<Vec3> held(s.size()), held_t(s.size());
+    applied(step, s.size(), held, held_t, false);
     before = std::max(before, rms_relative_error(held, ref.force_N));
   }
   refresh(s, step);
@@ -809,6 +1064,17 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   if (near_due) {
     std::vector<Vec3> f, t;
     m.evaluate_near_far(state, f, t);
+    // The last evaluation becomes the previous one, usable for the
+    // extrapolation only when both saw the same far cache.
+    m.st.prev_valid = m.st.near_valid && !far_due && step > m.st.last_near_step &&
+                      m.st.last_near_step >= m.st.last_refresh_step;
+    if (m.st.prev_valid) {
+      m.st.held_prev = m.st.held;
+      m.st.held_prev_energy_J = m.st.held_energy_J;
+      m.st.prev_near_step = m.st.last_near_step;
+    } else {
+      m.st.held_prev.clear();
+    }
     m.st.held.resize(6 * n);
     for (std::size_t i = 0; i < n; ++i) {
       const double v[6] = {f[i].x, f[i].y, f[i].z, t[i].x, t[i].y, t[i].z};
@@ -818,12 +1084,7 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.near_valid = 1;
     m.st.last_near_step = step;
   }
-  const double* h = m.st.held.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    force_N[i] += Vec3{h[6 * i], h[6 * i + 1], h[6 * i + 2]};
-    torque_Nm[i] += Vec3{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
-  }
-  m.energy = m.st.held_energy_J;
+  m.energy = m.applied(step, n, force_N, torque_Nm, true);
 }
 
 double ElectrostaticsTerm::energy(const GrainState& state) const {
@@ -846,6 +1107,7 @@ double ElectrostaticsTerm::near_cutoff_m() const { return impl_->st.near_cutoff_
 ElectrostaticsState ElectrostaticsTerm::export_state() const {
   ElectrostaticsState st = impl_->st;
   st.dipole_Cm.clear();
+  st.energy_J = impl_->energy;
   for (const Vec3& p : impl_->dipoles) st.dipole_Cm.insert(st.dipole_Cm.end(), {p.x, p.y, p.z});
   return st;
 }
@@ -857,11 +1119,11 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
       (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
     throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
                      "or charging.dipole_iterations differ)");
-  if (st.near_valid && st.held.size() != 6 * n)
+  if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
   m.st = st;
   m.st.dipole_Cm.clear();
-  m.energy = st.held_energy_J;
+  m.energy = st.energy_J;
   m.dipoles.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     m.dipoles[i] = {st.dipole_Cm[3 * i], st.dipole_Cm[3 * i + 1], st.dipole_Cm[3 * i + 2]};

@@ -225,6 +225,19 @@ struct ElectrostaticsOptions {
   // forces held in between (multiple time stepping); 1: every step. Kept
   // ≤ the far interval; halved with it when the error is too large.
   int near_interval_steps = 8;
+  // Between two near evaluations the held forces and torques are
+  // extrapolated linearly from the last two (when no far refresh came
+  // between them); false: held constant.
+  bool near_extrapolate = true;
+  // A far refresh is also forced when a grain has moved this many R̄ since
+  // the last one.
+  double far_max_displacement_rel = 0.2;
+  // Far zone at a refresh: a cell grid of about far_cell_rel · D̄; a cell (or
+  // its part on one side of a target's 3×3 window seam) acts through its
+  // multipole (to quadrupole) when its copy is farther than its radius /
+  // far_theta and beyond the near zone, grain by grain otherwise.
+  double far_cell_rel = 2.0;
+  double far_theta = 0.5;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next).
   double error_check_interval_s = 0.05;

@@ -110,8 +110,15 @@ struct ElectrostaticsState {
   std::int64_t near_interval_steps = 1;    // current near-zone interval
   std::int64_t near_valid = 0;             // `held` holds an evaluation
   std::uint64_t last_near_step = 0;
-  std::vector<double> held;                // 6 per grain: force (3), torque (3) applied
+  std::vector<double> held;                // 6 per grain: force (3), torque (3) of the last near evaluation
   double held_energy_J = 0;
+  // The near evaluation before it (for the linear extrapolation of the held
+  // forces; valid only when no far refresh came between the two).
+  std::int64_t prev_valid = 0;
+  std::uint64_t prev_near_step = 0;
+  std::vector<double> held_prev;           // 6 per grain
+  double held_prev_energy_J = 0;
+  double energy_J = 0;                     // energy() at the export
 };
 
 class ElectrostaticsTerm : public ForceTerm {
