@@ -319,18 +319,23 @@ struct CellGrid {
   std::vector<double> dx_sorted, dy_sorted;  // δ.x along by_x, δ.y along by_y
 };
 
-CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, double h) {
+// Grid of (nfx/div) × (nfy/div) × (nfz/div) cells over the box (x, y) and
+// the centres' z range [z0, z0 + nfz·hzf); the index is computed on the fine
+// grid (div = 1) and divided, so that coarse cells are exact unions of fine
+// ones.
+CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, int nfx, int nfy, int nfz,
+                        double z0, double hzf, int div) {
   CellGrid cg;
   const std::size_t n = x.size();
-  cg.nx = std::max(1, static_cast<int>(std::floor(lx / h)));
-  cg.ny = std::max(1, static_cast<int>(std::floor(ly / h)));
-  cg.hx = lx / cg.nx;
-  cg.hy = ly / cg.ny;
-  double zlo = x.empty() ? 0.0 : x[0].z, zhi = zlo;
-  for (const Vec3& v : x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
-  cg.nz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / h)));
-  cg.z0 = zlo;
-  cg.hz = std::max((zhi - zlo) / cg.nz, 1e-300);
+  const double hfx = lx / nfx, hfy = ly / nfy;
+  cg.nx = nfx / div;
+  cg.ny = nfy / div;
+  cg.nz = nfz / div;
+  cg.hx = hfx * div;
+  cg.hy = hfy * div;
+  cg.hz = hzf * div;
+  cg.z0 = z0;
+  const double zlo = z0;
   const std::size_t nc = static_cast<std::size_t>(cg.nx) * static_cast<std::size_t>(cg.ny) * static_cast<std::size_t>(cg.nz);
   std::vector<std::uint32_t> cell(n);
   std::vector<Vec3> w(n);
@@ -339,9 +344,9 @@ CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, double
     v.x -= lx * std::floor(v.x / lx);
     v.y -= ly * std::floor(v.y / ly);
     w[i] = v;
-    const int cx = std::clamp(static_cast<int>(std::floor(v.x / cg.hx)), 0, cg.nx - 1);
-    const int cy = std::clamp(static_cast<int>(std::floor(v.y / cg.hy)), 0, cg.ny - 1);
-    const int cz = std::clamp(static_cast<int>(std::floor((v.z - zlo) / cg.hz)), 0, cg.nz - 1);
+    const int cx = std::clamp(static_cast<int>(std::floor(v.x / hfx)), 0, nfx - 1) / div;
+    const int cy = std::clamp(static_cast<int>(std::floor(v.y / hfy)), 0, nfy - 1) / div;
+    const int cz = std::clamp(static_cast<int>(std::floor((v.z - zlo) / hzf)), 0, nfz - 1) / div;
     cell[i] = static_cast<std::uint32_t>((cz * cg.ny + cy) * cg.nx + cx);
   }
   cg.centre.resize(nc);
@@ -383,18 +388,46 @@ CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, double
   return cg;
 }
 
-// Far zone of every target from a cell grid: a part of a cell (whole, or the
-// side of the window's seam) whose copy is at least max(radius/θ, cutoff +
-// radius) away acts through its multipole; any other copy is summed grain by
-// grain with the grain's own nearest image, exactly as in the direct sum,
-// keeping the copies at least the cutoff away (the near list's complement).
-void far_pass_cells(const CellGrid& cg, const std::vector<Vec3>& x, const std::vector<Multipole>& mp,
-                    double lx, double ly, double cut, double theta, std::vector<Vec3>& e,
-                    std::vector<Sym3>& gr, std::vector<double>* phi) {
-  const std::size_t n = x.size(), nc = cg.centre.size();
+// Multipoles of a grid's cells: prefix sums along both orders about the
+// cell centres, and each cell's total.
+struct CellMoments {
+  std::vector<Multipole> px, py, total;
+};
+CellMoments cell_moments(const CellGrid& cg, const std::vector<Vec3>& w, const std::vector<Multipole>& mp) {
+  const std::size_t n = w.size(), nc = cg.centre.size();
+  CellMoments cm;
+  cm.px.resize(n);
+  cm.py.resize(n);
+  cm.total.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    Multipole ax{}, ay{};
+    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
+      cm.px[k] = ax;
+      cm.py[k] = ay;
+      const std::uint32_t jx = cg.by_x[k], jy = cg.by_y[k];
+      add_to(ax, shifted(mp[jx], w[jx] - cg.centre[c]));
+      add_to(ay, shifted(mp[jy], w[jy] - cg.centre[c]));
+    }
+    cm.total[c] = ax;
+  }
+  return cm;
+}
+
+// The far zone of every target on a two-level grid (`coarse` cells are unions
+// of 2×2×2 `fine` ones). A cell is cut, if needed, into its parts on either
+// side of the target's 3×3 window seam (x_i ± L/2 in the wrapped frame), each
+// with one wrap of its grains' nearest images; a part's copy acts through its
+// multipole (to octupole) when it is at least max(radius/θ, cutoff + radius)
+// away. A coarse copy that fails for any part is taken fine cell by fine
+// cell; a fine copy that fails, grain by grain with each grain's own nearest
+// image exactly as in the direct sum, keeping the copies at least the cutoff
+// away (the complement of the near list). Cells cut along both axes go grain
+// by grain.
+void far_pass_cells(const CellGrid& coarse, const CellGrid& fine, const std::vector<Vec3>& x,
+                    const std::vector<Multipole>& mp, bool dipoles_only, double lx, double ly, double cut,
+                    double theta, std::vector<Vec3>& e, std::vector<Sym3>& gr, std::vector<double>* phi) {
+  const std::size_t n = x.size();
   const double cut2 = cut * cut;
-  // Prefix sums along both orders (about the cell centres).
-  std::vector<Multipole> px(n + 1), py(n + 1);
   std::vector<Vec3> w(n);
   for (std::size_t i = 0; i < n; ++i) {
     Vec3 v = x[i];
@@ -402,21 +435,44 @@ void far_pass_cells(const CellGrid& cg, const std::vector<Vec3>& x, const std::v
     v.y -= ly * std::floor(v.y / ly);
     w[i] = v;
   }
-  std::vector<Multipole> total(nc);
-  for (std::size_t c = 0; c < nc; ++c) {
-    Multipole ax{}, ay{};
-    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
-      px[k] = ax;
-      py[k] = ay;
-      const std::uint32_t jx = cg.by_x[k], jy = cg.by_y[k];
-      add_to(ax, shifted(mp[jx], w[jx] - cg.centre[c]));
-      add_to(ay, shifted(mp[jy], w[jy] - cg.centre[c]));
-    }
-    total[c] = ax;
-  }
+  const CellMoments cmc = cell_moments(coarse, w, mp), cmf = cell_moments(fine, w, mp);
   e.assign(n, Vec3{});
   gr.assign(n, Sym3{});
   if (phi) phi->assign(n, 0.0);
+  struct Part {
+    const std::uint32_t* order;
+    std::uint32_t k0, k1;
+    int mx, my;
+    Multipole m;
+  };
+  // Parts of cell c of grid g seen from xi (returns false when cut along both axes).
+  auto parts_of = [&](const CellGrid& g, const CellMoments& cm, std::size_t c, const Vec3& oc, Part* out,
+                      int& np) {
+    const std::uint32_t k0 = g.start[c], k1 = g.start[c + 1];
+    np = 0;
+    const int nlx = static_cast<int>(std::nearbyint((oc.x + g.dmin_x[c]) / lx)),
+              nhx = static_cast<int>(std::nearbyint((oc.x + g.dmax_x[c]) / lx)),
+              nly = static_cast<int>(std::nearbyint((oc.y + g.dmin_y[c]) / ly)),
+              nhy = static_cast<int>(std::nearbyint((oc.y + g.dmax_y[c]) / ly));
+    if (nlx == nhx && nly == nhy) {
+      out[np++] = Part{g.by_x.data(), k0, k1, nlx, nly, cm.total[c]};
+    } else if (nly == nhy) {
+      std::uint32_t k = k0;
+      while (k < k1 && static_cast<int>(std::nearbyint((oc.x + g.dx_sorted[k]) / lx)) == nlx) ++k;
+      const Multipole left = k == k1 ? cm.total[c] : cm.px[k];
+      if (k > k0) out[np++] = Part{g.by_x.data(), k0, k, nlx, nly, left};
+      if (k1 > k) out[np++] = Part{g.by_x.data(), k, k1, nhx, nly, minus(cm.total[c], left)};
+    } else if (nlx == nhx) {
+      std::uint32_t k = k0;
+      while (k < k1 && static_cast<int>(std::nearbyint((oc.y + g.dy_sorted[k]) / ly)) == nly) ++k;
+      const Multipole left = k == k1 ? cm.total[c] : cm.py[k];
+      if (k > k0) out[np++] = Part{g.by_y.data(), k0, k, nlx, nly, left};
+      if (k1 > k) out[np++] = Part{g.by_y.data(), k, k1, nlx, nhy, minus(cm.total[c], left)};
+    } else {
+      return false;
+    }
+    return true;
+  };
   const long ln = static_cast<long>(n);
 #pragma omp parallel for schedule(static) if (n >= kParallelTargets)
   for (long li = 0; li < ln; ++li) {
@@ -429,52 +485,62 @@ void far_pass_cells(const CellGrid& cg, const std::vector<Vec3>& x, const std::v
       if (j == i && sx == 0 && sy == 0) return;
       const Vec3 d = min_image(x[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
       if (dot(d, d) < cut2) return;
-      multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+      if (dipoles_only) dipole_field_grad(mp[j].d, -1.0 * d, ei, gi);
+      else multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
     };
-    // One part: grains [k0, k1) of `order` with the same wrap (mx, my) of
-    // their nearest image, multipole m about the cell centre at offset oc.
-    auto part = [&](const std::uint32_t* order, std::uint32_t k0, std::uint32_t k1, int mx, int my,
-                    const Multipole& m, const Vec3& oc, double rad) {
-      if (k1 <= k0) return;
-      const double rmin = std::max(rad / theta, cut + rad * (1.0 + 1e-12) + 1e-12 * cut);
+    auto rmin2 = [&](double rad) {
+      const double r = std::max(rad / theta, cut + rad * (1.0 + 1e-12) + 1e-12 * cut);
+      return r * r;
+    };
+    // Fine cell f, grain copy index (sx, sy) only.
+    auto fine_copy = [&](std::size_t f, int sx, int sy) {
+      if (fine.start[f + 1] == fine.start[f]) return;
+      const Vec3 oc = min_image(fine.centre[f] - xi, lx, ly);
+      Part pt[2];
+      int np = 0;
+      if (!parts_of(fine, cmf, f, oc, pt, np)) {
+        for (std::uint32_t k = fine.start[f]; k < fine.start[f + 1]; ++k) grain_copy(fine.by_x[k], sx, sy);
+        return;
+      }
+      const double r2min = rmin2(fine.radius[f]);
+      for (int a = 0; a < np; ++a) {
+        const Vec3 rc = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+        if (dot(rc, rc) >= r2min) multipole_field_grad(pt[a].m, -1.0 * rc, ei, gi, ph);
+        else
+          for (std::uint32_t k = pt[a].k0; k < pt[a].k1; ++k) grain_copy(pt[a].order[k], sx, sy);
+      }
+    };
+    const std::size_t ncc = coarse.centre.size();
+    for (std::size_t c = 0; c < ncc; ++c) {
+      if (coarse.start[c + 1] == coarse.start[c]) continue;
+      const Vec3 oc = min_image(coarse.centre[c] - xi, lx, ly);
+      Part pt[2];
+      int np = 0;
+      const bool whole = parts_of(coarse, cmc, c, oc, pt, np);
+      const double r2min = rmin2(coarse.radius[c]);
+      const int cx = static_cast<int>(c % static_cast<std::size_t>(coarse.nx));
+      const int cy = static_cast<int>((c / static_cast<std::size_t>(coarse.nx)) % static_cast<std::size_t>(coarse.ny));
+      const int cz = static_cast<int>(c / (static_cast<std::size_t>(coarse.nx) * static_cast<std::size_t>(coarse.ny)));
       for (int sx = -1; sx <= 1; ++sx)
         for (int sy = -1; sy <= 1; ++sy) {
-          const Vec3 rc = oc + Vec3{(sx - mx) * lx, (sy - my) * ly, 0.0};
-          if (dot(rc, rc) >= rmin * rmin) {
-            multipole_field_grad(m, -1.0 * rc, ei, gi, ph);
-          } else {
-            for (std::uint32_t k = k0; k < k1; ++k) grain_copy(order[k], sx, sy);
+          bool ok = whole;
+          Vec3 rc[2];
+          for (int a = 0; a < np && ok; ++a) {
+            rc[a] = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+            ok = dot(rc[a], rc[a]) >= r2min;
           }
+          if (ok) {
+            for (int a = 0; a < np; ++a) multipole_field_grad(pt[a].m, -1.0 * rc[a], ei, gi, ph);
+            continue;
+          }
+          for (int dz = 0; dz < 2; ++dz)
+            for (int dy = 0; dy < 2; ++dy)
+              for (int dx = 0; dx < 2; ++dx) {
+                const std::size_t f = static_cast<std::size_t>(((2 * cz + dz) * fine.ny + (2 * cy + dy)) * fine.nx +
+                                                               (2 * cx + dx));
+                fine_copy(f, sx, sy);
+              }
         }
-    };
-    for (std::size_t c = 0; c < nc; ++c) {
-      const std::uint32_t k0 = cg.start[c], k1 = cg.start[c + 1];
-      if (k1 == k0) continue;
-      const Vec3 oc = min_image(cg.centre[c] - xi, lx, ly);
-      const int nlx = static_cast<int>(std::nearbyint((oc.x + cg.dmin_x[c]) / lx)),
-                nhx = static_cast<int>(std::nearbyint((oc.x + cg.dmax_x[c]) / lx)),
-                nly = static_cast<int>(std::nearbyint((oc.y + cg.dmin_y[c]) / ly)),
-                nhy = static_cast<int>(std::nearbyint((oc.y + cg.dmax_y[c]) / ly));
-      const double rad = cg.radius[c];
-      if (nlx == nhx && nly == nhy) {
-        part(cg.by_x.data(), k0, k1, nlx, nly, total[c], oc, rad);
-      } else if (nly == nhy) {
-        std::uint32_t k = k0;
-        while (k < k1 && static_cast<int>(std::nearbyint((oc.x + cg.dx_sorted[k]) / lx)) == nlx) ++k;
-        const Multipole left = k == k1 ? total[c] : px[k];
-        part(cg.by_x.data(), k0, k, nlx, nly, left, oc, rad);
-        part(cg.by_x.data(), k, k1, nhx, nly, minus(total[c], left), oc, rad);
-      } else if (nlx == nhx) {
-        std::uint32_t k = k0;
-        while (k < k1 && static_cast<int>(std::nearbyint((oc.y + cg.dy_sorted[k]) / ly)) == nly) ++k;
-        const Multipole left = k == k1 ? total[c] : py[k];
-        part(cg.by_y.data(), k0, k, nlx, nly, left, oc, rad);
-        part(cg.by_y.data(), k, k1, nlx, nhy, minus(total[c], left), oc, rad);
-      } else {
-        for (std::uint32_t k = k0; k < k1; ++k)
-          for (int sx = -1; sx <= 1; ++sx)
-            for (int sy = -1; sy <= 1; ++sy) grain_copy(cg.by_x[k], sx, sy);
-      }
     }
     e[i] = ei;
     gr[i] = gi;
@@ -806,9 +872,18 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   std::vector<Vec3> e0_far, etot_far;
   std::vector<Sym3> g0_far, gtot_far;
   std::vector<double> phi_far;
-  const CellGrid cg = make_cell_grid(g.x, lx, ly, opt.far_cell_rel * 2.0 * radius_mean);
+  // Two-level grid: fine cells of about far_cell_rel · D̄, coarse ones of 2×2×2 fine.
+  const double h = opt.far_cell_rel * 2.0 * radius_mean;
+  double zlo = g.x.empty() ? 0.0 : g.x[0].z, zhi = zlo;
+  for (const Vec3& v : g.x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
+  const int ncx = std::max(1, static_cast<int>(std::floor(lx / (2 * h)))),
+            ncy = std::max(1, static_cast<int>(std::floor(ly / (2 * h)))),
+            ncz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / (2 * h))));
+  const double hzf = std::max((zhi - zlo) * (1.0 + 1e-12) / (2 * ncz), 1e-300);
+  const CellGrid fine = make_cell_grid(g.x, lx, ly, 2 * ncx, 2 * ncy, 2 * ncz, zlo, hzf, 1);
+  const CellGrid coarse = make_cell_grid(g.x, lx, ly, 2 * ncx, 2 * ncy, 2 * ncz, zlo, hzf, 2);
   const double cut = st.near_cutoff_m, theta = opt.far_theta;
-  far_pass_cells(cg, g.x, mp, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
+  far_pass_cells(coarse, fine, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
   etot_far = e0_far;
   gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
@@ -828,7 +903,7 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
       const auto ub = static_cast<std::size_t>(b);
       std::vector<Multipole> dp(n);
       for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
-      far_pass_cells(cg, g.x, dp, lx, ly, cut, theta, ef, gf, nullptr);
+      far_pass_cells(coarse, fine, g.x, dp, true, lx, ly, cut, theta, ef, gf, nullptr);
       for (std::size_t i = 0; i < n; ++i) {
         etot_far[i] += ef[i];
         gtot_far[i] += gf[i];
