@@ -115,11 +115,14 @@ void BM_NearFar(benchmark::State& state) {
   if (!(stale < 0.05 && after < 0.05)) state.SkipWithError("sanity: force error above 5%");
 }
 BENCHMARK(BM_NearFar)
-    ->Args({1, 6, 256, 32, 1, 2, 1, 20})
-    ->Args({1, 6, 256, 32, 1, 2, 30, 20})
-    ->Args({1, 6, 256, 32, 1, 2, 40, 20})
-    ->Args({1, 6, 256, 32, 1, 2, 40, 15})
-    ->Args({1, 6, 256, 32, 1, 2, 50, 15})
+    ->Args({1, 6, 256, 8, 0, 2, 1, 20})    // grain multipoles only (θ → 0), old intervals
+    ->Args({1, 6, 256, 32, 1, 2, 30, 20})  // the defaults
+    ->Args({2, 6, 256, 32, 1, 2, 30, 20})  // the defaults, 2 threads
+    ->Args({1, 6, 256, 32, 0, 2, 30, 20})  // no extrapolation
+    ->Args({1, 6, 256, 64, 1, 2, 30, 20})  // near interval 64
+    ->Args({1, 6, 256, 32, 1, 4, 30, 20})  // forced far refresh at 0.4 R̄
+    ->Args({1, 6, 256, 32, 1, 2, 40, 20})  // θ = 0.4
+    ->Args({1, 8, 256, 32, 1, 2, 30, 20})  // near zone 4 D̄
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

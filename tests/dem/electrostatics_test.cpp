@@ -314,3 +314,88 @@ TEST(Electrostatics, NearFarThrowsWhenItsToleranceCannotBeMet) {
     EXPECT_NE(std::string(e.what()).find("electrostatics.tolerance"), std::string::npos) << e.what();
   }
 }
+
+namespace {
+// A 200-grain bed in the default 15 mm box (more targets than the serial
+// threshold, and a box wide enough for the far zone's cell grid), fallen,
+// kicked briefly and charged (×100 as above).
+Simulation& wide_snapshot() {
+  static std::unique_ptr<Simulation> sim;
+  if (!sim) {
+    DemConfig c;
+    c.bed.grains = 200;
+    c.run.seed = 5;
+    sim = std::make_unique<Simulation>(c);
+    for (int k = 0; k < 8000; ++k) sim->step_forward();
+    sim->set_kicks_enabled(true);
+    for (int k = 0; k < 4000; ++k) sim->step_forward();
+    assign_initial_charges(sim->mutable_state(), c.charging, 5);
+    for (auto& q : sim->mutable_state().charges_C)
+      for (double& v : q) v *= 100.0;
+  }
+  return *sim;
+}
+
+// Forces of a fresh near_far term (refresh + near evaluation) at the snapshot.
+std::vector<Vec3> near_far_forces(const Simulation& base, const DemConfig& c) {
+  ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
+                          base.radius_mean_m(), base.dt_s());
+  std::vector<Vec3> f(base.state().size()), t(f.size());
+  term.add_forces_at_step(base.state(), 0, 0.0, f, t);
+  return f;
+}
+}  // namespace
+
+TEST(Electrostatics, NearFarCellFarZoneCostsLittleAgainstTheDirectSum) {
+  // The far zone from cell multipoles (octupole, θ = 0.3) against the same
+  // split with every far grain's own multipole (θ → 0), both measured
+  // against the direct sum right after a refresh.
+  Simulation& base = wide_snapshot();
+  DemConfig c = base.config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  const ElectrostaticsResult ref = evaluate_direct(base.state(), make_electrostatics_model(c, base.state(), base.radius_mean_m()));
+  const double err_cells = rms_relative_error(near_far_forces(base, c), ref.force_N);
+  c.electrostatics.far_theta = 0.01;
+  const double err_grains = rms_relative_error(near_far_forces(base, c), ref.force_N);
+  std::printf("right after a refresh: %.3e with cells (theta 0.3), %.3e grain by grain\n", err_cells, err_grains);
+  EXPECT_LT(err_grains, 5e-3);
+  EXPECT_LT(err_cells, err_grains + 1e-3);
+}
+
+TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
+  // 40 replayed steps (far refreshes, near evaluations, extrapolated steps):
+  // every target sums its sources in a fixed order on any number of threads.
+  Simulation& base = wide_snapshot();
+  DemConfig c = base.config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_interval_steps = 16;
+  c.electrostatics.near_interval_steps = 4;
+  std::vector<GrainState> replay;
+  Simulation sim(c);
+  sim.mutable_state() = base.state();
+  sim.set_kicks_enabled(true);
+  sim.reinitialise();
+  for (int k = 0; k < 40; ++k) {
+    sim.step_forward();
+    replay.push_back(sim.state());
+  }
+  auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
+                            base.radius_mean_m(), base.dt_s());
+    std::vector<Vec3> all;
+    for (std::size_t k = 0; k < replay.size(); ++k) {
+      std::vector<Vec3> f(replay[k].size()), t(f.size());
+      term.add_forces_at_step(replay[k], k, 0.0, f, t);
+      all.insert(all.end(), f.begin(), f.end());
+      all.insert(all.end(), t.begin(), t.end());
+    }
+    return all;
+  };
+  const std::vector<Vec3> one = run(1), two = run(2);
+  ASSERT_EQ(one.size(), two.size());
+  ASSERT_GE(replay.front().size(), 200u);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
+  EXPECT_EQ(differ, 0u);
+}

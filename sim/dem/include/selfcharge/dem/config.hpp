@@ -224,7 +224,7 @@ struct ElectrostaticsOptions {
   // The near zone too may be evaluated every near_interval_steps only, its
   // forces held in between (multiple time stepping); 1: every step. Kept
   // ≤ the far interval; halved with it when the error is too large.
-  int near_interval_steps = 8;
+  int near_interval_steps = 32;
   // Between two near evaluations the held forces and torques are
   // extrapolated linearly from the last two (when no far refresh came
   // between them); false: held constant.
@@ -237,10 +237,10 @@ struct ElectrostaticsOptions {
   // multipole (to quadrupole) when its copy is farther than its radius /
   // far_theta and beyond the near zone, grain by grain otherwise.
   double far_cell_rel = 2.0;
-  double far_theta = 0.5;
+  double far_theta = 0.3;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next).
-  double error_check_interval_s = 0.05;
+  double error_check_interval_s = 0.5;
   bool IsValid(std::string* error) const;
 };
 
