@@ -123,6 +123,8 @@ BENCHMARK(BM_NearFar)
     ->Args({1, 6, 256, 32, 1, 4, 30, 20})  // forced far refresh at 0.4 R̄
     ->Args({1, 6, 256, 32, 1, 2, 40, 20})  // θ = 0.4
     ->Args({1, 8, 256, 32, 1, 2, 30, 20})  // near zone 4 D̄
+    ->Args({1, 6, 256, 32, 1, 2, 30, 12})  // finest cells 1.25 D̄
+    ->Args({1, 6, 256, 32, 1, 2, 20, 20})  // θ = 0.2
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

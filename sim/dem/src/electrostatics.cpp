@@ -423,7 +423,7 @@ CellMoments cell_moments(const CellGrid& cg, const std::vector<Vec3>& w, const s
 // image exactly as in the direct sum, keeping the copies at least the cutoff
 // away (the complement of the near list). Cells cut along both axes go grain
 // by grain.
-void far_pass_cells(const CellGrid& coarse, const CellGrid& fine, const std::vector<Vec3>& x,
+void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>& x,
                     const std::vector<Multipole>& mp, bool dipoles_only, double lx, double ly, double cut,
                     double theta, std::vector<Vec3>& e, std::vector<Sym3>& gr, std::vector<double>* phi) {
   const std::size_t n = x.size();
@@ -435,7 +435,9 @@ void far_pass_cells(const CellGrid& coarse, const CellGrid& fine, const std::vec
     v.y -= ly * std::floor(v.y / ly);
     w[i] = v;
   }
-  const CellMoments cmc = cell_moments(coarse, w, mp), cmf = cell_moments(fine, w, mp);
+  std::vector<CellMoments> cms;
+  for (const CellGrid& lv : levels) cms.push_back(cell_moments(lv, w, mp));
+  const int nlev = static_cast<int>(levels.size());
   e.assign(n, Vec3{});
   gr.assign(n, Sym3{});
   if (phi) phi->assign(n, 0.0);
@@ -446,25 +448,27 @@ void far_pass_cells(const CellGrid& coarse, const CellGrid& fine, const std::vec
     Multipole m;
   };
   // Parts of cell c of grid g seen from xi (returns false when cut along both axes).
+  // Round to nearest, ties to even, as std::nearbyint in the default mode (|v| < 2^51).
+  auto rnd = [](double v) { return static_cast<int>((v + 6755399441055744.0) - 6755399441055744.0); };
   auto parts_of = [&](const CellGrid& g, const CellMoments& cm, std::size_t c, const Vec3& oc, Part* out,
                       int& np) {
     const std::uint32_t k0 = g.start[c], k1 = g.start[c + 1];
     np = 0;
-    const int nlx = static_cast<int>(std::nearbyint((oc.x + g.dmin_x[c]) / lx)),
-              nhx = static_cast<int>(std::nearbyint((oc.x + g.dmax_x[c]) / lx)),
-              nly = static_cast<int>(std::nearbyint((oc.y + g.dmin_y[c]) / ly)),
-              nhy = static_cast<int>(std::nearbyint((oc.y + g.dmax_y[c]) / ly));
+    const int nlx = rnd((oc.x + g.dmin_x[c]) / lx),
+              nhx = rnd(((oc.x + g.dmax_x[c]) / lx)),
+              nly = rnd(((oc.y + g.dmin_y[c]) / ly)),
+              nhy = rnd(((oc.y + g.dmax_y[c]) / ly));
     if (nlx == nhx && nly == nhy) {
       out[np++] = Part{g.by_x.data(), k0, k1, nlx, nly, cm.total[c]};
     } else if (nly == nhy) {
       std::uint32_t k = k0;
-      while (k < k1 && static_cast<int>(std::nearbyint((oc.x + g.dx_sorted[k]) / lx)) == nlx) ++k;
+      while (k < k1 && rnd(((oc.x + g.dx_sorted[k]) / lx)) == nlx) ++k;
       const Multipole left = k == k1 ? cm.total[c] : cm.px[k];
       if (k > k0) out[np++] = Part{g.by_x.data(), k0, k, nlx, nly, left};
       if (k1 > k) out[np++] = Part{g.by_x.data(), k, k1, nhx, nly, minus(cm.total[c], left)};
     } else if (nlx == nhx) {
       std::uint32_t k = k0;
-      while (k < k1 && static_cast<int>(std::nearbyint((oc.y + g.dy_sorted[k]) / ly)) == nly) ++k;
+      while (k < k1 && rnd(((oc.y + g.dy_sorted[k]) / ly)) == nly) ++k;
       const Multipole left = k == k1 ? cm.total[c] : cm.py[k];
       if (k > k0) out[np++] = Part{g.by_y.data(), k0, k, nlx, nly, left};
       if (k1 > k) out[np++] = Part{g.by_y.data(), k, k1, nlx, nhy, minus(cm.total[c], left)};
@@ -481,67 +485,88 @@ void far_pass_cells(const CellGrid& coarse, const CellGrid& fine, const std::vec
     Vec3 ei{};
     Sym3 gi{};
     double ph = 0;
-    auto grain_copy = [&](std::uint32_t j, int sx, int sy) {
-      if (j == i && sx == 0 && sy == 0) return;
-      const Vec3 d = min_image(x[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
-      if (dot(d, d) < cut2) return;
-      if (dipoles_only) dipole_field_grad(mp[j].d, -1.0 * d, ei, gi);
-      else multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+    // Grain j's copies (sx, sy) with bit (sx + 1) * 3 + (sy + 1) set in mask.
+    auto grain_copies = [&](std::uint32_t j, unsigned mask) {
+      const Vec3 d0 = min_image(x[j] - xi, lx, ly);
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = -1; sy <= 1; ++sy) {
+          if (!(mask >> ((sx + 1) * 3 + (sy + 1)) & 1u)) continue;
+          if (j == i && sx == 0 && sy == 0) continue;
+          const Vec3 d = d0 + Vec3{sx * lx, sy * ly, 0.0};
+          if (dot(d, d) < cut2) continue;
+          if (dipoles_only) dipole_field_grad(mp[j].d, -1.0 * d, ei, gi);
+          else multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+        }
     };
     auto rmin2 = [&](double rad) {
       const double r = std::max(rad / theta, cut + rad * (1.0 + 1e-12) + 1e-12 * cut);
       return r * r;
     };
-    // Fine cell f, grain copy index (sx, sy) only.
-    auto fine_copy = [&](std::size_t f, int sx, int sy) {
-      if (fine.start[f + 1] == fine.start[f]) return;
-      const Vec3 oc = min_image(fine.centre[f] - xi, lx, ly);
+    // Cell c of level l, the grain copies in mask: a copy acts through the
+    // cell's parts when all pass the opening test; otherwise the children
+    // (the next level) take it, and on the finest level each part that
+    // fails goes grain by grain.
+    auto visit = [&](auto&& self, int l, std::size_t c, unsigned mask) -> void {
+      const CellGrid& lv = levels[static_cast<std::size_t>(l)];
+      if (lv.start[c + 1] == lv.start[c]) return;
+      const bool finest = l + 1 == nlev;
+      const Vec3 oc = min_image(lv.centre[c] - xi, lx, ly);
       Part pt[2];
       int np = 0;
-      if (!parts_of(fine, cmf, f, oc, pt, np)) {
-        for (std::uint32_t k = fine.start[f]; k < fine.start[f + 1]; ++k) grain_copy(fine.by_x[k], sx, sy);
+      const bool whole = parts_of(lv, cms[static_cast<std::size_t>(l)], c, oc, pt, np);
+      unsigned open = 0;
+      if (!whole) {
+        open = mask;
+      } else {
+        const double r2min = rmin2(lv.radius[c]);
+        if (finest) {
+          for (int a = 0; a < np; ++a) {
+            unsigned rest = 0;
+            for (int sx = -1; sx <= 1; ++sx)
+              for (int sy = -1; sy <= 1; ++sy) {
+                const unsigned bit = 1u << ((sx + 1) * 3 + (sy + 1));
+                if (!(mask & bit)) continue;
+                const Vec3 rc = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+                if (dot(rc, rc) >= r2min) multipole_field_grad(pt[a].m, -1.0 * rc, ei, gi, ph);
+                else rest |= bit;
+              }
+            if (rest)
+              for (std::uint32_t k = pt[a].k0; k < pt[a].k1; ++k) grain_copies(pt[a].order[k], rest);
+          }
+          return;
+        }
+        for (int sx = -1; sx <= 1; ++sx)
+          for (int sy = -1; sy <= 1; ++sy) {
+            const unsigned bit = 1u << ((sx + 1) * 3 + (sy + 1));
+            if (!(mask & bit)) continue;
+            bool ok = true;
+            Vec3 rc[2];
+            for (int a = 0; a < np && ok; ++a) {
+              rc[a] = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+              ok = dot(rc[a], rc[a]) >= r2min;
+            }
+            if (ok)
+              for (int a = 0; a < np; ++a) multipole_field_grad(pt[a].m, -1.0 * rc[a], ei, gi, ph);
+            else
+              open |= bit;
+          }
+      }
+      if (!open) return;
+      if (finest) {
+        for (std::uint32_t k = lv.start[c]; k < lv.start[c + 1]; ++k) grain_copies(lv.by_x[k], open);
         return;
       }
-      const double r2min = rmin2(fine.radius[f]);
-      for (int a = 0; a < np; ++a) {
-        const Vec3 rc = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
-        if (dot(rc, rc) >= r2min) multipole_field_grad(pt[a].m, -1.0 * rc, ei, gi, ph);
-        else
-          for (std::uint32_t k = pt[a].k0; k < pt[a].k1; ++k) grain_copy(pt[a].order[k], sx, sy);
-      }
+      const CellGrid& ch = levels[static_cast<std::size_t>(l) + 1];
+      const std::size_t nxl = static_cast<std::size_t>(lv.nx), nyl = static_cast<std::size_t>(lv.ny);
+      const int cx = static_cast<int>(c % nxl), cy = static_cast<int>((c / nxl) % nyl),
+                cz = static_cast<int>(c / (nxl * nyl));
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx)
+            self(self, l + 1,
+                 static_cast<std::size_t>(((2 * cz + dz) * ch.ny + (2 * cy + dy)) * ch.nx + (2 * cx + dx)), open);
     };
-    const std::size_t ncc = coarse.centre.size();
-    for (std::size_t c = 0; c < ncc; ++c) {
-      if (coarse.start[c + 1] == coarse.start[c]) continue;
-      const Vec3 oc = min_image(coarse.centre[c] - xi, lx, ly);
-      Part pt[2];
-      int np = 0;
-      const bool whole = parts_of(coarse, cmc, c, oc, pt, np);
-      const double r2min = rmin2(coarse.radius[c]);
-      const int cx = static_cast<int>(c % static_cast<std::size_t>(coarse.nx));
-      const int cy = static_cast<int>((c / static_cast<std::size_t>(coarse.nx)) % static_cast<std::size_t>(coarse.ny));
-      const int cz = static_cast<int>(c / (static_cast<std::size_t>(coarse.nx) * static_cast<std::size_t>(coarse.ny)));
-      for (int sx = -1; sx <= 1; ++sx)
-        for (int sy = -1; sy <= 1; ++sy) {
-          bool ok = whole;
-          Vec3 rc[2];
-          for (int a = 0; a < np && ok; ++a) {
-            rc[a] = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
-            ok = dot(rc[a], rc[a]) >= r2min;
-          }
-          if (ok) {
-            for (int a = 0; a < np; ++a) multipole_field_grad(pt[a].m, -1.0 * rc[a], ei, gi, ph);
-            continue;
-          }
-          for (int dz = 0; dz < 2; ++dz)
-            for (int dy = 0; dy < 2; ++dy)
-              for (int dx = 0; dx < 2; ++dx) {
-                const std::size_t f = static_cast<std::size_t>(((2 * cz + dz) * fine.ny + (2 * cy + dy)) * fine.nx +
-                                                               (2 * cx + dx));
-                fine_copy(f, sx, sy);
-              }
-        }
-    }
+    for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu);
     e[i] = ei;
     gr[i] = gi;
     if (phi) (*phi)[i] = ph;
@@ -824,6 +849,26 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
   const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
   st.near_offset.assign(n + 1, 0);
   st.near_source.clear();
+  // With the cutoff below half a box length only the nearest image itself can
+  // be near (every other copy is at least L/2 away in x or y): one test per
+  // pair, the same expression and order as the general loop below.
+  const bool nearest_only = st.near_cutoff_m < 0.5 * std::min(lx, ly);
+  if (nearest_only) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const Vec3 raw = g.x[j] - g.x[i];
+        const Vec3 d = min_image(raw, lx, ly);
+        const Vec3 r = d + Vec3{0 * lx, 0 * ly, 0.0};
+        if (!(dot(r, r) < cut2)) continue;
+        const int wx = static_cast<int>(std::lround((d.x - raw.x) / lx)),
+                  wy = static_cast<int>(std::lround((d.y - raw.y) / ly));
+        st.near_source.push_back(static_cast<std::int64_t>(j) * 25 + (wx + 2) * 5 + (wy + 2));
+      }
+      st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
       const Vec3 raw = g.x[j] - g.x[i];
@@ -872,18 +917,22 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   std::vector<Vec3> e0_far, etot_far;
   std::vector<Sym3> g0_far, gtot_far;
   std::vector<double> phi_far;
-  // Two-level grid: fine cells of about far_cell_rel · D̄, coarse ones of 2×2×2 fine.
+  // Cell hierarchy: kLevels levels, each cell 2×2×2 of the next; the finest
+  // cells about far_cell_rel · D̄ (or larger, to fit the box).
+  constexpr int kLevels = 3;
   const double h = opt.far_cell_rel * 2.0 * radius_mean;
   double zlo = g.x.empty() ? 0.0 : g.x[0].z, zhi = zlo;
   for (const Vec3& v : g.x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
-  const int ncx = std::max(1, static_cast<int>(std::floor(lx / (2 * h)))),
-            ncy = std::max(1, static_cast<int>(std::floor(ly / (2 * h)))),
-            ncz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / (2 * h))));
-  const double hzf = std::max((zhi - zlo) * (1.0 + 1e-12) / (2 * ncz), 1e-300);
-  const CellGrid fine = make_cell_grid(g.x, lx, ly, 2 * ncx, 2 * ncy, 2 * ncz, zlo, hzf, 1);
-  const CellGrid coarse = make_cell_grid(g.x, lx, ly, 2 * ncx, 2 * ncy, 2 * ncz, zlo, hzf, 2);
+  const int span = 1 << (kLevels - 1);
+  const int ncx = std::max(1, static_cast<int>(std::floor(lx / (span * h)))),
+            ncy = std::max(1, static_cast<int>(std::floor(ly / (span * h)))),
+            ncz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / (span * h))));
+  const double hzf = std::max((zhi - zlo) * (1.0 + 1e-12) / (span * ncz), 1e-300);
+  std::vector<CellGrid> levels;
+  for (int l = 0; l < kLevels; ++l)
+    levels.push_back(make_cell_grid(g.x, lx, ly, span * ncx, span * ncy, span * ncz, zlo, hzf, span >> l));
   const double cut = st.near_cutoff_m, theta = opt.far_theta;
-  far_pass_cells(coarse, fine, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
+  far_pass_cells(levels, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
   etot_far = e0_far;
   gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
@@ -898,12 +947,16 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     std::vector<Sym3> gf;
     for (std::size_t i = 0; i < n; ++i) inc[i] = model.alpha[i] * (e0n[i] + e0_far[i]);
     // Far field of the total dipole p = Σ_b p'_b: the sweeps' far fields
-    // plus that of the last increment.
+    // plus that of the last increment (the secondary increments are not
+    // small: touching neighbours make αT ~ 0.1–0.3, and leaving their far
+    // fields out measured 2e-2 against the direct sum).
     for (int b = 0; b <= nit; ++b) {
       const auto ub = static_cast<std::size_t>(b);
-      std::vector<Multipole> dp(n);
-      for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
-      far_pass_cells(coarse, fine, g.x, dp, true, lx, ly, cut, theta, ef, gf, nullptr);
+      {
+        std::vector<Multipole> dp(n);
+        for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
+        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, theta, ef, gf, nullptr);
+      }
       for (std::size_t i = 0; i < n; ++i) {
         etot_far[i] += ef[i];
         gtot_far[i] += gf[i];
