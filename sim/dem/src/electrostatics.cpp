@@ -660,6 +660,81 @@ void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, S
   }
 }
 
+// Pass C for near_far: the same sums as charge_forces with the sources of a
+// target gathered into flat arrays first and the kernels written as SIMD
+// reductions (`omp simd`: the lane order is fixed by the build, not by the
+// number of threads).
+template <class Sources>
+void charge_forces_flat(const Geometry& g, const std::vector<Vec3>& p, double eps2, Sources&& sources,
+                        std::vector<Vec3>& f, std::vector<Vec3>& t, std::vector<double>& u) {
+  f.assign(g.n, Vec3{});
+  t.assign(g.n, Vec3{});
+  u.assign(g.n, 0.0);
+  const long ln = static_cast<long>(g.n);
+#pragma omp parallel if (g.n >= kParallelTargets)
+  {
+    std::vector<double> qx, qy, qz, qk, dx, dy, dz, px, py, pz;
+#pragma omp for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      int active[6], na = 0;
+      for (int k = 0; k < 6; ++k)
+        if (g.kq[i][k] != 0.0) active[na++] = k;
+      if (na == 0) continue;
+      qx.clear(); qy.clear(); qz.clear(); qk.clear();
+      dx.clear(); dy.clear(); dz.clear(); px.clear(); py.clear(); pz.clear();
+      sources(i, [&](const Source& src) {
+        for (int l = 0; l < 6; ++l) {
+          const double kq = g.kq[src.j][l];
+          if (kq == 0.0) continue;
+          const Vec3 c = src.c + g.off[src.j][l];
+          qx.push_back(c.x); qy.push_back(c.y); qz.push_back(c.z); qk.push_back(kq);
+        }
+        const Vec3 kp = kE * p[src.j];
+        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) {
+          dx.push_back(src.c.x); dy.push_back(src.c.y); dz.push_back(src.c.z);
+          px.push_back(kp.x); py.push_back(kp.y); pz.push_back(kp.z);
+        }
+      });
+      const std::size_t nq = qk.size(), nd = px.size();
+      const double *QX = qx.data(), *QY = qy.data(), *QZ = qz.data(), *QK = qk.data();
+      const double *DX = dx.data(), *DY = dy.data(), *DZ = dz.data(), *PX = px.data(), *PY = py.data(),
+                   *PZ = pz.data();
+      Vec3 fi{}, ti{};
+      double ui = 0;
+      for (int a = 0; a < na; ++a) {
+        const int k = active[a];
+        const Vec3 at = g.x[i] + g.off[i][k];
+        double ex = 0, ey = 0, ez = 0, ph = 0;
+#pragma omp simd reduction(+ : ex, ey, ez, ph)
+        for (std::size_t m = 0; m < nq; ++m) {
+          const double rx = at.x - QX[m], ry = at.y - QY[m], rz = at.z - QZ[m];
+          const double s2 = rx * rx + ry * ry + rz * rz + eps2, inv = 1.0 / std::sqrt(s2);
+          ph += QK[m] * inv;
+          const double c = QK[m] * inv / s2;
+          ex += c * rx; ey += c * ry; ez += c * rz;
+        }
+#pragma omp simd reduction(+ : ex, ey, ez)
+        for (std::size_t m = 0; m < nd; ++m) {
+          const double rx = at.x - DX[m], ry = at.y - DY[m], rz = at.z - DZ[m];
+          const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
+                       inv_r5 = inv_r3 / r2;
+          const double pr = PX[m] * rx + PY[m] * ry + PZ[m] * rz, c = 3.0 * pr * inv_r5;
+          ex += c * rx - inv_r3 * PX[m]; ey += c * ry - inv_r3 * PY[m]; ez += c * rz - inv_r3 * PZ[m];
+        }
+        const double q = g.kq[i][k] / kE;
+        const Vec3 fk = q * Vec3{ex, ey, ez};
+        fi += fk;
+        ti += cross(g.off[i][k], fk);
+        ui += 0.5 * q * ph;
+      }
+      f[i] = fi;
+      t[i] = ti;
+      u[i] = ui;
+    }
+  }
+}
+
 // p'_0 = α E⁰, p'_{m+1} = α E_dip[p'_m]; returns the increments.
 struct Induction {
   std::vector<std::vector<Vec3>> inc;  // p'_0 .. p'_n
@@ -955,7 +1030,9 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
       {
         std::vector<Multipole> dp(n);
         for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
-        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, theta, ef, gf, nullptr);
+        // The secondary increments are smaller (αT ~ 0.1–0.3): a wider opening.
+        const double th = b == 0 ? theta : std::min(1.0, 2.0 * theta);
+        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, th, ef, gf, nullptr);
       }
       for (std::size_t i = 0; i < n; ++i) {
         etot_far[i] += ef[i];
@@ -1034,7 +1111,7 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     ind.total.assign(n, Vec3{});
   }
   std::vector<double> uq;
-  charge_forces(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
+  charge_forces_flat(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
   double en = 0;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
   for (std::size_t i = 0; i < n; ++i) {

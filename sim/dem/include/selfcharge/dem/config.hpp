@@ -217,8 +217,9 @@ struct ElectrostaticsOptions {
   // Near zone: grain pairs (and periodic images) whose centres are closer
   // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
   double near_cutoff_rel = 3.0;
-  // Initial far-refresh interval (steps). 256 with near_interval_steps = 8
-  // measured 6.8e-3 on a 1000-grain agitated bed (docs/charging.md).
+  // Initial far-refresh interval (steps). 256 with near_interval_steps = 32
+  // measured 4.4e-3 right after a refresh and 7.0e-3 at the stalest step on
+  // a 1000-grain agitated bed (docs/charging.md).
   int far_interval_steps = 256;
   int max_far_interval_steps = 1024;
   // The near zone too may be evaluated every near_interval_steps only, its
@@ -234,12 +235,14 @@ struct ElectrostaticsOptions {
   double far_max_displacement_rel = 0.2;
   // Far zone at a refresh: a cell grid of about far_cell_rel · D̄; a cell (or
   // its part on one side of a target's 3×3 window seam) acts through its
-  // multipole (to quadrupole) when its copy is farther than its radius /
-  // far_theta and beyond the near zone, grain by grain otherwise.
+  // multipole (to octupole) when its copy is farther than its radius /
+  // far_theta and beyond the near zone, grain by grain otherwise (three
+  // levels, each cell 2×2×2 of the next finer; far_cell_rel is the finest).
   double far_cell_rel = 2.0;
   double far_theta = 0.3;
   // Simulated time between two error measurements against the direct sum
-  // (one right after a far refresh, one just before the next).
+  // (one right after a far refresh, one just before the next). Each costs a
+  // direct sum (3.4 s at 1000 grains): 0.5 s gives 20 in a 10 s run.
   double error_check_interval_s = 0.5;
   bool IsValid(std::string* error) const;
 };

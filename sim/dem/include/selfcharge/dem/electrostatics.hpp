@@ -38,19 +38,32 @@
 //  - direct: every source of every grain × 9 cells at every evaluation; the
 //    reference and test oracle, O(36 · 9 N²).
 //  - near_far: pairs whose centres were closer than near_cutoff_rel · D̄ at the
-//    last far refresh are summed exactly every step; the rest (the far zone)
-//    is evaluated at the refresh as a field E and gradient G at each grain's
-//    centre (from the exact charges and dipoles of far grains) and applied
-//    until the next refresh through the target's monopole and dipole,
-//    F = Q E + G d, τ = d × E + Σ_k q_k s_k × (G s_k), with the centre moved by
-//    a first-order Taylor step. The far field is refreshed every
-//    `interval` steps, or earlier when a grain has moved 0.2 R̄ since the last
-//    refresh; the near zone every near_interval_steps (forces held between). The term measures its RMS relative force error against the
+//    last far refresh are summed exactly (near list, images kept as lattice
+//    shifts); the rest (the far zone) is evaluated at the refresh as a field
+//    E and gradient G at each grain's centre and applied until the next
+//    refresh through the target's monopole and dipole, F = Q E + G d,
+//    τ = d × E + Σ_k q_k s_k × (G s_k), with the centre moved by a
+//    first-order Taylor step. The far sources are multipoles: every grain's
+//    six charges to octupole about its centre (induced dipoles exact), and,
+//    beyond an opening radius max(r_cell / far_theta, cutoff + r_cell), the
+//    cells of a three-level grid (finest about far_cell_rel · D̄, each cell
+//    2×2×2 of the next finer), to octupole. The 3×3 window of a target has
+//    its seam at x_i ± L/2 (wrapped): a cell cut by it is split into its two
+//    sides (prefix sums over its grains sorted by x, or by y), each with one
+//    nearest-image wrap; cells cut along both axes descend. Grain copies are
+//    taken exactly as the direct sum takes them (own nearest image, the same
+//    cutoff test as the near list), so near and far zones partition the
+//    direct sum. The far field is refreshed every `interval` steps, or
+//    earlier when a grain has moved far_max_displacement_rel · R̄ since the
+//    last refresh; the near zone every near_interval_steps, the forces and
+//    torques in between extrapolated linearly from the last two near
+//    evaluations when both saw the same far cache (near_extrapolate), held
+//    otherwise. The term measures its RMS relative force error against the
 //    direct sum every error_check_interval_s at a far refresh: "before" is the
-//    larger of the held forces (stalest near zone) and the old far cache
-//    with an exact near zone, "after" the fresh evaluation. When "before"
-//    exceeds the tolerance both intervals are halved; when "after" does, the
-//    near zone is widened by 1.5; when both are below a quarter of it both
+//    larger of the applied (extrapolated) forces and the old far cache with
+//    an exact near zone, "after" the fresh evaluation. When "before" exceeds
+//    the tolerance both intervals are halved; when "after" does, the near
+//    zone is widened by 1.5; when both are below a quarter of it both
 //    intervals are doubled (up to their maxima); it throws RuntimeError when
 //    the tolerance cannot be met.
 // A scene with no charge pays one O(6N) scan per step; χe = 0 skips all
