@@ -2,11 +2,12 @@
 // near_far, on a 1000-grain agitated bed (the paper's size, default box).
 // The snapshot is made by running the mechanics (falling lattice, kicked)
 // for 40000 steps and giving every domain the paper's initial charge.
-// near_far runs replay 255 steps of the bed's own motion (the last is
-// evaluated afresh for the error) with fixed intervals (no adaptation, no
-// error checks inside the timed loop); its error against the direct sum is measured once outside the timed
-// loop, at the last (stalest) step and right after a refresh, and a result
-// above 5 % is reported as an error (OpenCV's SANITY_CHECK idea).
+// near_far runs replay 255 steps of the bed's own motion with fixed
+// intervals (no adaptation, no error checks inside the timed loop); its
+// error against the direct sum is measured once outside the timed loop, at
+// the last (stalest) step and right after a refresh, and a result above 5 %
+// is reported as an error (OpenCV's SANITY_CHECK idea). Results and the
+// table built from them: electrostatics_results.txt, docs/charging.md.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
