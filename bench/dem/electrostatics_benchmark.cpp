@@ -2,11 +2,12 @@
 // near_far, on a 1000-grain agitated bed (the paper's size, default box).
 // The snapshot is made by running the mechanics (falling lattice, kicked)
 // for 40000 steps and giving every domain the paper's initial charge.
-// near_far runs replay 255 steps of the bed's own motion (the last is
-// evaluated afresh for the error) with fixed intervals (no adaptation, no
-// error checks inside the timed loop); its error against the direct sum is measured once outside the timed
-// loop, at the last (stalest) step and right after a refresh, and a result
-// above 5 % is reported as an error (OpenCV's SANITY_CHECK idea).
+// near_far runs replay 255 steps of the bed's own motion with fixed
+// intervals (no adaptation, no error checks inside the timed loop); its
+// error against the direct sum is measured once outside the timed loop, at
+// the last (stalest) step and right after a refresh, and a result above 5 %
+// is reported as an error (OpenCV's SANITY_CHECK idea). Results and the
+// table built from them: electrostatics_results.txt, docs/charging.md.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -64,7 +65,9 @@ void BM_Direct(benchmark::State& state) {
 BENCHMARK(BM_Direct)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // range(0): threads, range(1): near cutoff in units of 0.5 D̄, range(2): far
-// interval, range(3): near interval (steps).
+// interval, range(3): near interval (steps), range(4): extrapolate the held
+// near forces (1) or hold them (0), range(5): forced far refresh after a
+// displacement of range(5)/10 R̄, range(6): far_theta · 100, range(7): far_cell_rel · 10 (0: defaults).
 void BM_NearFar(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   Snapshot& s = snapshot();
@@ -74,6 +77,10 @@ void BM_NearFar(benchmark::State& state) {
   c.electrostatics.far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.max_far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.near_interval_steps = static_cast<int>(state.range(3));
+  c.electrostatics.near_extrapolate = state.range(4) != 0;
+  c.electrostatics.far_max_displacement_rel = 0.1 * static_cast<double>(state.range(5));
+  if (state.range(6) > 0) c.electrostatics.far_theta = 0.01 * static_cast<double>(state.range(6));
+  if (state.range(7) > 0) c.electrostatics.far_cell_rel = 0.1 * static_cast<double>(state.range(7));
   c.electrostatics.error_check_interval_s = 1e9;  // no checks in the timed loop
   const double rbar = s.sim->radius_mean_m();
   std::unique_ptr<ElectrostaticsTerm> term;
@@ -109,12 +116,16 @@ void BM_NearFar(benchmark::State& state) {
   if (!(stale < 0.05 && after < 0.05)) state.SkipWithError("sanity: force error above 5%");
 }
 BENCHMARK(BM_NearFar)
-    ->Args({1, 6, 64, 1})
-    ->Args({1, 6, 64, 4})
-    ->Args({1, 6, 256, 8})
-    ->Args({1, 4, 64, 4})
-    ->Args({1, 8, 64, 4})
-    ->Args({2, 6, 64, 4})
+    ->Args({1, 6, 256, 8, 0, 2, 1, 20})    // grain multipoles only (θ → 0), old intervals
+    ->Args({1, 6, 256, 32, 1, 2, 30, 20})  // the defaults
+    ->Args({2, 6, 256, 32, 1, 2, 30, 20})  // the defaults, 2 threads
+    ->Args({1, 6, 256, 32, 0, 2, 30, 20})  // no extrapolation
+    ->Args({1, 6, 256, 64, 1, 2, 30, 20})  // near interval 64
+    ->Args({1, 6, 256, 32, 1, 4, 30, 20})  // forced far refresh at 0.4 R̄
+    ->Args({1, 6, 256, 32, 1, 2, 40, 20})  // θ = 0.4
+    ->Args({1, 8, 256, 32, 1, 2, 30, 20})  // near zone 4 D̄
+    ->Args({1, 6, 256, 32, 1, 2, 30, 12})  // finest cells 1.25 D̄
+    ->Args({1, 6, 256, 32, 1, 2, 20, 20})  // θ = 0.2
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

@@ -49,7 +49,6 @@ inline void charge_field_grad(double kq, const Vec3& r, Vec3& e, Sym3& g) {
   g.xx += a - b * r.x * r.x; g.yy += a - b * r.y * r.y; g.zz += a - b * r.z * r.z;
   g.xy -= b * r.x * r.y; g.xz -= b * r.x * r.z; g.yz -= b * r.y * r.z;
 }
-inline double charge_potential(double kq, const Vec3& r) { return kq / norm(r); }
 
 // Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) and, optionally, its
 // gradient ∂_a E_b = k [3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷].
@@ -71,6 +70,67 @@ inline void dipole_field_grad(const Vec3& kp, const Vec3& r, Vec3& e, Sym3& g) {
   g.xy += a * (kp.x * r.y + kp.y * r.x) - c * r.x * r.y;
   g.xz += a * (kp.x * r.z + kp.z * r.x) - c * r.x * r.z;
   g.yz += a * (kp.y * r.z + kp.z * r.y) - c * r.y * r.z;
+}
+// A grain's sources about its centre as a multipole: k_e Q, k_e D and the
+// traceless second moment k_e S (S_ab = Σ q s_a s_b − δ_ab tr/3); the
+// potential is kQ/r + kD·r/r³ + 3/2 r·S·r/r⁵ (r = target − centre).
+// Traceless symmetric third moment (octupole): xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz.
+struct Oct {
+  double c[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+};
+constexpr int kOctIdx[10][3] = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {0, 0, 1}, {0, 0, 2},
+                                {0, 1, 1}, {1, 1, 2}, {0, 2, 2}, {1, 2, 2}, {0, 1, 2}};
+inline double comp(const Vec3& v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+inline double comp(const Sym3& s, int a, int b) {
+  if (a == b) return a == 0 ? s.xx : (a == 1 ? s.yy : s.zz);
+  const int m = a + b;  // 1: xy, 2: xz, 3: yz
+  return m == 1 ? s.xy : (m == 2 ? s.xz : s.yz);
+}
+// Traceless projection O_abc = M_abc − (δ_ab T_c + δ_ac T_b + δ_bc T_a)/5, T_c = M_cdd.
+inline Oct traceless(const Oct& m) {
+  const double tx = m.c[0] + m.c[5] + m.c[7], ty = m.c[3] + m.c[1] + m.c[8], tz = m.c[4] + m.c[6] + m.c[2];
+  Oct o = m;
+  o.c[0] -= 0.6 * tx; o.c[1] -= 0.6 * ty; o.c[2] -= 0.6 * tz;
+  o.c[3] -= 0.2 * ty; o.c[4] -= 0.2 * tz; o.c[5] -= 0.2 * tx;
+  o.c[6] -= 0.2 * tz; o.c[7] -= 0.2 * tx; o.c[8] -= 0.2 * ty;
+  return o;
+}
+struct Multipole {
+  double q = 0;
+  Vec3 d{};
+  Sym3 s{};
+  Oct o{};
+};
+// Field, gradient and potential of a multipole at r = target − centre:
+//   E = A r − D/r³ − 3 S r/r⁵,  A = Q/r³ + 3 (D·r)/r⁵ + 15/2 (r·S·r)/r⁷,
+//   ∂_d E_c = A δ − B r_c r_d + w_c r_d + w_d r_c − 3 S_cd/r⁵,
+//   B = 3Q/r⁵ + 15 (D·r)/r⁷ + 105/2 (r·S·r)/r⁹,  w = 3 D/r⁵ + 15 S r/r⁷.
+//   With the traceless octupole O (potential 5/2 O:rrr/r⁷), v = O:rr:
+//   A += 35/2 O:rrr/r⁹, B += 315/2 O:rrr/r¹¹, w += 105/2 v/r⁹,
+//   E −= 15/2 v/r⁷, ∂_d E_c −= 15 (O·r)_cd/r⁷.
+inline void multipole_field_grad(const Multipole& m, const Vec3& r, Vec3& e, Sym3& g, double& phi) {
+  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
+  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
+  const Vec3 sr = mul(m.s, r);
+  const double* o = m.o.c;
+  // O·r (symmetric) and v = (O·r)·r.
+  const Sym3 orr{o[0] * r.x + o[3] * r.y + o[4] * r.z, o[5] * r.x + o[1] * r.y + o[6] * r.z,
+                 o[7] * r.x + o[8] * r.y + o[2] * r.z, o[3] * r.x + o[5] * r.y + o[9] * r.z,
+                 o[4] * r.x + o[9] * r.y + o[7] * r.z, o[9] * r.x + o[6] * r.y + o[8] * r.z};
+  const Vec3 v = mul(orr, r);
+  const double pr = dot(m.d, r), srr = dot(sr, r), orrr = dot(v, r);
+  const double A = m.q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
+  const double B = 3.0 * m.q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
+  const Vec3 w = (3.0 * i5) * m.d + (15.0 * i7) * sr + (52.5 * i9) * v;
+  const double c5 = 3.0 * i5, c7 = 15.0 * i7;
+  e += A * r - i3 * m.d - c5 * sr - (7.5 * i7) * v;
+  g.xx += A - B * r.x * r.x + 2.0 * w.x * r.x - c5 * m.s.xx - c7 * orr.xx;
+  g.yy += A - B * r.y * r.y + 2.0 * w.y * r.y - c5 * m.s.yy - c7 * orr.yy;
+  g.zz += A - B * r.z * r.z + 2.0 * w.z * r.z - c5 * m.s.zz - c7 * orr.zz;
+  g.xy += -B * r.x * r.y + w.x * r.y + w.y * r.x - c5 * m.s.xy - c7 * orr.xy;
+  g.xz += -B * r.x * r.z + w.x * r.z + w.z * r.x - c5 * m.s.xz - c7 * orr.xz;
+  g.yz += -B * r.y * r.z + w.y * r.z + w.z * r.y - c5 * m.s.yz - c7 * orr.yz;
+  phi += m.q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
 }
 // Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
 inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
@@ -161,6 +221,353 @@ inline void add_field_at_charge(const Geometry& g, const Source& src, const Vec3
   if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - src.c, e);
 }
 
+// Charge multipoles of every grain (about its centre).
+std::vector<Multipole> charge_multipoles(const Geometry& g) {
+  std::vector<Multipole> mp(g.n);
+  for (std::size_t i = 0; i < g.n; ++i) {
+    Multipole& m = mp[i];
+    m.q = g.kQ[i];
+    m.d = g.ksum_dip[i];
+    Sym3 s{};
+    for (int k = 0; k < 6; ++k) {
+      const double kq = g.kq[i][k];
+      if (kq == 0.0) continue;
+      const Vec3& o = g.off[i][k];
+      s.xx += kq * o.x * o.x; s.yy += kq * o.y * o.y; s.zz += kq * o.z * o.z;
+      s.xy += kq * o.x * o.y; s.xz += kq * o.x * o.z; s.yz += kq * o.y * o.z;
+    }
+    const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+    s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+    m.s = s;
+    Oct o3;
+    for (int k = 0; k < 6; ++k) {
+      const double kq = g.kq[i][k];
+      if (kq == 0.0) continue;
+      const Vec3& of = g.off[i][k];
+      for (int c = 0; c < 10; ++c)
+        o3.c[c] += kq * comp(of, kOctIdx[c][0]) * comp(of, kOctIdx[c][1]) * comp(of, kOctIdx[c][2]);
+    }
+    m.o = traceless(o3);
+  }
+  return mp;
+}
+
+// Multipole of m about a centre displaced by −δ from the grain (the source
+// sits at δ from the new centre): q, d + q δ, S + traceless(d δᵀ + δ dᵀ + q δ δᵀ).
+inline Multipole shifted(const Multipole& m, const Vec3& dl) {
+  Multipole o;
+  o.q = m.q;
+  o.d = m.d + m.q * dl;
+  Sym3 s{};
+  s.xx = 2 * m.d.x * dl.x + m.q * dl.x * dl.x;
+  s.yy = 2 * m.d.y * dl.y + m.q * dl.y * dl.y;
+  s.zz = 2 * m.d.z * dl.z + m.q * dl.z * dl.z;
+  s.xy = m.d.x * dl.y + m.d.y * dl.x + m.q * dl.x * dl.y;
+  s.xz = m.d.x * dl.z + m.d.z * dl.x + m.q * dl.x * dl.z;
+  s.yz = m.d.y * dl.z + m.d.z * dl.y + m.q * dl.y * dl.z;
+  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+  s += m.s;
+  o.s = s;
+  // Third moment: O + tl(q δδδ + Σ₃ δδd + Σ₃ δS) (S traceless suffices: pure
+  // traces project to zero).
+  Oct t;
+  for (int c = 0; c < 10; ++c) {
+    const int a = kOctIdx[c][0], b = kOctIdx[c][1], k = kOctIdx[c][2];
+    const double da = comp(dl, a), db = comp(dl, b), dk = comp(dl, k);
+    t.c[c] = m.q * da * db * dk + da * db * comp(m.d, k) + da * comp(m.d, b) * dk + comp(m.d, a) * db * dk +
+             da * comp(m.s, b, k) + db * comp(m.s, a, k) + dk * comp(m.s, a, b);
+  }
+  t = traceless(t);
+  for (int c = 0; c < 10; ++c) o.o.c[c] = m.o.c[c] + t.c[c];
+  return o;
+}
+inline void add_to(Multipole& a, const Multipole& b) {
+  a.q += b.q;
+  a.d += b.d;
+  a.s += b.s;
+  for (int c = 0; c < 10; ++c) a.o.c[c] += b.o.c[c];
+}
+inline Multipole minus(const Multipole& a, const Multipole& b) {
+  Multipole o;
+  o.q = a.q - b.q;
+  o.d = a.d - b.d;
+  o.s = Sym3{a.s.xx - b.s.xx, a.s.yy - b.s.yy, a.s.zz - b.s.zz,
+             a.s.xy - b.s.xy, a.s.xz - b.s.xz, a.s.yz - b.s.yz};
+  for (int c = 0; c < 10; ++c) o.o.c[c] = a.o.c[c] - b.o.c[c];
+  return o;
+}
+
+// A cell grid over the (wrapped) grain centres at a refresh. Each cell keeps
+// its grains sorted by x and, separately, by y, with prefix sums of their
+// multipoles about the cell centre, so that the part of a cell on either
+// side of the seam of a target's 3×3 window (x_i ± L/2 in the wrapped frame)
+// is one multipole too.
+struct CellGrid {
+  int nx = 1, ny = 1, nz = 1;
+  double hx = 0, hy = 0, hz = 0, z0 = 0;
+  std::vector<Vec3> centre;            // per cell
+  std::vector<double> radius;          // largest |δ| of its grains
+  std::vector<double> dmin_x, dmax_x, dmin_y, dmax_y;
+  std::vector<std::uint32_t> start;    // per cell, into the orders (n_cells + 1)
+  std::vector<std::uint32_t> by_x, by_y;  // grain indices
+  std::vector<double> dx_sorted, dy_sorted;  // δ.x along by_x, δ.y along by_y
+};
+
+// Grid of (nfx/div) × (nfy/div) × (nfz/div) cells over the box (x, y) and
+// the centres' z range [z0, z0 + nfz·hzf); the index is computed on the fine
+// grid (div = 1) and divided, so that coarse cells are exact unions of fine
+// ones.
+CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, int nfx, int nfy, int nfz,
+                        double z0, double hzf, int div) {
+  CellGrid cg;
+  const std::size_t n = x.size();
+  const double hfx = lx / nfx, hfy = ly / nfy;
+  cg.nx = nfx / div;
+  cg.ny = nfy / div;
+  cg.nz = nfz / div;
+  cg.hx = hfx * div;
+  cg.hy = hfy * div;
+  cg.hz = hzf * div;
+  cg.z0 = z0;
+  const double zlo = z0;
+  const std::size_t nc = static_cast<std::size_t>(cg.nx) * static_cast<std::size_t>(cg.ny) * static_cast<std::size_t>(cg.nz);
+  std::vector<std::uint32_t> cell(n);
+  std::vector<Vec3> w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 v = x[i];
+    v.x -= lx * std::floor(v.x / lx);
+    v.y -= ly * std::floor(v.y / ly);
+    w[i] = v;
+    const int cx = std::clamp(static_cast<int>(std::floor(v.x / hfx)), 0, nfx - 1) / div;
+    const int cy = std::clamp(static_cast<int>(std::floor(v.y / hfy)), 0, nfy - 1) / div;
+    const int cz = std::clamp(static_cast<int>(std::floor((v.z - zlo) / hzf)), 0, nfz - 1) / div;
+    cell[i] = static_cast<std::uint32_t>((cz * cg.ny + cy) * cg.nx + cx);
+  }
+  cg.centre.resize(nc);
+  for (int cz = 0; cz < cg.nz; ++cz)
+    for (int cy = 0; cy < cg.ny; ++cy)
+      for (int cx = 0; cx < cg.nx; ++cx)
+        cg.centre[static_cast<std::size_t>((cz * cg.ny + cy) * cg.nx + cx)] =
+            Vec3{(cx + 0.5) * cg.hx, (cy + 0.5) * cg.hy, zlo + (cz + 0.5) * cg.hz};
+  cg.by_x.resize(n);
+  for (std::size_t i = 0; i < n; ++i) cg.by_x[i] = static_cast<std::uint32_t>(i);
+  cg.by_y = cg.by_x;
+  std::sort(cg.by_x.begin(), cg.by_x.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : (w[a].x != w[b].x ? w[a].x < w[b].x : a < b);
+  });
+  std::sort(cg.by_y.begin(), cg.by_y.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : (w[a].y != w[b].y ? w[a].y < w[b].y : a < b);
+  });
+  cg.start.assign(nc + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++cg.start[cell[i] + 1];
+  for (std::size_t c = 0; c < nc; ++c) cg.start[c + 1] += cg.start[c];
+  cg.radius.assign(nc, 0.0);
+  cg.dmin_x.assign(nc, 0.0); cg.dmax_x.assign(nc, 0.0); cg.dmin_y.assign(nc, 0.0); cg.dmax_y.assign(nc, 0.0);
+  cg.dx_sorted.resize(n);
+  cg.dy_sorted.resize(n);
+  for (std::size_t c = 0; c < nc; ++c) {
+    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
+      const Vec3 dl = w[cg.by_x[k]] - cg.centre[c];
+      cg.dx_sorted[k] = dl.x;
+      cg.radius[c] = std::max(cg.radius[c], norm(dl));
+      cg.dy_sorted[k] = (w[cg.by_y[k]] - cg.centre[c]).y;
+    }
+    if (cg.start[c + 1] > cg.start[c]) {
+      cg.dmin_x[c] = cg.dx_sorted[cg.start[c]];
+      cg.dmax_x[c] = cg.dx_sorted[cg.start[c + 1] - 1];
+      cg.dmin_y[c] = cg.dy_sorted[cg.start[c]];
+      cg.dmax_y[c] = cg.dy_sorted[cg.start[c + 1] - 1];
+    }
+  }
+  return cg;
+}
+
+// Multipoles of a grid's cells: prefix sums along both orders about the
+// cell centres, and each cell's total.
+struct CellMoments {
+  std::vector<Multipole> px, py, total;
+};
+CellMoments cell_moments(const CellGrid& cg, const std::vector<Vec3>& w, const std::vector<Multipole>& mp) {
+  const std::size_t n = w.size(), nc = cg.centre.size();
+  CellMoments cm;
+  cm.px.resize(n);
+  cm.py.resize(n);
+  cm.total.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    Multipole ax{}, ay{};
+    for (std::uint32_t k = cg.start[c]; k < cg.start[c + 1]; ++k) {
+      cm.px[k] = ax;
+      cm.py[k] = ay;
+      const std::uint32_t jx = cg.by_x[k], jy = cg.by_y[k];
+      add_to(ax, shifted(mp[jx], w[jx] - cg.centre[c]));
+      add_to(ay, shifted(mp[jy], w[jy] - cg.centre[c]));
+    }
+    cm.total[c] = ax;
+  }
+  return cm;
+}
+
+// The far zone of every target on a two-level grid (`coarse` cells are unions
+// of 2×2×2 `fine` ones). A cell is cut, if needed, into its parts on either
+// side of the target's 3×3 window seam (x_i ± L/2 in the wrapped frame), each
+// with one wrap of its grains' nearest images; a part's copy acts through its
+// multipole (to octupole) when it is at least max(radius/θ, cutoff + radius)
+// away. A coarse copy that fails for any part is taken fine cell by fine
+// cell; a fine copy that fails, grain by grain with each grain's own nearest
+// image exactly as in the direct sum, keeping the copies at least the cutoff
+// away (the complement of the near list). Cells cut along both axes go grain
+// by grain.
+void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>& x,
+                    const std::vector<Multipole>& mp, bool dipoles_only, double lx, double ly, double cut,
+                    double theta, std::vector<Vec3>& e, std::vector<Sym3>& gr, std::vector<double>* phi) {
+  const std::size_t n = x.size();
+  const double cut2 = cut * cut;
+  std::vector<Vec3> w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 v = x[i];
+    v.x -= lx * std::floor(v.x / lx);
+    v.y -= ly * std::floor(v.y / ly);
+    w[i] = v;
+  }
+  std::vector<CellMoments> cms;
+  for (const CellGrid& lv : levels) cms.push_back(cell_moments(lv, w, mp));
+  const int nlev = static_cast<int>(levels.size());
+  e.assign(n, Vec3{});
+  gr.assign(n, Sym3{});
+  if (phi) phi->assign(n, 0.0);
+  struct Part {
+    const std::uint32_t* order;
+    std::uint32_t k0, k1;
+    int mx, my;
+    Multipole m;
+  };
+  // Parts of cell c of grid g seen from xi (returns false when cut along both axes).
+  // Round to nearest, ties to even, as std::nearbyint in the default mode (|v| < 2^51).
+  auto rnd = [](double v) { return static_cast<int>((v + 6755399441055744.0) - 6755399441055744.0); };
+  auto parts_of = [&](const CellGrid& g, const CellMoments& cm, std::size_t c, const Vec3& oc, Part* out,
+                      int& np) {
+    const std::uint32_t k0 = g.start[c], k1 = g.start[c + 1];
+    np = 0;
+    const int nlx = rnd((oc.x + g.dmin_x[c]) / lx),
+              nhx = rnd(((oc.x + g.dmax_x[c]) / lx)),
+              nly = rnd(((oc.y + g.dmin_y[c]) / ly)),
+              nhy = rnd(((oc.y + g.dmax_y[c]) / ly));
+    if (nlx == nhx && nly == nhy) {
+      out[np++] = Part{g.by_x.data(), k0, k1, nlx, nly, cm.total[c]};
+    } else if (nly == nhy) {
+      std::uint32_t k = k0;
+      while (k < k1 && rnd(((oc.x + g.dx_sorted[k]) / lx)) == nlx) ++k;
+      const Multipole left = k == k1 ? cm.total[c] : cm.px[k];
+      if (k > k0) out[np++] = Part{g.by_x.data(), k0, k, nlx, nly, left};
+      if (k1 > k) out[np++] = Part{g.by_x.data(), k, k1, nhx, nly, minus(cm.total[c], left)};
+    } else if (nlx == nhx) {
+      std::uint32_t k = k0;
+      while (k < k1 && rnd(((oc.y + g.dy_sorted[k]) / ly)) == nly) ++k;
+      const Multipole left = k == k1 ? cm.total[c] : cm.py[k];
+      if (k > k0) out[np++] = Part{g.by_y.data(), k0, k, nlx, nly, left};
+      if (k1 > k) out[np++] = Part{g.by_y.data(), k, k1, nlx, nhy, minus(cm.total[c], left)};
+    } else {
+      return false;
+    }
+    return true;
+  };
+  const long ln = static_cast<long>(n);
+#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
+  for (long li = 0; li < ln; ++li) {
+    const auto i = static_cast<std::size_t>(li);
+    const Vec3 xi = x[i];
+    Vec3 ei{};
+    Sym3 gi{};
+    double ph = 0;
+    // Grain j's copies (sx, sy) with bit (sx + 1) * 3 + (sy + 1) set in mask.
+    auto grain_copies = [&](std::uint32_t j, unsigned mask) {
+      const Vec3 d0 = min_image(x[j] - xi, lx, ly);
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = -1; sy <= 1; ++sy) {
+          if (!(mask >> ((sx + 1) * 3 + (sy + 1)) & 1u)) continue;
+          if (j == i && sx == 0 && sy == 0) continue;
+          const Vec3 d = d0 + Vec3{sx * lx, sy * ly, 0.0};
+          if (dot(d, d) < cut2) continue;
+          if (dipoles_only) dipole_field_grad(mp[j].d, -1.0 * d, ei, gi);
+          else multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+        }
+    };
+    auto rmin2 = [&](double rad) {
+      const double r = std::max(rad / theta, cut + rad * (1.0 + 1e-12) + 1e-12 * cut);
+      return r * r;
+    };
+    // Cell c of level l, the grain copies in mask: a copy acts through the
+    // cell's parts when all pass the opening test; otherwise the children
+    // (the next level) take it, and on the finest level each part that
+    // fails goes grain by grain.
+    auto visit = [&](auto&& self, int l, std::size_t c, unsigned mask) -> void {
+      const CellGrid& lv = levels[static_cast<std::size_t>(l)];
+      if (lv.start[c + 1] == lv.start[c]) return;
+      const bool finest = l + 1 == nlev;
+      const Vec3 oc = min_image(lv.centre[c] - xi, lx, ly);
+      Part pt[2];
+      int np = 0;
+      const bool whole = parts_of(lv, cms[static_cast<std::size_t>(l)], c, oc, pt, np);
+      unsigned open = 0;
+      if (!whole) {
+        open = mask;
+      } else {
+        const double r2min = rmin2(lv.radius[c]);
+        if (finest) {
+          for (int a = 0; a < np; ++a) {
+            unsigned rest = 0;
+            for (int sx = -1; sx <= 1; ++sx)
+              for (int sy = -1; sy <= 1; ++sy) {
+                const unsigned bit = 1u << ((sx + 1) * 3 + (sy + 1));
+                if (!(mask & bit)) continue;
+                const Vec3 rc = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+                if (dot(rc, rc) >= r2min) multipole_field_grad(pt[a].m, -1.0 * rc, ei, gi, ph);
+                else rest |= bit;
+              }
+            if (rest)
+              for (std::uint32_t k = pt[a].k0; k < pt[a].k1; ++k) grain_copies(pt[a].order[k], rest);
+          }
+          return;
+        }
+        for (int sx = -1; sx <= 1; ++sx)
+          for (int sy = -1; sy <= 1; ++sy) {
+            const unsigned bit = 1u << ((sx + 1) * 3 + (sy + 1));
+            if (!(mask & bit)) continue;
+            bool ok = true;
+            Vec3 rc[2];
+            for (int a = 0; a < np && ok; ++a) {
+              rc[a] = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
+              ok = dot(rc[a], rc[a]) >= r2min;
+            }
+            if (ok)
+              for (int a = 0; a < np; ++a) multipole_field_grad(pt[a].m, -1.0 * rc[a], ei, gi, ph);
+            else
+              open |= bit;
+          }
+      }
+      if (!open) return;
+      if (finest) {
+        for (std::uint32_t k = lv.start[c]; k < lv.start[c + 1]; ++k) grain_copies(lv.by_x[k], open);
+        return;
+      }
+      const CellGrid& ch = levels[static_cast<std::size_t>(l) + 1];
+      const std::size_t nxl = static_cast<std::size_t>(lv.nx), nyl = static_cast<std::size_t>(lv.ny);
+      const int cx = static_cast<int>(c % nxl), cy = static_cast<int>((c / nxl) % nyl),
+                cz = static_cast<int>(c / (nxl * nyl));
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx)
+            self(self, l + 1,
+                 static_cast<std::size_t>(((2 * cz + dz) * ch.ny + (2 * cy + dy)) * ch.nx + (2 * cx + dx)), open);
+    };
+    for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu);
+    e[i] = ei;
+    gr[i] = gi;
+    if (phi) (*phi)[i] = ph;
+  }
+}
+
 // Everything one evaluation over a set of sources produces per target.
 struct Partial {
   std::vector<Vec3> e0;              // E⁰ at centres
@@ -245,6 +652,81 @@ void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, S
     f[i] = fi;
     t[i] = ti;
     u[i] = ui;
+  }
+}
+
+// Pass C for near_far: the same sums as charge_forces with the sources of a
+// target gathered into flat arrays first and the kernels written as SIMD
+// reductions (`omp simd`: the lane order is fixed by the build, not by the
+// number of threads).
+template <class Sources>
+void charge_forces_flat(const Geometry& g, const std::vector<Vec3>& p, double eps2, Sources&& sources,
+                        std::vector<Vec3>& f, std::vector<Vec3>& t, std::vector<double>& u) {
+  f.assign(g.n, Vec3{});
+  t.assign(g.n, Vec3{});
+  u.assign(g.n, 0.0);
+  const long ln = static_cast<long>(g.n);
+#pragma omp parallel if (g.n >= kParallelTargets)
+  {
+    std::vector<double> qx, qy, qz, qk, dx, dy, dz, px, py, pz;
+#pragma omp for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      int active[6], na = 0;
+      for (int k = 0; k < 6; ++k)
+        if (g.kq[i][k] != 0.0) active[na++] = k;
+      if (na == 0) continue;
+      qx.clear(); qy.clear(); qz.clear(); qk.clear();
+      dx.clear(); dy.clear(); dz.clear(); px.clear(); py.clear(); pz.clear();
+      sources(i, [&](const Source& src) {
+        for (int l = 0; l < 6; ++l) {
+          const double kq = g.kq[src.j][l];
+          if (kq == 0.0) continue;
+          const Vec3 c = src.c + g.off[src.j][l];
+          qx.push_back(c.x); qy.push_back(c.y); qz.push_back(c.z); qk.push_back(kq);
+        }
+        const Vec3 kp = kE * p[src.j];
+        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) {
+          dx.push_back(src.c.x); dy.push_back(src.c.y); dz.push_back(src.c.z);
+          px.push_back(kp.x); py.push_back(kp.y); pz.push_back(kp.z);
+        }
+      });
+      const std::size_t nq = qk.size(), nd = px.size();
+      const double *QX = qx.data(), *QY = qy.data(), *QZ = qz.data(), *QK = qk.data();
+      const double *DX = dx.data(), *DY = dy.data(), *DZ = dz.data(), *PX = px.data(), *PY = py.data(),
+                   *PZ = pz.data();
+      Vec3 fi{}, ti{};
+      double ui = 0;
+      for (int a = 0; a < na; ++a) {
+        const int k = active[a];
+        const Vec3 at = g.x[i] + g.off[i][k];
+        double ex = 0, ey = 0, ez = 0, ph = 0;
+#pragma omp simd reduction(+ : ex, ey, ez, ph)
+        for (std::size_t m = 0; m < nq; ++m) {
+          const double rx = at.x - QX[m], ry = at.y - QY[m], rz = at.z - QZ[m];
+          const double s2 = rx * rx + ry * ry + rz * rz + eps2, inv = 1.0 / std::sqrt(s2);
+          ph += QK[m] * inv;
+          const double c = QK[m] * inv / s2;
+          ex += c * rx; ey += c * ry; ez += c * rz;
+        }
+#pragma omp simd reduction(+ : ex, ey, ez)
+        for (std::size_t m = 0; m < nd; ++m) {
+          const double rx = at.x - DX[m], ry = at.y - DY[m], rz = at.z - DZ[m];
+          const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
+                       inv_r5 = inv_r3 / r2;
+          const double pr = PX[m] * rx + PY[m] * ry + PZ[m] * rz, c = 3.0 * pr * inv_r5;
+          ex += c * rx - inv_r3 * PX[m]; ey += c * ry - inv_r3 * PY[m]; ez += c * rz - inv_r3 * PZ[m];
+        }
+        const double q = g.kq[i][k] / kE;
+        const Vec3 fk = q * Vec3{ex, ey, ez};
+        fi += fk;
+        ti += cross(g.off[i][k], fk);
+        ui += 0.5 * q * ph;
+      }
+      f[i] = fi;
+      t[i] = ti;
+      u[i] = ui;
+    }
   }
 }
 
@@ -397,6 +879,9 @@ struct ElectrostaticsTerm::Impl {
   // Forces from the near zone now + the far cache.
   void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t);
   bool refresh_due(const GrainState& s, std::uint64_t step) const;
+  // The forces, torques and energy applied at `step` from the held near
+  // evaluations (extrapolated linearly from the last two when allowed).
+  double applied(std::uint64_t step, std::size_t n, std::span<Vec3> f, std::span<Vec3> t, bool add) const;
   void check_and_adapt(const GrainState& s, std::uint64_t step);
 };
 
@@ -415,7 +900,7 @@ ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel
                                                                 : ElectrostaticsMethod::kNearFar;
   m.check_every = static_cast<std::uint64_t>(
       std::max<long long>(1, std::llround(m.opt.error_check_interval_s / dt_s)));
-  m.max_disp = 0.2 * radius_mean_m;
+  m.max_disp = m.opt.far_max_displacement_rel * radius_mean_m;
   m.st.method = static_cast<std::int64_t>(m.method);
   m.st.interval_steps = m.opt.far_interval_steps;
   m.st.near_cutoff_m = m.opt.near_cutoff_rel * 2.0 * radius_mean_m;
@@ -434,6 +919,26 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
   const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
   st.near_offset.assign(n + 1, 0);
   st.near_source.clear();
+  // With the cutoff below half a box length only the nearest image itself can
+  // be near (every other copy is at least L/2 away in x or y): one test per
+  // pair, the same expression and order as the general loop below.
+  const bool nearest_only = st.near_cutoff_m < 0.5 * std::min(lx, ly);
+  if (nearest_only) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const Vec3 raw = g.x[j] - g.x[i];
+        const Vec3 d = min_image(raw, lx, ly);
+        const Vec3 r = d + Vec3{0 * lx, 0 * ly, 0.0};
+        if (!(dot(r, r) < cut2)) continue;
+        const int wx = static_cast<int>(std::lround((d.x - raw.x) / lx)),
+                  wy = static_cast<int>(std::lround((d.y - raw.y) / ly));
+        st.near_source.push_back(static_cast<std::int64_t>(j) * 25 + (wx + 2) * 5 + (wy + 2));
+      }
+      st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
       const Vec3 raw = g.x[j] - g.x[i];
@@ -454,24 +959,21 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
 
 void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) {
   const std::size_t n = s.size(), w = stride();
-  const double lx = model.lx_m, ly = model.ly_m, cut2 = st.near_cutoff_m * st.near_cutoff_m;
+  const double lx = model.lx_m, ly = model.ly_m;
   const int nit = model.dipole_iterations;
   const Geometry g = make_geometry(s, model);
   build_near_list(g);
-  auto far = [&](std::size_t i, auto&& emit) {
-    for_all_sources(g, lx, ly, i, [&](const Source& src) {
-      const Vec3 r = src.c - g.x[i];
-      if (dot(r, r) >= cut2) emit(src);
-    });
-  };
   auto near = [&](std::size_t i, auto&& emit) {
-    for_all_sources(g, lx, ly, i, [&](const Source& src) {
-      const Vec3 r = src.c - g.x[i];
-      if (dot(r, r) < cut2) emit(src);
-    });
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const auto j = static_cast<std::uint32_t>(code / 25);
+      const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
+      emit(Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}});
+    }
   };
-  // The full chain at the refresh, split into near and far parts; the far
-  // parts are cached.
+  // The full chain at the refresh, split into near (exact sources) and far
+  // (per-grain multipoles: charges to quadrupole, induced dipoles exact)
+  // parts; the far parts are cached.
   st.far.assign(w * n, 0.0);
   auto put3 = [&](std::size_t i, std::size_t o, const Vec3& v) {
     st.far[w * i + o] = v.x; st.far[w * i + o + 1] = v.y; st.far[w * i + o + 2] = v.z;
@@ -481,64 +983,65 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     p[0] = v.xx; p[1] = v.yy; p[2] = v.zz; p[3] = v.xy; p[4] = v.xz; p[5] = v.yz;
   };
   for (std::size_t i = 0; i < n; ++i) put3(i, 0, g.x[i]);
+  const std::vector<Multipole> mp = charge_multipoles(g);
   std::vector<Vec3> e0_far, etot_far;
   std::vector<Sym3> g0_far, gtot_far;
-  Induction ind;
-  const bool pol = polarisable(model);
-  centre_field_from_charges(g, far, e0_far, g0_far);
+  std::vector<double> phi_far;
+  // Cell hierarchy: kLevels levels, each cell 2×2×2 of the next; the finest
+  // cells about far_cell_rel · D̄ (or larger, to fit the box).
+  constexpr int kLevels = 3;
+  const double h = opt.far_cell_rel * 2.0 * radius_mean;
+  double zlo = g.x.empty() ? 0.0 : g.x[0].z, zhi = zlo;
+  for (const Vec3& v : g.x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
+  const int span = 1 << (kLevels - 1);
+  const int ncx = std::max(1, static_cast<int>(std::floor(lx / (span * h)))),
+            ncy = std::max(1, static_cast<int>(std::floor(ly / (span * h)))),
+            ncz = std::max(1, static_cast<int>(std::ceil((zhi - zlo) / (span * h))));
+  const double hzf = std::max((zhi - zlo) * (1.0 + 1e-12) / (span * ncz), 1e-300);
+  std::vector<CellGrid> levels;
+  for (int l = 0; l < kLevels; ++l)
+    levels.push_back(make_cell_grid(g.x, lx, ly, span * ncx, span * ncy, span * ncz, zlo, hzf, span >> l));
+  const double cut = st.near_cutoff_m, theta = opt.far_theta;
+  far_pass_cells(levels, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
+  etot_far = e0_far;
+  gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
     put3(i, 3, e0_far[i]);
     put6(i, 6, g0_far[i]);
   }
-  if (pol) {
-    // The induction chain at the refresh, near and far parts summed; the far
-    // dipole fields of each sweep's increments are cached.
+  if (polarisable(model)) {
     std::vector<Vec3> e0n;
     std::vector<Sym3> g0n;
     centre_field_from_charges(g, near, e0n, g0n);
-    ind.inc.assign(static_cast<std::size_t>(nit) + 1, std::vector<Vec3>(n));
-    for (std::size_t i = 0; i < n; ++i) ind.inc[0][i] = model.alpha[i] * (e0n[i] + e0_far[i]);
-    for (int b = 0; b < nit; ++b) {
+    std::vector<Vec3> inc(n), ef;
+    std::vector<Sym3> gf;
+    for (std::size_t i = 0; i < n; ++i) inc[i] = model.alpha[i] * (e0n[i] + e0_far[i]);
+    // Far field of the total dipole p = Σ_b p'_b: the sweeps' far fields
+    // plus that of the last increment (the secondary increments are not
+    // small: touching neighbours make αT ~ 0.1–0.3, and leaving their far
+    // fields out measured 2e-2 against the direct sum).
+    for (int b = 0; b <= nit; ++b) {
       const auto ub = static_cast<std::size_t>(b);
-      std::vector<Vec3> en, ef;
-      std::vector<Sym3> gn, gf;
-      centre_field_from_dipoles(g, ind.inc[ub], near, en, gn);
-      centre_field_from_dipoles(g, ind.inc[ub], far, ef, gf);
+      {
+        std::vector<Multipole> dp(n);
+        for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
+        // The secondary increments are smaller (αT ~ 0.1–0.3): a wider opening.
+        const double th = b == 0 ? theta : std::min(1.0, 2.0 * theta);
+        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, th, ef, gf, nullptr);
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        etot_far[i] += ef[i];
+        gtot_far[i] += gf[i];
+      }
+      if (b == nit) break;
+      std::vector<Vec3> en;
+      std::vector<Sym3> gn;
+      centre_field_from_dipoles(g, inc, near, en, gn);
       for (std::size_t i = 0; i < n; ++i) {
         put3(i, 12 + 9 * ub, ef[i]);
         put6(i, 15 + 9 * ub, gf[i]);
-        ind.inc[ub + 1][i] = model.alpha[i] * (en[i] + ef[i]);
+        inc[i] = model.alpha[i] * (en[i] + ef[i]);
       }
-    }
-    ind.total.assign(n, Vec3{});
-    for (const auto& v : ind.inc)
-      for (std::size_t i = 0; i < n; ++i) ind.total[i] += v[i];
-  } else {
-    ind.total.assign(n, Vec3{});
-  }
-  // Far field and gradient at each centre from the far charges and the far
-  // dipoles (for the forces on the target's charges), and the far potential.
-  etot_far.assign(n, Vec3{});
-  gtot_far.assign(n, Sym3{});
-  std::vector<double> phi_far(n, 0.0);
-  {
-    const long ln = static_cast<long>(n);
-#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
-    for (long li = 0; li < ln; ++li) {
-      const auto i = static_cast<std::size_t>(li);
-      Vec3 e{};
-      Sym3 gr{};
-      double phi = 0;
-      far(i, [&](const Source& src) {
-        add_charge_field(g, src, g.x[i], e, gr);
-        for (int l = 0; l < 6; ++l)
-          if (g.kq[src.j][l] != 0.0) phi += charge_potential(g.kq[src.j][l], g.x[i] - (src.c + g.off[src.j][l]));
-        const Vec3 kp = kE * ind.total[src.j];
-        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field_grad(kp, g.x[i] - src.c, e, gr);
-      });
-      etot_far[i] = e;
-      gtot_far[i] = gr;
-      phi_far[i] = phi;
     }
   }
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
@@ -603,7 +1106,7 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     ind.total.assign(n, Vec3{});
   }
   std::vector<double> uq;
-  charge_forces(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
+  charge_forces_flat(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
   double en = 0;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
   for (std::size_t i = 0; i < n; ++i) {
@@ -627,6 +1130,30 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
   }
   dipoles = ind.total;
   energy = en;
+}
+
+double ElectrostaticsTerm::Impl::applied(std::uint64_t step, std::size_t n, std::span<Vec3> f,
+                                        std::span<Vec3> t, bool add) const {
+  const double* h = st.held.data();
+  const bool ex = opt.near_extrapolate && st.prev_valid && step > st.last_near_step &&
+                  st.last_near_step > st.prev_near_step;
+  if (!ex) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 fi{h[6 * i], h[6 * i + 1], h[6 * i + 2]}, ti{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
+      if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
+    }
+    return st.held_energy_J;
+  }
+  const double* hp = st.held_prev.data();
+  const double a = static_cast<double>(step - st.last_near_step) /
+                   static_cast<double>(st.last_near_step - st.prev_near_step);
+  double v[6];
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 6; ++k) v[k] = h[6 * i + k] + a * (h[6 * i + k] - hp[6 * i + k]);
+    const Vec3 fi{v[0], v[1], v[2]}, ti{v[3], v[4], v[5]};
+    if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
+  }
+  return st.held_energy_J + a * (st.held_energy_J - st.held_prev_energy_J);
 }
 
 bool ElectrostaticsTerm::Impl::refresh_due(const GrainState& s, std::uint64_t step) const {
@@ -654,8 +1181,8 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     before = rms_relative_error(f, ref.force_N);
   }
   if (st.near_valid) {
-    std::vector<Vec3> held(s.size());
-    for (std::size_t i = 0; i < s.size(); ++i) held[i] = {st.held[6 * i], st.held[6 * i + 1], st.held[6 * i + 2]};
+    std::vector<Vec3> held(s.size()), held_t(s.size());
+    applied(step, s.size(), held, held_t, false);
     before = std::max(before, rms_relative_error(held, ref.force_N));
   }
   refresh(s, step);
@@ -737,6 +1264,17 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   if (near_due) {
     std::vector<Vec3> f, t;
     m.evaluate_near_far(state, f, t);
+    // The last evaluation becomes the previous one, usable for the
+    // extrapolation only when both saw the same far cache.
+    m.st.prev_valid = m.st.near_valid && !far_due && step > m.st.last_near_step &&
+                      m.st.last_near_step >= m.st.last_refresh_step;
+    if (m.st.prev_valid) {
+      m.st.held_prev = m.st.held;
+      m.st.held_prev_energy_J = m.st.held_energy_J;
+      m.st.prev_near_step = m.st.last_near_step;
+    } else {
+      m.st.held_prev.clear();
+    }
     m.st.held.resize(6 * n);
     for (std::size_t i = 0; i < n; ++i) {
       const double v[6] = {f[i].x, f[i].y, f[i].z, t[i].x, t[i].y, t[i].z};
@@ -746,12 +1284,7 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.near_valid = 1;
     m.st.last_near_step = step;
   }
-  const double* h = m.st.held.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    force_N[i] += Vec3{h[6 * i], h[6 * i + 1], h[6 * i + 2]};
-    torque_Nm[i] += Vec3{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
-  }
-  m.energy = m.st.held_energy_J;
+  m.energy = m.applied(step, n, force_N, torque_Nm, true);
 }
 
 double ElectrostaticsTerm::energy(const GrainState& state) const {
@@ -774,6 +1307,7 @@ double ElectrostaticsTerm::near_cutoff_m() const { return impl_->st.near_cutoff_
 ElectrostaticsState ElectrostaticsTerm::export_state() const {
   ElectrostaticsState st = impl_->st;
   st.dipole_Cm.clear();
+  st.energy_J = impl_->energy;
   for (const Vec3& p : impl_->dipoles) st.dipole_Cm.insert(st.dipole_Cm.end(), {p.x, p.y, p.z});
   return st;
 }
@@ -785,11 +1319,11 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
       (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
     throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
                      "or charging.dipole_iterations differ)");
-  if (st.near_valid && st.held.size() != 6 * n)
+  if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
   m.st = st;
   m.st.dipole_Cm.clear();
-  m.energy = st.held_energy_J;
+  m.energy = st.energy_J;
   m.dipoles.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     m.dipoles[i] = {st.dipole_Cm[3 * i], st.dipole_Cm[3 * i + 1], st.dipole_Cm[3 * i + 2]};
