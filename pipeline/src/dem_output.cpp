@@ -226,6 +226,17 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
   w.write(E + "/far", std::span<const double>(e.far), {e.far.size()}, {"1", "far-zone cache"});
   w.write(E + "/near_offset", std::span<const std::int64_t>(e.near_offset), {e.near_offset.size()}, {"1", "near-zone CSR offsets"});
   w.write(E + "/near_source", std::span<const std::int64_t>(e.near_source), {e.near_source.size()}, {"1", "near-zone sources"});
+  w.set_attr(E, "near_interval_steps", e.near_interval_steps);
+  w.set_attr(E, "near_valid", e.near_valid);
+  w.set_attr(E, "last_near_step", static_cast<std::int64_t>(e.last_near_step));
+  w.set_attr(E, "held_energy_J", e.held_energy_J);
+  w.set_attr(E, "prev_valid", e.prev_valid);
+  w.set_attr(E, "prev_near_step", static_cast<std::int64_t>(e.prev_near_step));
+  w.set_attr(E, "held_prev_energy_J", e.held_prev_energy_J);
+  w.set_attr(E, "energy_J", e.energy_J);
+  w.write(E + "/held", std::span<const double>(e.held), {e.held.size()}, {"N, N m", "held near-zone forces and torques"});
+  w.write(E + "/held_prev", std::span<const double>(e.held_prev), {e.held_prev.size()},
+          {"N, N m", "the near evaluation before (extrapolation)"});
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -262,6 +273,16 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   e.far = r.read(E + "/far").data;
   e.near_offset = to_i64(r.read(E + "/near_offset").data);
   e.near_source = to_i64(r.read(E + "/near_source").data);
+  e.near_interval_steps = i64(E, "near_interval_steps");
+  e.near_valid = i64(E, "near_valid");
+  e.last_near_step = static_cast<std::uint64_t>(i64(E, "last_near_step"));
+  e.held_energy_J = r.attr_double(E, "held_energy_J");
+  e.prev_valid = i64(E, "prev_valid");
+  e.prev_near_step = static_cast<std::uint64_t>(i64(E, "prev_near_step"));
+  e.held_prev_energy_J = r.attr_double(E, "held_prev_energy_J");
+  e.energy_J = r.attr_double(E, "energy_J");
+  e.held = r.read(E + "/held").data;
+  e.held_prev = r.read(E + "/held_prev").data;
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");

@@ -164,8 +164,12 @@ TEST(DemCli, KilledRunResumedFromTheCommandLineWritesTheSameResult) {
   const fs::path dir = Fresh("cli");
   fs::create_directories(dir);
   {
+    // near_far (not the direct reference): its caches, held forces and
+    // refresh schedule must all travel through checkpoint.h5.
     std::ofstream(dir / "bed.toml") << "[bed]\ngrains = 60\n[box]\nlx_m = 0.009\n"
                                        "[run]\nsettle_max_s = 0.01\nt_end_s = 0.01\n"
+                                       "[electrostatics]\nmethod = \"near_far\"\n"
+                                       "near_interval_steps = 4\nfar_interval_steps = 16\n"
                                        "[output]\nsnapshot_interval_s = 0.005\n";
   }
   const std::string bin = SELFCHARGE_BIN, cfg = (dir / "bed.toml").string();
