@@ -86,13 +86,17 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
   if (L.empty()) return;
   std::ostringstream gp;
   gp << io::datablock("s", {L, a, lo, hi})
+     << io::datablock("c", {{v.chosen_level}, {v.chosen.a_per_s}, {v.chosen.a_ci95[0]}, {v.chosen.a_ci95[1]}})
      << "set title 'a against the gray level (the level is chosen from the same data)'\n"
-     << "set xlabel 'gray level'\nset ylabel 'a (1/s)'\nset grid\nset key top left\n"
+     << "set xlabel 'gray level'\nset ylabel 'a (1/s)'\nset grid\nset key bottom right box opaque\n"
      << "set arrow 1 from " << v.chosen_level << ", graph 0 to " << v.chosen_level
      << ", graph 1 nohead dt 2 lw 2 lc rgb 'black'\n"
      << "set label 1 sprintf('chosen %.4g', " << v.chosen_level << ") at " << v.chosen_level
      << ", graph 0.95 left offset 0.5,0\n"
-     << "plot $s using 1:2:3:4 with yerrorbars pt 7 lc rgb '#1b9e77' title '" << (v.sensitive ? "a(level): depends on the level" : "a(level): within its noise") << "'\n";
+     << "plot $s using 1:2:3:4 with yerrorbars pt 7 lc rgb '#1b9e77' title '" << (v.sensitive ? "a(level): depends on the level" : "a(level): within its noise") << "'";
+  if (v.chosen.ok)
+    gp << ", $c using 1:2:3:4 with yerrorbars pt 5 ps 1.5 lc rgb '#d62728' title 'the fit at the chosen level'";
+  gp << "\n";
   io::render_png(gp.str(), png);
 }
 
