@@ -6,10 +6,12 @@
 
 #include "cli_util.hpp"
 #include "command.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 
 int main(int argc, char** argv) {
   using namespace selfcharge;
+  install_interrupt_handlers();
   CLI::App app{
       "selfcharge: drop-tower videos of vibrated grains -> bed height h(t) -> decay rate a,\n"
       "compared with DEM and Turing-model charging rates (Yoshimatsu et al., Sci. Rep. 2017)."};

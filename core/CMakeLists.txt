@@ -1,6 +1,6 @@
 # selfcharge_core: errors, progress, atomic output files, physical constants.
 # No third-party dependencies, so every module may link it.
-add_library(selfcharge_core STATIC src/error.cpp src/progress.cpp src/atomic_file.cpp src/output_dir.cpp src/text.cpp)
+add_library(selfcharge_core STATIC src/error.cpp src/progress.cpp src/atomic_file.cpp src/output_dir.cpp src/text.cpp src/interrupt.cpp)
 target_include_directories(selfcharge_core PUBLIC include)
 target_link_libraries(selfcharge_core PRIVATE selfcharge_warnings)
 # Only error.cpp sees the revision, so a new commit rebuilds one file.

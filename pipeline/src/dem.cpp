@@ -7,6 +7,7 @@
 #include "dem_output.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/dem/run.hpp"
 
@@ -76,12 +77,21 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   if (!ctx.quiet) log_start(*run, cfg);
 
   Progress progress("dem", run->total_steps(), "steps", ctx.quiet);
+  // SIGINT/SIGTERM (core/interrupt.hpp): stop between steps at a checkpoint.
+  run->set_stop_check([] { return interrupt_signal() != 0; });
   const bool done = run->advance(o.max_steps, writer.get(), &progress);
   progress.finish();
   DemResult r;
   r.finished = done;
   r.step = run->sim().step();
   r.time_s = run->sim().time_s();
+  if (!done && interrupt_signal() != 0) {
+    // Interrupted: the checkpoint and the partial output stay for a resume.
+    out->commit();
+    throw RuntimeError("interrupted by signal " + std::to_string(interrupt_signal()) + " at step " +
+                       std::to_string(r.step) + " (t = " + std::to_string(r.time_s) + " s); the " +
+                       "checkpoint is saved in " + dir.string() + ": resume the run to continue");
+  }
   if (!done) {
     // Stopped on purpose (max_steps): the checkpoint is the result.
     out->commit();

@@ -183,7 +183,10 @@ bool DemRun::advance(std::uint64_t max_steps, RunObserver* observer, Progress* p
       if (st % snapshot_every_ == 0 || done) observer->on_frame(*this);
       if (st % checkpoint_every_ == 0 && !done) observer->on_checkpoint(*this);
     }
-    if (progress && (st & 63u) == 0) progress->update(st);
+    if ((st & 63u) == 0) {
+      if (progress) progress->update(st);
+      if (stop_ && stop_()) break;
+    }
   }
   wall_s_ = wall_base + elapsed();
   // A stop before the end (max_steps) is a continuation point too.

@@ -15,6 +15,7 @@
 // A RunCheckpoint is plain data; from_checkpoint() continues from it with
 // results bit-identical to the uninterrupted run's.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -97,6 +98,9 @@ class DemRun {
   // Advances until the run is done, or `max_steps` further steps when > 0.
   // Returns true when the run is done.
   bool advance(std::uint64_t max_steps, RunObserver* observer, Progress* progress);
+  // Checked every 64 steps; when it returns true, advance() stops there as at
+  // max_steps (a continuation point for the observer) and returns false.
+  void set_stop_check(std::function<bool()> stop) { stop_ = std::move(stop); }
 
   RunCheckpoint checkpoint_state() const;
 
@@ -119,6 +123,7 @@ class DemRun {
   void set_intervals();
   void end_settling(const char* reason, RunObserver* observer);
   std::unique_ptr<Simulation> sim_;
+  std::function<bool()> stop_;
   Charging charging_;
   double initial_total_charge_C_ = 0;
   Phase phase_ = Phase::kSettling;
