@@ -166,8 +166,8 @@ struct Computed {
 
 Computed compute(const TuringOptions& o, const JobContext& ctx) {
   Computed c;
-  [[maybe_unused]] const Parameters& p = o.parameters;
-  [[maybe_unused]] const Grid& g = o.grid;
+  const Parameters& p = o.parameters;
+  const Grid& g = o.grid;
   const bool euler = c.euler = o.solver == TuringSolver::kEuler;
   c.dt_limit = turing::euler_dt_limit(p, g);
   const turing::Fields init = turing::random_initial_fields(g, o.seed, o.amplitude);
@@ -177,7 +177,7 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
   c.r = euler ? turing::run_euler(p, g, init, o.euler, run_opt)
                                     : turing::run_exact(p, g, init, run_opt);
   c.fit = fit_series_rate(c.r.series, o.rate_fit);
-  [[maybe_unused]] const turing::RunResult& r = c.r;
+  const turing::RunResult& r = c.r;
   if (!ctx.quiet && euler && !r.euler_stable)
     std::fprintf(stderr, "turing: warning: dt %g is beyond the Euler stability limit %.6g\n",
                  o.euler.dt, r.dt_limit);
@@ -199,18 +199,16 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
 
 
 io::Json summary_json(const TuringOptions& o, const Computed& c) {
-  [[maybe_unused]] const Parameters& p = o.parameters;
-  [[maybe_unused]] const Grid& g = o.grid;
-  [[maybe_unused]] const bool euler = c.euler;
-  [[maybe_unused]] const turing::RunResult& r = c.r;
-  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
-  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
-  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
-  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
-  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
-  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
-  [[maybe_unused]] const turing::RateMap& map = c.map;
-  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
+  const Parameters& p = o.parameters;
+  const Grid& g = o.grid;
+  const bool euler = c.euler;
+  const turing::RunResult& r = c.r;
+  const fit::GrowthRate& fit = c.fit;
+  const turing::Dispersion& disp = c.disp;
+  const io::Json& euler_err = c.ec.json;
+  const turing::TransientResult& tr = c.tr;
+  const turing::RateMapOptions& mo = c.mo;
+  const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
   // CONTRACT.md keys first.
   io::Json s;
   s["rate_log10"] = fit.found ? fit.rate_log10 : std::nan("");
@@ -283,18 +281,14 @@ io::Json summary_json(const TuringOptions& o, const Computed& c) {
 
 void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, const Computed& c,
                      const io::Json& s, const JobContext& ctx) {
-  [[maybe_unused]] const Parameters& p = o.parameters;
-  [[maybe_unused]] const Grid& g = o.grid;
-  [[maybe_unused]] const bool euler = c.euler;
-  [[maybe_unused]] const turing::RunResult& r = c.r;
-  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
-  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
-  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
-  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
-  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
-  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
-  [[maybe_unused]] const turing::RateMap& map = c.map;
-  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
+  const Parameters& p = o.parameters;
+  const Grid& g = o.grid;
+  const bool euler = c.euler;
+  const turing::RunResult& r = c.r;
+  const fit::GrowthRate& fit = c.fit;
+  const turing::Dispersion& disp = c.disp;
+  const turing::RunResult& ex = c.ec.exact;
+  const turing::TransientResult& tr = c.tr;
   {
     io::H5Writer w(path);
     write_series(w, "", r.series);
@@ -369,18 +363,15 @@ void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, 
 }
 
 void write_figures(const OutputDir& out, const TuringOptions& o, const Computed& c) {
-  [[maybe_unused]] const Parameters& p = o.parameters;
-  [[maybe_unused]] const Grid& g = o.grid;
-  [[maybe_unused]] const bool euler = c.euler;
-  [[maybe_unused]] const turing::RunResult& r = c.r;
-  [[maybe_unused]] const fit::GrowthRate& fit = c.fit;
-  [[maybe_unused]] const turing::Dispersion& disp = c.disp;
-  [[maybe_unused]] const turing::RunResult& ex = c.ec.exact;
-  [[maybe_unused]] const io::Json& euler_err = c.ec.json;
-  [[maybe_unused]] const turing::TransientResult& tr = c.tr;
-  [[maybe_unused]] const turing::RateMapOptions& mo = c.mo;
-  [[maybe_unused]] const turing::RateMap& map = c.map;
-  [[maybe_unused]] const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
+  const Parameters& p = o.parameters;
+  const Grid& g = o.grid;
+  const bool euler = c.euler;
+  const turing::RunResult& r = c.r;
+  const fit::GrowthRate& fit = c.fit;
+  const turing::Dispersion& disp = c.disp;
+  const turing::RunResult& ex = c.ec.exact;
+  const turing::TransientResult& tr = c.tr;
+  const turing::RateMap& map = c.map;
   std::ostringstream title;
   title << r.solver << (euler ? " (dt = " + std::to_string(r.dt).substr(0, 6) + ")" : "") << ": A = " << p.A
         << ", A - B = " << p.A - p.B << ", Dp = " << p.Dp << ", Dc = " << p.Dc << ", " << g.nx << "x"

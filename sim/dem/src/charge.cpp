@@ -133,7 +133,7 @@ void NeutralisationHook::on_first_touch(std::span<const ContactEvent> events, Gr
     double key;
     ContactEvent ev;
   };
-  std::vector<Pending> todo;
+  std::vector<Pending> pending;
   const auto n = static_cast<std::uint64_t>(state.size());
   for (const ContactEvent& ev : events) {
     if (ev.j == kWall) {
@@ -150,15 +150,15 @@ void NeutralisationHook::on_first_touch(std::span<const ContactEvent> events, Gr
     st_.pair_j.insert(st_.pair_j.begin() + static_cast<long>(at), ev.j);
     st_.last_touch_step.insert(st_.last_touch_step.begin() + static_cast<long>(at), step);
     ++st_.first_touches;
-    todo.push_back({uniform_random(seed_, 11, step, ev.i * n + ev.j), ev});
+    pending.push_back({uniform_random(seed_, 11, step, ev.i * n + ev.j), ev});
   }
-  if (todo.empty() || opt_.eta == 0.0) return;
-  std::sort(todo.begin(), todo.end(), [](const Pending& a, const Pending& b) {
+  if (pending.empty() || opt_.eta == 0.0) return;
+  std::sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) {
     if (a.key != b.key) return a.key < b.key;
     return a.ev.i != b.ev.i ? a.ev.i < b.ev.i : a.ev.j < b.ev.j;
   });
   const std::vector<Vec3>* p = induced_ ? &induced_->induced_dipoles_Cm() : nullptr;
-  for (const Pending& t : todo) {
+  for (const Pending& t : pending) {
     DomainTouch d;
     d.i = t.ev.i;
     d.j = t.ev.j;
