@@ -237,6 +237,8 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
   w.write(E + "/held", std::span<const double>(e.held), {e.held.size()}, {"N, N m", "held near-zone forces and torques"});
   w.write(E + "/held_prev", std::span<const double>(e.held_prev), {e.held_prev.size()},
           {"N, N m", "the near evaluation before (extrapolation)"});
+  w.write(E + "/held_charges_C", std::span<const double>(e.held_charges_C), {e.held_charges_C.size()},
+          {"C", "domain charges of the held forces"});
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -283,6 +285,7 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   e.energy_J = r.attr_double(E, "energy_J");
   e.held = r.read(E + "/held").data;
   e.held_prev = r.read(E + "/held_prev").data;
+  e.held_charges_C = r.read(E + "/held_charges_C").data;
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");

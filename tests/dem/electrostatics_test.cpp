@@ -399,3 +399,69 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
   for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
   EXPECT_EQ(differ, 0u);
 }
+
+TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations) {
+  // A neutralisation-sized change of two grains' domain charges between two
+  // near evaluations, positions unchanged: with near_charge_updates the
+  // applied forces are at least 10× closer to the direct sum (at the new
+  // charges) than held as they were, and the energy follows the change.
+  // χe = 0, so that the update is exact but for far-zone targets.
+  Simulation& base = agitated_snapshot();
+  GrainState s = base.state();
+  DemConfig c = base.config();
+  c.charging.chi_e = 0.0;
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 64;
+  c.electrostatics.near_interval_steps = 16;
+  c.electrostatics.error_check_interval_s = 1e9;
+  const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
+  // Two neighbouring grains: the pair with the smallest centre distance.
+  std::size_t a = 0, b = 1;
+  double best = 1e9;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const Vec3 d = min_image(s.position_m[j] - s.position_m[i], c.box.lx_m, c.box.ly_m);
+      if (norm(d) < best) { best = norm(d); a = i; b = j; }
+    }
+  const double q0 = s.charges_C[a][0], q3 = s.charges_C[b][3];
+  auto run = [&](bool updates, double& energy_change) {
+    DemConfig ci = c;
+    ci.electrostatics.near_charge_updates = updates;
+    ElectrostaticsTerm term(ci, m, base.radius_mean_m(), base.dt_s());
+    GrainState st = s;
+    std::vector<Vec3> f(st.size()), t(st.size());
+    term.add_forces_at_step(st, 0, 0.0, f, t);
+    const double e0 = term.energy(st);
+    // An η = 1 exchange between the two domains, made large against the rest.
+    st.charges_C[a][0] = 50.0 * (q0 + q3);
+    st.charges_C[b][3] = -49.0 * (q0 + q3);
+    std::fill(f.begin(), f.end(), Vec3{});
+    std::fill(t.begin(), t.end(), Vec3{});
+    term.add_forces_at_step(st, 5, 0.0, f, t);
+    energy_change = term.energy(st) - e0;
+    const ElectrostaticsResult ref = evaluate_direct(st, m);
+    return std::array<double, 2>{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm)};
+  };
+  double du_on = 0, du_off = 0;
+  const auto on = run(true, du_on), off = run(false, du_off);
+  // The split's own error at the new charges: a fresh term there.
+  GrainState st = s;
+  st.charges_C[a][0] = 50.0 * (q0 + q3);
+  st.charges_C[b][3] = -49.0 * (q0 + q3);
+  ElectrostaticsTerm fresh(c, m, base.radius_mean_m(), base.dt_s());
+  std::vector<Vec3> f(st.size()), t(st.size());
+  fresh.add_forces_at_step(st, 0, 0.0, f, t);
+  const ElectrostaticsResult ref_new = evaluate_direct(st, m), ref_old = evaluate_direct(s, m);
+  const double fresh_err = rms_relative_error(f, ref_new.force_N);
+  const double du_ref = ref_new.energy_J - ref_old.energy_J;
+  std::printf("charge change: force error %.2e updated, %.2e held, %.2e fresh; torque %.2e / %.2e; "
+              "dU %.4e updated, %.4e direct\n", on[0], off[0], fresh_err, on[1], off[1], du_on, du_ref);
+  // The update covers the changed grains' near zones and their own far
+  // coupling; targets beyond 3 D̄ see the change at the next far refresh,
+  // which is what remains of the error at this (50× enlarged) change.
+  EXPECT_LT(on[0], 0.1 * off[0]);
+  EXPECT_LT(on[1], 0.1 * off[1]);
+  EXPECT_GT(on[0], fresh_err);  // not better than a fresh evaluation (a check that the test sees the change)
+  EXPECT_NEAR(du_on, du_ref, 1e-2 * std::abs(du_ref));
+  EXPECT_EQ(du_off, 0.0);
+}

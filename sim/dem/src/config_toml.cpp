@@ -253,6 +253,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.integer("near_interval_steps", c.electrostatics.near_interval_steps);
     t.number("error_check_interval_s", c.electrostatics.error_check_interval_s);
     t.boolean("near_extrapolate", c.electrostatics.near_extrapolate);
+    t.boolean("near_charge_updates", c.electrostatics.near_charge_updates);
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);

@@ -883,6 +883,10 @@ struct ElectrostaticsTerm::Impl {
   // evaluations (extrapolated linearly from the last two when allowed).
   double applied(std::uint64_t step, std::size_t n, std::span<Vec3> f, std::span<Vec3> t, bool add) const;
   void check_and_adapt(const GrainState& s, std::uint64_t step);
+  // Held forces: the change of the charge–charge forces since the charges
+  // they were made with (near_charge_updates).
+  void correct_for_charge_changes(const GrainState& s);
+  void hold_charges(const GrainState& s);
 };
 
 ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel model,
@@ -904,7 +908,7 @@ ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel
   m.st.method = static_cast<std::int64_t>(m.method);
   m.st.interval_steps = m.opt.far_interval_steps;
   m.st.near_cutoff_m = m.opt.near_cutoff_rel * 2.0 * radius_mean_m;
-  m.st.next_check_step = m.check_every;  // first measurement one check interval in
+  m.st.next_check_step = m.check_every;  // reset at the first refresh (add_forces_at_step)
   m.st.near_interval_steps = std::min(m.opt.near_interval_steps, m.opt.far_interval_steps);
   m.dipoles.assign(n, Vec3{});
 }
@@ -1253,6 +1257,13 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   // Purity: a second call at the same step finds the refresh and the near
   // evaluation done and adds the same held forces; adaptation only changes
   // later decisions.
+  // The first measurement one initial far interval (or one check interval,
+  // if sooner) after the term's first refresh, wherever the run starts
+  // charging: so that "before" has a stale cache to measure and a run
+  // shorter than a check interval still measures.
+  if (!m.st.cache_valid && m.st.refreshes == 0)
+    m.st.next_check_step = step + std::min<std::uint64_t>(
+        m.check_every, static_cast<std::uint64_t>(std::max(1, m.opt.far_interval_steps)));
   const bool far_due = m.refresh_due(state, step);
   const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
                         step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
@@ -1283,8 +1294,112 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.held_energy_J = m.energy;
     m.st.near_valid = 1;
     m.st.last_near_step = step;
+    m.hold_charges(state);
+  } else if (m.opt.near_charge_updates) {
+    m.correct_for_charge_changes(state);
   }
   m.energy = m.applied(step, n, force_N, torque_Nm, true);
+}
+
+void ElectrostaticsTerm::Impl::hold_charges(const GrainState& s) {
+  st.held_charges_C.resize(6 * s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (int k = 0; k < 6; ++k) st.held_charges_C[6 * i + static_cast<std::size_t>(k)] = s.charges_C[i][k];
+}
+
+// ΔF_i = Σ_k [q'_ik E'(r_ik) − q_ik E(r_ik)] over i's near sources at the
+// present positions, with E' − E the field of the changed sources' Δq:
+// for a changed target, Δq_ik times the field of its sources as held (their
+// old charges and the last induced dipoles) plus its far zone through ΔQ and
+// Δd; for every target, q'_ik times the field of the changed sources' Δq.
+// The same correction goes into the previous evaluation's forces so that
+// the extrapolation's slope is unchanged. The energy gets the change of
+// U_qq to the same order.
+void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
+  const std::size_t n = s.size();
+  if (st.held_charges_C.size() != 6 * n) return;
+  std::vector<char> changed(n, 0);
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 6; ++k)
+      if (s.charges_C[i][k] != st.held_charges_C[6 * i + static_cast<std::size_t>(k)]) changed[i] = any = true;
+  if (!any) return;
+  const std::size_t w = stride();
+  const int nit = model.dipole_iterations;
+  const double lx = model.lx_m, ly = model.ly_m, eps2 = model.softening_m * model.softening_m;
+  const std::vector<Vec3> u = unwrapped(s);
+  const Geometry g = make_geometry(s, model, &u);  // new charges
+  std::vector<std::array<double, 6>> dkq(n), okq(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 6; ++k) {
+      okq[i][k] = kE * st.held_charges_C[6 * i + static_cast<std::size_t>(k)];
+      dkq[i][k] = g.kq[i][k] - okq[i][k];
+    }
+  // Targets: the changed grains and every grain with a changed near source.
+  std::vector<char> target(changed);
+  for (std::size_t i = 0; i < n; ++i)
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1] && !target[i]; ++e)
+      if (changed[static_cast<std::size_t>(st.near_source[static_cast<std::size_t>(e)] / 25)]) target[i] = 1;
+  const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
+  double du = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!target[i]) continue;
+    Vec3 df{}, dtq{};
+    for (int k = 0; k < 6; ++k) {
+      const Vec3 at = g.x[i] + g.off[i][k];
+      Vec3 e_old{}, e_d{};
+      double phi_old = 0, phi_d = 0;  // phi_old is not needed: the energy uses φ_Δ
+      for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+        const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+        const auto j = static_cast<std::size_t>(code / 25);
+        if (!changed[i] && !changed[j]) continue;
+        const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
+        const Vec3 c = g.x[j] + Vec3{tx * lx, ty * ly, 0.0};
+        if (changed[i] && dkq[i][k] != 0.0) {
+          for (int l = 0; l < 6; ++l)
+            if (okq[j][l] != 0.0) soft_field_pot(okq[j][l], at - (c + g.off[j][l]), eps2, e_old, phi_old);
+          const Vec3 kp = kE * dipoles[j];
+          if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - c, e_old);
+        }
+        if (changed[j])
+          for (int l = 0; l < 6; ++l)
+            if (dkq[j][l] != 0.0) soft_field_pot(dkq[j][l], at - (c + g.off[j][l]), eps2, e_d, phi_d);
+      }
+      const Vec3 fk = (dkq[i][k] / kE) * e_old + (g.kq[i][k] / kE) * e_d;
+      df += fk;
+      dtq += cross(g.off[i][k], fk);
+      // ΔU_qq = ½ Σ (q'q' − qq) K = ½ Σ_a (q'_a + q_a) φ_Δ(a), φ_Δ the
+      // potential of the changed sources' Δq (exact for the near pairs).
+      du += 0.5 * (g.kq[i][k] + okq[i][k]) / kE * phi_d;
+    }
+    if (changed[i] && st.cache_valid) {
+      // Far zone through the target's monopole and dipole (as evaluate_near_far).
+      const Vec3 ref{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+      const Vec3 dx = u[i] - ref;
+      const double* gp = &st.far[w * i + o + 3];
+      const Sym3 gf{gp[0], gp[1], gp[2], gp[3], gp[4], gp[5]};
+      const Vec3 e_at = Vec3{st.far[w * i + o], st.far[w * i + o + 1], st.far[w * i + o + 2]} + mul(gf, dx);
+      double dq = 0;
+      Vec3 dd{};
+      for (int k = 0; k < 6; ++k) {
+        dq += dkq[i][k] / kE;
+        dd += (dkq[i][k] / kE) * g.off[i][k];
+        dtq += (dkq[i][k] / kE) * cross(g.off[i][k], mul(gf, g.off[i][k]));
+      }
+      df += dq * e_at + mul(gf, dd);
+      dtq += cross(dd, e_at);
+      const Vec3 e0f{st.far[w * i + 3], st.far[w * i + 4], st.far[w * i + 5]};
+      du += dq * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(dd, e0f);
+    }
+    const double v[6] = {df.x, df.y, df.z, dtq.x, dtq.y, dtq.z};
+    for (int c = 0; c < 6; ++c) {
+      st.held[6 * i + static_cast<std::size_t>(c)] += v[c];
+      if (st.prev_valid) st.held_prev[6 * i + static_cast<std::size_t>(c)] += v[c];
+    }
+  }
+  st.held_energy_J += du;
+  if (st.prev_valid) st.held_prev_energy_J += du;
+  hold_charges(s);
 }
 
 double ElectrostaticsTerm::energy(const GrainState& state) const {
@@ -1319,7 +1434,8 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
       (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
     throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
                      "or charging.dipole_iterations differ)");
-  if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n))
+  if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n) ||
+      (st.near_valid && !st.held_charges_C.empty() && st.held_charges_C.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
   m.st = st;
   m.st.dipole_Cm.clear();

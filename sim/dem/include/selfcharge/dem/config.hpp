@@ -230,6 +230,14 @@ struct ElectrostaticsOptions {
   // extrapolated linearly from the last two (when no far refresh came
   // between them); false: held constant.
   bool near_extrapolate = true;
+  // Between two near evaluations, domain charges changed by neutralisation
+  // are not seen by the held forces; true: the held forces and torques get
+  // the exact change of the charge–charge forces (near zone, and the far
+  // zone through the target's monopole and dipole) at the step the charges
+  // change; the induced dipoles follow at the next near evaluation. false:
+  // held as evaluated (measured: 18% RMS force error at the first check of
+  // the small charging bed, docs/charging.md).
+  bool near_charge_updates = true;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;

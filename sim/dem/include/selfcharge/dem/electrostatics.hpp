@@ -59,7 +59,8 @@
 //    torques in between extrapolated linearly from the last two near
 //    evaluations when both saw the same far cache (near_extrapolate), held
 //    otherwise. The term measures its RMS relative force error against the
-//    direct sum every error_check_interval_s at a far refresh: "before" is the
+//    direct sum every error_check_interval_s at a far refresh (the first
+//    after one initial far interval, so short runs measure too): "before" is the
 //    larger of the applied (extrapolated) forces and the old far cache with
 //    an exact near zone, "after" the fresh evaluation. When "before" exceeds
 //    the tolerance both intervals are halved; when "after" does, the near
@@ -132,6 +133,9 @@ struct ElectrostaticsState {
   std::vector<double> held_prev;           // 6 per grain
   double held_prev_energy_J = 0;
   double energy_J = 0;                     // energy() at the export
+  // Domain charges the held forces were made with (6 per grain): charges
+  // changed since (neutralisation) are corrected for in the held forces.
+  std::vector<double> held_charges_C;
 };
 
 class ElectrostaticsTerm : public ForceTerm {
