@@ -13,6 +13,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(SELFCHARGE_WERROR "Treat warnings as errors" OFF)
 option(SELFCHARGE_SANITIZE "Build with ASan+UBSan" OFF)
 option(SELFCHARGE_BUILD_BENCH "Build Google Benchmark executables" ON)
+option(SELFCHARGE_FUZZ "Build the libFuzzer targets in fuzz/ (clang; ASan+UBSan)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -29,6 +30,16 @@ target_compile_options(selfcharge_warnings INTERFACE
   $<$<BOOL:${SELFCHARGE_WERROR}>:-Werror>)
 if(SELFCHARGE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(SELFCHARGE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SELFCHARGE_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  # Every library gets coverage instrumentation and the sanitizers; only the
+  # fuzz_<target> executables link libFuzzer's main (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -54,6 +65,7 @@ enable_testing()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(tests)
+add_subdirectory(fuzz)  # harnesses and their regression test always; fuzzers with SELFCHARGE_FUZZ
 if(SELFCHARGE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

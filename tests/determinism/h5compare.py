@@ -1,0 +1,66 @@
+"""Exact comparison of two HDF5 files with h5py: the same groups, datasets
+and attributes, every dataset bit-equal (NaN equal to NaN in the same place).
+Names in IGNORE (wall-clock quantities, which no two runs share) are skipped."""
+import re
+
+import h5py
+import numpy as np
+
+# Wall-clock fields: elapsed/wall times, creation dates, the host.
+IGNORE = re.compile(r"(wall|elapsed|runtime_s|created|date|host|duration_real)", re.I)
+
+
+def _equal(a, b):
+    a = np.asarray(a)
+    b = np.asarray(b)
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    if a.dtype.kind in "fc":
+        # Bit equality, NaN included: compare the raw bytes.
+        return a.tobytes() == b.tobytes()
+    if a.dtype.kind == "V" or a.dtype.names:
+        return a.tobytes() == b.tobytes()
+    return bool(np.array_equal(a, b))
+
+
+def _attrs(obj):
+    return {k: obj.attrs[k] for k in obj.attrs if not IGNORE.search(k)}
+
+
+def compare(path_a, path_b):
+    """List of differences (empty: identical) and the number of datasets compared."""
+    diffs = []
+    count = [0]
+    with h5py.File(path_a, "r") as fa, h5py.File(path_b, "r") as fb:
+        def walk(ga, gb, where):
+            ka = {k for k in ga.keys() if not IGNORE.search(k)}
+            kb = {k for k in gb.keys() if not IGNORE.search(k)}
+            if ka != kb:
+                diffs.append(f"{where}: members differ: {sorted(ka ^ kb)}")
+            aa, ab = _attrs(ga), _attrs(gb)
+            if aa.keys() != ab.keys():
+                diffs.append(f"{where}: attributes differ: {sorted(set(aa) ^ set(ab))}")
+            for k in aa.keys() & ab.keys():
+                if not _equal(aa[k], ab[k]):
+                    diffs.append(f"{where}@{k}: attribute differs")
+            for k in sorted(ka & kb):
+                a, b = ga.get(k, getlink=True), gb.get(k, getlink=True)
+                if type(a) != type(b):
+                    diffs.append(f"{where}/{k}: link kinds differ")
+                    continue
+                if isinstance(a, h5py.SoftLink):
+                    if a.path != b.path:
+                        diffs.append(f"{where}/{k}: soft links differ")
+                    continue
+                oa, ob = ga[k], gb[k]
+                if isinstance(oa, h5py.Group):
+                    walk(oa, ob, f"{where}/{k}")
+                else:
+                    count[0] += 1
+                    if not _equal(oa[()], ob[()]):
+                        diffs.append(f"{where}/{k}: dataset differs")
+                    aa, ab = _attrs(oa), _attrs(ob)
+                    if aa.keys() != ab.keys() or any(not _equal(aa[n], ab[n]) for n in aa):
+                        diffs.append(f"{where}/{k}: dataset attributes differ")
+        walk(fa, fb, "")
+    return diffs, count[0]
