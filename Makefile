@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 export CCACHE_BASEDIR := $(CURDIR)
 
-.PHONY: all deps configure build demo test test-asan bench clean
+.PHONY: all deps configure build demo test test-asan test-sanitize fuzz bench clean
 
 all: build
 
@@ -31,6 +31,30 @@ test-asan: deps
 	cmake --preset asan -B build-asan >/dev/null
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS) --timeout 1800 -E 'cli_'
+
+# ASan + UBSan (-fno-sanitize-recover=all) over the unit tests of core, io,
+# fit, imaging, dem, turing and compare, and the fuzz regression replay; not
+# the CLI/Python tests (they need the whole application). Run by .ci/run after
+# `make test`. Build + run from a cold build-sanitize/ on this 2-core machine:
+# SANITIZE_TIME_COLD (cold ccache) and SANITIZE_TIME_WARM (warm ccache), see
+# docs/fuzz.md.
+SANITIZE_BUILD ?= build-sanitize
+SANITIZE_TESTS := core_tests io_tests fit_tests imaging_tests imaging_analysis_tests turing_tests \
+  dem_tests compare_tests fuzz_regression_tests
+test-sanitize: deps
+	cmake --preset asan -B $(SANITIZE_BUILD) >/dev/null
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target $(SANITIZE_TESTS)
+	cd $(SANITIZE_BUILD)/bin && export ASAN_OPTIONS=detect_leaks=0 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 && \
+	  for t in $(SANITIZE_TESTS); do echo "test-sanitize: $$t"; ./$$t --gtest_brief=1 || exit 1; done
+
+# libFuzzer targets (clang-14, ASan+UBSan) in build-fuzz/, each run for
+# FUZZ_SECONDS (default 60) from fuzz/corpus/; findings in build-fuzz/fuzz-findings/.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	cmake --preset fuzz >/dev/null
+	cmake --build build-fuzz -j $(JOBS) --target fuzzers
+	FUZZ_SECONDS=$(FUZZ_SECONDS) bash fuzz/run.sh build-fuzz
 
 bench: build
 	bash scripts/bench.sh $(BUILD)
