@@ -47,7 +47,7 @@ TEST_P(FuzzInputs, SeedCorpusIsAccepted) {
   ASSERT_FALSE(files.empty()) << "no seed corpus for " << t.name;
   for (const auto& f : files) {
     const auto bytes = read_bytes(f);
-    EXPECT_EQ(t.run(bytes), Outcome::kAccepted) << f;
+    EXPECT_EQ(t.run(bytes), Outcome::kAccepted) << f << ": " << selfcharge::fuzz::last_rejection();
   }
 }
 
@@ -58,11 +58,12 @@ TEST_P(FuzzInputs, RegressionInputsGiveTheirOutcome) {
     ASSERT_TRUE(ext == ".accepted" || ext == ".rejected") << f << ": name it <name>.accepted|rejected";
     const Outcome want = ext == ".accepted" ? Outcome::kAccepted : Outcome::kRejected;
     const auto bytes = read_bytes(f);
-    EXPECT_EQ(t.run(bytes), want) << f;
+    const Outcome got = t.run(bytes);
+    EXPECT_EQ(got, want) << f << (got == Outcome::kRejected ? ": " + selfcharge::fuzz::last_rejection() : "");
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Targets, FuzzInputs, ::testing::ValuesIn(selfcharge::fuzz::targets()),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace

@@ -33,6 +33,11 @@ void write_file(const std::filesystem::path& p, Bytes data) {
   }
 }
 
+namespace {
+std::string g_last_rejection;
+}
+const std::string& last_rejection() { return g_last_rejection; }
+
 Outcome rejected(const InputError& e) {
   // CONTRACT.md: bad input is one line on stderr. A message that spans lines
   // breaks that contract and counts as a finding.
@@ -41,6 +46,7 @@ Outcome rejected(const InputError& e) {
     std::fprintf(stderr, "fuzz harness: InputError message is not one line: %s\n", m.c_str());
     std::abort();
   }
+  g_last_rejection = m;
   return Outcome::kRejected;
 }
 

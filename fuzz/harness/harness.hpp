@@ -42,6 +42,9 @@ Outcome run_frames(Bytes data);
 // analyze summary.json), then compare::difference of it with itself.
 Outcome run_measurement(Bytes data);
 
+// The message of the last InputError a harness turned into kRejected.
+const std::string& last_rejection();
+
 // A scratch directory of this process (created on first use).
 const std::filesystem::path& scratch_dir();
 void write_file(const std::filesystem::path& p, Bytes data);

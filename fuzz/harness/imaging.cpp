@@ -56,7 +56,14 @@ Outcome run_frames(Bytes data) {
     const imaging::Roi roi = imaging::resolve_roi({}, first.width, first.height);
     const double plate = imaging::detect_plate_row(imaging::mean_image(set), roi);
     const imaging::RowProfiles p = imaging::row_profiles(set, roi, plate);
-    const imaging::LevelChoice level = imaging::choose_level(p);
+    // The automatic level, or (as with `analyze --level`) a manual one when
+    // the frames hold no bed brighter than their background.
+    imaging::LevelChoice level;
+    try {
+      level = imaging::choose_level(p);
+    } catch (const InputError&) {
+      level = imaging::manual_level(p, set.gray_max / 4);
+    }
     (void)imaging::crossing_heights(p, level.value);
     return Outcome::kAccepted;
   } catch (const InputError& e) {

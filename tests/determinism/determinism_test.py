@@ -23,6 +23,9 @@ import sys
 import tempfile
 import time
 
+import h5py
+import numpy as np
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from h5compare import compare  # noqa: E402
 
@@ -30,8 +33,8 @@ BIN = os.environ["SELFCHARGE_BIN"]
 failures = []
 
 # Keys of summary.json that hold wall-clock quantities.
-WALL_KEYS = ("wall", "elapsed", "seconds_per", "runtime", "created", "host", "threads", "version",
-             "git", "command", "out_dir", "resumed")
+WALL_KEYS = ("wall", "elapsed", "particle_steps_per_s", "runtime", "created", "host", "threads",
+             "command", "out_dir", "resumed")
 
 
 def check(cond, msg):
@@ -74,12 +77,13 @@ def same_outputs(dir_a, dir_b, what, skip=("checkpoint.h5",)):
 def dem(method, d):
     cfg = os.path.join(d, "bed.toml")
     with open(cfg, "w") as f:
+        # 1.5 ms: about 800 steps, the bed's first floor contacts charge it.
         f.write("[box]\nlx_m = 0.012\nly_m = 0.012\n[bed]\ngrains = 130\n"
-                "[run]\nsettle_max_s = 0.01\nt_end_s = 0.02\n"
+                "[run]\nsettle_max_s = 0.001\nt_end_s = 0.0015\n"
                 "[charging]\nchi_e = 1.0\neta = 1.0\n"
                 f"[electrostatics]\nmethod = \"{method}\"\n"
                 "[execution]\nparallel_min_grains = 0\n"
-                "[output]\nsnapshot_interval_s = 0.005\ncheckpoint_interval_s = 0.005\n")
+                "[output]\nsnapshot_interval_s = 0.0005\ncheckpoint_interval_s = 0.0005\n")
     one, two = os.path.join(d, "t1"), os.path.join(d, "t2")
     r1 = run(["dem", "--config", cfg, "--out", one], 1)
     r2 = run(["dem", "--config", cfg, "--out", two], 2)
@@ -87,10 +91,14 @@ def dem(method, d):
     check(", 1 threads" in r1.stderr and ", 2 threads" in r2.stderr,
           f"{method}: the runs used 1 and 2 threads")
     same_outputs(one, two, f"{method}: 1 vs 2 threads")
+    with h5py.File(os.path.join(one, "dem.h5")) as f:
+        q = np.abs(f["/particles/all/charge/value"][-1])
+    # Not a vacuous comparison: the grains carry charge, so the field acts.
+    check(np.count_nonzero(q) > 0, f"{method}: {np.count_nonzero(q)} grains charged at the end")
 
     # Stopped twice (a step budget, then a signal) and resumed, threads alternating.
     cut = os.path.join(d, "cut")
-    r = run(["dem", "--config", cfg, "--out", cut, "--max-steps", "777"], 2)
+    r = run(["dem", "--config", cfg, "--out", cut, "--max-steps", "301"], 2)
     check(os.path.exists(os.path.join(cut, "checkpoint.h5")) and not os.path.exists(os.path.join(cut, "summary.json")),
           f"{method}: --max-steps leaves a checkpoint and no summary.json")
     env = dict(os.environ, OMP_NUM_THREADS="1")

@@ -6,11 +6,14 @@ import re
 import h5py
 import numpy as np
 
-# Wall-clock fields: elapsed/wall times, creation dates, the host.
-IGNORE = re.compile(r"(wall|elapsed|runtime_s|created|date|host|duration_real)", re.I)
+# Fields no two runs share: wall-clock quantities (wall/elapsed times, speeds,
+# dates, the host) and the command line (it names the output directory).
+IGNORE = re.compile(r"(wall|elapsed|particle_steps_per_s|runtime_s|created|date|host|command_line)", re.I)
 
 
 def _equal(a, b):
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
     a = np.asarray(a)
     b = np.asarray(b)
     if a.shape != b.shape or a.dtype != b.dtype:
@@ -23,8 +26,25 @@ def _equal(a, b):
     return bool(np.array_equal(a, b))
 
 
+def _resolve(obj, v):
+    """Object references (dimension scales' DIMENSION_LIST, REFERENCE_LIST)
+    compare by the path they point to; two files never share the addresses."""
+    a = np.asarray(v)
+    if a.dtype.kind == "O" or a.dtype.names:
+        def name(x):
+            if isinstance(x, h5py.Reference):
+                return obj.file[x].name if x else None
+            if isinstance(x, np.ndarray):
+                return [name(e) for e in x]
+            if isinstance(x, (tuple, np.void)):
+                return [name(e) for e in x]
+            return x
+        return repr([name(e) for e in a.ravel()])
+    return v
+
+
 def _attrs(obj):
-    return {k: obj.attrs[k] for k in obj.attrs if not IGNORE.search(k)}
+    return {k: _resolve(obj, obj.attrs[k]) for k in obj.attrs if not IGNORE.search(k)}
 
 
 def compare(path_a, path_b):
