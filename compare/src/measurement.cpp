@@ -37,6 +37,16 @@ double number(const io::Json& j, const char* key) {
   return j[key].get<double>();
 }
 
+// A key of the wrong type reads as absent, as number() does: nlohmann's
+// value() would throw its own type_error instead of an InputError.
+bool flag(const io::Json& j, const char* key) {
+  return j.is_object() && j.contains(key) && j[key].is_boolean() && j[key].get<bool>();
+}
+
+std::string text(const io::Json& j, const char* key) {
+  return j.is_object() && j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : "";
+}
+
 std::vector<double> numbers(const io::Json& j, const char* key) {
   std::vector<double> v;
   if (!j.contains(key) || !j[key].is_array()) return v;
@@ -57,7 +67,7 @@ bool read_fit(const io::Json& f, Measurement& m) {
   m.r2 = number(f, "r2");
   m.h0 = number(f, "h0");
   m.h1 = number(f, "h1");
-  m.converged = f.value("converged", false);
+  m.converged = flag(f, "converged");
   if (f.contains("warnings") && f["warnings"].is_array())
     for (const auto& w : f["warnings"])
       if (w.is_string()) m.warnings.push_back(w.get<std::string>());
@@ -71,7 +81,7 @@ void read_level_sensitivity(const io::Json& s, Measurement& m) {
   ls.levels = numbers(l, "levels");
   ls.a_per_s = numbers(l, "a_per_s");
   ls.a_stderr = numbers(l, "a_stderr");
-  ls.consistent = l.value("consistent", false);
+  ls.consistent = flag(l, "consistent");
   if (ls.levels.empty() || ls.levels.size() != ls.a_per_s.size()) {
     m.warnings.push_back("level_sensitivity has mismatched levels/a_per_s; ignored");
     return;
@@ -107,7 +117,7 @@ Measurement read_measurement(const std::filesystem::path& path, const std::strin
     m.t_s = numbers(h, "t_s");
     m.h = numbers(h, "h");
     m.h_stderr = numbers(h, "h_stderr");
-    m.h_unit = h.value("unit", "");
+    m.h_unit = text(h, "unit");
     if (j.contains("level") && j["level"].is_object()) m.level = number(j["level"], "value");
     read_level_sensitivity(j, m);
   } else if (read_fit(j, m)) {
