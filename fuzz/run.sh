@@ -16,7 +16,7 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:allocator_may_return_null=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 status=0
 for t in $TARGETS; do
-  exe=$BUILD/fuzz/fuzz_$t
+  exe=$BUILD/bin/fuzz_$t
   [ -x "$exe" ] || { echo "fuzz: $exe not built (make fuzz builds it)"; exit 2; }
   work=$BUILD/fuzz-corpus/$t
   findings=$BUILD/fuzz-findings/$t

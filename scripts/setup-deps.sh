@@ -25,6 +25,7 @@ PKGS=(
   libtiff-dev                               # imaging: the ImageJ TIFF stack
   openmpi-bin libopenmpi-dev                # sweep: points over MPI ranks (mpirun)
   chromium                                  # tests: report.html rendered headless, every image loaded
+  clang-14 libclang-rt-14-dev libomp-14-dev # make fuzz: libFuzzer, ASan/UBSan runtimes, OpenMP for clang
 )
 
 missing=()
