@@ -7,6 +7,7 @@
 
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 
 namespace selfcharge::io {
 
@@ -38,7 +39,7 @@ const std::vector<double>& Table::column(const std::string& name) const {
     if (names[i] == name) return columns[i];
   std::string avail;
   for (auto& n : names) avail += (avail.empty() ? "" : ", ") + n;
-  throw InputError("no column '" + name + "' (columns: " + avail + ")");
+  throw InputError("no column '" + one_line(name) + "' (columns: " + one_line(avail) + ")");
 }
 
 Table read_csv(const std::filesystem::path& path) {
@@ -67,8 +68,8 @@ Table read_csv(const std::filesystem::path& path) {
       errno = 0;
       double v = std::strtod(c, &end);
       if (cells[i].empty() || end == c || *end != '\0')
-        throw InputError(path.string() + ":" + std::to_string(lineno) + ": '" + cells[i] +
-                         "' in column '" + t.names[i] + "' is not a number");
+        throw InputError(path.string() + ":" + std::to_string(lineno) + ": '" + one_line(cells[i]) +
+                         "' in column '" + one_line(t.names[i]) + "' is not a number");
       t.columns[i].push_back(v);
     }
   }

@@ -25,7 +25,7 @@ class Reader {
   Reader(const toml::table* t, std::string name, std::string source)
       : t_(t), name_(std::move(name)), source_(std::move(source)) {}
   [[noreturn]] void bad(const std::string& key, const std::string& what) const {
-    throw InputError(source_ + ": [" + name_ + "] " + key + " " + what);
+    throw InputError(one_line(source_ + ": [" + name_ + "] " + key + " " + what));
   }
   const toml::node* get(const std::string& key) {
     used_.insert(key);
@@ -116,7 +116,7 @@ class Reader {
     for (const auto& [k, node] : *t_) {
       (void)node;
       if (!used_.count(std::string(k.str())))
-        throw InputError(source_ + ": unknown key " + std::string(k.str()) + " in [" + name_ + "]");
+        throw InputError(one_line(source_ + ": unknown key " + std::string(k.str()) + " in [" + name_ + "]"));
     }
   }
 
@@ -221,7 +221,7 @@ SweepConfig parse_sweep_config(std::string_view text, SweepSimulator sim, const 
     root = toml::parse(text, source);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << src << ":" << e.source().begin.line << ": " << e.description();
+    os << src << ":" << e.source().begin.line << ": " << one_line(e.description());
     throw InputError(os.str());
   }
   SweepConfig c;
@@ -236,7 +236,7 @@ SweepConfig parse_sweep_config(std::string_view text, SweepSimulator sim, const 
   for (const auto& [k, node] : root) {
     (void)node;
     if (!allowed.count(std::string(k.str())))
-      throw InputError(src + ": unknown table or key [" + std::string(k.str()) + "] for a " + to_string(sim) +
+      throw InputError(src + ": unknown table or key [" + one_line(k.str()) + "] for a " + to_string(sim) +
                        " sweep (allowed: [sweep], [" + (sim == SweepSimulator::kDem ? "dem" : "turing") + "])");
   }
   const toml::table* st = root["sweep"].as_table();

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 #include "selfcharge/dem/config.hpp"
 
 namespace selfcharge::dem {
@@ -26,7 +27,7 @@ class Table {
   bool has(const std::string& key) const { return t_ && t_->contains(key); }
 
   [[noreturn]] void bad(const std::string& key, const std::string& what) const {
-    throw InputError(source_ + ": " + name_ + " " + key + " " + what);
+    throw InputError(one_line(source_ + ": " + name_ + " " + key + " " + what));
   }
 
   void number(const std::string& key, double& out) {
@@ -91,8 +92,8 @@ class Table {
       (void)v;
       const std::string key(k.str());
       if (!used_.count(key))
-        throw InputError(source_ + ": unknown key " + name_ + " " + key +
-                         " (see docs/dem.md for the accepted keys)");
+        throw InputError(one_line(source_ + ": unknown key " + name_ + " " + key +
+                                  " (see docs/dem.md for the accepted keys)"));
     }
   }
 
@@ -112,7 +113,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << source << ":" << e.source().begin.line << ":" << e.source().begin.column
-       << ": TOML syntax error: " << e.description();
+       << ": TOML syntax error: " << one_line(e.description());
     throw InputError(os.str());
   }
   DemConfig c;
@@ -123,7 +124,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (!kSections.count(key))
-      throw InputError(source + ": unknown key or section '" + key +
+      throw InputError(source + ": unknown key or section '" + one_line(key) +
                        "' (sections: [box] [run] [bed] [contact] [neighbour] [output] "
                        "[charging] [electrostatics] [execution] [[grain]])");
     if (key == "grain" ? !v.is_array_of_tables() : !v.is_table())
