@@ -27,15 +27,10 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from h5compare import compare  # noqa: E402
+from h5compare import compare, strip_wall  # noqa: E402
 
 BIN = os.environ["SELFCHARGE_BIN"]
 failures = []
-
-# Keys of summary.json that hold wall-clock quantities.
-WALL_KEYS = ("wall", "elapsed", "particle_steps_per_s", "runtime", "created", "host", "threads",
-             "command", "out_dir", "resumed")
-
 
 def check(cond, msg):
     print(("ok   " if cond else "FAIL ") + msg, flush=True)
@@ -49,14 +44,6 @@ def run(args, threads, expect=0):
     check(r.returncode == expect,
           f"{' '.join(args[:2])} ... with {threads} thread(s) exits {r.returncode} ({r.stderr.strip()[-300:]})")
     return r
-
-
-def strip_wall(obj):
-    if isinstance(obj, dict):
-        return {k: strip_wall(v) for k, v in obj.items() if not any(w in k.lower() for w in WALL_KEYS)}
-    if isinstance(obj, list):
-        return [strip_wall(v) for v in obj]
-    return obj
 
 
 def same_outputs(dir_a, dir_b, what, skip=("checkpoint.h5",)):
@@ -98,7 +85,7 @@ def dem(method, d):
 
     # Stopped twice (a step budget, then a signal) and resumed, threads alternating.
     cut = os.path.join(d, "cut")
-    r = run(["dem", "--config", cfg, "--out", cut, "--max-steps", "301"], 2)
+    run(["dem", "--config", cfg, "--out", cut, "--max-steps", "301"], 2)
     check(os.path.exists(os.path.join(cut, "checkpoint.h5")) and not os.path.exists(os.path.join(cut, "summary.json")),
           f"{method}: --max-steps leaves a checkpoint and no summary.json")
     env = dict(os.environ, OMP_NUM_THREADS="1")

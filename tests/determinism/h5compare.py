@@ -1,6 +1,7 @@
 """Exact comparison of two HDF5 files with h5py: the same groups, datasets
 and attributes, every dataset bit-equal (NaN equal to NaN in the same place).
 Names in IGNORE (wall-clock quantities, which no two runs share) are skipped."""
+import json
 import re
 
 import h5py
@@ -26,9 +27,31 @@ def _equal(a, b):
     return bool(np.array_equal(a, b))
 
 
+# Keys of summary.json (also kept as a JSON attribute in some files) that no
+# two runs share.
+WALL_KEYS = ("wall", "elapsed", "particle_steps_per_s", "runtime", "created", "host", "threads",
+             "command", "out_dir", "resumed")
+
+
+def strip_wall(obj):
+    """A parsed summary.json without its wall-clock keys."""
+    if isinstance(obj, dict):
+        return {k: strip_wall(v) for k, v in obj.items() if not any(w in k.lower() for w in WALL_KEYS)}
+    if isinstance(obj, list):
+        return [strip_wall(v) for v in obj]
+    return obj
+
+
 def _resolve(obj, v):
     """Object references (dimension scales' DIMENSION_LIST, REFERENCE_LIST)
     compare by the path they point to; two files never share the addresses."""
+    if isinstance(v, bytes):
+        v = v.decode("utf-8", "replace")
+    if isinstance(v, str) and v.lstrip().startswith("{"):
+        try:
+            return json.dumps(strip_wall(json.loads(v)), sort_keys=True)
+        except ValueError:
+            return v
     a = np.asarray(v)
     if a.dtype.kind == "O" or a.dtype.names:
         def name(x):
