@@ -6,3 +6,7 @@ target_link_libraries(dem_benchmark PRIVATE selfcharge_dem selfcharge_pipeline b
 # a 1000-grain agitated bed (not run by ctest); results in docs/charging.md.
 add_executable(electrostatics_benchmark electrostatics_benchmark.cpp)
 target_link_libraries(electrostatics_benchmark PRIVATE selfcharge_dem benchmark::benchmark selfcharge_warnings)
+# bed_state: the bed-state table of docs/dem.md (each kick reading from one
+# settled state per box; not run by ctest, minutes per reading).
+add_executable(bed_state bed_state.cpp)
+target_link_libraries(bed_state PRIVATE selfcharge_dem selfcharge_io selfcharge_warnings)

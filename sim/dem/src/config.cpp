@@ -33,6 +33,16 @@ const char* to_string(KickMode m) {
   switch (m) {
     case KickMode::kSetOnTouch: return "set_on_touch";
     case KickMode::kMaxOnRelease: return "max_on_release";
+    case KickMode::kAdditive: return "additive";
+    case KickMode::kQuadrature: return "quadrature";
+  }
+  return "?";
+}
+
+const char* to_string(KickRestitution r) {
+  switch (r) {
+    case KickRestitution::kContact: return "contact";
+    case KickRestitution::kWaltonBraun: return "walton_braun";
   }
   return "?";
 }
@@ -96,6 +106,8 @@ bool RunOptions::IsValid(std::string* error) const {
     return fail(error, "[run] settle_speed_ratio must be >= 0");
   if (!positive(settle_check_interval_s))
     return fail(error, "[run] settle_check_interval_s must be > 0");
+  if (!(std::isfinite(settle_damping_per_s) && settle_damping_per_s >= 0))
+    return fail(error, "[run] settle_damping_per_s must be >= 0 (0: off; got " + num(settle_damping_per_s) + ")");
   if (!(std::isfinite(kick_factor) && kick_factor >= 0))
     return fail(error, "[run] kick_factor must be >= 0 (got " + num(kick_factor) + ")");
   if (!(std::isfinite(kick_speed_m_s) && kick_speed_m_s >= 0))

@@ -180,12 +180,23 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("settle_max_s", c.run.settle_max_s);
     t.number("settle_speed_ratio", c.run.settle_speed_ratio);
     t.number("settle_check_interval_s", c.run.settle_check_interval_s);
+    t.number("settle_damping_per_s", c.run.settle_damping_per_s);
     std::string mode;
     if (t.string("kick_mode", mode)) {
       if (mode == "set_on_touch") c.run.kick_mode = KickMode::kSetOnTouch;
       else if (mode == "max_on_release") c.run.kick_mode = KickMode::kMaxOnRelease;
-      else t.bad("kick_mode", "must be \"set_on_touch\" or \"max_on_release\" (got \"" + mode + "\")");
+      else if (mode == "additive") c.run.kick_mode = KickMode::kAdditive;
+      else if (mode == "quadrature") c.run.kick_mode = KickMode::kQuadrature;
+      else
+        t.bad("kick_mode", "must be \"set_on_touch\", \"max_on_release\", \"additive\" or "
+                           "\"quadrature\" (got \"" + mode + "\")");
     }
+    if (t.string("kick_restitution", mode)) {
+      if (mode == "contact") c.run.kick_restitution = KickRestitution::kContact;
+      else if (mode == "walton_braun") c.run.kick_restitution = KickRestitution::kWaltonBraun;
+      else t.bad("kick_restitution", "must be \"contact\" or \"walton_braun\" (got \"" + mode + "\")");
+    }
+    t.boolean("kick_resting_at_start", c.run.kick_resting_at_start);
     t.number("kick_factor", c.run.kick_factor);
     t.number("kick_speed_m_s", c.run.kick_speed_m_s);
     t.number("overlap_guard_rel", c.run.overlap_guard_rel);

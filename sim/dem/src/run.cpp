@@ -71,6 +71,8 @@ DemRun::DemRun(const DemConfig& cfg) : DemRun(std::make_unique<Simulation>(cfg))
   if (cfg.run.settle) {
     phase_ = Phase::kSettling;
     sim_->set_kicks_enabled(false);
+    // The damped settling phase (config.hpp RunOptions::settle_damping_per_s).
+    sim_->set_velocity_damping(cfg.run.settle_damping_per_s);
   } else {
     end_settling("skipped (run.settle = false)", nullptr);
   }
@@ -114,7 +116,12 @@ void DemRun::end_settling(const char* reason, RunObserver* observer) {
   // keeps the charges it gives.
   if (charging_on() && c.grains.empty()) assign_initial_charges(*sim_);
   if (charging_on()) initial_total_charge_C_ = total_charge_C(sim_->state());
+  sim_->set_velocity_damping(0.0);
   sim_->set_kicks_enabled(c.run.kick);
+  // A settled bed's resting grains never release: with a release reading
+  // they get one kick now (RunOptions::kick_resting_at_start).
+  if (c.run.kick && c.run.kick_resting_at_start && c.run.kick_mode != KickMode::kSetOnTouch)
+    (void)sim_->kick_resting_grains();
   if (total_steps() <= sim_->step()) phase_ = Phase::kDone;
   if (observer) observer->on_phase(*this, phase_);
 }
@@ -242,6 +249,7 @@ std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunC
   run->initial_total_charge_C_ = cp.initial_total_charge_C;
   run->sim_->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
   run->sim_->set_kicks_enabled(cp.kicks_enabled);
+  run->sim_->set_velocity_damping(cp.phase == Phase::kSettling ? cfg.run.settle_damping_per_s : 0.0);
   run->phase_ = cp.phase;
   run->settle_ = cp.settle;
   run->wall_s_ = cp.wall_s;

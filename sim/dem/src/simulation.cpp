@@ -50,6 +50,7 @@ struct Simulation::Impl {
   double lx = 0, ly = 0, skin = 0, r_max = 0;
   bool wall = true;
   KickMode kick_mode = KickMode::kSetOnTouch;
+  KickRestitution kick_restitution = KickRestitution::kContact;
   double guard = 0.25;
   bool parallel = true;  // OpenMP on (never changes results)
   std::vector<double> inv_mass, inv_inertia, inv_radius;
@@ -65,6 +66,10 @@ struct Simulation::Impl {
   // Wall contacts (one per grain).
   std::vector<ContactHistory> wall_hist;
   std::vector<std::uint8_t> wall_new, wall_released;
+  // δ_max of a wall contact that released in this step (set and used within
+  // the step: nothing to checkpoint), and e·sqrt(k_l/m_i) = k_l/sqrt(k_u m_i),
+  // which turns it into the Walton–Braun outgoing speed e·|v_in|.
+  std::vector<double> wall_release_dmax, wall_law_gain;
   std::vector<Vec3> ref_pos;  // positions at the last rebuild
 
   // Minimum image for two positions inside [0, L): |d| < L, one shift at most
@@ -302,6 +307,7 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   m.ly = cfg_.box.ly_m;
   m.wall = cfg_.box.bottom_wall;
   m.kick_mode = cfg_.run.kick_mode;
+  m.kick_restitution = cfg_.run.kick_restitution;
   m.guard = cfg_.run.overlap_guard_rel;
 
   const double rho = cfg_.bed.density_kg_m3;
@@ -412,7 +418,52 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   m.wall_hist.assign(n, ContactHistory{});
   m.wall_new.assign(n, 0);
   m.wall_released.assign(n, 0);
+  m.wall_release_dmax.assign(n, 0.0);
+  m.wall_law_gain.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    m.wall_law_gain[i] = cfg_.contact.k_load_N_m / std::sqrt(cfg_.contact.k_unload_N_m * state_.mass_kg[i]);
   reinitialise();
+}
+
+double kicked_speed(KickMode mode, double u, double V) {
+  switch (mode) {
+    case KickMode::kSetOnTouch:
+    case KickMode::kMaxOnRelease: return std::max(u, V);
+    case KickMode::kAdditive: return u + V;
+    case KickMode::kQuadrature: return std::sqrt(u * u + V * V);
+  }
+  return V;
+}
+
+void Simulation::set_velocity_damping(double rate_per_s) {
+  damping_rate_ = rate_per_s > 0 ? rate_per_s : 0.0;
+  damping_factor_ = std::exp(-damping_rate_ * dt_);
+}
+
+std::int64_t Simulation::kick_resting_grains() {
+  Impl& m = *impl_;
+  if (!m.wall) return 0;
+  std::int64_t k = 0;
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    ContactHistory& h = m.wall_hist[i];
+    if (!h.touching) continue;
+    Vec3& v = state_.velocity_m_s[i];
+    v.z = kicked_speed(m.kick_mode, std::max(v.z, 0.0), kick_speed_);
+    // This kick is the resting contact's release: the contact is unloaded
+    // now (δ_max raised so that δ_0 = (1 − k_l/k_u) δ_max = δ, force zero),
+    // so the same contact does not release, and kick, again as the grain
+    // leaves. Only a new loading (δ > δ_0) makes a new collision. The
+    // contact's recoverable energy, ½ k_u (δ − δ_0)² (~1e-11 J at rest), is
+    // dropped with it. (With k_l = k_u there is no δ_0 and the contact keeps
+    // its elastic force: it releases, and kicks, once more when it opens.)
+    const double delta = state_.radius_m[i] - state_.position_m[i].z;
+    if (m.normal.plastic > 0 && delta > 0) {
+      h.delta_max_m = std::max(h.delta_max_m, delta / m.normal.plastic);
+      h.loaded = 0;
+    }
+    ++k;
+  }
+  return k;
 }
 
 Simulation::~Simulation() = default;
@@ -602,6 +653,7 @@ struct ContactEvaluator {
         }
         advance_history(h, g, normal, tang, dt);
         m.wall_released[i] = was_loaded && !h.loaded;
+        m.wall_release_dmax[i] = h.delta_max_m;
       } else {
         hf = &history_for_force(h, scratch, g, normal, tang, dt);
       }
@@ -612,6 +664,7 @@ struct ContactEvaluator {
       c_max = std::max(c_max, delta / ri);
     } else if (commit && h.touching) {
       m.wall_released[i] = h.loaded;
+      m.wall_release_dmax[i] = h.delta_max_m;
       h = ContactHistory{};
     }
   }
@@ -790,18 +843,40 @@ void Simulation::step_forward() {
   // ... second half kick, then the bottom-wall kick rule (simulation.hpp).
   const double V = kick_speed_;
   const bool kick = kicks_enabled_ && m.wall;
-  const bool on_touch = m.kick_mode == KickMode::kSetOnTouch;
+  const KickMode mode = m.kick_mode;
+  const bool on_touch = mode == KickMode::kSetOnTouch;
+  const bool law = m.kick_restitution == KickRestitution::kWaltonBraun;
+  const bool damp = damping_rate_ > 0;
+  const double damp_f = damping_factor_;
   const ContactHistory* __restrict wh = m.wall_hist.data();
   const std::uint8_t* __restrict released = m.wall_released.data();
+  const double* __restrict rel_dmax = m.wall_release_dmax.data();
+  const double* __restrict law_gain = m.wall_law_gain.data();
   auto close = [&](std::size_t i) -> int {
     v[i] += (hdt * im[i]) * f[i];
     w[i] += (hdt * ii[i]) * tq[i];
-    if (!kick) return 0;
-    if ((on_touch ? wh[i].touching : released[i]) && v[i].z < V) {
-      v[i].z = V;
-      return 1;
+    if (damp) {  // settling only (exact exponential decay over the step)
+      v[i] *= damp_f;
+      w[i] *= damp_f;
     }
-    return 0;
+    if (!kick) return 0;
+    if (on_touch) {
+      if (wh[i].touching && v[i].z < V) {
+        v[i].z = V;
+        return 1;
+      }
+      return 0;
+    }
+    // Release readings: the kick acts once per wall collision, when its
+    // Walton–Braun force has returned to zero (simulation.hpp kicked_speed).
+    if (!released[i]) return 0;
+    const double u = law ? rel_dmax[i] * law_gain[i] : std::max(v[i].z, 0.0);
+    if (mode == KickMode::kMaxOnRelease && u >= V) {  // a fast rebound is left as it is
+      if (law) v[i].z = u;
+      return 0;
+    }
+    v[i].z = kicked_speed(mode, u, V);
+    return 1;
   };
   std::int64_t kicks = 0;
   if (par) {

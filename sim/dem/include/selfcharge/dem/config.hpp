@@ -66,21 +66,43 @@ struct ContactOptions {
   double restitution() const;  // sqrt(k_l / k_u)
 };
 
-// When a grain touching the bottom gets the kick velocity V (paper: "Any grain
-// that hits the bottom acquires additional upward energy defined by a kick
-// velocity V = 2.7 sqrt(2 g R̄) ẑ").
+// When a grain touching the bottom gets the kick velocity V, and how much
+// (paper: "Any grain that hits the bottom acquires additional upward energy
+// defined by a kick velocity V = 2.7 sqrt(2 g R̄) ẑ ... which maintains the
+// granular bed in a collisional state"). DESIGN.md §6; docs/dem.md, Kick rule.
 enum class KickMode {
-  // Default. After each step, every grain that overlaps the bottom wall and
-  // has v_z < V gets v_z = V (v_x, v_y and spin are kept). The floor acts
-  // like a plate moving up at V: a grain leaves with at least V however it
-  // arrived, and grains resting on the floor (after settling) are kicked too,
-  // which is what turns the settled bed into the agitated one.
+  // After each step, every grain that overlaps the bottom wall and has
+  // v_z < V gets v_z = V (v_x, v_y and spin are kept). The floor acts like a
+  // plate moving up at V: a grain leaves with at least V however it arrived,
+  // and grains resting on the floor (after settling) are kicked too.
+  // Measured: it does not fluidise the 1000-grain bed (docs/dem.md).
   kSetOnTouch,
   // When a wall collision ends (the Walton–Braun force returns to zero),
-  // v_z <- max(v_z, V). Grains in lasting contact are never kicked, so a
-  // settled bed stays at rest: an option for dilute scenes only.
+  // v_z <- max(u, V), u the outgoing speed (KickRestitution).
   kMaxOnRelease,
+  // At release v_z <- u + V: the kick adds V to the rebound the
+  // contact gives, u = e·|v_in| (the paper's "additional" read as added speed).
+  kAdditive,
+  // At release v_z <- sqrt(u² + V²): every kick adds exactly ½ m V² of
+  // energy (the paper's "additional upward energy" read literally).
+  kQuadrature,
 };
+// The outgoing speed u a release kick (max_on_release, additive, quadrature)
+// starts from.
+enum class KickRestitution {
+  // Default. u = the grain's upward speed at the step its wall force returns
+  // to zero: the contact's own outgoing speed, e·|v_in| for an isolated
+  // impact, and whatever the grain's neighbours did to it during the contact
+  // in a dense bed (the kick then only adds to the physics, never replaces it).
+  kContact,
+  // u = e·|v_in| with e = sqrt(k_l/k_u) of the Walton–Braun law and |v_in|
+  // the impact speed the contact's largest overlap implies for an isolated
+  // grain, |v_in| = δ_max sqrt(k_l/m) (½ m v² = ½ k_l δ_max²). Equal to
+  // kContact for an isolated impact without gravity; it ignores the rest of
+  // the bed during the contact.
+  kWaltonBraun,
+};
+const char* to_string(KickRestitution r);
 const char* to_string(KickMode m);
 
 struct RunOptions {
@@ -101,7 +123,20 @@ struct RunOptions {
   double settle_max_s = 5.0;
   double settle_speed_ratio = 1e-3;
   double settle_check_interval_s = 0.01;
+  // Settling with a global viscous damping at this rate (1/s): after every
+  // settling step v and ω are multiplied by exp(−rate·dt). Without it the
+  // settle_speed_ratio criterion is never met with the paper's contact law
+  // (Walton–Braun reloading below δ_max is elastic and the tangential spring
+  // undamped: a resting bed rings at ~V/300) and settle_max_s ends settling;
+  // 0 turns it off. Kicks and the agitated phase never see it.
+  double settle_damping_per_s = 50.0;
   KickMode kick_mode = KickMode::kSetOnTouch;
+  KickRestitution kick_restitution = KickRestitution::kContact;
+  // Grains in lasting floor contact never "release": with a release reading
+  // (max_on_release, additive, quadrature) every grain touching the floor when
+  // kicks start gets one kick from u = max(v_z, 0), which sets the settled bed
+  // in motion; afterwards every release counts. false: no such kick.
+  bool kick_resting_at_start = true;
   double kick_factor = 2.7;    // V = kick_factor · sqrt(2 g R̄)
   double kick_speed_m_s = 0.0; // > 0 overrides the formula (e.g. in microgravity)
   // Overlap guard: the run stops with a RuntimeError when any overlap exceeds

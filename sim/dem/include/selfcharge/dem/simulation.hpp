@@ -122,6 +122,14 @@ class Simulation {
   // Kicks on/off (the settling phase runs without them).
   void set_kicks_enabled(bool on) { kicks_enabled_ = on; }
   bool kicks_enabled() const { return kicks_enabled_; }
+  // Global viscous damping (settling only, RunOptions::settle_damping_per_s):
+  // after every step v and ω are multiplied by exp(−rate·dt); 0: off.
+  void set_velocity_damping(double rate_per_s);
+  double velocity_damping() const { return damping_rate_; }
+  // One kick of the configured release reading for every grain touching the
+  // floor now, from u = max(v_z, 0) (RunOptions::kick_resting_at_start: a
+  // settled bed's resting grains never release). Returns the grains kicked.
+  std::int64_t kick_resting_grains();
 
   const GrainState& state() const { return state_; }
   GrainState& mutable_state() { return state_; }  // tests, resume; call reinitialise() after
@@ -177,12 +185,19 @@ class Simulation {
   double dt_ = 0, t_ = 0, kick_speed_ = 0, radius_mean_ = 0, min_contact_duration_ = 0;
   std::uint64_t step_ = 0;
   bool kicks_enabled_ = false;
+  double damping_rate_ = 0, damping_factor_ = 1;
   StepStats stats_;
   std::int64_t total_contacts_ = 0, total_wall_contacts_ = 0, rebuilds_ = 0;
   std::unique_ptr<Impl> impl_;
   std::vector<std::unique_ptr<ForceTerm>> terms_;
   std::unique_ptr<ContactHook> hook_;
 };
+
+// Upward speed a grain leaves the floor with after a kick of reading `mode`
+// (config.hpp KickMode), from the outgoing speed u >= 0 the contact gave it
+// and the kick speed V: set_on_touch and max_on_release max(u, V), additive
+// u + V, quadrature sqrt(u² + V²).
+double kicked_speed(KickMode mode, double u, double V);
 
 // Counter-based random numbers (SplitMix64 finaliser of a key): the value for
 // (seed, stream, index, counter) does not depend on call order or threads.

@@ -1,0 +1,271 @@
+// The measured bed-state table of docs/dem.md: for each kick reading, the
+// agitated bed from ONE settled state per box (mechanics only).
+//
+//   bed_state CONFIG.toml OUT.json [agitation_s] [reading ...]
+//
+// CONFIG is a generated-bed config (e.g. sample_data/dem_bed.toml; the
+// charge model must be off). The bed is settled once (no kicks, the config's
+// settling rule), its state kept in memory as a continuation point
+// (RunCheckpoint), and every kick reading (default: set_on_touch,
+// max_on_release, additive, quadrature) continues from that same state for
+// agitation_s (default 0.6 s) — so the readings differ only by the kick. A
+// release reading gets the one start kick of its resting grains
+// (kick_resting_at_start), as a run of that reading would.
+//
+// Measured over the agitation after its first 0.1 s (frames every 5 ms):
+// the dense top and the 99th-percentile grain top (in D̄), per one-D̄ slice
+// the grains, solid fraction, granular temperature, touching pairs and the
+// collision rate (grain–grain first touches by the height of the pair's
+// midpoint, per second), the highest slice with collisions, whether the bed
+// reaches >= 1.5 x its settled p99 height with collisions in every slice up
+// to there ("collisional"), the largest overlap, and an overlap-guard trip
+// (the time, the message) if there is one. Not a ctest: each reading costs
+// minutes of CPU.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/run.hpp"
+#include "selfcharge/io/json.hpp"
+
+using namespace selfcharge;
+using namespace selfcharge::dem;
+
+namespace {
+
+constexpr std::size_t kSlices = 40;
+constexpr double kDense = 0.3;      // "dense": solid fraction >= 0.3, as the summary's bed_state
+constexpr double kTransient = 0.1;  // s of agitation left out of the averages
+constexpr double kFrame = 0.005;    // s between measured frames
+
+// Grain–grain first touches by the height of the pair's midpoint.
+struct CollisionCounter : ContactHook {
+  double slice_m = 0;
+  bool counting = false;
+  std::vector<double> by_slice = std::vector<double>(kSlices, 0.0);
+  double wall = 0;
+  void on_first_touch(std::span<const ContactEvent> ev, GrainState& s, std::uint64_t) override {
+    if (!counting) return;
+    for (const ContactEvent& e : ev) {
+      if (e.j == kWall) {
+        wall += 1;
+        continue;
+      }
+      const double z = 0.5 * (s.position_m[e.i].z + s.position_m[e.j].z);
+      by_slice[std::min(kSlices - 1, static_cast<std::size_t>(std::max(0.0, z) / slice_m))] += 1;
+    }
+  }
+};
+
+struct Profile {
+  std::vector<double> grains = std::vector<double>(kSlices, 0.0), phi = grains, temp = grains,
+                      contacts = grains;
+  double p99 = 0, dense = 0, max_top = 0;
+  int frames = 0;
+};
+
+double p99_top(const GrainState& s) {
+  std::vector<double> tops(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) tops[i] = s.position_m[i].z + s.radius_m[i];
+  std::sort(tops.begin(), tops.end());
+  return tops[std::min(tops.size() - 1, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(tops.size()))) - 1)];
+}
+
+void add_frame(const Simulation& sim, Profile& p) {
+  const GrainState& s = sim.state();
+  const DemConfig& c = sim.config();
+  const double D = 2 * sim.radius_mean_m();
+  std::vector<double> n(kSlices, 0), v2(kSlices, 0);
+  std::vector<Vec3> vs(kSlices);
+  double top = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto k = std::min(kSlices - 1, static_cast<std::size_t>(std::max(0.0, s.position_m[i].z) / D));
+    n[k] += 1;
+    vs[k] += s.velocity_m_s[i];
+    v2[k] += dot(s.velocity_m_s[i], s.velocity_m_s[i]);
+    top = std::max(top, s.position_m[i].z + s.radius_m[i]);
+  }
+  std::size_t dense = 0;
+  bool contiguous = true;
+  for (std::size_t k = 0; k < kSlices; ++k) {
+    p.grains[k] += n[k];
+    if (n[k] > 0) {
+      const Vec3 m = vs[k] * (1.0 / n[k]);
+      p.temp[k] += std::max(0.0, (v2[k] / n[k] - dot(m, m)) / 3.0);
+    }
+    const double phi = packing_fraction(s, c.box.lx_m, c.box.ly_m, static_cast<double>(k) * D,
+                                        static_cast<double>(k + 1) * D);
+    p.phi[k] += phi;
+    if (contiguous && phi >= kDense) dense = k + 1;
+    else contiguous = false;
+  }
+  for (const auto& pc : sim.contacts())
+    if (pc.j != kWall)
+      p.contacts[std::min(kSlices - 1, static_cast<std::size_t>(
+                                           std::max(0.0, 0.5 * (s.position_m[pc.i].z + s.position_m[pc.j].z)) / D))] += 1;
+  p.dense += static_cast<double>(dense) * D;
+  p.p99 += p99_top(s);
+  p.max_top = std::max(p.max_top, top);
+  ++p.frames;
+}
+
+KickMode parse_mode(const std::string& m) {
+  if (m == "set_on_touch") return KickMode::kSetOnTouch;
+  if (m == "max_on_release") return KickMode::kMaxOnRelease;
+  if (m == "additive") return KickMode::kAdditive;
+  if (m == "quadrature") return KickMode::kQuadrature;
+  throw InputError("unknown kick reading '" + m + "'");
+}
+
+io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double settled_p99,
+                     KickMode mode, double agitation_s) {
+  DemConfig c = base;
+  c.run.kick = true;
+  c.run.kick_mode = mode;
+  c.run.t_end_s = agitation_s;
+  RunCheckpoint cp = settled;
+  cp.phase = Phase::kAgitation;
+  cp.kicks_enabled = true;
+  auto run = DemRun::from_checkpoint(c, cp);
+  Simulation& sim = run->mutable_sim();
+  const double D = 2 * sim.radius_mean_m();
+  if (mode != KickMode::kSetOnTouch && c.run.kick_resting_at_start) (void)sim.kick_resting_grains();
+  auto counter = std::make_unique<CollisionCounter>();
+  CollisionCounter* cc = counter.get();
+  cc->slice_m = D;
+  sim.set_contact_hook(std::move(counter));
+  Profile p;
+  const double t0 = sim.time_s();
+  const auto frame_every = static_cast<std::uint64_t>(std::llround(kFrame / sim.dt_s()));
+  double max_overlap = 0, guard_t = -1;
+  std::string guard_msg;
+  const std::int64_t col0 = sim.total_contacts(), wall0 = sim.total_wall_contacts();
+  std::int64_t col_window0 = -1, wall_window0 = -1;
+  try {
+    while (!run->advance(frame_every, nullptr, nullptr)) {
+      max_overlap = std::max(max_overlap, sim.stats().max_overlap_rel);
+      if (sim.time_s() - t0 >= kTransient) {
+        if (!cc->counting) {
+          cc->counting = true;
+          col_window0 = sim.total_contacts();
+          wall_window0 = sim.total_wall_contacts();
+        }
+        add_frame(sim, p);
+      }
+    }
+  } catch (const RuntimeError& e) {
+    guard_t = sim.time_s() - t0;
+    guard_msg = e.what();
+  }
+  const double window = sim.time_s() - t0 - kTransient;
+  io::Json j;
+  j["reading"] = to_string(mode);
+  j["box"] = to_string(c.box.reading);
+  j["box_side_m"] = c.box.lx_m;
+  j["kick_speed_m_s"] = sim.kick_speed_m_s();
+  j["agitation_s"] = sim.time_s() - t0;
+  j["window_s"] = window;
+  j["frames"] = p.frames;
+  j["settled_p99_D"] = settled_p99 / D;
+  j["max_overlap_rel"] = max_overlap;
+  j["overlap_guard_tripped"] = guard_t >= 0;
+  j["overlap_guard_t_s"] = guard_t >= 0 ? io::Json(guard_t) : io::Json(nullptr);
+  j["overlap_guard_message"] = guard_msg;
+  j["collisions_per_s"] = window > 0 && col_window0 >= 0 ? io::Json(static_cast<double>(sim.total_contacts() - col_window0) / window) : io::Json(nullptr);
+  j["wall_collisions_per_s"] = window > 0 && wall_window0 >= 0 ? io::Json(static_cast<double>(sim.total_wall_contacts() - wall_window0) / window) : io::Json(nullptr);
+  (void)col0;
+  (void)wall0;
+  if (p.frames == 0) return j;
+  const double nf = p.frames;
+  const double p99 = p.p99 / nf, dense = p.dense / nf;
+  j["p99_top_D"] = p99 / D;
+  j["dense_top_D"] = dense / D;
+  j["max_top_D"] = p.max_top / D;
+  io::Json h = io::Json::array(), g = h, phi = h, T = h, ct = h, rate = h, rate_per_grain = h;
+  std::size_t top_collisions = 0;
+  for (std::size_t k = 0; k < kSlices; ++k) {
+    h.push_back(static_cast<double>(k) + 0.5);
+    g.push_back(p.grains[k] / nf);
+    phi.push_back(p.phi[k] / nf);
+    T.push_back(p.temp[k] / nf);
+    ct.push_back(p.contacts[k] / nf);
+    const double r = cc->by_slice[k] / window;
+    rate.push_back(r);
+    rate_per_grain.push_back(p.grains[k] > 0 ? r / (p.grains[k] / nf) : 0.0);
+    if (cc->by_slice[k] > 0) top_collisions = k + 1;
+  }
+  // Collisional up to 1.5 x the settled height: the mean p99 top reaches it
+  // and every slice up to there has collisions.
+  const std::size_t need = static_cast<std::size_t>(std::ceil(1.5 * settled_p99 / D));
+  bool throughout = true;
+  for (std::size_t k = 0; k < std::min(need, kSlices); ++k) throughout = throughout && cc->by_slice[k] > 0;
+  j["highest_slice_with_collisions_D"] = static_cast<double>(top_collisions);
+  j["reaches_1_5_settled_with_collisions"] = p99 >= 1.5 * settled_p99 && throughout;
+  j["by_height"] = {{"height_D", h},
+                    {"grains", g},
+                    {"solid_fraction", phi},
+                    {"granular_temperature_m2_s2", T},
+                    {"contacts", ct},
+                    {"collisions_per_s", rate},
+                    {"collisions_per_grain_per_s", rate_per_grain}};
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: bed_state CONFIG.toml OUT.json [agitation_s] [reading ...]\n");
+    return 2;
+  }
+  try {
+    DemConfig base = load_dem_config(argv[1]);
+    if (base.charging.active() || !base.grains.empty())
+      throw InputError(std::string(argv[1]) + ": the bed-state table is for generated beds with chi_e = eta = 0");
+    const double agitation = argc > 3 ? std::stod(argv[3]) : 0.6;
+    std::vector<KickMode> modes;
+    for (int a = 4; a < argc; ++a) modes.push_back(parse_mode(argv[a]));
+    if (modes.empty())
+      modes = {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature};
+    // Settle once (no kicks), keep the state.
+    DemConfig sc = base;
+    sc.run.kick = false;
+    sc.run.t_end_s = 0.0;
+    DemRun settle(sc);
+    settle.advance(0, nullptr, nullptr);
+    const RunCheckpoint cp = settle.checkpoint_state();
+    const double settled_p99 = p99_top(settle.sim().state());
+    std::fprintf(stderr, "bed_state: settled at %.4g s (%s), max speed %.3g m/s, p99 top %.2f D, %.4g s wall\n",
+                 settle.settle().end_s, settle.settle().reason.c_str(), settle.settle().max_speed_m_s,
+                 settled_p99 / (2 * settle.sim().radius_mean_m()), settle.wall_s());
+    io::Json out;
+    out["config"] = argv[1];
+    out["settle"] = {{"end_s", settle.settle().end_s},
+                     {"reason", settle.settle().reason},
+                     {"max_speed_m_s", settle.settle().max_speed_m_s},
+                     {"packing_fraction", settle.settle().packing_fraction},
+                     {"p99_top_D", settled_p99 / (2 * settle.sim().radius_mean_m())},
+                     {"wall_s", settle.wall_s()}};
+    out["readings"] = io::Json::array();
+    for (KickMode m : modes) {
+      io::Json j = run_reading(base, cp, settled_p99, m, agitation);
+      std::fprintf(stderr, "bed_state: %-14s p99 %.2f D, dense %.2f D, max %.1f D, collisions %.3g/s, guard %s\n",
+                   to_string(m), j.value("p99_top_D", 0.0), j.value("dense_top_D", 0.0),
+                   j.value("max_top_D", 0.0), j["collisions_per_s"].is_null() ? 0.0 : j["collisions_per_s"].get<double>(),
+                   j["overlap_guard_tripped"].get<bool>() ? "TRIPPED" : "ok");
+      out["readings"].push_back(j);
+      std::ofstream(argv[2]) << out.dump(1) << "\n";  // after every reading: a long run keeps what it has
+    }
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "bed_state: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bed_state: error: %s\n", e.what());
+    return 1;
+  }
+}
