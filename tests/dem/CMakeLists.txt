@@ -10,3 +10,12 @@ if(TARGET selfcharge)
   set_tests_properties(DemCli.InterruptKeepsTheCheckpointAndResumesBitIdentically PROPERTIES
     ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
 endif()
+
+# scripts/plot_fig2a.py: the paper's Fig. 2a overlay from two tiny charging runs.
+if(TARGET selfcharge)
+  add_test(NAME DemCli.Fig2aOverlayDrawsEveryRunWithItsFit
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fig2a_test.py)
+  set_tests_properties(DemCli.Fig2aOverlayDrawsEveryRunWithItsFit PROPERTIES
+    ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>;FIG2A_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_fig2a.py"
+    TIMEOUT 600)
+endif()

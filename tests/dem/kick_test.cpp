@@ -15,6 +15,7 @@
 
 #include "dem_test_util.hpp"
 #include "selfcharge/core/constants.hpp"
+#include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/run.hpp"
 #include "selfcharge/dem/simulation.hpp"
 
@@ -187,4 +188,29 @@ TEST(DemSettling, DampedSettlingReachesThePapersCriterionTheUndampedOneDoesNot) 
   // Damping changes how the bed comes to rest, not what a random packing is.
   EXPECT_GT(damped.packing_fraction, 0.52);
   EXPECT_LT(damped.packing_fraction, 0.66);
+}
+
+TEST(DemKickReadings, TomlKeysSelectTheReadingsAndBadValuesNameTheKey) {
+  for (KickMode m : {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature}) {
+    const DemConfig c = parse_dem_config(std::string("[run]\nkick_mode = \"") + to_string(m) + "\"\n");
+    EXPECT_EQ(c.run.kick_mode, m);
+  }
+  const DemConfig c = parse_dem_config(
+      "[run]\nkick_restitution = \"walton_braun\"\nkick_resting_at_start = false\nsettle_damping_per_s = 0\n");
+  EXPECT_EQ(c.run.kick_restitution, KickRestitution::kWaltonBraun);
+  EXPECT_STREQ(to_string(c.run.kick_restitution), "walton_braun");
+  EXPECT_FALSE(c.run.kick_resting_at_start);
+  EXPECT_EQ(c.run.settle_damping_per_s, 0.0);
+  auto error_of = [](const char* text) {
+    try {
+      parse_dem_config(text, "t.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("[run]\nkick_mode = \"added\"\n").find("kick_mode"), std::string::npos);
+  EXPECT_NE(error_of("[run]\nkick_restitution = \"x\"\n").find("kick_restitution"), std::string::npos);
+  EXPECT_NE(error_of("[run]\nsettle_damping_per_s = -1\n").find("settle_damping_per_s"), std::string::npos);
+  EXPECT_NE(error_of("[run]\nkick_resting_at_start = 1\n").find("kick_resting_at_start"), std::string::npos);
 }
