@@ -118,7 +118,11 @@ struct CheckpointKeeper : Recorder {
 
 TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
   DemConfig c = small_bed(120, 0.009);
-  c.run.settle_max_s = 0.03;  // stop inside settling, resume, cross into agitation
+  // Stop inside the damped settling, resume, cross into agitation. (The
+  // settling damping, 50 /s by default, slows the fall from the lattice —
+  // terminal speed g/γ = 0.2 m/s — so the checkpoint is taken at 10000 steps,
+  // ~35 ms, where the bed has its contacts; undamped, 14 ms sufficed.)
+  c.run.settle_max_s = 0.05;
   c.run.t_end_s = 0.03;
   omp_set_num_threads(2);
   DemRun whole(c);
@@ -129,7 +133,7 @@ TEST(DemResume, ResumedRunEqualsTheUninterruptedRunBitForBit) {
   auto first = std::make_unique<DemRun>(c);
   CheckpointKeeper keep;
   first->start(&keep);
-  const std::uint64_t k = 5000;  // ~14 ms: mid-settling, grains in contact
+  const std::uint64_t k = 10000;  // ~35 ms: mid-settling, grains in contact
   EXPECT_FALSE(first->advance(k, &keep, nullptr));
   EXPECT_EQ(keep.last.step, k) << "a stop is a continuation point";
   EXPECT_GT(keep.last.contacts.size(), 10u) << "checkpoint should carry contact history";
