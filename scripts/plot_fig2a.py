@@ -110,7 +110,7 @@ def main():
             plots.append("$f%d using 1:2 with lines lw 3 dt 2 lc rgb '%s' notitle" % (k, col))
     body = ("".join(blocks) +
             "set xlabel 't after settling (s)'\nset ylabel 'log10 q-bar (C)'\nset grid\n"
-            "set key left top\nset title '%s'\n" % a.title.replace("'", "") +
+            "set key left top\nset title '%s' noenhanced\n" % a.title.replace("'", "") +
             "plot " + ", \\\n     ".join(plots) + "\n")
     head = "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n" % (w, h)
     with open(base + ".gp", "w") as f:
@@ -123,6 +123,9 @@ def main():
                            text=True, capture_output=True)
         if p.returncode != 0 or os.path.getsize(tmp) == 0:
             fail("gnuplot failed: " + (p.stderr.strip().splitlines() or ["no output"])[-1], 1)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):

@@ -80,8 +80,12 @@ enum class KickMode {
   // When a wall collision ends (the Walton–Braun force returns to zero),
   // v_z <- max(u, V), u the outgoing speed (KickRestitution).
   kMaxOnRelease,
-  // At release v_z <- u + V: the kick adds V to the rebound the
-  // contact gives, u = e·|v_in| (the paper's "additional" read as added speed).
+  // Default. At release v_z <- u + V: the kick adds V to the rebound the
+  // contact gives, u = e·|v_in| (the paper's "additional" read as added
+  // speed). Chosen by the bed-state table (docs/dem.md): no reading reaches
+  // the paper's collisional bed; in the 10 D̄ box this one agitates it most
+  // (bottom granular temperature 1.5× the others', no compaction, largest
+  // overlap 17% < the 25% guard).
   kAdditive,
   // At release v_z <- sqrt(u² + V²): every kick adds exactly ½ m V² of
   // energy (the paper's "additional upward energy" read literally).
@@ -130,7 +134,7 @@ struct RunOptions {
   // undamped: a resting bed rings at ~V/300) and settle_max_s ends settling;
   // 0 turns it off. Kicks and the agitated phase never see it.
   double settle_damping_per_s = 50.0;
-  KickMode kick_mode = KickMode::kSetOnTouch;
+  KickMode kick_mode = KickMode::kAdditive;  // docs/dem.md, the bed-state table
   KickRestitution kick_restitution = KickRestitution::kContact;
   // Grains in lasting floor contact never "release": with a release reading
   // (max_on_release, additive, quadrature) every grain touching the floor when
