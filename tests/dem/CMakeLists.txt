@@ -1,6 +1,6 @@
 selfcharge_gtest(dem_tests
   SOURCES contact_test.cpp bed_test.cpp config_test.cpp charge_force_purity_test.cpp
-    electrostatics_test.cpp charge_model_test.cpp
+    electrostatics_test.cpp charge_model_test.cpp kick_test.cpp
   LIBS selfcharge_dem selfcharge_io selfcharge_core)
 
 # SIGINT/SIGTERM: stop within a second, keep the checkpoint, resume bit-identically.
@@ -9,4 +9,13 @@ if(TARGET selfcharge)
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.py)
   set_tests_properties(DemCli.InterruptKeepsTheCheckpointAndResumesBitIdentically PROPERTIES
     ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
+endif()
+
+# scripts/plot_fig2a.py: the paper's Fig. 2a overlay from two tiny charging runs.
+if(TARGET selfcharge)
+  add_test(NAME DemCli.Fig2aOverlayDrawsEveryRunWithItsFit
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fig2a_test.py)
+  set_tests_properties(DemCli.Fig2aOverlayDrawsEveryRunWithItsFit PROPERTIES
+    ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>;FIG2A_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_fig2a.py"
+    TIMEOUT 600)
 endif()
