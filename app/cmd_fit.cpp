@@ -1,5 +1,7 @@
 // selfcharge fit CSV [--json]: h(t) = h0 + h1 exp(-a t) from a CSV table
 // (CONTRACT.md "selfcharge fit"), printed as a table or the JSON fit object.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -25,12 +27,28 @@ struct FitArgs {
   int block_length = 0;
   std::uint64_t seed = 1;
   double a_start = 0;
+  bool allow_duplicate_t = false;
 };
+
+// Two rows at one time are replicates to some tables and a pasted-twice
+// file to others (a superposition series has one row per window): refused
+// unless asked for, with both rows named.
+void check_distinct_times(const std::string& csv, const std::string& col, const std::vector<double>& t) {
+  std::vector<std::size_t> order(t.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
+  for (std::size_t k = 1; k < order.size(); ++k)
+    if (t[order[k]] == t[order[k - 1]])
+      throw InputError(csv + ": " + col + " = " + std::to_string(t[order[k]]) + " appears in data rows " +
+                       std::to_string(order[k - 1] + 1) + " and " + std::to_string(order[k] + 1) +
+                       "; remove the repeat, or pass --allow-duplicate-t if they are replicates");
+}
 
 void run_fit(const FitArgs& a) {
   const io::Table table = io::read_csv(a.csv);
   const auto& t = table.column(a.t_col);
   const auto& h = table.column(a.h_col);
+  if (!a.allow_duplicate_t) check_distinct_times(a.csv, a.t_col, t);
   std::vector<double> herr;
   if (table.has(a.h_err_col)) herr = table.column(a.h_err_col);
   fit::ExpDecayOptions o;
@@ -44,6 +62,8 @@ void run_fit(const FitArgs& a) {
   o.bootstrap.replicates = a.replicates;
   o.bootstrap.block_length = a.block_length;
   o.bootstrap.seed = a.seed;
+  if (!std::isfinite(a.a_start) || a.a_start < 0)
+    throw InputError("--a-start must be a finite rate >= 0 (got " + std::to_string(a.a_start) + ")");
   if (a.a_start > 0) o.initial = std::array<double, 3>{a.a_start, 0.0, 0.0};
   try {
     const fit::ExpDecayResult r = fit::fit_exp_decay(t, h, herr, o);
@@ -52,6 +72,8 @@ void run_fit(const FitArgs& a) {
     } else {
       std::cout << r.BriefReport() << "\n";
     }
+    std::cout.flush();
+    if (!std::cout) throw RuntimeError("cannot write the fit to standard output (closed pipe or full disk?)");
   } catch (const InputError& e) {
     throw InputError(a.csv + ": " + e.what());
   }
@@ -82,6 +104,8 @@ const RegisterCommand reg{"fit", 40, [](CLI::App& app) {
   sub->add_option("--block-length", args->block_length, "bootstrap block length in points, 0 = auto")
       ->capture_default_str();
   sub->add_option("--seed", args->seed, "bootstrap seed")->capture_default_str();
+  sub->add_flag("--allow-duplicate-t", args->allow_duplicate_t,
+                "accept rows that share a time (replicates); refused by default");
   sub->add_option("--a-start", args->a_start, "optional starting guess for a (1/s); the global search runs anyway");
   sub->callback([args] {
     require_positive("--loss-scale", args->loss_scale);

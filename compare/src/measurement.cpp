@@ -119,6 +119,16 @@ Measurement read_measurement(const std::filesystem::path& path, const std::strin
   }
   if (!std::isfinite(m.a_per_s))
     throw InputError("{measured} " + file.string() + " holds no finite a_per_s (the fit failed?)");
+  // a is a rate in 1/s (CONTRACT.md); a foreign JSON that says otherwise is
+  // refused rather than read off by a factor of 1000.
+  const io::Json& fit_obj = m.kind == "analyze" ? j["fit"] : j;
+  for (const char* key : {"a_unit", "a_units"})
+    if (fit_obj.contains(key) && fit_obj[key].is_string() && fit_obj[key].get<std::string>() != "1/s")
+      throw InputError("{measured} " + file.string() + ": " + key + " is '" + fit_obj[key].get<std::string>() +
+                       "', compare reads a in 1/s; convert a_per_s, a_stderr and a_ci95 to 1/s");
+  if (std::isfinite(m.a_ci95_lo) && std::isfinite(m.a_ci95_hi) && m.a_ci95_lo > m.a_ci95_hi)
+    throw InputError("{measured} " + file.string() + ": a_ci95 = [" + format_number(m.a_ci95_lo) + ", " +
+                     format_number(m.a_ci95_hi) + "] runs backwards; give [low, high]");
   if (!(std::isfinite(m.a_ci95_lo) && std::isfinite(m.a_ci95_hi))) {
     if (!std::isfinite(m.a_stderr))
       throw InputError("{measured} " + file.string() + " holds neither a_ci95 nor a_stderr for a");

@@ -24,7 +24,28 @@ std::vector<double> read_1d(const io::H5Reader& r, const std::filesystem::path& 
   io::Dataset d = r.read(name);
   if (d.dims.size() != 1 || d.data.empty())
     throw InputError("{sim} " + p.string() + ": axis dataset /" + name + " is not a non-empty 1-D array");
+  for (std::size_t i = 0; i < d.data.size(); ++i)
+    if (!std::isfinite(d.data[i]))
+      throw InputError("{sim} " + p.string() + ": axis /" + name + "[" + std::to_string(i) +
+                       "] is not finite; fix the map");
   return d.data;
+}
+
+// A rate dataset that states its units must state the convention compare
+// reads it in (decades of the mean charge per second or per model time unit):
+// a map in 1/s (natural log) would be judged wrong by ln 10 without a word.
+// Maps without a units attribute (written by hand) are taken as stated.
+void check_units(const io::H5Reader& r, const std::filesystem::path& p, const std::string& name,
+                 const std::string& expected) {
+  std::string units;
+  try {
+    units = r.attr_string(name, "units");
+  } catch (const InputError&) {
+    return;
+  }
+  if (units != expected)
+    throw InputError("{sim} " + p.string() + ": /" + name + " has units '" + units + "', compare reads it as '" +
+                     expected + "' (log10 rates); convert the map or give the dataset its true name");
 }
 
 std::vector<double> read_2d(const io::H5Reader& r, const std::filesystem::path& p, const std::string& name,
@@ -80,6 +101,7 @@ RateMap read_rate_map(const std::filesystem::path& path) {
     m.time_unit = "s";
     if (m.rate_source.empty())
       throw InputError("{sim} " + path.string() + ": a DEM map needs /rate_log10_per_s");
+    check_units(r, path, m.rate_source, "decades/s");
     m.rate_log10 = read_2d(r, path, m.rate_source, ny, nx);
     if (r.exists("rate_log10_stderr_per_s")) m.rate_log10_stderr = read_2d(r, path, "rate_log10_stderr_per_s", ny, nx);
   } else {
@@ -112,6 +134,7 @@ RateMap read_rate_map(const std::filesystem::path& path) {
       m.onset.assign(o.begin(), o.end());
     }
   }
+  if (m.simulator == "turing") check_units(r, path, m.rate_source, "decades/model time unit");
   if (m.rate_log10_stderr.empty()) m.rate_log10_stderr.assign(nx * ny, std::nan(""));
   if (sweep_file) {
     auto d = read_2d(r, path, "done", ny, nx);

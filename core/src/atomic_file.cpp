@@ -1,7 +1,9 @@
 #include "selfcharge/core/atomic_file.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -51,6 +53,37 @@ void AtomicFile::commit() {
     throw RuntimeError("cannot move " + tmp_.string() + " to " + final_.string() + ": " +
                        ec.message());
   committed_ = true;
+}
+
+namespace {
+// The PID of an AtomicFile temporary ".NAME.tmp-PID-HEX", or 0.
+pid_t temporary_owner(const std::string& name) {
+  if (name.empty() || name[0] != '.') return 0;
+  const auto at = name.rfind(".tmp-");
+  if (at == std::string::npos) return 0;
+  const std::string rest = name.substr(at + 5);
+  const auto dash = rest.find('-');
+  if (dash == std::string::npos || dash == 0) return 0;
+  pid_t pid = 0;
+  for (std::size_t i = 0; i < dash; ++i) {
+    if (rest[i] < '0' || rest[i] > '9') return 0;
+    pid = pid * 10 + (rest[i] - '0');
+  }
+  for (std::size_t i = dash + 1; i < rest.size(); ++i)
+    if (!std::isxdigit(static_cast<unsigned char>(rest[i]))) return 0;
+  return dash + 1 < rest.size() ? pid : 0;
+}
+}  // namespace
+
+void remove_stale_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const pid_t pid = temporary_owner(it->path().filename().string());
+    if (pid <= 0 || pid == getpid()) continue;
+    if (kill(pid, 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to judge)
+    std::error_code rm;
+    fs::remove_all(it->path(), rm);
+  }
 }
 
 void write_text_atomic(const fs::path& path, std::string_view content) {

@@ -2,6 +2,8 @@
 
 #include <csignal>
 
+#include "selfcharge/core/error.hpp"
+
 namespace selfcharge {
 namespace {
 volatile std::sig_atomic_t g_signal = 0;
@@ -14,5 +16,17 @@ void install_interrupt_handlers() {
 }
 
 int interrupt_signal() { return static_cast<int>(g_signal); }
+
+std::string interrupt_signal_name() {
+  switch (interrupt_signal()) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    default: return "signal " + std::to_string(interrupt_signal());
+  }
+}
+
+void throw_if_interrupted(const std::string& during) {
+  if (interrupt_signal() != 0) throw RuntimeError("interrupted by " + interrupt_signal_name() + " " + during);
+}
 
 }  // namespace selfcharge

@@ -23,6 +23,7 @@ OutputDir::OutputDir(fs::path dir, bool force, std::string marker) : dir_(std::m
   }
   if (access(dir_.c_str(), W_OK | X_OK) != 0)
     throw InputError("{out_dir} " + dir_.string() + " is not writable");
+  if (!created_) remove_stale_temporaries(dir_);
 }
 
 OutputDir::~OutputDir() {

@@ -41,7 +41,26 @@ const std::vector<double>& Table::column(const std::string& name) const {
   throw InputError("no column '" + name + "' (columns: " + avail + ")");
 }
 
+namespace {
+// A header names every column once: an unnamed column (",," or a trailing
+// comma) or a repeated name would make column(name) pick one silently.
+void check_header(const std::filesystem::path& path, const std::vector<std::string>& names) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i].empty())
+      throw InputError(path.string() + ": column " + std::to_string(i + 1) +
+                       " of the header has no name (an empty column or a trailing comma?); name it or remove it");
+    for (std::size_t j = 0; j < i; ++j)
+      if (names[j] == names[i])
+        throw InputError(path.string() + ": column '" + names[i] + "' appears twice in the header (columns " +
+                         std::to_string(j + 1) + " and " + std::to_string(i + 1) + "); rename one");
+  }
+}
+}  // namespace
+
 Table read_csv(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path.string() + " is a directory, not a CSV file");
   std::ifstream in(path);
   if (!in) throw InputError("cannot open " + path.string() + ": no such file or unreadable");
   Table t;
@@ -53,6 +72,7 @@ Table read_csv(const std::filesystem::path& path) {
     if (s.empty() || s[0] == '#') continue;
     auto cells = split(s);
     if (t.names.empty()) {
+      check_header(path, cells);
       t.names = cells;
       t.columns.resize(cells.size());
       continue;

@@ -9,6 +9,7 @@
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/imaging/tiff_stack.hpp"
 #include "selfcharge/io/h5.hpp"
@@ -99,6 +100,7 @@ void sensitivity_stage(const AnalyzeOptions& o, Stages& s) {
   s.sensitivity = imaging::level_sensitivity(
       p, t, s.level,
       [&fo](std::span<const double> tt, std::span<const double> h, std::span<const double> e) {
+        throw_if_interrupted("while fitting a at each gray level; nothing was written");
         // Heights in px here: a does not depend on the height unit.
         const auto r = fit::fit_exp_decay(tt, h, e, fo);
         imaging::RateEstimate est;
@@ -118,7 +120,14 @@ void superpose_stage(const AnalyzeOptions& o, const JobContext& ctx, Stages& s) 
   sp.roi_x = o.roi.x;
   sp.roi_w = o.roi.w;
   Progress prog("analyze", 0, "frames", ctx.quiet);
-  s.set = imaging::superpose(o.input, sp, [&](int n) { prog.update(static_cast<std::uint64_t>(n)); });
+  s.set = imaging::superpose(o.input, sp, [&](int n) {
+    prog.update(static_cast<std::uint64_t>(n));
+    // SIGINT/SIGTERM (core/interrupt.hpp): stop between frames; the decoder
+    // thread is joined on the way out and OutputDir removes what it created.
+    if (interrupt_signal() != 0)
+      throw_if_interrupted("while reading frame " + std::to_string(n) + " of " + o.input +
+                           "; nothing was written");
+  });
   prog.finish();
   const auto& first = s.set.images.front();
   s.roi = imaging::resolve_roi(o.roi, first.width, first.height);
@@ -362,12 +371,16 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   OutputDir out(o.output.out_dir, o.output.force);
 
   Stages s;
+  const std::string unwritten = "; nothing was written";
   superpose_stage(o, ctx, s);
+  throw_if_interrupted("after reading " + o.input + unwritten);
   plate_stage(o, s);
   height_stage(o, s);
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
+  throw_if_interrupted("after the fit" + unwritten);
   sensitivity_stage(o, s);
+  throw_if_interrupted("before writing the outputs" + unwritten);
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
@@ -390,6 +403,8 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
     throw;
   }
   plots.get();  // rethrows a failure of the figure thread
+  // The last moment to stop: summary.json marks the output complete.
+  throw_if_interrupted("while writing the outputs; summary.json was not written");
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();
 

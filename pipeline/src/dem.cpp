@@ -88,7 +88,7 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   if (!done && interrupt_signal() != 0) {
     // Interrupted: the checkpoint and the partial output stay for a resume.
     out->commit();
-    throw RuntimeError("interrupted by signal " + std::to_string(interrupt_signal()) + " at step " +
+    throw RuntimeError("interrupted by " + interrupt_signal_name() + " at step " +
                        std::to_string(r.step) + " (t = " + std::to_string(r.time_s) + " s); the " +
                        "checkpoint is saved in " + dir.string() + ": resume the run to continue");
   }

@@ -11,6 +11,7 @@
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/pipeline/dem.hpp"
 
@@ -85,6 +86,7 @@ void prepare_dir(const SweepConfig& c, const SweepOptions& o) {
   }
   fs::create_directories(dir / "points", ec);
   if (ec) throw InputError("{out_dir} " + dir.string() + " cannot be created: " + ec.message());
+  remove_stale_temporaries(dir);  // of a sweep killed while it merged
   io::Json j;
   j["simulator"] = to_string(c.simulator);
   j["fingerprint"] = fp;
@@ -254,6 +256,10 @@ Tally run_points(const SweepConfig& c, const SweepOptions& o, const Plan& plan, 
        k += static_cast<std::size_t>(comm.size())) {
     if (o.max_points && budget == 0) break;
     const std::size_t i = plan.pending[k];
+    // SIGINT/SIGTERM (core/interrupt.hpp): finished points stay, the map is
+    // not merged, a rerun continues with the missing ones.
+    throw_if_interrupted("before point " + sweep_point_name(i) + "; finished points are kept in " +
+                         (dir / "points").string() + ": run the sweep again to continue");
     const std::size_t ix = i % c.x.values.size(), iy = i / c.x.values.size();
     const fs::path pdir = point_dir(dir, i);
     const fs::path errfile = dir / "points" / (sweep_point_name(i) + ".error.txt");
@@ -269,6 +275,10 @@ Tally run_points(const SweepConfig& c, const SweepOptions& o, const Plan& plan, 
         ++t.interrupted;
       }
     } catch (const std::exception& e) {
+      // An interrupted point is no failed point: it stops the sweep (a DEM
+      // point keeps its checkpoint, a Turing point is redone on the rerun).
+      throw_if_interrupted("during point " + sweep_point_name(i) + "; finished points are kept in " +
+                           (dir / "points").string() + ": run the sweep again to continue");
       // A failed point does not stop the sweep; its message stays beside it
       // and a rerun retries it.
       ++t.errors;

@@ -10,6 +10,7 @@
 #include "selfcharge/core/constants.hpp"
 #include "selfcharge/core/enum_names.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/io/h5.hpp"
 #include "selfcharge/turing/dispersion.hpp"
 #include "turing_plots.hpp"
@@ -176,6 +177,9 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
   run_opt.quiet = run_opt.quiet || ctx.quiet;
   c.r = euler ? turing::run_euler(p, g, init, o.euler, run_opt)
                                     : turing::run_exact(p, g, init, run_opt);
+  // SIGINT/SIGTERM (core/interrupt.hpp) between stages and map points: the
+  // solver runs of one stage are not cut (the paper's grid: < 1 s each).
+  throw_if_interrupted("after the model run; nothing was written");
   c.fit = fit_series_rate(c.r.series, o.rate_fit);
   const turing::RunResult& r = c.r;
   if (!ctx.quiet && euler && !r.euler_stable)
@@ -190,10 +194,12 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
   c.mo.run.quiet = c.mo.run.quiet || ctx.quiet;
   if (o.map)
     c.map = turing::rate_map(p, g, c.mo, [&](const turing::Series& s) {
+      throw_if_interrupted("while computing the rate map; nothing was written");
       const fit::GrowthRate f = fit_series_rate(s, o.rate_fit);
       return f.found ? f.rate_log10 : std::numeric_limits<double>::quiet_NaN();
     });
   c.cons_drift = conservation_drift(r.series);
+  throw_if_interrupted("before writing the outputs; nothing was written");
   return c;
 }
 
@@ -404,6 +410,7 @@ TuringResult run_turing(const TuringOptions& o, const JobContext& ctx) {
   write_turing_h5(out.file("turing.h5"), o, c, s, ctx);
   if (o.map) write_map_h5(out.file("rate_map.h5"), c.map, o.parameters, o.grid, c.mo, ctx.command_line);
   write_figures(out, o, c);
+  throw_if_interrupted("while writing the outputs; summary.json was not written");
   io::write_json(out.file("summary.json"), s);
   out.commit();
   if (!ctx.quiet)

@@ -38,11 +38,18 @@ class AtomicFile {
 // when the write or the rename fails (disk full, permissions).
 void write_text_atomic(const std::filesystem::path& path, std::string_view content);
 
+// Removes the temporaries AtomicFile left in `dir` (not below it) when their
+// writer died without unwinding (SIGKILL, power loss): hidden
+// ".NAME.tmp-PID-HEX" entries whose PID is no running process. Temporaries
+// of live processes (another shard writing beside us) are kept.
+void remove_stale_temporaries(const std::filesystem::path& dir);
+
 // An output directory for one `--out DIR` run.
 //  - refuses (InputError) when DIR already holds `marker` (summary.json) and !force,
 //  - refuses (InputError) when DIR cannot be created or written,
 //  - removes DIR again on destruction when it created DIR and commit() was not called,
-//    so a failed run leaves nothing behind.
+//    so a failed run leaves nothing behind;
+//  - removes the stale temporaries of an earlier, killed run in an existing DIR.
 class OutputDir {
  public:
   OutputDir(std::filesystem::path dir, bool force, std::string marker = "summary.json");
