@@ -33,22 +33,36 @@ struct FitArgs {
 // Two rows at one time are replicates to some tables and a pasted-twice
 // file to others (a superposition series has one row per window): refused
 // unless asked for, with both rows named.
-void check_distinct_times(const std::string& csv, const std::string& col, const std::vector<double>& t) {
+void check_distinct_times(const std::string& col, const std::vector<double>& t) {
   std::vector<std::size_t> order(t.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return t[a] < t[b]; });
   for (std::size_t k = 1; k < order.size(); ++k)
     if (t[order[k]] == t[order[k - 1]])
-      throw InputError(csv + ": " + col + " = " + std::to_string(t[order[k]]) + " appears in data rows " +
+      throw InputError(col + " = " + std::to_string(t[order[k]]) + " appears in data rows " +
                        std::to_string(order[k - 1] + 1) + " and " + std::to_string(order[k] + 1) +
                        "; remove the repeat, or pass --allow-duplicate-t if they are replicates");
 }
 
+void run_fit_table(const FitArgs& a);
+
+// Every bad-input message names the file (read_csv's already do).
 void run_fit(const FitArgs& a) {
+  if (!std::isfinite(a.a_start) || a.a_start < 0)
+    throw InputError("--a-start must be a finite rate >= 0 (got " + std::to_string(a.a_start) + ")");
+  try {
+    run_fit_table(a);
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    throw InputError(m.find(a.csv) != std::string::npos ? m : a.csv + ": " + m);
+  }
+}
+
+void run_fit_table(const FitArgs& a) {
   const io::Table table = io::read_csv(a.csv);
   const auto& t = table.column(a.t_col);
   const auto& h = table.column(a.h_col);
-  if (!a.allow_duplicate_t) check_distinct_times(a.csv, a.t_col, t);
+  if (!a.allow_duplicate_t) check_distinct_times(a.t_col, t);
   std::vector<double> herr;
   if (table.has(a.h_err_col)) herr = table.column(a.h_err_col);
   fit::ExpDecayOptions o;
@@ -62,10 +76,8 @@ void run_fit(const FitArgs& a) {
   o.bootstrap.replicates = a.replicates;
   o.bootstrap.block_length = a.block_length;
   o.bootstrap.seed = a.seed;
-  if (!std::isfinite(a.a_start) || a.a_start < 0)
-    throw InputError("--a-start must be a finite rate >= 0 (got " + std::to_string(a.a_start) + ")");
   if (a.a_start > 0) o.initial = std::array<double, 3>{a.a_start, 0.0, 0.0};
-  try {
+  {
     const fit::ExpDecayResult r = fit::fit_exp_decay(t, h, herr, o);
     if (a.json) {
       std::cout << pipeline::fit_to_json(r).dump(2) << "\n";
@@ -74,8 +86,6 @@ void run_fit(const FitArgs& a) {
     }
     std::cout.flush();
     if (!std::cout) throw RuntimeError("cannot write the fit to standard output (closed pipe or full disk?)");
-  } catch (const InputError& e) {
-    throw InputError(a.csv + ": " + e.what());
   }
 }
 

@@ -47,7 +47,14 @@ void run_synth(const SynthArgs& a) {
   j["seed"] = a.o.seed;
   j["noise_gray"] = a.o.noise_gray;
   j["outliers_per_frame"] = a.o.outliers_per_frame;
-  io::write_json(truth_path, j);
+  try {
+    io::write_json(truth_path, j);
+  } catch (...) {
+    // A video without its truth is no synth output: remove it too.
+    std::error_code ec;
+    fs::remove_all(out, ec);
+    throw;
+  }
   std::fprintf(stderr, "synth: wrote %s (%d frames, %s) and %s\n", a.out.c_str(), t.frames,
                t.format.c_str(), truth_path.c_str());
 }

@@ -86,6 +86,24 @@ void remove_stale_temporaries(const fs::path& dir) {
   }
 }
 
+std::string read_input_file(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (!fs::exists(st)) throw InputError(what + " " + path.string() + " does not exist; check the path");
+  if (fs::is_directory(st)) throw InputError(what + " " + path.string() + " is a directory, not a file");
+  std::FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp) throw InputError(what + " " + path.string() + " cannot be read: " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, fp)) > 0) text.append(buf, n);
+  const bool failed = std::ferror(fp) != 0;
+  const int err = errno;
+  std::fclose(fp);
+  if (failed) throw InputError(what + " " + path.string() + " cannot be read: " + std::strerror(err));
+  return text;
+}
+
 void write_text_atomic(const fs::path& path, std::string_view content) {
   AtomicFile f(path);
   std::FILE* fp = std::fopen(f.tmp_path().c_str(), "wb");

@@ -16,16 +16,16 @@ Roi parse_roi(const std::string& s) {
   std::istringstream is(s);
   if (!(is >> r.x >> c1 >> r.y >> c2 >> r.w >> c3 >> r.h) || c1 != ',' || c2 != ',' || c3 != ',' ||
       !is.eof())
-    throw InputError("ROI must be x,y,w,h in pixels (got '" + s + "')");
+    throw InputError("{roi} must be x,y,w,h in pixels (got '" + s + "')");
   if (r.x < 0 || r.y < 0 || r.w <= 0 || r.h <= 0)
-    throw InputError("ROI needs x,y >= 0 and w,h > 0 (got '" + s + "')");
+    throw InputError("{roi} needs x,y >= 0 and w,h > 0 (got '" + s + "')");
   return r;
 }
 
 Roi resolve_roi(const Roi& roi, int width, int height) {
   if (roi.w == 0 || roi.h == 0) return Roi{0, 0, width, height};
   if (roi.x + roi.w > width || roi.y + roi.h > height)
-    throw InputError("ROI " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
+    throw InputError("{roi} " + std::to_string(roi.x) + "," + std::to_string(roi.y) + "," +
                      std::to_string(roi.w) + "," + std::to_string(roi.h) +
                      " reaches outside the " + std::to_string(width) + "x" +
                      std::to_string(height) + " frame");

@@ -1,5 +1,7 @@
 #include "selfcharge/imaging/synth.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -167,6 +169,10 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
     throw InputError("directory of " + out_path + " does not exist");
   if (fs::exists(final_path))
     throw InputError(out_path + " already exists; remove it or choose another name");
+  const fs::path parent = final_path.has_parent_path() ? final_path.parent_path() : fs::path(".");
+  if (access(parent.c_str(), W_OK | X_OK) != 0)
+    throw InputError("cannot write " + out_path + ": its directory " + parent.string() +
+                     " is not writable; choose another output");
   AtomicFile tmp(final_path);
   cv::VideoWriter writer;
   // FFmpeg picks the container from the extension, so the video's temporary

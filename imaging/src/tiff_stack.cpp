@@ -18,6 +18,10 @@ void write_tiff_stack(const SuperpositionSet& s, const std::string& path,
                       const TiffStackOptions& o) {
   if (s.images.empty()) throw RuntimeError("no superpositions to write to " + path);
   AtomicFile file(path);
+  // libtiff prints its errors on stderr ("TIFFAppendToStrip: Write error");
+  // the return codes below carry them into the one error line instead.
+  TIFFSetErrorHandler(nullptr);
+  TIFFSetWarningHandler(nullptr);
   TIFF* tif = TIFFOpen(file.tmp_path().c_str(), "w");
   if (!tif) throw RuntimeError("cannot write " + path);
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();

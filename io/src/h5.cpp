@@ -11,6 +11,19 @@
 namespace selfcharge::io {
 
 namespace {
+// A file whose close failed (disk full) stays half-closed inside HDF5 1.10,
+// and the library's clean-up at exit then crashes on it (H5F__close_cb, a
+// SIGSEGV after the error line). Every file of this module is closed
+// explicitly (or discarded with its temporary), so that clean-up is not
+// needed; H5dont_atexit must run before the first HDF5 call.
+[[maybe_unused]] const bool kNoAtexitCleanup = [] {
+  H5dont_atexit();
+  return true;
+}();
+}  // namespace
+
+
+namespace {
 
 // RAII for HDF5 ids.
 struct Id {

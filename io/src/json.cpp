@@ -12,10 +12,9 @@ void write_json(const std::filesystem::path& path, const Json& j) {
 }
 
 Json read_json(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open " + path.string());
+  const std::string text = read_input_file(path, "JSON file");
   try {
-    return Json::parse(in);
+    return Json::parse(text);
   } catch (const std::exception& e) {
     throw InputError(path.string() + " is not valid JSON: " + e.what());
   }

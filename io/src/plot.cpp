@@ -46,12 +46,10 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
         << " enhanced font 'DejaVu Sans,11'\n"
         << "set output '" << png.filename().string() << "'\n"
         << script << "\nunset output\n";
-  try {
-    write_text_atomic(gp, saved.str());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "selfcharge: warning: %s\n", e.what());
-    return false;
-  }
+  // A script that cannot be written means the output directory cannot take
+  // files (disk full, permissions): that fails the run like any other output
+  // (one error line), where a missing gnuplot only warns.
+  write_text_atomic(gp, saved.str());
   FILE* p = popen("gnuplot 2>&1", "w");
   if (!p) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n",

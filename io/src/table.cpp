@@ -38,6 +38,7 @@ const std::vector<double>& Table::column(const std::string& name) const {
     if (names[i] == name) return columns[i];
   std::string avail;
   for (auto& n : names) avail += (avail.empty() ? "" : ", ") + n;
+  if (avail.size() > 120) avail = avail.substr(0, 120) + "...";  // one line, even for a non-CSV file
   throw InputError("no column '" + name + "' (columns: " + avail + ")");
 }
 

@@ -2,6 +2,10 @@
 // then the outputs.
 #include "selfcharge/pipeline/analyze.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <future>
 
@@ -361,13 +365,24 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   w.close();
 }
 
+// Missing or unreadable inputs are bad input (exit 2), told before any
+// output exists; a pattern's frames are checked by the reader.
+void check_input_readable(const std::string& input) {
+  namespace fs = std::filesystem;
+  if (input.find('%') != std::string::npos) return;
+  std::error_code ec;
+  if (!fs::exists(input, ec)) throw InputError("{input} " + input + " does not exist");
+  const bool dir = fs::is_directory(input, ec);
+  if (access(input.c_str(), dir ? (R_OK | X_OK) : R_OK) != 0)
+    throw InputError("{input} " + input + " cannot be read (" + std::strerror(errno) + "); check its permissions");
+}
+
 }  // namespace
 
 AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   std::string err;
   if (!o.IsValid(&err)) throw InputError(err);
-  if (!std::filesystem::exists(o.input) && o.input.find('%') == std::string::npos)
-    throw InputError("{input} " + o.input + " does not exist");
+  check_input_readable(o.input);
   OutputDir out(o.output.out_dir, o.output.force);
 
   Stages s;

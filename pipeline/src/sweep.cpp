@@ -309,6 +309,19 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
   r.ranks = comm.size();
   r.points = c.points();
   const fs::path dir = o.output.out_dir;
+  // A failed sweep that created DIR and finished no point leaves nothing (a
+  // single process only: shards and ranks may be writing beside it).
+  struct RemoveIfEmpty {
+    fs::path dir;
+    bool armed = false;
+    ~RemoveIfEmpty() {
+      if (!armed) return;
+      std::error_code ec;
+      for (fs::directory_iterator it(dir / "points", ec), end; !ec && it != end; it.increment(ec))
+        if (fs::exists(it->path() / "summary.json") || fs::exists(it->path() / "checkpoint.h5")) return;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{dir, !fs::exists(dir) && comm.size() == 1 && o.shard_count == 1};
   const Plan plan = plan_sweep(c, o, comm);
   r.skipped = plan.skipped;
   const bool talk = !ctx.quiet && comm.rank() == 0;
@@ -335,6 +348,7 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
                    (dir / "rate_map.h5").string().c_str());
   }
   comm.barrier();
+  cleanup.armed = cleanup.armed && total_errors > 0;  // a sweep that ran is kept
   if (total_errors > 0)
     throw RuntimeError("sweep: " + std::to_string(total_errors) + " point(s) failed (" +
                        (t.first_error.empty() ? "on another rank" : t.first_error) +

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/enum_names.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
@@ -157,7 +158,11 @@ void read_dem(const toml::table* t, const std::string& src, const std::filesyste
     if (!s) throw InputError(src + ": [dem] config must be a string (a TOML file)");
     std::filesystem::path p = s->get();
     if (p.is_relative()) p = base_dir / p;
-    c.dem = dem::load_dem_config(p);
+    try {
+      c.dem = dem::load_dem_config(p);
+    } catch (const InputError& e) {
+      throw InputError(src + ": [dem] config: " + e.marked());
+    }
     c.dem_source = p.string();
   } else {
     std::ostringstream os;
@@ -269,11 +274,7 @@ SweepConfig parse_sweep_config(std::string_view text, SweepSimulator sim, const 
 }
 
 SweepConfig load_sweep_config(const std::filesystem::path& path, SweepSimulator sim) {
-  std::ifstream in(path);
-  if (!in) throw InputError("{config} " + path.string() + " cannot be read (does it exist?)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_sweep_config(ss.str(), sim, path.parent_path(), path.string());
+  return parse_sweep_config(read_input_file(path, "{config}"), sim, path.parent_path(), path.string());
 }
 
 }  // namespace selfcharge::pipeline

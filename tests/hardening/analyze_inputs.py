@@ -7,11 +7,13 @@ import os
 import random
 import shutil
 
-from harness import check, expect_error, expect_ok, finish, synth, tmpdir, write
+from harness import check, expect_error, expect_ok, finish, nobody_out, synth, tmpdir, write
 
 d = tmpdir()
 out = os.path.join(d, "out")
 W = [out]  # nothing may appear at --out
+nout = nobody_out(d)
+NW = [nout]
 
 video = os.path.join(d, "v.avi")
 synth(video)
@@ -23,20 +25,20 @@ expect_error("missing file", ["analyze", os.path.join(d, "nope.avi"), "--out", o
 locked = os.path.join(d, "locked.avi")
 shutil.copy(video, locked)
 os.chmod(locked, 0o000)
-expect_error("unreadable video (mode 000, run as nobody)", ["analyze", locked, "--out", out], user="nobody",
-             watch=W, words=["locked.avi"])
+expect_error("unreadable video (mode 000, run as nobody)", ["analyze", locked, "--out", nout], user="nobody",
+             watch=NW, words=["locked.avi"])
 frames = os.path.join(d, "frames")
 synth(frames, fmt="png")
 locked_dir = os.path.join(d, "locked_frames")
 shutil.copytree(frames, locked_dir)
 os.chmod(locked_dir, 0o000)
 expect_error("unreadable frame directory (mode 000, run as nobody)",
-             ["analyze", locked_dir, "--fps", "110", "--out", out], user="nobody", watch=W, words=["locked_frames"])
+             ["analyze", locked_dir, "--fps", "110", "--out", nout], user="nobody", watch=NW, words=["locked_frames"])
 os.chmod(locked_dir, 0o755)
 one = sorted(os.listdir(locked_dir))[5]
 os.chmod(os.path.join(locked_dir, one), 0o000)
 expect_error("one unreadable frame in a directory (run as nobody)",
-             ["analyze", locked_dir, "--fps", "110", "--out", out], user="nobody", watch=W, words=[one])
+             ["analyze", locked_dir, "--fps", "110", "--out", nout], user="nobody", watch=NW, words=[one])
 
 # --- files that are not what their name says
 png_frame = os.path.join(frames, sorted(os.listdir(frames))[0])
@@ -83,9 +85,10 @@ expect_error("an MJPG AVI cut inside its first frames", ["analyze", head, "--out
 # headers): FFmpeg's MJPEG decoder reports an error on each of them.
 corrupt = os.path.join(d, "corrupt.avi")
 buf = bytearray(data)
-chunks = []
+chunks = []  # the frames' "00dc" chunks of the movi list (the idx1 index after it names them too)
+index = buf.rfind(b"idx1")
 pos = buf.find(b"00dc")
-while pos >= 0:
+while 0 <= pos < index:
     chunks.append(pos)
     pos = buf.find(b"00dc", pos + 8)
 rng = random.Random(7)

@@ -10,7 +10,7 @@ import os
 import h5py
 
 from harness import (DEM_TINY, FIT_JSON, SWEEP_TURING_TINY, TURING_TINY, dem_map, expect_error, expect_ok,
-                     finish, tmpdir, write)
+                     finish, nobody_out, tmpdir, write)
 
 d = tmpdir()
 out = os.path.join(d, "out")
@@ -28,8 +28,8 @@ expect_error("dem config: missing file", ["dem", "--config", os.path.join(d, "no
              words=["nope.toml"])
 locked = write(os.path.join(d, "locked.toml"), DEM_TINY)
 os.chmod(locked, 0o000)
-expect_error("dem config: unreadable (mode 000, run as nobody)", ["dem", "--config", locked, "--out", out],
-             user="nobody", watch=W, words=["locked.toml"])
+expect_error("dem config: unreadable (mode 000, run as nobody)", ["dem", "--config", locked, "--out", nobody_out(d)],
+             user="nobody", watch=[nobody_out(d)], words=["locked.toml"])
 os.mkdir(os.path.join(d, "cfgdir"))
 expect_error("dem config: a directory", ["dem", "--config", os.path.join(d, "cfgdir"), "--out", out], watch=W,
              words=["cfgdir"])
@@ -43,11 +43,12 @@ dem_refuses("unknown section", DEM_TINY + "[charge]\nchi_e = 1.0\n", words=["cha
 dem_refuses("unknown key", DEM_TINY.replace("t_end_s = 0.01", "t_end_s = 0.01\nt_final_s = 0.02"),
             words=["t_final_s"])
 dem_refuses("a key without its unit suffix", DEM_TINY.replace("t_end_s", "t_end"), words=["t_end"])
-dem_refuses("a key in the wrong section", DEM_TINY + "[box]\ngrains = 3\n", words=["grains"])
+dem_refuses("a key in the wrong section", DEM_TINY.replace("[box]\n", "[box]\ngrains = 3\n"), words=["grains"])
 dem_refuses("a string where a number belongs", DEM_TINY.replace("grains = 8", 'grains = "eight"'),
             words=["grains"])
 dem_refuses("a float where an integer belongs", DEM_TINY.replace("grains = 8", "grains = 8.5"), words=["grains"])
-dem_refuses("a number where a boolean belongs", DEM_TINY + "[run]\nsettle = 1\n", words=["settle"])
+dem_refuses("a number where a boolean belongs", DEM_TINY.replace("[run]\n", "[run]\nsettle = 1\n"),
+            words=["settle"])
 dem_refuses("a scalar where a vector belongs", DEM_TINY.replace("[run]\n", "[run]\ngravity_m_s2 = -9.81\n"),
             words=["gravity_m_s2"])
 dem_refuses("a section that is a value", "box = 3\n" + DEM_TINY.split("[box]")[0], words=["box"])
@@ -104,14 +105,16 @@ for label, extra, word in [
         ("--nx 0", ["--nx", "0"], "nx"), ("--dx 0", ["--dx", "0"], "--dx"),
         ("--t-end -5", ["--t-end", "-5"], "--t-end"), ("--t-end inf", ["--t-end", "inf"], "--t-end"),
         ("--n-out 0", ["--n-out", "0"], "--n-out"),
-        ("a grid above 2^26 cells", ["--nx", "1024", "--ny", "1024", "--nz", "1024"], "too large"),
+        ("a grid above 2^26 cells", ["--ny", "10000", "--nz", "1000"], "too large"),
         ("--amplitude 0", ["--amplitude", "0"], "--amplitude"),
         ("--solver rk4", ["--solver", "rk4"], "--solver"),
         ("Euler beyond its stability limit", ["--solver", "euler", "--dt", "1e6"], "--allow-unstable"),
         ("--map-A with N = 0", ["--map", "--map-A", "0:0.001:0"], "--map-A"),
         ("--map-A unordered", ["--map", "--map-A", "0.001:0:5"], "--map-A"),
         ("--snapshots beyond t_end", ["--snapshots", "1e9"], "snapshot")]:
-    expect_error("turing " + label, ["turing", "--out", out, *TURING_TINY, *extra], watch=W, words=[word])
+    base = [a for k, a in enumerate(TURING_TINY)  # the tiny grid, less the flags this row sets itself
+            if not (a in extra or (k > 0 and TURING_TINY[k - 1] in extra))]
+    expect_error("turing " + label, ["turing", "--out", out, *base, *extra], watch=W, words=[word])
 
 # --- sweep configs
 def sweep_refuses(label, text, sim="turing", words=()):
@@ -123,7 +126,7 @@ def sweep_refuses(label, text, sim="turing", words=()):
 expect_error("sweep config: missing file", ["sweep", "turing", "--config", os.path.join(d, "nope.toml"), "--out", out],
              watch=W, words=["nope.toml"])
 sweep_refuses("zero-length file", "", words=["[sweep]"])
-sweep_refuses("a JSON file", json.dumps({"sweep": {"A": [0.0], "A_minus_B": [0.0]}}), words=["syntax"])
+sweep_refuses("a JSON file", json.dumps({"sweep": {"A": [0.0], "A_minus_B": [0.0]}}), words=["toml:1"])
 sweep_refuses("an empty grid (n = 0)", "[sweep]\nA = { min = 0.0, max = 1.0, n = 0 }\nA_minus_B = [0.0]\n",
               words=["A"])
 sweep_refuses("an empty list of values", "[sweep]\nA = []\nA_minus_B = [0.0]\n", words=["A"])

@@ -70,6 +70,8 @@ def expect_error(label, args, code=2, watch=(), words=(), user=None, timeout=300
         after = listing(w)
         check(after == before[w], f"{label}: {w} left as it was ({'absent' if before[w] is None else len(before[w])}"
               f" -> {'absent' if after is None else sorted(after)[:6]})")
+        if before[w] is None and after is not None:  # keep one failure from failing the rows after it
+            shutil.rmtree(w, ignore_errors=True) if os.path.isdir(w) else os.remove(w)
     return r
 
 
@@ -91,7 +93,15 @@ def synth(path, fmt="mjpg", a=1.5, seed=3, width=160, height=120, duration=3.0, 
 def tmpdir():
     d = tempfile.mkdtemp(prefix="selfcharge_hard_")
     os.chmod(d, 0o755)  # the permission rows run as nobody inside it
+    w = os.path.join(d, "w")
+    os.mkdir(w)
+    os.chmod(w, 0o777)  # where nobody may write (its --out)
     return d
+
+
+def nobody_out(d):
+    """An --out the permission rows (run as nobody) may create."""
+    return os.path.join(d, "w", "out")
 
 
 def write(path, text, mode="w"):

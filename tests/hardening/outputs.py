@@ -52,8 +52,12 @@ for cmd, job in JOBS.items():
     expect_error(f"{cmd}: --out is an existing file", job(f), watch=[f], words=[os.path.basename(f)])
     check(open(f).read() == "keep me\n", f"{cmd}: the file given as --out is untouched")
 
-# --- an existing output without --force: refused, every file left as it was; --force then works
+# --- an existing output without --force: refused, every file left as it was; --force then works.
+# A sweep is the exception by design (docs/sweep.md): a rerun with the same config continues it,
+# so a finished sweep rerun computes nothing and leaves every point as it was; another config is refused.
 for cmd, job in JOBS.items():
+    if cmd == "sweep":
+        continue
     out = target(cmd, os.path.join(d, "existing_" + cmd))
     os.makedirs(os.path.dirname(out), exist_ok=True)
     expect_ok(f"{cmd}: first run", job(out))
@@ -64,6 +68,19 @@ for cmd, job in JOBS.items():
     after = {p: open(os.path.join(out, p) if os.path.isdir(out) else out, "rb").read() for p in before}
     check(before == after, f"{cmd}: every existing file byte-identical after the refusal")
     expect_ok(f"{cmd}: --force overwrites", job(out) + ["--force"])
+
+out = os.path.join(d, "existing_sweep")
+expect_ok("sweep: first run", JOBS["sweep"](out))
+points = {p: open(os.path.join(out, "points", p), "rb").read() for p in listing(os.path.join(out, "points"))
+          if os.path.isfile(os.path.join(out, "points", p))}
+r = expect_ok("sweep: a rerun of a finished sweep", JOBS["sweep"](out))
+s = json.load(open(os.path.join(out, "summary.json")))
+check(s["computed_now"] == 0 and s["points_done"] == s["points"], "sweep: the rerun computed no point")
+check(points == {p: open(os.path.join(out, "points", p), "rb").read() for p in points},
+      "sweep: every point file byte-identical after the rerun")
+other = write(os.path.join(d, "sweep_other.toml"), SWEEP_TURING_TINY.replace("n = 2 }\n[turing]", "n = 3 }\n[turing]"))
+expect_error("sweep: another config in a finished sweep's directory without --force",
+             ["sweep", "turing", "--config", other, "--out", out], watch=[out], words=["--force"])
 
 # --- a full disk: a 256 KiB tmpfs filled up to ~24 KiB; every job needs more than that
 full = os.path.join(d, "full")

@@ -1,4 +1,5 @@
 // IsValid() of the DEM options: one line per problem, naming the TOML key.
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -196,6 +197,36 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+// An explicit scene whose grains overlap the wall or each other by more than
+// the run's own overlap guard would stop at its first step with a runtime
+// error; it is bad input, told before anything runs. Pairs are compared
+// directly (not through the periodic images), and only for scenes of up to
+// 5000 grains (the pair loop is quadratic).
+bool explicit_scene_fits(const DemConfig& c, std::string* error) {
+  const double guard = c.run.overlap_guard_rel;
+  auto at = [](std::size_t i) { return "[[grain]] #" + std::to_string(i + 1); };
+  for (std::size_t i = 0; i < c.grains.size(); ++i) {
+    const GrainSpec& g = c.grains[i];
+    if (c.box.bottom_wall && g.radius_m - g.position_m.z > guard * g.radius_m)
+      return fail(error, at(i) + " reaches below the bottom wall (position_m z = " + num(g.position_m.z) +
+                             ", radius_m = " + num(g.radius_m) + "); raise it to z >= radius_m");
+  }
+  if (c.grains.size() > 5000) return true;
+  for (std::size_t i = 0; i < c.grains.size(); ++i)
+    for (std::size_t j = i + 1; j < c.grains.size(); ++j) {
+      const GrainSpec &a = c.grains[i], &b = c.grains[j];
+      const double dx = a.position_m.x - b.position_m.x, dy = a.position_m.y - b.position_m.y,
+                   dz = a.position_m.z - b.position_m.z;
+      const double overlap = a.radius_m + b.radius_m - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (overlap > guard * std::min(a.radius_m, b.radius_m))
+        return fail(error, at(i) + " and " + at(j) + " overlap by " + num(overlap) +
+                               " m at the start; move them apart (centres at least radius_m + radius_m)");
+    }
+  return true;
+}
+}  // namespace
+
 bool DemConfig::IsValid(std::string* error) const {
   if (!box.IsValid(error) || !bed.IsValid(error) || !contact.IsValid(error) ||
       !run.IsValid(error) || !neighbour.IsValid(error) || !output.IsValid(error) ||
@@ -213,7 +244,7 @@ bool DemConfig::IsValid(std::string* error) const {
     for (double q : g.charges_pC)
       if (!std::isfinite(q)) return fail(error, where + " charges_pC must be finite");
   }
-  return true;
+  return explicit_scene_fits(*this, error);
 }
 
 }  // namespace selfcharge::dem

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/config.hpp"
 
@@ -286,11 +287,11 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
 }
 
 DemConfig load_dem_config(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read DEM config " + path.string() + " (check the path)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_dem_config(ss.str(), path.string());
+  const std::string text = read_input_file(path, "DEM config");
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw InputError("DEM config " + path.string() + " is empty; give at least the sections that differ from the "
+                     "paper's defaults (docs/dem.md)");
+  return parse_dem_config(text, path.string());
 }
 
 }  // namespace selfcharge::dem

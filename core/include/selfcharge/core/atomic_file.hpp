@@ -44,6 +44,12 @@ void write_text_atomic(const std::filesystem::path& path, std::string_view conte
 // of live processes (another shard writing beside us) are kept.
 void remove_stale_temporaries(const std::filesystem::path& dir);
 
+// The whole of an input file, or an InputError that says why not: "<what>
+// PATH does not exist", "... is a directory, not a file", "... cannot be
+// read: <reason>". `what` names the input (it may be an {option} mark).
+// (std::ifstream "opens" a directory and then never reads from it.)
+std::string read_input_file(const std::filesystem::path& path, const std::string& what);
+
 // An output directory for one `--out DIR` run.
 //  - refuses (InputError) when DIR already holds `marker` (summary.json) and !force,
 //  - refuses (InputError) when DIR cannot be created or written,
