@@ -13,6 +13,10 @@ extern "C" void record_signal(int sig) { g_signal = sig; }
 void install_interrupt_handlers() {
   std::signal(SIGINT, record_signal);
   std::signal(SIGTERM, record_signal);
+  // Writes to a closed pipe (`selfcharge fit x.csv | head -1`, a gnuplot
+  // that died) fail with EPIPE and are reported, instead of killing the
+  // process without a word.
+  std::signal(SIGPIPE, SIG_IGN);
 }
 
 int interrupt_signal() { return static_cast<int>(g_signal); }

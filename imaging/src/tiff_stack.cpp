@@ -11,6 +11,7 @@
 
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/interrupt.hpp"
 
 namespace selfcharge::imaging {
 
@@ -61,6 +62,10 @@ void write_tiff_stack(const SuperpositionSet& s, const std::string& path,
     const tmsize_t bytes = static_cast<tmsize_t>(im.pixels.size() * sizeof(float));
     ok = TIFFWriteEncodedStrip(tif, 0, const_cast<float*>(im.pixels.data()), bytes) == bytes &&
          TIFFWriteDirectory(tif) == 1;
+    if (interrupt_signal() != 0) {  // a stack of many pages is no single uninterruptible write
+      TIFFClose(tif);
+      throw_if_interrupted("while writing " + path + "; summary.json was not written");
+    }
   }
   TIFFClose(tif);
   if (!ok) throw RuntimeError("cannot write " + path + " (disk full?)");

@@ -75,6 +75,7 @@ const Silence silence_hdf5_stack_printing;
 struct H5Writer::Impl {
   AtomicFile file;
   hid_t fid = -1;
+  std::function<void()> between_chunks;
   explicit Impl(const std::filesystem::path& p) : file(p) {}
   Impl(const std::filesystem::path& p, const std::filesystem::path& tmp) : file(p, tmp, true) {}
   ~Impl() {
@@ -108,8 +109,22 @@ struct H5Writer::Impl {
     }
     Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
     if (ds < 0) fail("create dataset", path);
-    if (!data.empty())
+    if (!data.empty() && between_chunks && data.size() > 4096 && hd.size() > 1 && hd[0] > 1) {
+      // One chunk row (chunk[0] = 1) per call, the hook between them.
+      const std::size_t row = data.size() / hd[0];
+      std::vector<hsize_t> start(hd.size(), 0), count = hd;
+      count[0] = 1;
+      Id mem(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
+      for (hsize_t k = 0; k < hd[0]; ++k) {
+        if (k > 0) between_chunks();
+        start[0] = k;
+        check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+              "select", path);
+        check(H5Dwrite(ds, mem_type, mem, space, H5P_DEFAULT, data.data() + k * row), "write", path);
+      }
+    } else if (!data.empty()) {
       check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "write", path);
+    }
     set_meta(meta, path, w);
   }
 };
@@ -260,6 +275,8 @@ void H5Writer::truncate_rows(const std::string& path, std::size_t n) {
   dims[0] = n;
   check(H5Dset_extent(ds, dims.data()), "shrink", path);
 }
+
+void H5Writer::set_between_chunks(std::function<void()> hook) { impl_->between_chunks = std::move(hook); }
 
 void H5Writer::flush() {
   check(H5Fflush(impl_->fid, H5F_SCOPE_GLOBAL), "flush", impl_->file.tmp_path().string());

@@ -1,6 +1,11 @@
 #include "selfcharge/io/plot.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <cstdio>
@@ -8,8 +13,59 @@
 #include <sstream>
 
 #include "selfcharge/core/atomic_file.hpp"
+#include "selfcharge/core/interrupt.hpp"
 
 namespace selfcharge::io {
+
+namespace {
+// gnuplot with `script` on its stdin (its own output discarded: a failure
+// shows as the exit status and a missing PNG). Returns the exit status, or
+// -1 when gnuplot cannot be started. A SIGINT/SIGTERM received while it
+// renders ends it and throws (core/interrupt.hpp), so a long figure does not
+// hold a stopping run.
+int run_gnuplot(const std::string& script) {
+  int in[2];
+  if (pipe2(in, O_CLOEXEC) != 0) return -1;  // no other child inherits the write end
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, in[0], 0);
+  posix_spawn_file_actions_addclose(&fa, in[1]);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  char arg0[] = "gnuplot";
+  char* argv[] = {arg0, nullptr};
+  pid_t pid = 0;
+  const int st = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  close(in[0]);
+  if (st != 0) {
+    close(in[1]);
+    return -1;
+  }
+  // SIGPIPE is ignored (install_interrupt_handlers): a gnuplot that dies
+  // early makes write() fail instead of ending this process.
+  std::size_t done = 0;
+  while (done < script.size()) {
+    const ssize_t n = write(in[1], script.data() + done, script.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  close(in[1]);
+  int status = 0;
+  for (;;) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0) return -1;
+    if (interrupt_signal() != 0) {
+      kill(pid, SIGTERM);
+      waitpid(pid, &status, 0);
+      throw_if_interrupted("while drawing a figure; summary.json was not written");
+    }
+    usleep(10000);
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+}  // namespace
 
 std::string datablock(const std::string& name, const std::vector<std::vector<double>>& cols) {
   std::ostringstream os;
@@ -50,15 +106,12 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
   // files (disk full, permissions): that fails the run like any other output
   // (one error line), where a missing gnuplot only warns.
   write_text_atomic(gp, saved.str());
-  FILE* p = popen("gnuplot 2>&1", "w");
-  if (!p) {
+  const int st = run_gnuplot(full.str());
+  if (st < 0) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n",
                  png.c_str());
     return false;
   }
-  std::string s = full.str();
-  std::fwrite(s.data(), 1, s.size(), p);
-  int st = pclose(p);
   if (st != 0 || !std::filesystem::exists(out.tmp_path())) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot failed for %s (script: %s)\n",
                  png.c_str(), gp.c_str());

@@ -272,6 +272,8 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   const auto& set = s.set;
   const auto& first = set.images.front();
   io::H5Writer w(path);
+  // The stack of superpositions is the long write: a signal stops it between images.
+  w.set_between_chunks([] { throw_if_interrupted("while writing analysis.h5; summary.json was not written"); });
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
   std::vector<float> cube;
@@ -391,6 +393,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   throw_if_interrupted("after reading " + o.input + unwritten);
   plate_stage(o, s);
   height_stage(o, s);
+  throw_if_interrupted("after the heights" + unwritten);
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
   throw_if_interrupted("after the fit" + unwritten);
@@ -401,17 +404,24 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   r.summary = summary_json(o, s);
   // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
   // they only read what is computed above.
+  // A signal is honoured between the figures (each a gnuplot run).
+  const std::string writing = "while writing the outputs; summary.json was not written";
   auto plots = std::async(std::launch::async, [&] {
     imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
                                        out.file("superpositions.png").string());
+    throw_if_interrupted(writing);
     imaging::write_tiff_stack(s.set, out.file("superpositions.tif").string(),
                               {o.superposition.window_s, o.px_per_mm});
+    throw_if_interrupted(writing);
     plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
+    throw_if_interrupted(writing);
     plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
+    throw_if_interrupted(writing);
     if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
   });
   try {
     write_analysis_h5(out.file("analysis.h5"), o, s, r.summary["config"], ctx);
+    throw_if_interrupted(writing);
     io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
   } catch (...) {
     plots.wait();
@@ -419,7 +429,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   }
   plots.get();  // rethrows a failure of the figure thread
   // The last moment to stop: summary.json marks the output complete.
-  throw_if_interrupted("while writing the outputs; summary.json was not written");
+  throw_if_interrupted(writing);
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();
 

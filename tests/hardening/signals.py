@@ -22,32 +22,72 @@ d = tmpdir()
 GROUP = sys.argv[1]
 
 
+TICK = os.sysconf("SC_CLK_TCK")
+
+
+def stat(pid):
+    """(state, user + system CPU seconds of the process's own threads, not its children)."""
+    f = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return f[0], (int(f[11]) + int(f[12])) / TICK
+
+
+def wall_bound():
+    """1 s on an idle machine. On a loaded one a process gets a share of the
+    cores only, so the wall-clock bound is 1 s times the run queue per core
+    (the CPU-time bound below stays 1 s)."""
+    return max(1.0, os.getloadavg()[0] / os.cpu_count())
+
+
 def interrupt(label, args, ready, sig, delay=0.0, timeout=300):
-    """Starts the job, waits until ready() says it is working (+ delay), sends
-    `sig`; returns (seconds from the signal to the exit, exit code, stderr lines)."""
+    """Starts the job, waits until ready(p) says it is working (+ delay), sends
+    `sig`; checks that it stops within a second (CPU time spent after the
+    signal < 1 s, wall time < wall_bound()), exits 1, says so in one line."""
     p = subprocess.Popen([BIN, "-q", *args], stderr=subprocess.PIPE, text=True)
     deadline = time.time() + timeout
-    while not ready() and p.poll() is None and time.time() < deadline:
+    while not ready(p) and p.poll() is None and time.time() < deadline:
         time.sleep(0.01)
     time.sleep(delay)
     if p.poll() is not None:
         check(False, f"{label}: the job ended before the signal (exit {p.returncode}): {p.stderr.read()[-300:]}")
         return None, p.returncode, []
+    bound = wall_bound()
+    cpu0 = stat(p.pid)[1]
     t0 = time.time()
     p.send_signal(sig)
-    try:
-        err = p.communicate(timeout=30)[1]
-    except subprocess.TimeoutExpired:
-        p.kill()
-        err = p.communicate()[1]
+    # Until it is a zombie: its stat then holds its final CPU time.
+    state, cpu1 = stat(p.pid)
+    while state != "Z" and time.time() - t0 < 60:
+        time.sleep(0.002)
+        state, cpu1 = stat(p.pid)
     dt = time.time() - t0
+    if state != "Z":
+        p.kill()
+    p.wait()
+    err = p.stderr.read()
+    cpu = cpu1 - cpu0
     lines = [l for l in err.splitlines() if l.strip()]
     name = signal.Signals(sig).name
     check(p.returncode == 1, f"{label} {name}: exit {p.returncode} (want 1)")
-    check(dt < 1.0, f"{label} {name}: stopped {dt:.2f} s after the signal (< 1 s)")
+    check(cpu < 1.0 and dt < bound,
+          f"{label} {name}: stopped {dt:.2f} s after the signal (bound {bound:.1f} s), {cpu:.2f} s of CPU (< 1 s)")
     check(len(lines) == 1 and lines[0].startswith("selfcharge: error: interrupted"),
           f"{label} {name}: one line: {lines[:3]}")
     return dt, p.returncode, lines
+
+
+def reading(p, path):
+    """The process has `path` open (it is past its start-up and reading its input)."""
+    try:
+        fds = os.listdir(f"/proc/{p.pid}/fd")
+    except OSError:
+        return False
+    for fd in fds:
+        try:
+            if os.readlink(f"/proc/{p.pid}/fd/{fd}") == path:
+                return True
+        except OSError:
+            pass
+    return False
 
 
 def same_maps(a, b):
@@ -76,13 +116,13 @@ if GROUP == "analyze":
                                      (signal.SIGTERM, 0.9)]):
         out = os.path.join(d, f"cut{k}")
         interrupt(f"analyze (at {int(frac * 100)}% of its run)", ["analyze", video, "--out", out],
-                  lambda: os.path.isdir(out), sig, delay=0.2 + frac * whole_s)
+                  lambda p: os.path.isdir(out), sig, delay=0.2 + frac * whole_s)
         check(listing(out) is None, f"analyze cut {k}: the --out directory it created is gone ({listing(out)})")
     # An existing --out (with --force): the files of the earlier run stay, no temporaries.
     out = os.path.join(d, "whole")
     before = listing(out)
     interrupt("analyze --force over an earlier output", ["analyze", video, "--out", out, "--force"],
-              lambda: True, signal.SIGINT, delay=0.5)
+              lambda p: reading(p, video), signal.SIGINT, delay=0.2)
     after = listing(out)
     check(after == before, f"analyze --force interrupted: the earlier output is as it was ({sorted(after)[:5]})")
     check(not any(n.startswith(".") for n in after), "analyze --force interrupted: no temporaries left")
@@ -109,9 +149,9 @@ elif GROUP in ("sweep_turing", "sweep_dem"):
     for sig in (signal.SIGINT, signal.SIGTERM):
         out = os.path.join(d, f"cut_{int(sig)}")
         if sim == "turing":
-            ready = lambda: len(done_points(out)) >= 2  # noqa: E731
+            ready = lambda p: len(done_points(out)) >= 2  # noqa: E731
         else:  # inside the second point, after its first checkpoint
-            ready = lambda: os.path.exists(os.path.join(out, "points", "p00001", "checkpoint.h5"))  # noqa: E731
+            ready = lambda p: os.path.exists(os.path.join(out, "points", "p00001", "checkpoint.h5"))  # noqa: E731
         interrupt(f"sweep {sim}", ["sweep", sim, "--config", cfg, "--out", out], ready, sig, timeout=900)
         name = signal.Signals(sig).name
         kept = done_points(out)

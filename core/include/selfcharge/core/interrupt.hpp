@@ -4,7 +4,8 @@
 #include <string>
 
 namespace selfcharge {
-// Installs handlers that only record the signal (async-signal-safe).
+// Installs handlers that only record the signal (async-signal-safe), and
+// ignores SIGPIPE (a write to a closed pipe fails with EPIPE instead).
 void install_interrupt_handlers();
 // The signal received (SIGINT, SIGTERM), or 0.
 int interrupt_signal();

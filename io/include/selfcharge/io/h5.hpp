@@ -8,6 +8,7 @@
 // exception on the way) removes the temporary.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -88,6 +89,11 @@ class H5Writer {
 
   // Soft link: `link_path` -> `target_path` (H5MD shares time datasets this way).
   void hard_link(const std::string& target_path, const std::string& link_path);
+
+  // Called between the chunk rows (first dimension) of a chunked dataset
+  // while `write` stores it, e.g. to stop on a signal by throwing: a stack of
+  // images is then no single long uninterruptible call. Unset: one write.
+  void set_between_chunks(std::function<void()> hook);
 
   // Flushes, closes and renames into place. Throws RuntimeError on failure.
   void close();
