@@ -583,6 +583,40 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
         "second; rate_ln_per_s = rate_log10_per_s * ln 10. q_bar = (1/N) sum_i |sum_k q_ik|. "
         "particle_steps_per_s counts steps over all wall time of this run, including resumed segments.";
   }
+
+  // Plots (a missing gnuplot only warns), from the samples in memory.
+  std::vector<double> ke_t, ke, ts, bed, com, dz;
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    const double e = samples_[k].kinetic_J + samples_[k].rotational_J;
+    if (e > 0) {  // log axis: leave out the exact zero of a bed dropped from rest
+      ke_t.push_back(samples_[k].t_s);
+      ke.push_back(e);
+    }
+    ts.push_back(samples_[k].t_s);
+    bed.push_back(samples_[k].bed_height_m * 1e3);
+    com.push_back(samples_[k].com_height_m * 1e3);
+    dz.push_back(samples_[k].delta_z_m * 1e3);
+  }
+  char settle_line[160];
+  std::snprintf(settle_line, sizeof settle_line,
+                "set arrow from %.9g, graph 0 to %.9g, graph 1 nohead dt 2 lc rgb 'gray'\n",
+                run.settle().end_s, run.settle().end_s);
+  io::render_png(io::datablock("ke", {ke_t, ke}) + settle_line +
+                     "set logscale y\nset xlabel 't (s)'\nset ylabel 'kinetic energy (J)'\n"
+                     "set title 'DEM: kinetic energy (dashed: end of settling)'\n"
+                     "plot $ke using 1:2 with lines title 'translational + rotational'\n",
+                 dir / "kinetic_energy.png");
+  io::render_png(io::datablock("h", {ts, bed, com, dz}) + settle_line +
+                     "set xlabel 't (s)'\nset ylabel 'height (mm)'\n"
+                     "set title 'DEM: bed height (dashed: end of settling)'\n"
+                     "plot $h using 1:2 with lines title 'bed height (95% of tops)', "
+                     "$h using 1:3 with lines title 'centre of mass z_c', "
+                     "$h using 1:4 with lines title 'Δz = <|z_c - z_i|>'\n",
+                 dir / "bed_height.png");
+  if (run.charging_on()) plot_charging(dir, run, samples_, frame_obs_, charging);
+  // The stream becomes dem.h5 last, just before summary.json: the figures
+  // (seconds of gnuplot) come first, so a kill -9 while finishing almost
+  // always finds the partial stream and its checkpoint, which resume.
   {
     io::H5Writer& w = *h5_;
     w.set_attr("/", "creator", std::string("selfcharge dem"));
@@ -628,37 +662,6 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
   write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n));
   std::error_code ec;
   std::filesystem::remove(dir / kStreamName, ec);  // closed and renamed: nothing left
-
-  // Plots (a missing gnuplot only warns).
-  std::vector<double> ke_t, ke, ts, bed, com, dz;
-  for (std::size_t k = 0; k < samples_.size(); ++k) {
-    const double e = samples_[k].kinetic_J + samples_[k].rotational_J;
-    if (e > 0) {  // log axis: leave out the exact zero of a bed dropped from rest
-      ke_t.push_back(samples_[k].t_s);
-      ke.push_back(e);
-    }
-    ts.push_back(samples_[k].t_s);
-    bed.push_back(samples_[k].bed_height_m * 1e3);
-    com.push_back(samples_[k].com_height_m * 1e3);
-    dz.push_back(samples_[k].delta_z_m * 1e3);
-  }
-  char settle_line[160];
-  std::snprintf(settle_line, sizeof settle_line,
-                "set arrow from %.9g, graph 0 to %.9g, graph 1 nohead dt 2 lc rgb 'gray'\n",
-                run.settle().end_s, run.settle().end_s);
-  io::render_png(io::datablock("ke", {ke_t, ke}) + settle_line +
-                     "set logscale y\nset xlabel 't (s)'\nset ylabel 'kinetic energy (J)'\n"
-                     "set title 'DEM: kinetic energy (dashed: end of settling)'\n"
-                     "plot $ke using 1:2 with lines title 'translational + rotational'\n",
-                 dir / "kinetic_energy.png");
-  io::render_png(io::datablock("h", {ts, bed, com, dz}) + settle_line +
-                     "set xlabel 't (s)'\nset ylabel 'height (mm)'\n"
-                     "set title 'DEM: bed height (dashed: end of settling)'\n"
-                     "plot $h using 1:2 with lines title 'bed height (95% of tops)', "
-                     "$h using 1:3 with lines title 'centre of mass z_c', "
-                     "$h using 1:4 with lines title 'Δz = <|z_c - z_i|>'\n",
-                 dir / "bed_height.png");
-  if (run.charging_on()) plot_charging(dir, run, samples_, frame_obs_, charging);
   io::write_json(dir / "summary.json", summary);
   return summary;
 }
@@ -735,6 +738,11 @@ io::Json dem_summary(const dem::DemRun& run) {
     j["final_grains"] = grains;
   }
   return j;
+}
+
+bool dem_resumable(const std::filesystem::path& dir) {
+  std::error_code ec;
+  return std::filesystem::exists(dir / "checkpoint.h5", ec) && std::filesystem::exists(dir / kStreamName, ec);
 }
 
 }  // namespace selfcharge::pipeline

@@ -179,7 +179,7 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
   cfg.source_text += tag;
   DemOptions d;
   d.output = {pdir, true};
-  d.resume = fs::exists(pdir / "checkpoint.h5");
+  d.resume = dem_resumable(pdir);  // else (nothing, or a run killed while finishing) from the start
   d.max_steps = so.point_max_steps;
   d.threads = so.threads;
   JobContext ctx;

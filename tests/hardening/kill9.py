@@ -86,10 +86,10 @@ def kill_at(args, moment, out):
 
 
 if GROUP == "dem":
-    # 40 grains with charging: a checkpoint (state, contacts, charge model) every
+    # 24 grains with charging: a checkpoint (state, contacts, charge model) every
     # 0.0002 s of simulated time, i.e. every few tens of steps.
     cfg = write(os.path.join(d, "bed.toml"),
-                "[bed]\ngrains = 40\n[box]\nlx_m = 0.006\nly_m = 0.006\n[run]\nsettle_max_s = 0.01\nt_end_s = 0.02\n"
+                "[bed]\ngrains = 24\n[box]\nlx_m = 0.006\nly_m = 0.006\n[run]\nsettle_max_s = 0.01\nt_end_s = 0.012\n"
                 "[charging]\nchi_e = 1.0\neta = 1.0\n[output]\nsample_interval_s = 0.0005\n"
                 "snapshot_interval_s = 0.002\ncheckpoint_interval_s = 0.0002\n")
     whole = os.path.join(d, "whole")
@@ -123,6 +123,15 @@ if GROUP == "dem":
               "summary.json equal but for wall-clock keys")
         a, b = listing(whole), listing(out)
         check(sorted(a) == sorted(b), f"the same files as the uninterrupted run, no temporaries ({sorted(set(b) - set(a))})")
+        # Killed in the instant after the stream became dem.h5 and before summary.json
+        # (made by hand): --resume refuses with one line; a fresh run starts over.
+        os.remove(os.path.join(out, "summary.json"))
+        r = run(["dem", "--config", cfg, "--out", out, "--resume"])
+        check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "without --resume" in r.stderr,
+              f"--resume of a run killed while finishing: exit 2, one line ({r.stderr.strip()})")
+        r = run(["dem", "--config", cfg, "--out", out], timeout=900)
+        check(r.returncode == 0, f"a fresh run in its directory completes ({r.stderr.strip()[-200:]})")
+        same_h5(os.path.join(whole, "dem.h5"), os.path.join(out, "dem.h5"), "dem.h5 of the fresh run")
 
 elif GROUP == "sweep":
     cfg = write(os.path.join(d, "sweep.toml"),
@@ -154,6 +163,16 @@ elif GROUP == "sweep":
             same_h5(os.path.join(ref, p, "dem.h5"), os.path.join(out, p, "dem.h5"), p + "/dem.h5")
         tmps = [n for n in listing(out) if os.path.basename(n).startswith(".")]
         check(not tmps, f"no temporaries left in the sweep directory ({tmps[:4]})")
+        # The instant a kill can still hit: a point whose stream just became dem.h5,
+        # before its summary.json (checkpoint.h5 and dem.h5, no partial stream). Made by hand.
+        os.remove(os.path.join(out, "points", "p00002", "summary.json"))
+        r = run(["sweep", "dem", "--config", cfg, "--out", out], timeout=900)
+        s = json.load(open(os.path.join(out, "summary.json"))) if r.returncode == 0 else {}
+        check(r.returncode == 0 and s.get("computed_now") == 1,
+              f"a point killed while finishing is run again ({r.returncode}, {s.get('computed_now')}: {r.stderr.strip()[-200:]})")
+        same_h5(os.path.join(ref, "rate_map.h5"), os.path.join(out, "rate_map.h5"), "rate_map.h5 after it")
+        check(summary(os.path.join(ref, "points/p00002/summary.json")) ==
+              summary(os.path.join(out, "points/p00002/summary.json")), "p00002 equal to the uninterrupted point")
 else:
     sys.exit("unknown group " + GROUP)
 finish(d)

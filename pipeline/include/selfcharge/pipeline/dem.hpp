@@ -35,6 +35,11 @@ struct DemResult {
   io::Json summary;        // empty unless finished
 };
 
+// DIR holds what a resume continues from: checkpoint.h5 and the partial
+// stream it covers. (A run killed in the instant between the stream becoming
+// dem.h5 and summary.json has the checkpoint only; it must start again.)
+bool dem_resumable(const std::filesystem::path& dir);
+
 DemResult run_dem(const DemOptions& options, const JobContext& context);
 
 // The same job on a config already parsed (tests, benchmarks, sweeps).
