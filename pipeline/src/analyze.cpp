@@ -2,6 +2,10 @@
 // then the outputs.
 #include "selfcharge/pipeline/analyze.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <future>
 
@@ -9,6 +13,7 @@
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/imaging/tiff_stack.hpp"
 #include "selfcharge/io/h5.hpp"
@@ -99,6 +104,7 @@ void sensitivity_stage(const AnalyzeOptions& o, Stages& s) {
   s.sensitivity = imaging::level_sensitivity(
       p, t, s.level,
       [&fo](std::span<const double> tt, std::span<const double> h, std::span<const double> e) {
+        throw_if_interrupted("while fitting a at each gray level; nothing was written");
         // Heights in px here: a does not depend on the height unit.
         const auto r = fit::fit_exp_decay(tt, h, e, fo);
         imaging::RateEstimate est;
@@ -118,7 +124,14 @@ void superpose_stage(const AnalyzeOptions& o, const JobContext& ctx, Stages& s) 
   sp.roi_x = o.roi.x;
   sp.roi_w = o.roi.w;
   Progress prog("analyze", 0, "frames", ctx.quiet);
-  s.set = imaging::superpose(o.input, sp, [&](int n) { prog.update(static_cast<std::uint64_t>(n)); });
+  s.set = imaging::superpose(o.input, sp, [&](int n) {
+    prog.update(static_cast<std::uint64_t>(n));
+    // SIGINT/SIGTERM (core/interrupt.hpp): stop between frames; the decoder
+    // thread is joined on the way out and OutputDir removes what it created.
+    if (interrupt_signal() != 0)
+      throw_if_interrupted("while reading frame " + std::to_string(n) + " of " + o.input +
+                           "; nothing was written");
+  });
   prog.finish();
   const auto& first = s.set.images.front();
   s.roi = imaging::resolve_roi(o.roi, first.width, first.height);
@@ -259,6 +272,8 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   const auto& set = s.set;
   const auto& first = set.images.front();
   io::H5Writer w(path);
+  // The stack of superpositions is the long write: a signal stops it between images.
+  w.set_between_chunks([] { throw_if_interrupted("while writing analysis.h5; summary.json was not written"); });
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
   std::vector<float> cube;
@@ -352,44 +367,69 @@ void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& 
   w.close();
 }
 
+// Missing or unreadable inputs are bad input (exit 2), told before any
+// output exists; a pattern's frames are checked by the reader.
+void check_input_readable(const std::string& input) {
+  namespace fs = std::filesystem;
+  if (input.find('%') != std::string::npos) return;
+  std::error_code ec;
+  if (!fs::exists(input, ec)) throw InputError("{input} " + input + " does not exist");
+  const bool dir = fs::is_directory(input, ec);
+  if (access(input.c_str(), dir ? (R_OK | X_OK) : R_OK) != 0)
+    throw InputError("{input} " + input + " cannot be read (" + std::strerror(errno) + "); check its permissions");
+}
+
 }  // namespace
 
 AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   std::string err;
   if (!o.IsValid(&err)) throw InputError(err);
-  if (!std::filesystem::exists(o.input) && o.input.find('%') == std::string::npos)
-    throw InputError("{input} " + o.input + " does not exist");
+  check_input_readable(o.input);
   OutputDir out(o.output.out_dir, o.output.force);
 
   Stages s;
+  const std::string unwritten = "; nothing was written";
   superpose_stage(o, ctx, s);
+  throw_if_interrupted("after reading " + o.input + unwritten);
   plate_stage(o, s);
   height_stage(o, s);
+  throw_if_interrupted("after the heights" + unwritten);
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
+  throw_if_interrupted("after the fit" + unwritten);
   sensitivity_stage(o, s);
+  throw_if_interrupted("before writing the outputs" + unwritten);
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
   // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
   // they only read what is computed above.
+  // A signal is honoured between the figures (each a gnuplot run).
+  const std::string writing = "while writing the outputs; summary.json was not written";
   auto plots = std::async(std::launch::async, [&] {
     imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
                                        out.file("superpositions.png").string());
+    throw_if_interrupted(writing);
     imaging::write_tiff_stack(s.set, out.file("superpositions.tif").string(),
                               {o.superposition.window_s, o.px_per_mm});
+    throw_if_interrupted(writing);
     plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
+    throw_if_interrupted(writing);
     plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
+    throw_if_interrupted(writing);
     if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
   });
   try {
     write_analysis_h5(out.file("analysis.h5"), o, s, r.summary["config"], ctx);
+    throw_if_interrupted(writing);
     io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
   } catch (...) {
     plots.wait();
     throw;
   }
   plots.get();  // rethrows a failure of the figure thread
+  // The last moment to stop: summary.json marks the output complete.
+  throw_if_interrupted(writing);
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();
 

@@ -11,6 +11,7 @@
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/pipeline/dem.hpp"
 
@@ -85,6 +86,7 @@ void prepare_dir(const SweepConfig& c, const SweepOptions& o) {
   }
   fs::create_directories(dir / "points", ec);
   if (ec) throw InputError("{out_dir} " + dir.string() + " cannot be created: " + ec.message());
+  remove_stale_temporaries(dir);  // of a sweep killed while it merged
   io::Json j;
   j["simulator"] = to_string(c.simulator);
   j["fingerprint"] = fp;
@@ -177,7 +179,7 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
   cfg.source_text += tag;
   DemOptions d;
   d.output = {pdir, true};
-  d.resume = fs::exists(pdir / "checkpoint.h5");
+  d.resume = dem_resumable(pdir);  // else (nothing, or a run killed while finishing) from the start
   d.max_steps = so.point_max_steps;
   d.threads = so.threads;
   JobContext ctx;
@@ -254,6 +256,10 @@ Tally run_points(const SweepConfig& c, const SweepOptions& o, const Plan& plan, 
        k += static_cast<std::size_t>(comm.size())) {
     if (o.max_points && budget == 0) break;
     const std::size_t i = plan.pending[k];
+    // SIGINT/SIGTERM (core/interrupt.hpp): finished points stay, the map is
+    // not merged, a rerun continues with the missing ones.
+    throw_if_interrupted("before point " + sweep_point_name(i) + "; finished points are kept in " +
+                         (dir / "points").string() + ": run the sweep again to continue");
     const std::size_t ix = i % c.x.values.size(), iy = i / c.x.values.size();
     const fs::path pdir = point_dir(dir, i);
     const fs::path errfile = dir / "points" / (sweep_point_name(i) + ".error.txt");
@@ -269,6 +275,10 @@ Tally run_points(const SweepConfig& c, const SweepOptions& o, const Plan& plan, 
         ++t.interrupted;
       }
     } catch (const std::exception& e) {
+      // An interrupted point is no failed point: it stops the sweep (a DEM
+      // point keeps its checkpoint, a Turing point is redone on the rerun).
+      throw_if_interrupted("during point " + sweep_point_name(i) + "; finished points are kept in " +
+                           (dir / "points").string() + ": run the sweep again to continue");
       // A failed point does not stop the sweep; its message stays beside it
       // and a rerun retries it.
       ++t.errors;
@@ -299,6 +309,19 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
   r.ranks = comm.size();
   r.points = c.points();
   const fs::path dir = o.output.out_dir;
+  // A failed sweep that created DIR and finished no point leaves nothing (a
+  // single process only: shards and ranks may be writing beside it).
+  struct RemoveIfEmpty {
+    fs::path dir;
+    bool armed = false;
+    ~RemoveIfEmpty() {
+      if (!armed) return;
+      std::error_code ec;
+      for (fs::directory_iterator it(dir / "points", ec), end; !ec && it != end; it.increment(ec))
+        if (fs::exists(it->path() / "summary.json") || fs::exists(it->path() / "checkpoint.h5")) return;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{dir, !fs::exists(dir) && comm.size() == 1 && o.shard_count == 1};
   const Plan plan = plan_sweep(c, o, comm);
   r.skipped = plan.skipped;
   const bool talk = !ctx.quiet && comm.rank() == 0;
@@ -325,6 +348,7 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
                    (dir / "rate_map.h5").string().c_str());
   }
   comm.barrier();
+  cleanup.armed = cleanup.armed && total_errors > 0;  // a sweep that ran is kept
   if (total_errors > 0)
     throw RuntimeError("sweep: " + std::to_string(total_errors) + " point(s) failed (" +
                        (t.first_error.empty() ? "on another rank" : t.first_error) +
