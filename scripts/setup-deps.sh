@@ -23,6 +23,7 @@ PKGS=(
   paraview python3-paraview                 # tests: dem.xdmf opened by pvbatch (Xdmf3 reader)
   imagej default-jre-headless               # tests: superpositions.tif opened by ImageJ
   libtiff-dev                               # imaging: the ImageJ TIFF stack
+  libavformat-dev libavcodec-dev libavutil-dev  # imaging: the libav video reader (luma plane, threads)
   openmpi-bin libopenmpi-dev                # sweep: points over MPI ranks (mpirun)
   chromium                                  # tests: report.html rendered headless, every image loaded
 )

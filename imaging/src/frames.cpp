@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -18,6 +19,7 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "libav_reader.hpp"
 
 namespace fs = std::filesystem;
 
@@ -52,7 +54,40 @@ bool SuperpositionOptions::IsValid(std::string* error) const {
     return bad("{SuperpositionOptions.rotate_deg} must be 0, 90, 180 or 270 (got " +
                std::to_string(rotate_deg) + ")");
   if (roi_x < 0 || roi_w < 0) return bad("{SuperpositionOptions.roi_x} and roi_w must be >= 0");
+  if (decode_threads < 0 || decode_threads > 256)
+    return bad("{SuperpositionOptions.decode_threads} must be 0 (one per core) .. 256 (got " +
+               std::to_string(decode_threads) + ")");
   return true;
+}
+
+VideoReader parse_video_reader(const std::string& s) {
+  if (s == "auto") return VideoReader::Auto;
+  if (s == "libav") return VideoReader::Libav;
+  if (s == "opencv") return VideoReader::OpenCV;
+  throw InputError("{SuperpositionOptions.video_reader} must be auto, libav or opencv (got '" + s + "')");
+}
+
+const char* to_string(VideoReader r) {
+  switch (r) {
+    case VideoReader::Auto: return "auto";
+    case VideoReader::Libav: return "libav";
+    case VideoReader::OpenCV: return "opencv";
+  }
+  return "?";
+}
+
+LumaMapping parse_luma_mapping(const std::string& s) {
+  if (s == "expand") return LumaMapping::ExpandLimited;
+  if (s == "coded") return LumaMapping::Coded;
+  throw InputError("{SuperpositionOptions.luma} must be expand or coded (got '" + s + "')");
+}
+
+const char* to_string(LumaMapping m) {
+  switch (m) {
+    case LumaMapping::ExpandLimited: return "expand";
+    case LumaMapping::Coded: return "coded";
+  }
+  return "?";
 }
 
 Flip parse_flip(const std::string& s) {
@@ -83,8 +118,8 @@ bool is_image_file(const fs::path& p) {
 // Sequential frame source over the three input kinds.
 class FrameReader {
  public:
-  FrameReader(const std::string& input, int rotate_deg, Flip flip)
-      : rotate_deg_(rotate_deg), flip_(flip) {
+  FrameReader(const std::string& input, const SuperpositionOptions& opt)
+      : rotate_deg_(opt.rotate_deg), flip_(opt.flip) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     // FFmpeg's own log (e.g. "[mjpeg] overread" on a truncated file) would break
     // the one-line error contract; OpenCV passes this level to av_log_set_level.
@@ -115,6 +150,24 @@ class FrameReader {
       return;
     }
     kind_ = "video";
+    if (opt.video_reader != VideoReader::OpenCV) {
+      auto r = std::make_unique<detail::LibavReader>(
+          input, detail::LibavReaderOptions{opt.decode_threads, opt.luma});
+      if (r->supported()) {
+        libav_ = std::move(r);
+        reader_ = "libav";
+        decoder_ = libav_->codec() + " " + libav_->pixel_format() + ", " + libav_->threading();
+        announced_frames_ = libav_->announced_frames();
+        container_fps_ = libav_->container_fps();
+        return;
+      }
+      if (opt.video_reader == VideoReader::Libav)
+        throw InputError("video " + input + " has pixel format " + r->pixel_format() +
+                         ", which has no 8-bit luma plane for the libav reader; set "
+                         "{SuperpositionOptions.video_reader} to opencv or auto");
+    }
+    reader_ = "opencv";
+    decoder_ = "cv::VideoCapture (FFmpeg backend, BGR24 then gray)";
     if (!cap_.open(input, cv::CAP_FFMPEG) || !cap_.isOpened())
       throw InputError("cannot decode " + input +
                        ": not a video file FFmpeg can read (corrupt, or wrong extension?)");
@@ -123,6 +176,9 @@ class FrameReader {
   }
 
   const std::string& kind() const { return kind_; }
+  const std::string& reader() const { return reader_; }
+  const std::string& decoder() const { return decoder_; }
+  int decode_errors() const { return libav_ ? libav_->decode_errors() : 0; }
   double container_fps() const { return container_fps_; }
   double announced_frames() const { return announced_frames_; }
 
@@ -131,7 +187,9 @@ class FrameReader {
   cv::Mat next(double* pos_ms) {
     *pos_ms = std::nan("");
     cv::Mat raw;
-    if (kind_ == "video") {
+    if (libav_) {
+      if (!libav_->next(&raw, pos_ms)) return {};
+    } else if (kind_ == "video") {
       if (!cap_.read(raw) || raw.empty()) return {};
       *pos_ms = cap_.get(cv::CAP_PROP_POS_MSEC);
     } else {
@@ -163,7 +221,8 @@ class FrameReader {
   }
 
  private:
-  std::string kind_, pattern_;
+  std::string kind_, pattern_, reader_, decoder_;
+  std::unique_ptr<detail::LibavReader> libav_;
   int pattern_start_ = 0;
   std::vector<fs::path> files_;
   std::size_t index_ = 0;
@@ -580,9 +639,11 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
                            const std::function<void(int)>& on_frame) {
   std::string err;
   if (!opt.IsValid(&err)) throw InputError(err);
-  FrameReader reader(input, opt.rotate_deg, opt.flip);
+  FrameReader reader(input, opt);
   SuperpositionSet out;
   out.input_kind = reader.kind();
+  out.video_reader = reader.reader();
+  out.decoder = reader.decoder();
 
   // Clock: SuperpositionOptions::fps (nominal) if given; else container timestamps for videos.
   const bool nominal = opt.fps > 0;
@@ -643,6 +704,10 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
     win.add(f, t);
   }
   out.frames_read = decoded;
+  out.decode_errors = reader.decode_errors();
+  if (out.decode_errors > 0)
+    out.notes.push_back(std::to_string(out.decode_errors) +
+                        " packet(s) of the video did not decode (corrupt data) and were skipped");
   if (decoded == 0) throw InputError("no frame could be decoded from " + input);
   clock.finish(decoded);
   bits.report(out);

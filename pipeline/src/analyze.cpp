@@ -208,6 +208,11 @@ io::Json summary_json(const AnalyzeOptions& o, const Stages& s) {
   j["frames_used"] = set.frames_used;
   j["time_source"] = set.time_source;
   j["input_kind"] = set.input_kind;
+  if (!set.video_reader.empty()) {
+    j["video_reader"] = set.video_reader;
+    j["decoder"] = set.decoder;
+    j["decode_errors"] = set.decode_errors;
+  }
   j["bit_depth"] = set.bit_depth;
   j["combine"] = imaging::to_string(o.superposition.combine);
   j["plate_mode"] = s.plate_mode;

@@ -31,6 +31,39 @@ enum class Flip { None, Horizontal, Vertical };
 Flip parse_flip(const std::string& s);  // "none"|"h"|"horizontal"|"v"|"vertical", InputError otherwise
 const char* to_string(Flip f);
 
+// Which reader decodes video files (image sequences always use OpenCV's
+// imread).
+//  - Libav: FFmpeg's libavformat/libavcodec directly; hands out the luma (Y)
+//    plane of each frame as the gray image, with no BGR round trip, and
+//    decodes on several threads (packet-parallel for intra-only codecs such as
+//    MJPEG, libavcodec's frame/slice threads otherwise). Takes pixel formats
+//    with an 8-bit luma plane: planar/semi-planar YUV and YUVJ, gray8.
+//  - OpenCV: cv::VideoCapture (its FFmpeg backend): every frame converted to
+//    BGR24 and then to gray, decoded on one thread. Takes everything FFmpeg
+//    decodes (RGB codecs such as Cinepak or PNG-in-AVI, packed YUV, >8 bits,
+//    all reduced to 8-bit gray).
+//  - Auto (default): Libav when the stream's pixel format has an 8-bit luma
+//    plane, else OpenCV. Libav is the default because it is 2-3x cheaper per
+//    frame and gives the same gray levels within the rounding of the BGR
+//    conversion (docs/imaging.md, "Reading video": measured difference and
+//    its effect on a).
+enum class VideoReader { Auto, Libav, OpenCV };
+VideoReader parse_video_reader(const std::string& s);  // "auto"|"libav"|"opencv"
+const char* to_string(VideoReader r);
+
+// How the libav reader turns limited-range luma (Y in 16..235, "MPEG" range:
+// H.264 yuv420p, OpenCV's H.264 writer) into gray levels.
+//  - ExpandLimited (default): (Y - 16) * 255 / 219, rounded and clipped —
+//    what swscale's YUV -> RGB conversion and so OpenCV's BGR -> gray gives:
+//    the two readers' gray levels agree, and a level read off a profile means
+//    the same as in ImageJ on the decoded frames.
+//  - Coded: the coded Y values unchanged (gray levels 16..235).
+// Full-range luma (YUVJ formats such as MJPEG's, gray8, or a frame flagged
+// full range) is the gray image as it is.
+enum class LumaMapping { ExpandLimited, Coded };
+LumaMapping parse_luma_mapping(const std::string& s);  // "expand"|"coded"
+const char* to_string(LumaMapping m);
+
 struct SuperpositionOptions {
   // Window length W in seconds; the paper's time-lapse images are 200 ms (22 frames at 110 fps).
   double window_s = 0.2;
@@ -58,6 +91,11 @@ struct SuperpositionOptions {
   // are left out of the windows and counted (SuperpositionSet::frames_repeated)
   // unless this is set.
   bool keep_repeated_frames = false;
+  // Video reader (see VideoReader), its decoding threads (0: one per core;
+  // the decoded frames do not depend on it) and the luma mapping.
+  VideoReader video_reader = VideoReader::Auto;
+  int decode_threads = 0;
+  LumaMapping luma = LumaMapping::ExpandLimited;
   bool IsValid(std::string* error) const;
 };
 
@@ -71,6 +109,9 @@ struct SuperpositionSet {
   double fps = 0;                          // nominal or derived from timestamps
   std::string time_source;                 // "container" | "nominal"
   std::string input_kind;                  // "video" | "directory" | "pattern"
+  std::string video_reader;   // "libav" | "opencv" (videos), empty for image sequences
+  std::string decoder;        // e.g. "mjpeg yuvj420p, packet-parallel 2" (libav reader)
+  int decode_errors = 0;      // packets the libav reader could not decode (skipped)
   int bit_depth = 8;       // bits per sample of the container (8 or 16)
   // Bits the data actually use: high-speed cameras store 10/12/14-bit samples
   // in 16-bit files, either in the low bits (max <= 2^b - 1) or shifted to the
