@@ -62,6 +62,7 @@ const Silence silence_hdf5_stack_printing;
 struct H5Writer::Impl {
   AtomicFile file;
   hid_t fid = -1;
+  bool deflate = true;  // set_deflate()
   explicit Impl(const std::filesystem::path& p) : file(p) {}
   Impl(const std::filesystem::path& p, const std::filesystem::path& tmp) : file(p, tmp, true) {}
   ~Impl() {
@@ -90,8 +91,10 @@ struct H5Writer::Impl {
       H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
       // Shuffle + deflate level 1: most of level 9's gain on float images at a
       // fraction of the time (analyze writes ~20 frames of 640x480 floats).
-      H5Pset_shuffle(dcpl);
-      H5Pset_deflate(dcpl, 1);
+      if (deflate) {
+        H5Pset_shuffle(dcpl);
+        H5Pset_deflate(dcpl, 1);
+      }
     }
     Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
     if (ds < 0) fail("create dataset", path);
@@ -323,6 +326,8 @@ void H5Writer::hard_link(const std::string& target, const std::string& link) {
   check(H5Lcreate_hard(impl_->fid, target.c_str(), impl_->fid, link.c_str(), lcpl(), H5P_DEFAULT),
         "link", link);
 }
+
+void H5Writer::set_deflate(bool on) { impl_->deflate = on; }
 
 void H5Writer::close() {
   if (impl_->fid >= 0) {

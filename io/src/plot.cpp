@@ -52,14 +52,30 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
     std::fprintf(stderr, "selfcharge: warning: %s\n", e.what());
     return false;
   }
-  FILE* p = popen("gnuplot 2>&1", "w");
+  // gnuplot reads a script from stdin one byte per read() (it treats stdin
+  // as interactive): a 0.5 MB profile script cost ~1 s of CPU that way
+  // against 0.2 s from a file (measured, docs/imaging.md "Speed"). So the
+  // script goes to a temporary file beside the PNG, named on the command line.
+  AtomicFile render(png.parent_path() / ("." + png.filename().string() + ".render.gp"));
+  {
+    std::FILE* f = std::fopen(render.tmp_path().c_str(), "wb");
+    const std::string s = full.str();
+    const bool ok = f && std::fwrite(s.data(), 1, s.size(), f) == s.size();
+    if (f && std::fclose(f) != 0) f = nullptr;
+    if (!ok || !f) {
+      std::fprintf(stderr, "selfcharge: warning: cannot write the gnuplot script for %s\n", png.c_str());
+      return false;
+    }
+  }
+  std::string quoted = "'";
+  for (char c : render.tmp_path().string()) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  quoted += "'";
+  FILE* p = popen(("gnuplot " + quoted + " 2>&1").c_str(), "w");
   if (!p) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n",
                  png.c_str());
     return false;
   }
-  std::string s = full.str();
-  std::fwrite(s.data(), 1, s.size(), p);
   int st = pclose(p);
   if (st != 0 || !std::filesystem::exists(out.tmp_path())) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot failed for %s (script: %s)\n",

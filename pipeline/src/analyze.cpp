@@ -182,6 +182,10 @@ io::Json config_json(const AnalyzeOptions& o, const Stages& s) {
   cfg["level"] = o.level ? io::Json(*o.level) : io::Json("auto");
   cfg["noise_k"] = o.level_options.noise_k;
   cfg["allow_truncated"] = o.superposition.allow_truncated;
+  cfg["video_reader"] = imaging::to_string(o.superposition.video_reader);
+  cfg["decode_threads"] = o.superposition.decode_threads;
+  cfg["luma"] = imaging::to_string(o.superposition.luma);
+  cfg["compress_cube"] = o.compress_cube;
   cfg["loss"] = fit::to_string(o.fit.loss.kind);
   cfg["loss_scale"] = o.fit.loss.scale;
   cfg["bootstrap"] = o.fit.bootstrap.enabled;
@@ -259,20 +263,37 @@ io::Json summary_json(const AnalyzeOptions& o, const Stages& s) {
   return j;
 }
 
-void write_analysis_h5(const std::filesystem::path& path, const AnalyzeOptions& o,
-                       const Stages& s, const io::Json& cfg, const JobContext& ctx) {
-  const auto& set = s.set;
+std::string gray_units(const imaging::SuperpositionSet& set) {
+  return set.bit_depth == 16 ? "gray (16-bit)" : "gray (8-bit)";
+}
+
+// The superposition cube, the largest output (61 MB of float32 for 10 s of
+// 640x480 at 0.2 s windows; io compresses it with shuffle + deflate, ~1 s of
+// CPU). It depends on the superpositions only, so run_analyze writes it on a
+// background thread while the plate, the level, the fit and the level
+// sensitivity are computed (none of which touches HDF5: one thread at a time
+// uses the library, as its non-thread-safe build requires).
+void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::SuperpositionSet& set) {
+  w.set_deflate(o.compress_cube);
   const auto& first = set.images.front();
-  io::H5Writer w(path);
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
   std::vector<float> cube;
   cube.reserve(K * H * Wd);
   for (const auto& im : set.images) cube.insert(cube.end(), im.pixels.begin(), im.pixels.end());
-  const std::string gray = set.bit_depth == 16 ? "gray (16-bit)" : "gray (8-bit)";
   w.write("superpositions/images", std::span<const float>(cube), {K, H, Wd},
-          {gray, std::string(imaging::to_string(o.superposition.combine)) +
-                     " of the frames in each window"});
+          {gray_units(set), std::string(imaging::to_string(o.superposition.combine)) +
+                                " of the frames in each window"});
+  w.set_deflate(true);
+}
+
+// Everything else in analysis.h5, after write_cube.
+void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, const JobContext& ctx) {
+  const auto& set = s.set;
+  const auto& first = set.images.front();
+  const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
+                    Wd = static_cast<std::size_t>(first.width);
+  const std::string gray = gray_units(set);
   w.write("superpositions/t_start", std::span<const double>(set.t_start_s), {K}, {"s", "window start"});
   w.write("superpositions/t_mid", std::span<const double>(set.t_mid_s), {K},
           {"s", "mean frame time in window"});
@@ -368,6 +389,15 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
 
   Stages s;
   superpose_stage(o, ctx, s);
+  io::H5Writer h5(out.file("analysis.h5"));
+  std::future<void> cube = std::async(std::launch::async, [&] { write_cube(h5, o, s.set); });
+  // Whatever happens below, the cube's thread ends before h5 and s go away.
+  struct Join {
+    std::future<void>& f;
+    ~Join() {
+      if (f.valid()) f.wait();
+    }
+  } join_cube{cube};
   plate_stage(o, s);
   height_stage(o, s);
   decay_start_stage(o, s);
@@ -388,7 +418,8 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
     if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
   });
   try {
-    write_analysis_h5(out.file("analysis.h5"), o, s, r.summary["config"], ctx);
+    cube.get();  // rethrows a failure of the cube's write
+    write_analysis_h5(h5, s, r.summary["config"], ctx);
     io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
   } catch (...) {
     plots.wait();

@@ -45,6 +45,13 @@ class H5Writer {
   H5Writer(const H5Writer&) = delete;
   H5Writer& operator=(const H5Writer&) = delete;
 
+  // Large datasets (> 4096 values) are chunked and, by default, compressed
+  // (shuffle + deflate 1). Off: chunked only, for data where the CPU time
+  // of deflate matters more than the file size (e.g. analyze's superposition
+  // cube: 61 MB of float32 cost ~0.6 s of deflate for a 2.5x smaller file).
+  // Applies to the datasets written after the call.
+  void set_deflate(bool on);
+
   // Groups are created on demand for every path ("a/b/c").
   void write(const std::string& path, std::span<const double> data,
              const std::vector<std::size_t>& dims, const DatasetMeta& meta);

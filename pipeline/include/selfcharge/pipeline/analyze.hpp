@@ -38,6 +38,13 @@ struct AnalyzeOptions {
   // Fit a at every gray level the automatic rule considered (a(level)), and
   // warn when a moves by more than its noise across them.
   bool level_sensitivity = true;
+  // analysis.h5's superposition cube (superpositions/images) deflated
+  // (shuffle + deflate 1): about 2.5x smaller on synthetic MJPG footage but
+  // ~0.6 s of CPU for 10 s of 640x480, a third of the whole command's
+  // decode-equivalent budget (docs/imaging.md "Speed"). Off by default: the
+  // cube is also in superpositions.tif uncompressed, and a user archiving runs
+  // can compress with h5repack -f SHUF -f GZIP=1.
+  bool compress_cube = false;
   imaging::LevelSensitivityOptions level_sensitivity_options;
   // The fit. Its covariance is scaled by max(1, chi2/dof): an accidentally
   // small scatter must not shrink a's interval below what the height errors
