@@ -21,6 +21,8 @@ struct AnalyzeArgs {
   std::string loss = "squared";
   std::string t0 = "0";
   std::string flip = "none";
+  std::string video_reader = "auto";
+  std::string luma = "expand";
   bool no_sensitivity = false;
 };
 
@@ -35,7 +37,10 @@ const FlagNames kFlags = {
     {"SuperpositionOptions.fps", "--fps"}, {"SuperpositionOptions.combine", "--combine"},
     {"SuperpositionOptions.rotate_deg", "--rotate"}, {"SuperpositionOptions.flip", "--flip"},
     {"SuperpositionOptions.roi_x", "--roi"}, {"SuperpositionOptions.allow_truncated", "--allow-truncated"},
-    {"rotate_deg", "--rotate"}, {"flip", "--flip"}};
+    {"rotate_deg", "--rotate"}, {"flip", "--flip"},
+    {"SuperpositionOptions.video_reader", "--video-reader"},
+    {"SuperpositionOptions.decode_threads", "--decode-threads"}, {"SuperpositionOptions.luma", "--luma"},
+    {"compress_cube", "--compress-cube"}};
 
 void run(AnalyzeArgs& a) {
   pipeline::AnalyzeOptions& o = a.o;
@@ -46,6 +51,8 @@ void run(AnalyzeArgs& a) {
   }
   o.superposition.combine = imaging::parse_combine(a.combine);
   o.superposition.flip = imaging::parse_flip(a.flip);
+  o.superposition.video_reader = imaging::parse_video_reader(a.video_reader);
+  o.superposition.luma = imaging::parse_luma_mapping(a.luma);
   o.level_sensitivity = !a.no_sensitivity;
   if (a.t0 == "auto") {
     o.t0_auto = true;
@@ -96,6 +103,18 @@ const RegisterCommand reg{"analyze", 10, [](CLI::App& app) {
   sub->add_option("--flip", a->flip, "mirror frames: none|horizontal|vertical")->capture_default_str();
   sub->add_flag("--no-level-sensitivity", a->no_sensitivity,
                 "skip the fit of a at every gray level the automatic rule considered");
+  sub->add_option("--video-reader", a->video_reader,
+                  "auto|libav|opencv: libav hands out the luma plane on several threads; opencv "
+                  "(cv::VideoCapture, BGR then gray) takes any format; auto: libav for 8-bit YUV/gray")
+      ->capture_default_str();
+  sub->add_option("--decode-threads", o.superposition.decode_threads,
+                  "video decoding threads of the libav reader, 0 = one per core (results do not depend on it)")
+      ->capture_default_str();
+  sub->add_option("--luma", a->luma,
+                  "libav reader, limited-range video: expand (Y-16)*255/219 as OpenCV's gray, or coded")
+      ->capture_default_str();
+  sub->add_flag("--compress-cube", o.compress_cube,
+                "deflate the superposition cube in analysis.h5 (~2.5x smaller, ~0.6 s CPU per 10 s of 640x480)");
   sub->add_option("--combine", a->combine, "mean|max|sum over each window")->capture_default_str();
   sub->add_option("--roi", a->roi, "region of interest x,y,w,h [px] (default: whole frame)");
   sub->add_option("--plate-row", o.plate_row, "image row of the plate surface [px] (default: detected)");

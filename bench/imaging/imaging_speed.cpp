@@ -6,6 +6,9 @@
 //   (3) (2) + plate + row_profiles             (the imaging part before the level)
 //   (4) (3) + choose_level + crossing_heights  (the whole imaging chain)
 // and their ratios to (1). Usage: imaging_speed [seconds=10]
+//        imaging_speed superpose FILE [auto|libav|opencv] [threads]
+// The second form runs superpose() alone on FILE (for bench/analyze/vs_ffmpeg.sh,
+// which times it as a process beside ffmpeg) and prints frames and windows.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -35,6 +38,15 @@ double now_s() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 2 && std::string(argv[1]) == "superpose") {
+    SuperpositionOptions so;
+    if (argc > 3) so.video_reader = parse_video_reader(argv[3]);
+    if (argc > 4) so.decode_threads = std::atoi(argv[4]);
+    const auto set = superpose(argv[2], so);
+    std::printf("%d frames, %zu windows, reader %s (%s)\n", set.frames_read, set.images.size(),
+                set.video_reader.c_str(), set.decoder.c_str());
+    return set.images.empty() ? 1 : 0;
+  }
   const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
   const fs::path v = fs::temp_directory_path() / ("selfcharge_speed_" + std::to_string(getpid()) + ".avi");
   SynthOptions o;  // 640 x 480, 110 fps
