@@ -56,6 +56,10 @@ struct Silence {
   Silence() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 };
 const Silence silence_hdf5_stack_printing;
+// Debian's HDF5 keeps the error-printing setting per thread: a writer used
+// from another thread (analyze writes its superposition cube on one) silences
+// that thread too, or a failed write (disk full) prints HDF5's stack.
+void silence_this_thread() { thread_local const Silence s; }
 
 }  // namespace
 
@@ -78,6 +82,7 @@ struct H5Writer::Impl {
   void write(H5Writer& w, const std::string& path, std::span<const T> data,
              const std::vector<std::size_t>& dims, const DatasetMeta& meta, hid_t mem_type,
              hid_t file_type) {
+    silence_this_thread();
     if (product(dims) != data.size())
       throw RuntimeError("internal: dataset " + path + " dims do not match data size");
     auto hd = to_h(dims);

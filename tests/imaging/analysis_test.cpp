@@ -178,3 +178,41 @@ TEST(BallisticGrains, HeightUncertaintyStaysHonestWithCorrelatedFrames) {
   EXPECT_LT(chi2, 1.6);
   EXPECT_GE(covered, 2);
 }
+
+// The libav reader's luma against OpenCV's BGR -> gray through the whole
+// chain: on MJPG (full-range luma) and H.264 (limited range, expanded) the
+// fitted a of the two readers must agree within the OpenCV fit's standard
+// error (the same frames, gray levels within rounding), and each interval
+// must cover the truth the video was made with. Measured when written:
+// MJPG 480x360 identical a; H.264 a 2.014 vs 2.022 (0.35 sigma).
+TEST(VideoReader, FittedRateAgreesBetweenTheLibavAndOpenCVReaders) {
+  const struct {
+    const char* format;
+    const char* ext;
+    double a;
+  } cases[] = {{"mjpg", ".avi", 1.31}, {"h264", ".mkv", 2.0}};
+  for (const auto& k : cases) {
+    SynthOptions o = small(k.a, 11);
+    o.width = 480;
+    o.height = 360;
+    o.format = k.format;
+    const fs::path v = fs::temp_directory_path() / ("selfcharge_an_rd" + std::to_string(getpid()) + k.ext);
+    synthesize(v.string(), o);
+    SuperpositionOptions so;
+    so.video_reader = VideoReader::Libav;
+    const auto a = run_chain(v.string(), so);
+    so.video_reader = VideoReader::OpenCV;
+    const auto b = run_chain(v.string(), so);
+    std::printf("%s: libav a = %.4f +- %.4f (level %.2f), opencv a = %.4f +- %.4f (level %.2f)\n", k.format,
+                a.fit.a_per_s, a.fit.a_stderr, a.level.value, b.fit.a_per_s, b.fit.a_stderr, b.level.value);
+    EXPECT_EQ(a.set.video_reader, "libav");
+    EXPECT_EQ(b.set.video_reader, "opencv");
+    EXPECT_EQ(a.set.frames_read, b.set.frames_read);
+    EXPECT_LT(std::abs(a.fit.a_per_s - b.fit.a_per_s), b.fit.a_stderr) << k.format;
+    EXPECT_GE(a.fit.a_per_s, b.fit.a_ci95[0]);
+    EXPECT_LE(a.fit.a_per_s, b.fit.a_ci95[1]);
+    EXPECT_LT(a.fit.a_ci95[0], k.a);
+    EXPECT_GT(a.fit.a_ci95[1], k.a);
+    fs::remove(v);
+  }
+}
