@@ -5,6 +5,7 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "parallel.hpp"
 
 namespace selfcharge::imaging {
 
@@ -117,11 +118,19 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   s.a_min = kNaN;
   s.a_max = kNaN;
-  for (int i = 0; i < o.levels && hi > lo; ++i) {
+  // The levels' fits are independent: computed on every core, collected in order.
+  const int nl = hi > lo ? o.levels : 0;
+  std::vector<RateEstimate> fits(static_cast<std::size_t>(nl));
+  std::vector<int> fit_points(static_cast<std::size_t>(nl));
+  detail::parallel_for(nl, [&](int i) {
+    const double L = lo + (hi - lo) * (i + 0.5) / o.levels;
+    fits[static_cast<std::size_t>(i)] = fit_at_level(p, t, L, fit, o.crossing, &fit_points[static_cast<std::size_t>(i)]);
+  });
+  for (int i = 0; i < nl; ++i) {
     // Cell centres, as choose_level() spaces its candidates.
     const double L = lo + (hi - lo) * (i + 0.5) / o.levels;
-    int pts = 0;
-    const RateEstimate r = fit_at_level(p, t, L, fit, o.crossing, &pts);
+    const int pts = fit_points[static_cast<std::size_t>(i)];
+    const RateEstimate& r = fits[static_cast<std::size_t>(i)];
     s.level.push_back(L);
     s.points.push_back(pts);
     s.a_per_s.push_back(r.ok ? r.a_per_s : kNaN);

@@ -7,6 +7,7 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "parallel.hpp"
 
 namespace selfcharge::imaging {
 
@@ -431,9 +432,16 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
   // noise floor's edge, where a is biased: +6% on a synthetic video, measured).
   CrossingOptions scoring = o.crossing;
   scoring.correlated_frames = false;
+  // The candidates' crossings (a jackknife over every frame each) are
+  // independent: computed on every core, scored in order below.
+  std::vector<std::vector<CrossingHeight>> all(static_cast<std::size_t>(std::max(0, o.candidates)));
+  detail::parallel_for(o.candidates, [&](int i) {
+    const double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
+    all[static_cast<std::size_t>(i)] = crossing_heights(p, L, scoring);
+  });
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
-    auto hs = crossing_heights(p, L, scoring);
+    const auto& hs = all[static_cast<std::size_t>(i)];
     double mean = 0, var = 0, err2 = 0;
     bool ok = true;
     for (auto& h : hs) {

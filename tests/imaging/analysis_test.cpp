@@ -184,7 +184,8 @@ TEST(BallisticGrains, HeightUncertaintyStaysHonestWithCorrelatedFrames) {
 // fitted a of the two readers must agree within the OpenCV fit's standard
 // error (the same frames, gray levels within rounding), and each interval
 // must cover the truth the video was made with. Measured when written:
-// MJPG 480x360 identical a; H.264 a 2.014 vs 2.022 (0.35 sigma).
+// MJPG 480x360 1.3224 with both readers; H.264 2.0354 (libav) vs 2.0333
+// (OpenCV), 0.1 sigma.
 TEST(VideoReader, FittedRateAgreesBetweenTheLibavAndOpenCVReaders) {
   const struct {
     const char* format;

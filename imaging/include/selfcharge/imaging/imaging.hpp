@@ -312,7 +312,9 @@ DecayStart find_decay_start(std::span<const double> t_s, std::span<const double>
 // range the automatic rule considered ([noise_floor, upper_limit] of the
 // LevelChoice), so the reader sees whether the result depends on the level.
 // The fit is passed in (imaging does not depend on the fit module): the
-// analysis gives fit_exp_decay; tests may give anything.
+// analysis gives fit_exp_decay; tests may give anything. The levels are
+// fitted on every core, so the fit is called from several threads at once
+// and must not share mutable state.
 struct RateEstimate {
   bool ok = false;
   double a_per_s = 0, a_stderr = 0;
