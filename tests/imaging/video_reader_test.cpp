@@ -266,3 +266,43 @@ TEST(VideoReader, RgbCodecFallsBackToOpenCV) {
   EXPECT_NE(e.find("SuperpositionOptions.video_reader"), std::string::npos) << e;
   fs::remove_all(d);
 }
+
+// MJPEG frames that inherit Huffman tables from the frame before them: the
+// DHT segment of every third frame after the first few is turned into an
+// APP9 segment of the same length (the decoder skips it), so that frame
+// decodes with the tables left in its decoder instance. Decoded on several
+// instances the tables would be another frame's; the reader notices the
+// missing DHT and decodes the stream again on one instance, so the planes
+// equal the single-threaded decode's.
+TEST(VideoReader, MjpegFramesInheritingTablesDecodeAsOnOneThread) {
+  auto d = scratch("dht");
+  const auto v = (d / "opt.avi").string(), doctored = (d / "inherit.avi").string();
+  const std::string cmd = "ffmpeg -hide_banner -loglevel error -y -f lavfi -i "
+                          "testsrc=size=64x48:rate=110:duration=1 -c:v mjpeg -huffman optimal " + v;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(v, std::ios::binary);
+  std::string data((std::istreambuf_iterator<char>(in)), {});
+  int frame = -1, changed = 0;
+  for (std::size_t i = 0; i + 1 < data.size(); ++i) {
+    const auto b0 = static_cast<unsigned char>(data[i]), b1 = static_cast<unsigned char>(data[i + 1]);
+    if (b0 != 0xFF) continue;
+    if (b1 == 0xD8) ++frame;
+    if (b1 == 0xC4 && frame >= 4 && frame % 3 == 0) {
+      data[i + 1] = static_cast<char>(0xE9);
+      ++changed;
+    }
+  }
+  ASSERT_GT(changed, 5);
+  std::ofstream(doctored, std::ios::binary) << data;
+  const auto one = frames_of(doctored, VideoReader::Libav, 1);
+  const auto three = frames_of(doctored, VideoReader::Libav, 3);
+  EXPECT_NE(three.decoder.find("packet-parallel 3"), std::string::npos) << three.decoder;
+  EXPECT_EQ(one.frames_read, three.frames_read);
+  EXPECT_EQ(one.decode_errors, three.decode_errors);
+  EXPECT_TRUE(identical(one, three));
+  // The tables do differ: decoded on fresh instances (the unmodified file's
+  // frames) the doctored frames would not all come out the same.
+  const auto plain = frames_of(v, VideoReader::Libav, 1);
+  EXPECT_FALSE(identical(plain, one));
+  fs::remove_all(d);
+}
