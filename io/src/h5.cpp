@@ -69,6 +69,10 @@ struct Silence {
   Silence() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 };
 const Silence silence_hdf5_stack_printing;
+// Debian's HDF5 keeps the error-printing setting per thread: a writer used
+// from another thread (analyze writes its superposition cube on one) silences
+// that thread too, or a failed write (disk full) prints HDF5's stack.
+void silence_this_thread() { thread_local const Silence s; }
 
 }  // namespace
 
@@ -76,6 +80,7 @@ struct H5Writer::Impl {
   AtomicFile file;
   hid_t fid = -1;
   std::function<void()> between_chunks;
+  bool deflate = true;  // set_deflate()
   explicit Impl(const std::filesystem::path& p) : file(p) {}
   Impl(const std::filesystem::path& p, const std::filesystem::path& tmp) : file(p, tmp, true) {}
   ~Impl() {
@@ -91,6 +96,7 @@ struct H5Writer::Impl {
   void write(H5Writer& w, const std::string& path, std::span<const T> data,
              const std::vector<std::size_t>& dims, const DatasetMeta& meta, hid_t mem_type,
              hid_t file_type) {
+    silence_this_thread();
     if (product(dims) != data.size())
       throw RuntimeError("internal: dataset " + path + " dims do not match data size");
     auto hd = to_h(dims);
@@ -104,8 +110,10 @@ struct H5Writer::Impl {
       H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
       // Shuffle + deflate level 1: most of level 9's gain on float images at a
       // fraction of the time (analyze writes ~20 frames of 640x480 floats).
-      H5Pset_shuffle(dcpl);
-      H5Pset_deflate(dcpl, 1);
+      if (deflate) {
+        H5Pset_shuffle(dcpl);
+        H5Pset_deflate(dcpl, 1);
+      }
     }
     Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
     if (ds < 0) fail("create dataset", path);
@@ -353,6 +361,8 @@ void H5Writer::hard_link(const std::string& target, const std::string& link) {
   check(H5Lcreate_hard(impl_->fid, target.c_str(), impl_->fid, link.c_str(), lcpl(), H5P_DEFAULT),
         "link", link);
 }
+
+void H5Writer::set_deflate(bool on) { impl_->deflate = on; }
 
 void H5Writer::close() {
   if (impl_->fid >= 0) {

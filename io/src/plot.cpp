@@ -18,39 +18,24 @@
 namespace selfcharge::io {
 
 namespace {
-// gnuplot with `script` on its stdin (its own output discarded: a failure
-// shows as the exit status and a missing PNG). Returns the exit status, or
-// -1 when gnuplot cannot be started. A SIGINT/SIGTERM received while it
-// renders ends it and throws (core/interrupt.hpp), so a long figure does not
-// hold a stopping run.
-int run_gnuplot(const std::string& script) {
-  int in[2];
-  if (pipe2(in, O_CLOEXEC) != 0) return -1;  // no other child inherits the write end
+// gnuplot on the script file `script` (stdin and its own output
+// /dev/null: a failure shows as the exit status and a missing PNG). Returns
+// the exit status, or -1 when gnuplot cannot be started. A SIGINT/SIGTERM
+// received while it renders ends it and throws (core/interrupt.hpp), so a
+// long figure does not hold a stopping run.
+int run_gnuplot(const std::filesystem::path& script) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, in[0], 0);
-  posix_spawn_file_actions_addclose(&fa, in[1]);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   char arg0[] = "gnuplot";
-  char* argv[] = {arg0, nullptr};
+  std::string arg1 = script.string();
+  char* argv[] = {arg0, arg1.data(), nullptr};
   pid_t pid = 0;
   const int st = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&fa);
-  close(in[0]);
-  if (st != 0) {
-    close(in[1]);
-    return -1;
-  }
-  // SIGPIPE is ignored (install_interrupt_handlers): a gnuplot that dies
-  // early makes write() fail instead of ending this process.
-  std::size_t done = 0;
-  while (done < script.size()) {
-    const ssize_t n = write(in[1], script.data() + done, script.size() - done);
-    if (n <= 0) break;
-    done += static_cast<std::size_t>(n);
-  }
-  close(in[1]);
+  if (st != 0) return -1;
   int status = 0;
   for (;;) {
     const pid_t r = waitpid(pid, &status, WNOHANG);
@@ -106,7 +91,13 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
   // files (disk full, permissions): that fails the run like any other output
   // (one error line), where a missing gnuplot only warns.
   write_text_atomic(gp, saved.str());
-  const int st = run_gnuplot(full.str());
+  // gnuplot reads a script from stdin one byte per read() (it treats stdin
+  // as interactive): a 0.5 MB profile script cost ~1 s of CPU that way
+  // against 0.2 s from a file (measured, docs/imaging.md "Speed"). So the
+  // script goes to a temporary file beside the PNG, named on the command line.
+  AtomicFile render(png.parent_path() / ("." + png.filename().string() + ".render.gp"));
+  write_text_atomic(render.tmp_path(), full.str());
+  const int st = run_gnuplot(render.tmp_path());
   if (st < 0) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n",
                  png.c_str());
