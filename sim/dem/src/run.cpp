@@ -118,11 +118,13 @@ void DemRun::end_settling(const char* reason, RunObserver* observer) {
   if (charging_on()) initial_total_charge_C_ = total_charge_C(sim_->state());
   sim_->set_velocity_damping(0.0);
   sim_->set_kicks_enabled(c.run.kick);
-  // A settled bed's resting grains never release: with a release reading
-  // they get one kick now (RunOptions::kick_resting_at_start).
-  if (c.run.kick && c.run.kick_resting_at_start && c.run.kick_mode != KickMode::kSetOnTouch)
-    (void)sim_->kick_resting_grains();
   if (total_steps() <= sim_->step()) phase_ = Phase::kDone;
+  // A settled bed's resting grains never release: with a release reading
+  // they get one kick now (RunOptions::kick_resting_at_start), when there is
+  // an agitation to start (a settle-only run ends at rest).
+  if (phase_ != Phase::kDone && c.run.kick && c.run.kick_resting_at_start &&
+      c.run.kick_mode != KickMode::kSetOnTouch)
+    (void)sim_->kick_resting_grains();
   if (observer) observer->on_phase(*this, phase_);
 }
 
