@@ -110,13 +110,18 @@ if GROUP == "analyze":
     r = run(["analyze", video, "--out", os.path.join(d, "whole")])
     whole_s = time.time() - t0
     check(r.returncode == 0, f"uninterrupted analyze exits 0 in {whole_s:.1f} s ({r.stderr.strip()[-200:]})")
-    # While decoding (the directory exists: the job is reading frames), and
-    # late in the job (the fit and the writers), both signals.
-    for k, (sig, frac) in enumerate([(signal.SIGINT, 0.0), (signal.SIGTERM, 0.0), (signal.SIGINT, 0.75),
-                                     (signal.SIGTERM, 0.9)]):
+    # While decoding (the directory exists: the job is reading frames), while
+    # analysis.h5 is written (its temporary exists) and while a figure is drawn
+    # (its gnuplot script exists), both signals.
+    def has(out, part):
+        return lambda p: os.path.isdir(out) and any(part in n for n in os.listdir(out))
+    for k, (sig, stage) in enumerate([(signal.SIGINT, "decoding"), (signal.SIGTERM, "decoding"),
+                                      (signal.SIGINT, "writing analysis.h5"), (signal.SIGTERM, "drawing a figure")]):
         out = os.path.join(d, f"cut{k}")
-        interrupt(f"analyze (at {int(frac * 100)}% of its run)", ["analyze", video, "--out", out],
-                  lambda p: os.path.isdir(out), sig, delay=0.2 + frac * whole_s)
+        ready = {"decoding": lambda p: os.path.isdir(out), "writing analysis.h5": has(out, "analysis.h5"),
+                 "drawing a figure": has(out, "profiles.gp")}[stage]
+        interrupt(f"analyze ({stage})", ["analyze", video, "--out", out], ready, sig,
+                  delay=0.2 if stage == "decoding" else 0.0)
         check(listing(out) is None, f"analyze cut {k}: the --out directory it created is gone ({listing(out)})")
     # An existing --out (with --force): the files of the earlier run stay, no temporaries.
     out = os.path.join(d, "whole")
