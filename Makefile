@@ -35,9 +35,10 @@ test-asan: deps
 # ASan + UBSan (-fno-sanitize-recover=all) over the unit tests of core, io,
 # fit, imaging, dem, turing and compare, and the fuzz regression replay; not
 # the CLI/Python tests (they need the whole application). Run by .ci/run after
-# `make test`. Build + run from a cold build-sanitize/ on this 2-core machine:
-# SANITIZE_TIME_COLD (cold ccache) and SANITIZE_TIME_WARM (warm ccache), see
-# docs/fuzz.md.
+# `make test`. It builds 109 ninja steps (every library and 9 test
+# executables under ASan). Its cold build + run time on the 2-core machine is
+# not measured yet: the only runs so far shared the machine with four other
+# builds (load 15-18), where no wall time means anything (docs/fuzz.md).
 SANITIZE_BUILD ?= build-sanitize
 SANITIZE_TESTS := core_tests io_tests fit_tests imaging_tests imaging_analysis_tests turing_tests \
   dem_tests compare_tests fuzz_regression_tests
