@@ -705,13 +705,22 @@ SuperpositionSet superpose(const std::string& input, const SuperpositionOptions&
   }
   out.frames_read = decoded;
   out.decode_errors = reader.decode_errors();
-  if (out.decode_errors > 0)
-    out.notes.push_back(std::to_string(out.decode_errors) +
-                        " packet(s) of the video did not decode (corrupt data) and were skipped");
   if (decoded == 0) throw InputError("no frame could be decoded from " + input);
   clock.finish(decoded);
   bits.report(out);
   const double dt = account_stream(reader, clock, input, opt, decoded, out);
+  // A packet that does not decode is data lost from the measurement: a
+  // corrupt file is bad input (exit 2), as a truncated one is (that check
+  // comes first, above, so that both readers give the same answer to a cut
+  // file); allow_truncated accepts the loss, as it accepts a short stream.
+  if (out.decode_errors > 0 && !opt.allow_truncated)
+    throw InputError(input + ": " + std::to_string(out.decode_errors) +
+                     " packet(s) of the video do not decode (corrupt data); re-encode or cut the file, or set "
+                     "{SuperpositionOptions.allow_truncated} to analyse the frames that decode");
+  if (out.decode_errors > 0)
+    out.notes.push_back(std::to_string(out.decode_errors) +
+                        " packet(s) of the video did not decode (corrupt data) and were skipped");
+
   if (W < dt * (1.0 - 1e-6))
     throw InputError("{SuperpositionOptions.window_s} " + std::to_string(W) +
                      " is shorter than one frame (" + std::to_string(dt) + " s)");

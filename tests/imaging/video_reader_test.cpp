@@ -177,9 +177,9 @@ TEST(VideoReader, DecodedPlanesDoNotDependOnTheThreadCount) {
 }
 
 // Bytes of the middle of the file overwritten: packets there fail to decode.
-// Both readers skip them (cv::VideoCapture retries up to 512 packets) and
-// the clock shows the gap; the libav reader counts them as well.
-TEST(VideoReader, CorruptMiddleIsTheSameGapForBothReaders) {
+// The libav reader refuses the file (bad input); cv::VideoCapture skips them (it retries up to 512 packets) and the
+// clock shows the gap.
+TEST(VideoReader, CorruptMiddleIsRefusedByLibavAndAGapForOpenCV) {
   auto d = scratch("corrupt");
   const auto v = make_video(d, "mjpg", 2.0);
   const auto bad = (d / "bad.avi").string();
@@ -193,17 +193,16 @@ TEST(VideoReader, CorruptMiddleIsTheSameGapForBothReaders) {
   }
   SuperpositionOptions o;
   o.video_reader = VideoReader::Libav;
+  // Refused either as packets that do not decode or, when the decoder
+  // resynchronises only later, as a stream that stops early: exit 2 both.
   const std::string ea = input_error([&] { superpose(bad, o); });
+  EXPECT_TRUE(ea.find("do not decode") != std::string::npos || ea.find("truncated") != std::string::npos) << ea;
+  EXPECT_NE(ea.find("bad.avi"), std::string::npos) << ea;
   o.video_reader = VideoReader::OpenCV;
   const std::string eb = input_error([&] { superpose(bad, o); });
-  EXPECT_EQ(ea, eb);
-  if (ea.empty()) {
-    o.video_reader = VideoReader::Libav;
-    const auto a = superpose(bad, o);
-    o.video_reader = VideoReader::OpenCV;
+  if (eb.empty()) {
     const auto b = superpose(bad, o);
-    EXPECT_LT(a.frames_read, 220);
-    expect_same_accounting(a, b);
+    EXPECT_LT(b.frames_read, 220);  // the skipped packets are missing
   }
   fs::remove_all(d);
 }
