@@ -34,7 +34,9 @@ test-asan: deps
 
 # ASan + UBSan (-fno-sanitize-recover=all) over the unit tests of core, io,
 # fit, imaging, dem, turing and compare, and the fuzz regression replay; not
-# the CLI/Python tests (they need the whole application). Run by .ci/run after
+# the CLI/Python tests (they need the whole application, which the subset does
+# not build: hence also GTEST_FILTER='-DemCli.*' for the one gtest that runs
+# the selfcharge binary). Run by .ci/run after
 # `make test`. It builds 109 ninja steps (every library and 9 test
 # executables under ASan). Its cold build + run time on the 2-core machine is
 # not measured yet: the only runs so far shared the machine with four other
@@ -46,7 +48,7 @@ test-sanitize: deps
 	cmake --preset asan -B $(SANITIZE_BUILD) >/dev/null
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target $(SANITIZE_TESTS)
 	cd $(SANITIZE_BUILD)/bin && export ASAN_OPTIONS=detect_leaks=0 \
-	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 && \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 GTEST_FILTER='-DemCli.*' && \
 	  for t in $(SANITIZE_TESTS); do echo "test-sanitize: $$t"; ./$$t --gtest_brief=1 || exit 1; done
 
 # libFuzzer targets (clang-14, ASan+UBSan) in build-fuzz/, each run for
