@@ -285,7 +285,9 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   e.energy_J = r.attr_double(E, "energy_J");
   e.held = r.read(E + "/held").data;
   e.held_prev = r.read(E + "/held_prev").data;
-  e.held_charges_C = r.read(E + "/held_charges_C").data;
+  // Absent in checkpoints written before the held forces followed charge
+  // changes: the first near evaluation after the resume fills it.
+  if (r.exists(E + "/held_charges_C")) e.held_charges_C = r.read(E + "/held_charges_C").data;
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");
