@@ -37,10 +37,9 @@ test-asan: deps
 # the CLI/Python tests (they need the whole application, which the subset does
 # not build: hence also GTEST_FILTER='-DemCli.*' for the one gtest that runs
 # the selfcharge binary). Run by .ci/run after
-# `make test`. It builds 109 ninja steps (every library and 9 test
-# executables under ASan). Its cold build + run time on the 2-core machine is
-# not measured yet: the only runs so far shared the machine with four other
-# builds (load 15-18), where no wall time means anything (docs/fuzz.md).
+# `make test`. It builds 112 ninja steps (every library and 9 test
+# executables under ASan). Cold build + run, measured from fresh clones on the
+# 2-core machine: 21-24 min; the whole .ci/run 32 min (docs/fuzz.md).
 SANITIZE_BUILD ?= build-sanitize
 SANITIZE_TESTS := core_tests io_tests fit_tests imaging_tests imaging_analysis_tests turing_tests \
   dem_tests compare_tests fuzz_regression_tests
