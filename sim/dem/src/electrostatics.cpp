@@ -194,6 +194,14 @@ struct Source {
   Vec3 c;
 };
 
+// A near-list entry j · 25 + (tx + 2) · 5 + (ty + 2) as the source it names:
+// grain j at its centre shifted by the lattice vector (tx Lx, ty Ly).
+inline Source near_entry(std::int64_t code, const Geometry& g, double lx, double ly) {
+  const auto j = static_cast<std::uint32_t>(code / 25);
+  const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
+  return Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}};
+}
+
 // All sources of target i for the direct sum: each grain j at the nearest
 // image plus the nine shifts; i's own copies, not i itself.
 template <class Emit>
@@ -969,10 +977,7 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   build_near_list(g);
   auto near = [&](std::size_t i, auto&& emit) {
     for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
-      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
-      const auto j = static_cast<std::uint32_t>(code / 25);
-      const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
-      emit(Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}});
+      emit(near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly));
     }
   };
   // The full chain at the refresh, split into near (exact sources) and far
@@ -1068,10 +1073,7 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
   const Geometry g = make_geometry(s, model, &u);
   auto near = [&](std::size_t i, auto&& emit) {
     for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
-      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
-      const auto j = static_cast<std::uint32_t>(code / 25);
-      const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
-      emit(Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}});
+      emit(near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly));
     }
   };
   auto get3 = [&](std::size_t i, std::size_t o) {
@@ -1348,13 +1350,12 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
     for (int k = 0; k < 6; ++k) {
       const Vec3 at = g.x[i] + g.off[i][k];
       Vec3 e_old{}, e_d{};
-      double phi_old = 0, phi_d = 0;  // phi_old is not needed: the energy uses φ_Δ
+      double phi_old = 0, phi_d = 0;  // soft_field_pot fills both; the energy needs φ_Δ only
       for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
-        const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
-        const auto j = static_cast<std::size_t>(code / 25);
+        const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
+        const std::size_t j = src.j;
         if (!changed[i] && !changed[j]) continue;
-        const int tx = static_cast<int>((code % 25) / 5) - 2, ty = static_cast<int>(code % 5) - 2;
-        const Vec3 c = g.x[j] + Vec3{tx * lx, ty * ly, 0.0};
+        const Vec3& c = src.c;
         if (changed[i] && dkq[i][k] != 0.0) {
           for (int l = 0; l < 6; ++l)
             if (okq[j][l] != 0.0) soft_field_pot(okq[j][l], at - (c + g.off[j][l]), eps2, e_old, phi_old);
