@@ -2,15 +2,17 @@
 // near_far, on a 1000-grain agitated bed (the paper's size, default box).
 // The snapshot is made by running the mechanics (falling lattice, kicked)
 // for 40000 steps and giving every domain the paper's initial charge.
-// near_far runs replay 255 steps of the bed's own motion with fixed
+// near_far runs replay 2047 steps of the bed's own motion with fixed
 // intervals (no adaptation, no error checks inside the timed loop); its
-// error against the direct sum is measured once outside the timed loop, at
-// the last (stalest) step and right after a refresh, and a result above 5 %
-// is reported as an error (OpenCV's SANITY_CHECK idea). Results and the
+// error against the direct sum is measured outside the timed loop: on the
+// forces applied at four sampled steps (largest and mean), at the last step
+// and right after a refresh there; a result above 5 % is reported as an
+// error (OpenCV's SANITY_CHECK idea). Results and the
 // table built from them: electrostatics_results.txt, docs/charging.md.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -21,9 +23,12 @@ using namespace selfcharge::dem;
 
 namespace {
 
+// Long enough for several far intervals at the largest default (1024).
+constexpr int kReplay = 2048;
+
 struct Snapshot {
   std::unique_ptr<Simulation> sim;
-  std::vector<GrainState> replay;  // 256 consecutive states after the snapshot
+  std::vector<GrainState> replay;  // kReplay consecutive states after the snapshot
 };
 
 Snapshot& snapshot() {
@@ -36,7 +41,7 @@ Snapshot& snapshot() {
     s.sim->set_kicks_enabled(true);
     for (int k = 0; k < 40000; ++k) s.sim->step_forward();
     assign_initial_charges(s.sim->mutable_state(), c.charging, c.run.seed);
-    for (int k = 0; k < 256; ++k) {
+    for (int k = 0; k < kReplay; ++k) {
       s.sim->step_forward();
       s.replay.push_back(s.sim->state());
     }
@@ -87,10 +92,19 @@ void BM_NearFar(benchmark::State& state) {
   const std::size_t n = s.replay.front().size();
   std::vector<Vec3> f(n), t(n);
   std::int64_t steps = 0;
+  // The applied forces at a few sampled steps (copied out of the timed
+  // loop's output, compared with the direct sum afterwards).
+  const std::size_t nr = s.replay.size();
+  const std::vector<std::size_t> sampled = {nr / 4 - 1, nr / 2 - 1, 3 * nr / 4 - 1, nr - 2};
+  std::vector<std::vector<Vec3>> applied;
   for (auto _ : state) {
     term = std::make_unique<ElectrostaticsTerm>(c, model_of(s), rbar, s.sim->dt_s());
-    for (std::size_t k = 0; k + 1 < s.replay.size(); ++k) {
+    applied.clear();
+    for (std::size_t k = 0; k + 1 < nr; ++k) {
+      std::fill(f.begin(), f.end(), Vec3{});
+      std::fill(t.begin(), t.end(), Vec3{});
       term->add_forces_at_step(s.replay[k], k, 0.0, f, t);
+      if (std::find(sampled.begin(), sampled.end(), k) != sampled.end()) applied.push_back(f);
       ++steps;
     }
   }
@@ -98,10 +112,19 @@ void BM_NearFar(benchmark::State& state) {
   state.counters["s_per_step"] =
       benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["refreshes"] = static_cast<double>(term->refreshes());
-  // Error outside the timed loop: at the last step (forces held since the
-  // last near evaluation, far cache since the last refresh) and right after a
-  // refresh at that step.
+  // Error outside the timed loop: the forces applied at the sampled steps
+  // (largest and mean), at the last step (forces held since the last near
+  // evaluation, far cache since the last refresh) and right after a refresh
+  // at that step.
   const ElectrostaticsModel m = model_of(s);
+  double smax = 0, smean = 0;
+  for (std::size_t q = 0; q < sampled.size(); ++q) {
+    const double e = rms_relative_error(applied[q], evaluate_direct(s.replay[sampled[q]], m).force_N);
+    smax = std::max(smax, e);
+    smean += e / static_cast<double>(sampled.size());
+  }
+  state.counters["err_sampled_max"] = smax;
+  state.counters["err_sampled_mean"] = smean;
   const ElectrostaticsResult ref = evaluate_direct(s.replay.back(), m);
   std::fill(f.begin(), f.end(), Vec3{});
   std::fill(t.begin(), t.end(), Vec3{});
