@@ -346,7 +346,7 @@ void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
        << "set arrow from " << settle << ", graph 0 to " << settle << ", graph 1 nohead dt 2 lc rgb 'gray'\n"
        << "set title 'DEM: mean grain charge (chi_e = " << run.sim().config().charging.chi_e
        << ", eta = " << run.sim().config().charging.eta << ")'\n"
-       << "plot $q using 1:2 with lines lc rgb '#1f77b4' title 'q-bar = <|sum_k q_ik|>'";
+       << "plot $q using 1:2 with lines lc rgb '#1f77b4' title 'q-bar = <|sum_k q_{ik}|>'";
     if (!ft.empty())
       gp << ", $f using 1:2 with lines lw 3 lc rgb '#d62728' title sprintf('fit: %.3g +- %.2g decades/s', "
          << sj["rate_log10_per_s"].get<double>() << ", " << sj["rate_log10_stderr_per_s"].get<double>() << ")";
@@ -385,6 +385,33 @@ void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
        << "set arrow from " << settle << ", graph 0 to " << settle << ", graph 1 nohead dt 2 lc rgb 'black' front\n"
        << "plot $m using 1:2:3 with image notitle\n";
     io::render_png(gp.str(), dir / "charge_by_height.png");
+  }
+  // r_cg.png: q̄ and R_cg against time, for the whole bed and for the
+  // fastest-charging layers (Fig. 3b, d), per frame.
+  if (a.summary.contains("r_cg_series") && a.summary["r_cg_series"]["bed"].size() == frames.size()) {
+    const auto& series = a.summary["r_cg_series"];
+    std::vector<double> t, qf, rb, rl;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      const auto& b = series["bed"][k];
+      const auto& l = series["fastest_layers"][k];
+      t.push_back(frames[k].t_s);
+      qf.push_back(frames[k].q_bar_C > 0 ? frames[k].q_bar_C * 1e12 : nan());
+      rb.push_back(b.is_number() && b.get<double>() > 0 ? b.get<double>() : nan());
+      rl.push_back(l.is_number() && l.get<double>() > 0 ? l.get<double>() : nan());
+    }
+    const auto& lay = a.summary["r_cg"]["fastest_layers_D"];
+    std::ostringstream gp;
+    gp << io::datablock("r", {t, qf, rb, rl})
+       << "set multiplot layout 2,1 title 'DEM: mean charge and Coulomb/gravity ratio R_{cg} per frame'\n"
+       << "set logscale y\nset grid\nset xlabel 't (s)'\n"
+       << "set arrow 1 from " << settle << ", graph 0 to " << settle << ", graph 1 nohead dt 2 lc rgb 'gray'\n"
+       << "set ylabel 'q-bar (pC)'\nplot $r using 1:2 with linespoints pt 7 ps 0.5 title 'q-bar (whole bed)'\n"
+       << "set ylabel 'R_{cg} = k_e q-bar^2 / (r^2 m g)'\n"
+       << "plot $r using 1:3 with linespoints pt 7 ps 0.5 title 'whole bed', "
+       << "$r using 1:4 with linespoints pt 5 ps 0.5 lc rgb '#d62728' title sprintf('fastest-charging layers %.1f-%.1f D', "
+       << lay[0].get<double>() << ", " << lay[1].get<double>() << ")\n"
+       << "unset multiplot\n";
+    io::render_png(gp.str(), dir / "r_cg.png");
   }
   // spectra.png: power spectra of q̄ and Δz (Fig. 4).
   {
