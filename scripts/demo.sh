@@ -3,7 +3,9 @@
 #   1. analyze the sample drop-tower video -> h(t), the fit of a        (out/demo/analyze)
 #   2. a small Turing rate map over (A, A - B), 6 x 6 exact runs        (out/demo/sweep_turing)
 #   3. a small DEM sweep over (chi_e, eta) on 2 MPI ranks               (out/demo/sweep_dem)
-#   4. compare: the measured a against both maps, conventions stated    (out/demo/report.html,
+#   4. the charging bed, short: 80 grains, chi_e = eta = 1, 0.1 s kicked (out/demo/dem_charging:
+#      q_bar, charge_by_height, r_cg, spectra, snapshot PNGs; dem.h5, dem.xdmf)
+#   5. compare: the measured a against both maps, conventions stated    (out/demo/report.html,
 #      report.md, summary.json)
 # A rerun reuses finished sweep points (the sweeps skip them). docs/compare.md
 # and docs/sweep.md say how to scale each step to paper size and onto a cluster.
@@ -16,15 +18,15 @@ stamp() { python3 -c "import time,sys; print(f'{time.time()-float(sys.argv[1]):.
 TIMES="$OUT/.demo_times.tmp"
 : > "$TIMES"
 
-echo "== 1/4 analyze sample_data/drop_tower_synth.mp4 -> $OUT/analyze" >&2
+echo "== 1/5 analyze sample_data/drop_tower_synth.mp4 -> $OUT/analyze" >&2
 "$BIN" analyze sample_data/drop_tower_synth.mp4 --out "$OUT/analyze" --px-per-mm 30 --force
 echo "analyze $(stamp)" >> "$TIMES"
 
-echo "== 2/4 sweep turing (6 x 6 points) -> $OUT/sweep_turing" >&2
+echo "== 2/5 sweep turing (6 x 6 points) -> $OUT/sweep_turing" >&2
 "$BIN" sweep turing --config sample_data/sweep_turing.toml --out "$OUT/sweep_turing" --force
 echo "sweep_turing $(stamp)" >> "$TIMES"
 
-echo "== 3/4 sweep dem (2 x 2 points of a 12-grain bed) on 2 ranks -> $OUT/sweep_dem" >&2
+echo "== 3/5 sweep dem (2 x 2 points of a 12-grain bed) on 2 ranks -> $OUT/sweep_dem" >&2
 if command -v mpirun >/dev/null 2>&1; then
   # OpenMPI in a container: shared memory between the ranks, no network;
   # running as root needs the two ALLOW variables.
@@ -37,7 +39,11 @@ else
 fi
 echo "sweep_dem $(stamp)" >> "$TIMES"
 
-echo "== 4/4 compare -> $OUT/report.html" >&2
+echo "== 4/5 dem charging bed (sample_data/dem_charging_small.toml) -> $OUT/dem_charging" >&2
+"$BIN" dem --config sample_data/dem_charging_small.toml --out "$OUT/dem_charging" --force
+echo "dem_charging $(stamp)" >> "$TIMES"
+
+echo "== 5/5 compare -> $OUT/report.html" >&2
 "$BIN" compare --measured "sample video=$OUT/analyze" \
   --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" --out "$OUT" --force
 echo "compare $(stamp)" >> "$TIMES"

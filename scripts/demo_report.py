@@ -21,13 +21,14 @@ for line in open(times_file):
 a = load("analyze", "summary.json")
 st = load("sweep_turing", "summary.json")
 sd = load("sweep_dem", "summary.json")
+dc = load("dem_charging", "summary.json")
 c = load("summary.json")
 truth = json.load(open("sample_data/drop_tower_synth.mp4.truth.json"))
 print("# selfcharge demo\n")
 print("The comparison is in report.html (self-contained) and report.md; summary.json is the compare summary.\n")
 print("| step | output | wall time [s] |\n|---|---|---|")
 where = {"analyze": "analyze/", "sweep_turing": "sweep_turing/rate_map.h5", "sweep_dem": "sweep_dem/rate_map.h5",
-         "compare": "report.html"}
+         "dem_charging": "dem_charging/", "compare": "report.html"}
 for name, dt in times:
     print(f"| {name} | {where.get(name, '')} | {dt:.1f} |")
 print(f"| total | | {sum(t for _, t in times):.1f} |\n")
@@ -41,6 +42,14 @@ for label, s in (("Turing map", st), ("DEM map", sd)):
     if s:
         print(f"- {label}: {s['points_done']} of {s['points']} points over {' x '.join(s['parameters'])}, "
               f"{s['points_with_rate']} with a rate, {s.get('ranks', 1)} rank(s), {s['wall_s']:.1f} s")
+if dc:
+    w = dc["fit_window_s"]
+    bs = dc["bed_state"]
+    print(f"- DEM charging bed ({dc['grains']} grains): rate of log10 q-bar {dc['rate_log10_per_s']:.3g} ± "
+          f"{dc['rate_log10_stderr_per_s']:.2g} decades/s over {w[0]:.3f}-{w[1]:.3f} s, "
+          f"{dc['first_touches']} first touches, most-charged layer {bs['most_charged_layer_D']} D, "
+          f"electrostatics {dc['electrostatics']['method']} (measured force error "
+          f"{dc['electrostatics']['measured_rel_force_error']:.2g})")
 if c:
     for m in c["maps"]:
         print(f"- {m['simulator']}: {m['sentence']}")
