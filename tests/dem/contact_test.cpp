@@ -218,7 +218,7 @@ TEST(DemKick, GrainTouchingTheBottomLeavesWithTheKickVelocity) {
   c.box.bottom_wall = true;
   c.run.gravity_m_s2 = {0, 0, -9.81};
   c.contact.friction = 0.0;  // isolate the kick from wall friction
-  // This reading, not the default (additive since the bed-state table,
+  // This reading, not the default (quadrature since the bed-state table,
   // docs/dem.md): v_z = V from the first touching step.
   c.run.kick_mode = KickMode::kSetOnTouch;
   Simulation sim(c);

@@ -55,7 +55,8 @@ def summary(path):
 def kill_at(args, moment, out):
     """Runs the job; SIGKILLs it at `moment`: ("after", seconds) or ("checkpoint", n), the latter as
     soon as the n-th checkpoint temporary appears (a kill inside the checkpoint write).
-    Returns (killed, a checkpoint temporary was on disk at the kill)."""
+    Returns (killed, a checkpoint temporary was on disk at the kill); when the job ended by itself
+    first, (False, its exit code)."""
     p = subprocess.Popen([BIN, "-q", *args], stderr=subprocess.DEVNULL)
     kind, value = moment
     seen = 0
@@ -78,7 +79,7 @@ def kill_at(args, moment, out):
                     break
         time.sleep(0.0005 if kind == "checkpoint" else 0.005)
     if p.poll() is not None:
-        return False, False
+        return False, p.returncode
     p.send_signal(signal.SIGKILL)
     p.wait()
     left = [n for n in os.listdir(out) if n.startswith(".checkpoint.h5.tmp-")] if os.path.isdir(out) else []
@@ -103,10 +104,12 @@ if GROUP == "dem":
     plan = []
     for k in range(8):
         plan.append(("checkpoint", rng.randint(1, 6)) if k % 2 else ("after", rng.uniform(0.08, 0.2) * whole_s))
+    finished_rc = None  # a resumed run that reached the end before its planned kill
     for moment in plan:
         args = ["dem", "--config", cfg, "--out", out] + (["--resume"] if resumed else [])
         killed, during = kill_at(args, moment, out)
         if not killed:
+            finished_rc = during
             break
         kills += 1
         in_write += during
@@ -115,9 +118,13 @@ if GROUP == "dem":
     print(f"     {kills} kills, {in_write} inside a checkpoint write")
     check(kills >= 6, f"the run was killed {kills} times (>= 6)")
     check(in_write >= 2, f"{in_write} kills landed inside a checkpoint write (>= 2)")
-    r = run(["dem", "--config", cfg, "--out", out, "--resume"], timeout=900)
-    check(r.returncode == 0, f"the last --resume completes ({r.stderr.strip()[-300:]})")
-    if r.returncode == 0:
+    if finished_rc is None:
+        r = run(["dem", "--config", cfg, "--out", out, "--resume"], timeout=900)
+        rc, why = r.returncode, r.stderr.strip()[-300:]
+    else:
+        rc, why = finished_rc, "the last planned run was not killed: it finished by itself"
+    check(rc == 0, f"the last --resume completes ({why})")
+    if rc == 0:
         same_h5(os.path.join(whole, "dem.h5"), os.path.join(out, "dem.h5"), "dem.h5 after 8 kills")
         check(summary(os.path.join(whole, "summary.json")) == summary(os.path.join(out, "summary.json")),
               "summary.json equal but for wall-clock keys")

@@ -80,15 +80,19 @@ enum class KickMode {
   // When a wall collision ends (the Walton–Braun force returns to zero),
   // v_z <- max(u, V), u the outgoing speed (KickRestitution).
   kMaxOnRelease,
-  // Default. At release v_z <- u + V: the kick adds V to the rebound the
-  // contact gives, u = e·|v_in| (the paper's "additional" read as added
-  // speed). Chosen by the bed-state table (docs/dem.md): no reading reaches
-  // the paper's collisional bed; in the 10 D̄ box this one agitates it most
-  // (bottom granular temperature 1.5× the others', no compaction, largest
-  // overlap 17% < the 25% guard).
+  // At release v_z <- u + V: the kick adds V to the rebound the contact
+  // gives, u = e·|v_in| (the paper's "additional" read as added speed). It
+  // agitates the 10 D̄ bed most (bed-state table, docs/dem.md), but its
+  // energy per kick grows with the impact (a lone grain's fixed point is
+  // V/(1 − e) = 5.1 m/s): the paper's 1000-grain charging bed hit the 25%
+  // overlap guard 0.12 s into kicking, so it is not the default.
   kAdditive,
-  // At release v_z <- sqrt(u² + V²): every kick adds exactly ½ m V² of
-  // energy (the paper's "additional upward energy" read literally).
+  // Default. At release v_z <- sqrt(u² + V²): every kick adds exactly
+  // ½ m V² of energy (the paper's "additional upward energy" read
+  // literally). Chosen by the bed-state table: no reading reaches the
+  // paper's collisional bed; this one is the literal text, its bed is within
+  // the spread of the other bounded readings, and its energy input is
+  // bounded (largest overlap in the table 11%).
   kQuadrature,
 };
 // The outgoing speed u a release kick (max_on_release, additive, quadrature)
@@ -134,7 +138,7 @@ struct RunOptions {
   // undamped: a resting bed rings at ~V/300) and settle_max_s ends settling;
   // 0 turns it off. Kicks and the agitated phase never see it.
   double settle_damping_per_s = 50.0;
-  KickMode kick_mode = KickMode::kAdditive;  // docs/dem.md, the bed-state table
+  KickMode kick_mode = KickMode::kQuadrature;  // docs/dem.md, the bed-state table
   KickRestitution kick_restitution = KickRestitution::kContact;
   // Grains in lasting floor contact never "release": with a release reading
   // (max_on_release, additive, quadrature) every grain touching the floor when
