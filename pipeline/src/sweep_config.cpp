@@ -12,6 +12,7 @@
 #include "selfcharge/core/enum_names.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/toml_table.hpp"
 #include "selfcharge/pipeline/sweep.hpp"
 
 namespace selfcharge::pipeline {
@@ -21,48 +22,11 @@ namespace {
 inline constexpr EnumName<SweepSimulator> kSimulatorNames[] = {{SweepSimulator::kTuring, "turing"},
                                                                {SweepSimulator::kDem, "dem"}};
 
-class Reader {
+// A table of the sweep config ("[name] key ..." in messages).
+class Reader : public TomlTable {
  public:
-  Reader(const toml::table* t, std::string name, std::string source)
-      : t_(t), name_(std::move(name)), source_(std::move(source)) {}
-  [[noreturn]] void bad(const std::string& key, const std::string& what) const {
-    throw InputError(one_line(source_ + ": [" + name_ + "] " + key + " " + what));
-  }
-  const toml::node* get(const std::string& key) {
-    used_.insert(key);
-    return t_ ? t_->get(key) : nullptr;
-  }
-  bool has(const std::string& key) const { return t_ && t_->contains(key); }
-  void number(const std::string& key, double& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    if (auto i = n->as_integer()) out = static_cast<double>(i->get());
-    else if (auto f = n->as_floating_point()) out = f->get();
-    else bad(key, "must be a number");
-    if (!std::isfinite(out)) bad(key, "must be finite");
-  }
-  void integer(const std::string& key, int& out, int lo, int hi) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto i = n->as_integer();
-    if (!i) bad(key, "must be an integer");
-    if (i->get() < lo || i->get() > hi) bad(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    out = static_cast<int>(i->get());
-  }
-  void uint64(const std::string& key, std::uint64_t& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto i = n->as_integer();
-    if (!i || i->get() < 0) bad(key, "must be a non-negative integer");
-    out = static_cast<std::uint64_t>(i->get());
-  }
-  void string(const std::string& key, std::string& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto s = n->as_string();
-    if (!s) bad(key, "must be a string");
-    out = s->get();
-  }
+  Reader(const toml::table* t, const std::string& name, std::string source)
+      : TomlTable(t, "[" + name + "]", std::move(source)), name_(name) {}
   // key = { min = , max = , n = } or key = { values = [...] } or key = [...].
   void axis(const std::string& key, SweepAxis& a) {
     a.name = key;
@@ -79,7 +43,7 @@ class Reader {
     if (auto arr = n->as_array()) {
       read_list(*arr);
     } else if (auto t = n->as_table()) {
-      Reader r(t, name_ + "." + key, source_);
+      Reader r(t, name_ + "." + key, source());
       if (r.has("values")) {
         const toml::node* vals = r.get("values");
         if (!vals->as_array()) r.bad("values", "must be a list of numbers");
@@ -111,20 +75,8 @@ class Reader {
     }
     a.values = std::move(v);
   }
-  // Any key not read is an error.
-  void finish() const {
-    if (!t_) return;
-    for (const auto& [k, node] : *t_) {
-      (void)node;
-      if (!used_.count(std::string(k.str())))
-        throw InputError(one_line(source_ + ": unknown key " + std::string(k.str()) + " in [" + name_ + "]"));
-    }
-  }
-
  private:
-  const toml::table* t_;
-  std::string name_, source_;
-  std::set<std::string> used_;
+  std::string name_;
 };
 
 void read_turing(const toml::table* t, const std::string& src, TuringOptions& o) {

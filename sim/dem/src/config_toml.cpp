@@ -10,98 +10,23 @@
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
+#include "selfcharge/core/toml_table.hpp"
 #include "selfcharge/dem/config.hpp"
 
 namespace selfcharge::dem {
 
 namespace {
 
-class Table {
+// A table of the DEM config; unknown keys point to docs/dem.md.
+class Table : public TomlTable {
  public:
   Table(const toml::table* t, std::string name, std::string source)
-      : t_(t), name_(std::move(name)), source_(std::move(source)) {}
-
-  const toml::node* get(const std::string& key) {
-    used_.insert(key);
-    return t_ ? t_->get(key) : nullptr;
-  }
-  bool has(const std::string& key) const { return t_ && t_->contains(key); }
-
-  [[noreturn]] void bad(const std::string& key, const std::string& what) const {
-    throw InputError(one_line(source_ + ": " + name_ + " " + key + " " + what));
-  }
-
-  void number(const std::string& key, double& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    if (auto i = n->as_integer()) out = static_cast<double>(i->get());
-    else if (auto f = n->as_floating_point()) out = f->get();
-    else bad(key, "must be a number");
-  }
-  void integer(const std::string& key, int& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto i = n->as_integer();
-    if (!i) bad(key, "must be an integer");
-    if (i->get() < 0 || i->get() > 2000000000) bad(key, "is out of range");
-    out = static_cast<int>(i->get());
-  }
-  void uint64(const std::string& key, std::uint64_t& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto i = n->as_integer();
-    if (!i || i->get() < 0) bad(key, "must be a non-negative integer");
-    out = static_cast<std::uint64_t>(i->get());
-  }
-  void boolean(const std::string& key, bool& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto b = n->as_boolean();
-    if (!b) bad(key, "must be true or false");
-    out = b->get();
-  }
-  bool string(const std::string& key, std::string& out) {
-    const toml::node* n = get(key);
-    if (!n) return false;
-    auto s = n->as_string();
-    if (!s) bad(key, "must be a string");
-    out = s->get();
-    return true;
-  }
-  template <std::size_t N>
-  void numbers(const std::string& key, std::array<double, N>& out) {
-    const toml::node* n = get(key);
-    if (!n) return;
-    auto a = n->as_array();
-    if (!a || a->size() != N) bad(key, "must be an array of " + std::to_string(N) + " numbers");
-    for (std::size_t k = 0; k < N; ++k) {
-      const toml::node& e = *a->get(k);
-      if (auto i = e.as_integer()) out[k] = static_cast<double>(i->get());
-      else if (auto f = e.as_floating_point()) out[k] = f->get();
-      else bad(key, "must be an array of " + std::to_string(N) + " numbers");
-    }
-  }
+      : TomlTable(t, std::move(name), std::move(source), "see docs/dem.md for the accepted keys") {}
   void vec3(const std::string& key, Vec3& out) {
     std::array<double, 3> a{out.x, out.y, out.z};
     numbers(key, a);
     out = {a[0], a[1], a[2]};
   }
-  // Throws on the first key that was never asked for.
-  void finish() const {
-    if (!t_) return;
-    for (const auto& [k, v] : *t_) {
-      (void)v;
-      const std::string key(k.str());
-      if (!used_.count(key))
-        throw InputError(one_line(source_ + ": unknown key " + name_ + " " + key +
-                                  " (see docs/dem.md for the accepted keys)"));
-    }
-  }
-
- private:
-  const toml::table* t_;
-  std::string name_, source_;
-  std::set<std::string> used_;
 };
 
 }  // namespace
