@@ -104,6 +104,7 @@ class WindowSearch {
   // first the longest qualifying length L, then the lowest RMS among lengths
   // ≥ (1 − slack) L.
   GrowthRate search(std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) const {
+    if (options.select == GrowthRateOptions::Select::kLargestChange) return search_change(i_lo, i_hi, j_lo, j_hi);
     GrowthRate best;
     const std::size_t len_max = j_hi - i_lo;
     std::size_t L = 0;
@@ -140,6 +141,44 @@ class WindowSearch {
         best.rms_log10 = rms;
       }
     }
+    return best;
+  }
+
+  // kLargestChange: the qualifying window with the largest change C =
+  // |slope| · duration sets C; among windows changing ≥ (1 − slack) C the
+  // lowest RMS wins (ties within 0.1% of the tolerance: the larger change).
+  GrowthRate search_change(std::size_t i_lo, std::size_t i_hi, std::size_t j_lo, std::size_t j_hi) const {
+    GrowthRate best;
+    double c_max = -1;
+    for (std::size_t i = i_lo; i <= i_hi; ++i)
+      for (std::size_t j = std::max(j_lo, i + options.min_points); j <= j_hi; ++j) {
+        Win w;
+        if (window(i, j, &w)) c_max = std::max(c_max, std::fabs(w.slope) * (t[j - 1] - t[i]));
+      }
+    if (!(c_max >= 0)) return best;
+    const double c_min = (1.0 - options.length_slack) * c_max, rms_eps = 1e-3 * options.tolerance_log10;
+    double best_rms = std::numeric_limits<double>::infinity(), best_c = 0;
+    for (std::size_t i = i_lo; i <= i_hi; ++i)
+      for (std::size_t j = std::max(j_lo, i + options.min_points); j <= j_hi; ++j) {
+        Win w;
+        if (!window(i, j, &w)) continue;
+        const double c = std::fabs(w.slope) * (t[j - 1] - t[i]), rms = std::sqrt(w.ms);
+        if (c < c_min) continue;
+        const bool better = rms < best_rms - rms_eps || (!(rms > best_rms + rms_eps) && c > best_c);
+        if (best.found && !better) continue;
+        best_rms = rms;
+        best_c = c;
+        best.found = true;
+        best.rate_log10 = w.slope;
+        best.rate_ln = w.slope * std::numbers::ln10;
+        best.intercept_log10 = w.intercept;
+        best.t_begin = t[i];
+        best.t_end = t[j - 1];
+        best.i_begin = i;
+        best.i_end = j;
+        best.r2 = w.r2;
+        best.rms_log10 = rms;
+      }
     return best;
   }
 

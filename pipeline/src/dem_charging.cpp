@@ -164,8 +164,16 @@ ChargingAnalysis analyse_charging(const dem::DemRun& run, std::span<const dem::S
       }
     }
   fit::GrowthRate g;
-  std::string rule = "longest linear region of log10 q_bar within 0.02 decades RMS (fit::fit_growth_rate)";
-  if (t.size() >= 5) g = fit::fit_growth_rate(t, ly);
+  // The linear region that changes log10 q̄ most, not the longest: a bed that
+  // charges up does so in a short steep phase, then drifts slowly and
+  // straight (measured on the paper's bed, docs/dem.md: the longest rule took
+  // the drift, 2.1 decades/s, after the growth at tens of decades/s).
+  std::string rule =
+      "the linear region of log10 q_bar (within 0.02 decades RMS) over which it changes most "
+      "(fit::fit_growth_rate, select = largest change)";
+  fit::GrowthRateOptions go;
+  go.select = fit::GrowthRateOptions::Select::kLargestChange;
+  if (t.size() >= 5) g = fit::fit_growth_rate(t, ly, go);
   if (!g.found && t.size() >= 3) {
     // No region passes the linearity and minimum-change rules (short runs,
     // decaying or saturated charge): the slope over the whole window, said so.

@@ -61,6 +61,40 @@ TEST(GrowthRate, PlateauAloneIsNotAGrowthRegion) {
   EXPECT_NEAR(g.rate_log10, 1.0, 1e-9);  // 0.1 decade per 0.1 s
 }
 
+TEST(GrowthRate, LargestChangeFindsAShortSteepGrowthBeforeALongStraightDrift) {
+  // A charging bed's shape: flat, a short steep growth (3 decades in 0.08 s,
+  // 37.5 decades/s), a rounded knee, then a long straight drift of
+  // 0.4 decades in 0.3 s; noise 0.004 decades. The longest linear window is
+  // the drift; the one that changes most is the growth.
+  std::vector<double> t, y;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.004);
+  const double rate = 37.5;
+  for (int i = 0; i <= 500; ++i) {
+    const double ti = 1e-3 * i;
+    double v;
+    if (ti < 0.05) v = -2.0;
+    else if (ti < 0.13) v = -2.0 + rate * (ti - 0.05);
+    else if (ti < 0.16) v = 1.0 + 0.3 * (1 - std::exp(-(ti - 0.13) / 0.01));  // knee
+    else v = 1.0 + 0.3 * (1 - std::exp(-3.0)) + (0.4 / 0.3) * (ti - 0.16);
+    t.push_back(ti);
+    y.push_back(v + noise(rng));
+  }
+  const auto longest = fit_growth_rate(t, y);
+  GrowthRateOptions o;
+  o.select = GrowthRateOptions::Select::kLargestChange;
+  const auto steep = fit_growth_rate(t, y, o);
+  ASSERT_TRUE(longest.found);
+  ASSERT_TRUE(steep.found);
+  EXPECT_NEAR(longest.rate_log10, 0.4 / 0.3, 0.1);  // the drift
+  EXPECT_GT(longest.t_begin, 0.15);
+  // The growth, to within 3 of its standard errors, and its window.
+  EXPECT_NEAR(steep.rate_log10, rate, 3 * steep.rate_log10_stderr + 1e-9);
+  EXPECT_LT(steep.rate_log10_stderr, 0.01 * rate);
+  EXPECT_NEAR(steep.t_begin, 0.05, 0.005);
+  EXPECT_NEAR(steep.t_end, 0.13, 0.005);
+}
+
 TEST(GrowthRate, NoisyGrowthWithinItsStatisticalError) {
   // Growth at 0.5 decades/s for 8 s between a flat start and saturation,
   // with 0.005-decade noise: the slope error of a least-squares line over

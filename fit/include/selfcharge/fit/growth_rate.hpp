@@ -25,6 +25,14 @@ struct GrowthRateOptions {
   // the plateau that lie just within the tolerance and bias the slope; a
   // slightly shorter, straighter window then wins.
   double length_slack = 0.1;
+  // Which linear window is "the" region. kLongest: the longest (a steady
+  // exponential phase, as the Turing model's). kLargestChange: the one over
+  // which log10 y changes most (|slope| · duration), for a series whose
+  // growth phase is short and steep and is followed by a long, shallow drift
+  // that is itself straight (a DEM bed charging up and saturating); windows
+  // within length_slack of that change then compete on RMS, as above.
+  enum class Select { kLongest, kLargestChange };
+  Select select = Select::kLongest;
   bool IsValid(std::string* error) const;
 };
 
