@@ -234,24 +234,15 @@ ChargingAnalysis analyse_charging(const dem::DemRun& run, std::span<const dem::S
   const Spectrum sq = power_spectrum(qs, dt_sample * static_cast<double>(block));
   const Spectrum sz = power_spectrum(zs, dt_sample * static_cast<double>(block));
   const double df = sq.frequency_Hz.size() > 1 ? sq.frequency_Hz[1] : 0.0;
-  // Breathing: one frequency dominates both spectra (paper Fig. 4: charge and
-  // bed expansion oscillate together); "dominates" read as >= 10% of the
-  // power in one bin, the same bin (±1) in both.
-  const bool breathing = sq.peak_fraction >= 0.1 && sz.peak_fraction >= 0.1 && df > 0 &&
-                         std::fabs(sq.peak_frequency_Hz - sz.peak_frequency_Hz) <= 1.5 * df;
-  double amp = nan();
-  if (breathing && !qs.empty()) {
-    double mean = 0;
-    for (double v : qs) mean += v;
-    mean /= static_cast<double>(qs.size());
-    const std::size_t kb = static_cast<std::size_t>(std::llround(sq.peak_frequency_Hz / df));
-    amp = mean > 0 ? std::sqrt(2 * sq.power[kb]) / mean : nan();
-  }
+  const Breathing br = detect_breathing(qs, zs, dt_sample * static_cast<double>(block));
+  const bool breathing = br.detected;
   j["spectra"] = {{"q_bar", spectrum_json(sq)}, {"delta_z", spectrum_json(sz)}, {"resolution_Hz", df}};
   j["breathing"] = {{"detected", breathing},
-                    {"period_s", breathing ? J(1.0 / sq.peak_frequency_Hz) : J(nullptr)},
-                    {"relative_amplitude", breathing ? J(amp) : J(nullptr)},
-                    {"rule", "one bin holds >= 10% of the power of both q_bar and delta_z, at the same frequency"}};
+                    {"period_s", breathing ? J(br.period_s) : J(nullptr)},
+                    {"relative_amplitude", breathing ? J(br.relative_amplitude) : J(nullptr)},
+                    {"rule", "both series detrended by a line; one bin with at least three periods in the window, a local "
+                             "maximum of both spectra, holds >= 10% of the power of both q_bar and delta_z, at the same "
+                             "frequency (+-1 bin)"}};
   // ---- the bed by height over the charging window
   std::vector<const FrameObservables*> ag;
   for (const auto& f : frames)

@@ -155,4 +155,56 @@ Spectrum power_spectrum(std::span<const double> y, double dt) {
   return sp;
 }
 
+namespace {
+std::vector<double> detrended(std::span<const double> y) {
+  const std::size_t n = y.size();
+  double mt = 0, my = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mt += static_cast<double>(i);
+    my += y[i];
+  }
+  mt /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double ctt = 0, cty = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ctt += (static_cast<double>(i) - mt) * (static_cast<double>(i) - mt);
+    cty += (static_cast<double>(i) - mt) * (y[i] - my);
+  }
+  const double b = ctt > 0 ? cty / ctt : 0.0;
+  std::vector<double> r(n);
+  for (std::size_t i = 0; i < n; ++i) r[i] = y[i] - my - b * (static_cast<double>(i) - mt);
+  return r;
+}
+// The strongest bin from k = 3 on and its share of the total power; none
+// (0) when it is not a local maximum: the tail of a trend's low-frequency
+// power falls monotonically and has no line of its own.
+std::pair<std::size_t, double> peak_from_three(const Spectrum& sp) {
+  double total = 0;
+  for (double p : sp.power) total += p;
+  std::size_t best = 0;
+  for (std::size_t k = 3; k < sp.power.size(); ++k)
+    if (best == 0 || sp.power[k] > sp.power[best]) best = k;
+  if (best == 0 || !(sp.power[best] > sp.power[best - 1]) ||
+      (best + 1 < sp.power.size() && sp.power[best + 1] > sp.power[best]))
+    return {0, 0.0};
+  return {best, total > 0 ? sp.power[best] / total : 0.0};
+}
+}  // namespace
+
+Breathing detect_breathing(std::span<const double> q_bar, std::span<const double> delta_z, double dt_s) {
+  Breathing b;
+  if (q_bar.size() < 8 || q_bar.size() != delta_z.size() || !(dt_s > 0)) return b;
+  const Spectrum sq = power_spectrum(detrended(q_bar), dt_s), sz = power_spectrum(detrended(delta_z), dt_s);
+  const auto [kq, fq] = peak_from_three(sq);
+  const auto [kz, fz] = peak_from_three(sz);
+  if (kq == 0 || kz == 0 || fq < 0.1 || fz < 0.1 || (kq > kz ? kq - kz : kz - kq) > 1) return b;
+  double mean = 0;
+  for (double v : q_bar) mean += v;
+  mean /= static_cast<double>(q_bar.size());
+  b.detected = true;
+  b.period_s = 1.0 / sq.frequency_Hz[kq];
+  b.relative_amplitude = mean > 0 ? std::sqrt(2 * sq.power[kq]) / mean : 0.0;
+  return b;
+}
+
 }  // namespace selfcharge::pipeline

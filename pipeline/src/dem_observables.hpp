@@ -51,4 +51,17 @@ struct Spectrum {
 };
 Spectrum power_spectrum(std::span<const double> y, double dt_s);
 
+// Breathing (paper Fig. 4: the charge and the bed's expansion oscillate
+// together): both series detrended by a least-squares line (a growing or
+// saturating q̄ would otherwise put its trend into the lowest bins), then
+// one frequency with at least three periods in the window (bin k >= 3), a
+// local maximum of the spectrum, holds >= 10% of the power of both, the same
+// bin (±1). relative_amplitude:
+// the q̄ oscillation's amplitude √(2P) over the mean of q̄.
+struct Breathing {
+  bool detected = false;
+  double period_s = 0, relative_amplitude = 0;
+};
+Breathing detect_breathing(std::span<const double> q_bar, std::span<const double> delta_z, double dt_s);
+
 }  // namespace selfcharge::pipeline

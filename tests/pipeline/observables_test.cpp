@@ -89,5 +89,36 @@ TEST(DemObservables, SpectrumOfASineFindsItsFrequencyAndPower) {
   EXPECT_NEAR(total, amp * amp / 2, 0.05 * amp * amp / 2);  // Parseval: the variance
 }
 
+TEST(DemObservables, BreathingIsACommonOscillationNotATrend) {
+  // Over a 0.25 s window sampled at 1 ms: a q̄ that grows by three decades
+  // then saturates, and a bed expanding linearly, is no breathing (the trend
+  // fills the lowest bins); the same with a common 20 Hz oscillation on top
+  // is, with its period and relative amplitude.
+  const double dt = 1e-3;
+  std::vector<double> q, z, q2, z2;
+  for (int i = 0; i < 250; ++i) {
+    const double t = i * dt;
+    const double trend = 1e-14 * std::pow(10.0, 3.0 * std::min(t, 0.1) / 0.1);
+    q.push_back(trend);
+    z.push_back(1e-3 + 2e-3 * t);
+    const double osc = std::sin(2 * constants::pi * 20.0 * t);
+    q2.push_back(1e-11 * (1 + 0.2 * osc));
+    z2.push_back(1e-3 + 2e-3 * t + 5e-5 * osc);
+  }
+  EXPECT_FALSE(detect_breathing(q, z, dt).detected);
+  // A step (growth then plateau) leaves power in the low bins after the
+  // line is taken out, falling with frequency: still no breathing.
+  std::vector<double> qs, zs;
+  for (int i = 0; i < 250; ++i) {
+    qs.push_back(i < 100 ? 1e-14 * std::pow(10.0, 3.0 * i / 100.0) : 1e-11 * (1 + 0.3 * (i - 100) / 150.0));
+    zs.push_back(1e-3 * (1 + 0.5 * std::tanh((i - 80) / 20.0)));
+  }
+  EXPECT_FALSE(detect_breathing(qs, zs, dt).detected);
+  const Breathing b = detect_breathing(q2, z2, dt);
+  ASSERT_TRUE(b.detected);
+  EXPECT_NEAR(b.period_s, 0.05, 0.05 * 0.05 * 4.0 / 1.0);  // one bin (4 Hz) around 20 Hz
+  EXPECT_NEAR(b.relative_amplitude, 0.2, 0.05);
+}
+
 }  // namespace
 }  // namespace selfcharge::pipeline
