@@ -13,13 +13,12 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 #include "libav_reader.hpp"
+#include "opencv_io.hpp"
 
 namespace fs = std::filesystem;
 
@@ -136,6 +135,7 @@ class FrameReader {
       std::snprintf(buf, sizeof buf, pattern_.c_str(), pattern_start_);
       if (!fs::exists(buf))
         throw InputError("no frame matches the pattern " + input + " (tried " + buf + ")");
+      cvio_ = &detail::opencv_io();
       return;
     }
     if (!fs::exists(input, ec)) throw InputError("input " + input + " does not exist");
@@ -147,6 +147,7 @@ class FrameReader {
       if (files_.empty())
         throw InputError("directory " + input +
                          " holds no image frames (.png, .tif, .tiff, .bmp, .jpg, .pgm)");
+      cvio_ = &detail::opencv_io();
       return;
     }
     kind_ = "video";
@@ -168,11 +169,12 @@ class FrameReader {
     }
     reader_ = "opencv";
     decoder_ = "cv::VideoCapture (FFmpeg backend, BGR24 then gray)";
-    if (!cap_.open(input, cv::CAP_FFMPEG) || !cap_.isOpened())
+    cap_ = detail::opencv_io().open_capture(input);
+    if (!cap_)
       throw InputError("cannot decode " + input +
                        ": not a video file FFmpeg can read (corrupt, or wrong extension?)");
-    announced_frames_ = cap_.get(cv::CAP_PROP_FRAME_COUNT);
-    container_fps_ = cap_.get(cv::CAP_PROP_FPS);
+    announced_frames_ = cap_->frame_count();
+    container_fps_ = cap_->fps();
   }
 
   const std::string& kind() const { return kind_; }
@@ -190,8 +192,8 @@ class FrameReader {
     if (libav_) {
       if (!libav_->next(&raw, pos_ms)) return {};
     } else if (kind_ == "video") {
-      if (!cap_.read(raw) || raw.empty()) return {};
-      *pos_ms = cap_.get(cv::CAP_PROP_POS_MSEC);
+      if (!cap_->read(raw) || raw.empty()) return {};
+      *pos_ms = cap_->pos_msec();
     } else {
       std::string path;
       if (kind_ == "directory") {
@@ -205,7 +207,7 @@ class FrameReader {
       }
       ++index_;
       // IMREAD_UNCHANGED keeps 16-bit depth (DESIGN.md §3).
-      raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+      raw = cvio_->imread(path, detail::kImreadUnchanged);
       if (raw.empty()) throw InputError("cannot decode frame " + path + " (corrupt image?)");
     }
     cv::Mat gray;
@@ -226,7 +228,8 @@ class FrameReader {
   int pattern_start_ = 0;
   std::vector<fs::path> files_;
   std::size_t index_ = 0;
-  cv::VideoCapture cap_;
+  const detail::OpenCvIo* cvio_ = nullptr;  // image sequences: imread
+  std::unique_ptr<detail::CvCapture> cap_;
   double announced_frames_ = 0, container_fps_ = 0;
   int rotate_deg_ = 0;
   Flip flip_ = Flip::None;

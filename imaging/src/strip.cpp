@@ -2,9 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
+#include "png_writer.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
@@ -55,9 +56,9 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
     cv::putText(strip, buf, {x0 + 2, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
   }
-  std::vector<unsigned char> buf;
-  if (!cv::imencode(".png", strip, buf)) throw RuntimeError("cannot encode " + png_path);
-  write_text_atomic(png_path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
+  const std::string png = detail::encode_png_bgr8(strip);
+  if (png.empty()) throw RuntimeError("cannot encode " + png_path);
+  write_text_atomic(png_path, png);
 }
 
 }  // namespace selfcharge::imaging

@@ -5,12 +5,11 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <random>
 #include <vector>
 
+#include "opencv_io.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 
@@ -173,8 +172,9 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
   if (access(parent.c_str(), W_OK | X_OK) != 0)
     throw InputError("cannot write " + out_path + ": its directory " + parent.string() +
                      " is not writable; choose another output");
+  const detail::OpenCvIo& cvio = detail::opencv_io();
   AtomicFile tmp(final_path);
-  cv::VideoWriter writer;
+  std::unique_ptr<detail::CvWriter> writer;
   // FFmpeg picks the container from the extension, so the video's temporary
   // keeps it; this guard removes it when anything below throws.
   const std::string video_tmp = tmp.tmp_path().string() + final_path.extension().string();
@@ -187,12 +187,13 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
   } guard{video_tmp};
   bool video = truth.format == "mjpg" || truth.format == "h264";
   if (video) {
-    int fourcc = truth.format == "mjpg" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
-                                        : cv::VideoWriter::fourcc('a', 'v', 'c', '1');
-    if (!writer.open(video_tmp, cv::CAP_FFMPEG, fourcc, o.fps, cv::Size(o.width, o.height), false))
+    int fourcc = truth.format == "mjpg" ? detail::fourcc('M', 'J', 'P', 'G')
+                                        : detail::fourcc('a', 'v', 'c', '1');
+    writer = cvio.open_writer(video_tmp, fourcc, o.fps, cv::Size(o.width, o.height), false);
+    if (!writer)
       throw RuntimeError("cannot open a " + truth.format + " video writer for " + out_path +
                          " (codec missing from OpenCV's FFmpeg?)");
-    if (truth.format == "mjpg") writer.set(cv::VIDEOWRITER_PROP_QUALITY, o.mjpg_quality);
+    if (truth.format == "mjpg") writer->set_quality(o.mjpg_quality);
   } else {
     fs::create_directories(tmp.tmp_path());
   }
@@ -227,20 +228,20 @@ SynthTruth synthesize(const std::string& out_path, const SynthOptions& o,
     }
     if (truth.bit_depth == 16) {
       img.convertTo(out16, CV_16U, 65535.0);
-      if (!cv::imwrite((tmp.tmp_path() / cv::format("frame_%05d.tif", i)).string(), out16))
+      if (!cvio.imwrite((tmp.tmp_path() / cv::format("frame_%05d.tif", i)).string(), out16))
         throw RuntimeError("cannot write frame " + std::to_string(i) + " under " + out_path);
     } else {
       img.convertTo(out8, CV_8U, 255.0);
       if (video)
-        writer.write(out8);
-      else if (!cv::imwrite((tmp.tmp_path() / cv::format("frame_%05d.png", i)).string(), out8))
+        writer->write(out8);
+      else if (!cvio.imwrite((tmp.tmp_path() / cv::format("frame_%05d.png", i)).string(), out8))
         throw RuntimeError("cannot write frame " + std::to_string(i) + " under " + out_path);
     }
     if (on_frame) on_frame(i + 1);
   }
   truth.frames = frames;
   if (video) {
-    writer.release();
+    writer->release();
     std::error_code ec;
     fs::rename(video_tmp, tmp.tmp_path(), ec);
     if (ec) throw RuntimeError("cannot finish " + out_path + ": " + ec.message());

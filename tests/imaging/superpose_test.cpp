@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "png_writer.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 
@@ -86,4 +88,29 @@ TEST(Superposition, BadInputsAreInputErrors) {
   EXPECT_THROW(superpose(d.string(), nofps), InputError);  // sequences need --fps
   fs::remove_all(d);
   fs::remove_all(empty);
+}
+
+// superpositions.png is encoded with libpng directly (imaging/src/png_writer.hpp,
+// so analyze need not load OpenCV's imgcodecs); its bytes must be those of
+// cv::imencode(".png"), which wrote the file before. A strip-like image: flat
+// areas, gradients, noise, lines and text.
+TEST(Strip, PngBytesAreThoseOfOpenCvsEncoder) {
+  cv::Mat img(181, 397, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::RNG rng(7);
+  cv::Mat noise(120, 300, CV_8UC3);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  noise.copyTo(img(cv::Rect(10, 30, 300, 120)));
+  for (int y = 0; y < img.rows; ++y) img.at<cv::Vec3b>(y, 350) = cv::Vec3b(0, static_cast<uchar>(y), 255);
+  cv::line(img, {0, 160}, {396, 170}, cv::Scalar(255, 128, 0), 2);
+  cv::putText(img, "t = 1.0 s", {12, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  std::vector<uchar> ref;
+  ASSERT_TRUE(cv::imencode(".png", img, ref));
+  const std::string mine = detail::encode_png_bgr8(img);
+  ASSERT_FALSE(mine.empty());
+  EXPECT_EQ(mine.size(), ref.size());
+  EXPECT_TRUE(mine == std::string(ref.begin(), ref.end()));
+  // And it decodes to the image.
+  const cv::Mat back = cv::imdecode(std::vector<uchar>(mine.begin(), mine.end()), cv::IMREAD_COLOR);
+  ASSERT_EQ(back.size(), img.size());
+  EXPECT_EQ(cv::norm(back, img, cv::NORM_INF), 0.0);
 }

@@ -1,0 +1,17 @@
+#pragma once
+// An 8-bit BGR image as PNG bytes, with libpng directly rather than through
+// OpenCV's imgcodecs, whose ~140 shared libraries cost every run ~0.15 s to
+// load (docs/imaging.md "Speed"). The settings are those cv::imencode(".png")
+// uses without parameters (OpenCV 4.6, grfmt_png.cpp PngEncoder::write): the
+// Sub filter, zlib level 1 (Z_BEST_SPEED), the Z_RLE strategy, BGR order; so
+// the bytes are those imencode gives (tests/imaging/superpose_test.cpp
+// compares them).
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace selfcharge::imaging::detail {
+
+// Empty when libpng fails. `bgr8` must be CV_8UC3.
+std::string encode_png_bgr8(const cv::Mat& bgr8);
+
+}  // namespace selfcharge::imaging::detail
