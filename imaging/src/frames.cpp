@@ -320,14 +320,6 @@ class Prefetcher {
   std::thread th_;
 };
 
-Image to_image(const cv::Mat& m32) {
-  Image img;
-  img.width = m32.cols;
-  img.height = m32.rows;
-  img.pixels.assign(m32.ptr<float>(0), m32.ptr<float>(0) + m32.total());
-  return img;
-}
-
 // Stage 1 of superpose(): the time of each frame. Nominal (i / fps over the
 // frames kept) or the container's presentation time, repairing the zeros
 // FFmpeg reports for the frames flushed from an H.264 decoder at the end of a
@@ -391,7 +383,11 @@ class WindowAccumulator {
 
   void start(long k, cv::Size size) {
     current_ = k;
-    acc_ = cv::Mat::zeros(size, CV_32F);
+    // One buffer for every window: a fresh 1.2 MB allocation per window is
+    // mmap'ed memory whose first touch page-faults (~5 % of superpose's CPU
+    // with three of them per window, perf).
+    acc_.create(size, CV_32F);
+    acc_.setTo(0);
     rsum_.assign(static_cast<std::size_t>(size.height), 0.0);
     rsum2_.assign(static_cast<std::size_t>(size.height), 0.0);
     frows_.clear();
@@ -441,9 +437,14 @@ class WindowAccumulator {
 
   void flush() {
     if (n_ == 0) return;
-    cv::Mat img;
-    acc_.convertTo(img, CV_32F, o_.combine == Combine::Mean ? 1.0 / n_ : 1.0);
-    out_.images.push_back(to_image(img));
+    // The window's image straight into the set's storage (no cv::Mat in between).
+    Image img;
+    img.width = acc_.cols;
+    img.height = acc_.rows;
+    img.pixels.resize(acc_.total());
+    cv::Mat dst(acc_.rows, acc_.cols, CV_32F, img.pixels.data());
+    acc_.convertTo(dst, CV_32F, o_.combine == Combine::Mean ? 1.0 / n_ : 1.0);
+    out_.images.push_back(std::move(img));
     out_.t_start_s.push_back(o_.t0_s + static_cast<double>(current_) * o_.window_s);
     out_.t_mid_s.push_back(tsum_ / n_);
     out_.frame_count.push_back(n_);

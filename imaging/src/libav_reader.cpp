@@ -86,7 +86,33 @@ const cv::Mat& limited_to_full_lut() {
   return lut;
 }
 
-cv::Mat luma(const AVFrame* f, LumaMapping mapping) {
+// Recycled gray planes of one decoder instance. A plane is free again when
+// nothing but the pool refers to it (cv::Mat's atomic reference count): a
+// fresh 300 KB buffer per frame is memory the allocator maps and trims again,
+// and its page faults and copy were ~13 % of superpose's CPU (perf, 0.18 s
+// per 10 s of 640x480). The decoder's own buffers are not handed out
+// instead: MJPEG leaves a damaged frame's undecoded blocks as the buffer
+// held, and which buffer it gets would then depend on how many frames the
+// consumer still holds, i.e. on timing.
+class PlanePool {
+ public:
+  cv::Mat get(int rows, int cols) {
+    for (const auto& m : planes_)
+      if (m.rows == rows && m.cols == cols && __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1)
+        return m;
+    cv::Mat m(rows, cols, CV_8U);
+    if (planes_.size() < kMax) planes_.push_back(m);
+    return m;
+  }
+
+ private:
+  // More frames than this in flight (queues of the reader and the
+  // prefetcher) get buffers of their own.
+  static constexpr std::size_t kMax = 64;
+  std::vector<cv::Mat> planes_;
+};
+
+cv::Mat luma(const AVFrame* f, LumaMapping mapping, PlanePool& pool) {
   if (!has_luma_plane(static_cast<AVPixelFormat>(f->format)))
     throw InputError(std::string("a frame changes to pixel format ") +
                      (av_get_pix_fmt_name(static_cast<AVPixelFormat>(f->format))
@@ -94,7 +120,7 @@ cv::Mat luma(const AVFrame* f, LumaMapping mapping) {
                           : "?") +
                      ", which has no 8-bit luma plane; set {SuperpositionOptions.video_reader} to opencv");
   const cv::Mat y(f->height, f->width, CV_8U, f->data[0], static_cast<std::size_t>(f->linesize[0]));
-  cv::Mat out;
+  cv::Mat out = pool.get(f->height, f->width);
   if (mapping == LumaMapping::ExpandLimited && !full_range(f))
     cv::LUT(y, limited_to_full_lut(), out);
   else
@@ -165,7 +191,7 @@ struct Stamp {
     return ts == AV_NOPTS_VALUE ? std::nan("") : static_cast<double>(ts - start) * tb * 1000.0;
   }
 };
-int decode(AVCodecContext* c, AVFrame* frame, const AVPacket* pkt, const Stamp& stamp,
+int decode(AVCodecContext* c, AVFrame* frame, PlanePool& pool, const AVPacket* pkt, const Stamp& stamp,
            LumaMapping mapping, bool use_packet_time, std::vector<Decoded>* out) {
   int errors = 0;
   if (avcodec_send_packet(c, pkt) < 0) ++errors;
@@ -182,7 +208,7 @@ int decode(AVCodecContext* c, AVFrame* frame, const AVPacket* pkt, const Stamp& 
     Decoded d;
     d.pos_ms = stamp.ms(ts);
     try {
-      d.gray = luma(frame, mapping);
+      d.gray = luma(frame, mapping, pool);
     } catch (...) {
       av_frame_unref(frame);
       throw;
@@ -213,6 +239,7 @@ struct LibavReader::Impl {
   // Serial path: one context, libavcodec's threads.
   AVCodecContext* ctx = nullptr;
   AVFrame* frame = nullptr;
+  PlanePool pool;
 
   // Packet-parallel path.
   struct Job {
@@ -225,6 +252,7 @@ struct LibavReader::Impl {
   struct Worker {
     AVCodecContext* ctx = nullptr;
     AVFrame* frame = nullptr;
+    PlanePool pool;
     std::deque<Job*> queue;
     std::thread th;
   };
@@ -317,7 +345,7 @@ struct LibavReader::Impl {
       int errs = 0;
       std::exception_ptr failure;
       try {
-        errs = decode(w.ctx, w.frame, job->pkt.get(), stamp, opt.luma, true, &frames);
+        errs = decode(w.ctx, w.frame, w.pool, job->pkt.get(), stamp, opt.luma, true, &frames);
       } catch (...) {
         failure = std::current_exception();
       }
@@ -400,7 +428,7 @@ struct LibavReader::Impl {
         PacketPtr p = read_packet();
         if (!p) eof = true;
         std::vector<Decoded> frames;
-        errors += decode(ctx, frame, p.get(), stamp, opt.luma, false, &frames);
+        errors += decode(ctx, frame, pool, p.get(), stamp, opt.luma, false, &frames);
         for (auto& d : frames) ready.push_back(std::move(d));
       }
       while (skip > 0 && !ready.empty()) {
