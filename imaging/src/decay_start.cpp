@@ -5,6 +5,7 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "crossings.hpp"
 #include "parallel.hpp"
 
 namespace selfcharge::imaging {
@@ -81,9 +82,10 @@ bool LevelSensitivityOptions::IsValid(std::string* error) const {
 
 namespace {
 // Heights crossed at `level`, as fit input (only the superpositions crossed).
-RateEstimate fit_at_level(const RowProfiles& p, std::span<const double> t, double level,
-                          const RateFit& fit, const CrossingOptions& co, int* points) {
-  const auto hs = crossing_heights(p, level, co);
+RateEstimate fit_at_level(const RowProfiles& p, const detail::SmoothedProfiles& sp,
+                          std::span<const double> t, double level, const RateFit& fit,
+                          const CrossingOptions& co, int* points) {
+  const auto hs = detail::crossing_heights(p, sp, level, co);
   std::vector<double> tt, hh, ee;
   for (std::size_t k = 0; k < hs.size(); ++k) {
     if (!hs[k].found || !(hs[k].stderr_px > 0)) continue;
@@ -113,7 +115,9 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
   LevelSensitivity s;
   s.chosen_level = choice.value;
   int chosen_points = 0;
-  s.chosen = fit_at_level(p, t, choice.value, fit, o.crossing, &chosen_points);
+  // The smoothing is the same at every level (crossings.hpp): once.
+  const detail::SmoothedProfiles sp = detail::smooth_profiles(p, o.crossing.smooth_rows);
+  s.chosen = fit_at_level(p, sp, t, choice.value, fit, o.crossing, &chosen_points);
   const double lo = choice.noise_floor, hi = choice.upper_limit;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   s.a_min = kNaN;
@@ -124,7 +128,7 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
   std::vector<int> fit_points(static_cast<std::size_t>(nl));
   detail::parallel_for(nl, [&](int i) {
     const double L = lo + (hi - lo) * (i + 0.5) / o.levels;
-    fits[static_cast<std::size_t>(i)] = fit_at_level(p, t, L, fit, o.crossing, &fit_points[static_cast<std::size_t>(i)]);
+    fits[static_cast<std::size_t>(i)] = fit_at_level(p, sp, t, L, fit, o.crossing, &fit_points[static_cast<std::size_t>(i)]);
   });
   for (int i = 0; i < nl; ++i) {
     // Cell centres, as choose_level() spaces its candidates.

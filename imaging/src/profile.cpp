@@ -4,9 +4,11 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "crossings.hpp"
 #include "parallel.hpp"
 
 namespace selfcharge::imaging {
@@ -134,11 +136,12 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
     if (p[j - 1] >= level && p[j] < level) break;
   if (j >= n) return c;
 
-  // Per-row noise: given, or from second differences in a +-6 row window.
-  std::vector<double> sig(n);
-  if (perr.size() == n) {
-    for (std::size_t i = 0; i < n; ++i) sig[i] = perr[i];
-  } else {
+  // Per-row noise: given, or from second differences in a +-6 row window
+  // (then the same for every row). Read in place when given: this runs for
+  // every frame of every window at every candidate level.
+  std::vector<double> own;
+  std::span<const double> sig = perr;
+  if (perr.size() != n) {
     std::size_t a = j >= 7 ? j - 6 : 1, b = std::min(n - 1, j + 6);
     double s2 = 0;
     int m = 0;
@@ -147,7 +150,8 @@ CrossingHeight crossing_height(std::span<const double> h, std::span<const double
       s2 += d2 * d2;
       ++m;
     }
-    std::fill(sig.begin(), sig.end(), m > 0 ? std::sqrt(s2 / (6.0 * m)) : 0.0);
+    own.assign(n, m > 0 ? std::sqrt(s2 / (6.0 * m)) : 0.0);
+    sig = own;
   }
 
   double f = (p[j - 1] - level) / (p[j - 1] - p[j]);
@@ -298,13 +302,44 @@ double pooled_correlation_time(std::vector<std::vector<double>> series) {
 }
 }  // namespace
 
-std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
-                                             const CrossingOptions& o) {
+namespace detail {
+
+SmoothedProfiles smooth_profiles(const RowProfiles& p, double smooth_rows) {
+  SmoothedProfiles s;
+  s.smooth_rows = smooth_rows;
+  const std::size_t K = p.profile.size(), nh = p.height_px.size();
+  s.mean.resize(K);
+  s.start.resize(K);
+  s.loo.resize(K);
+  // Each window on its own: the same numbers for any thread count.
+  parallel_for(static_cast<int>(K), [&](int kk) {
+    const auto k = static_cast<std::size_t>(kk);
+    s.start[k] = bed_peak_index(p.profile[k]);
+    smooth(p.profile[k], smooth_rows, s.mean[k]);
+    const std::size_t nf = k < p.frames.size() ? p.frames[k].size() / nh : 0;
+    if (nf < 3) return;
+    const auto& fr = p.frames[k];
+    const auto& mean = p.profile[k];
+    const double n = static_cast<double>(nf);
+    std::vector<double> loo(nh), sm(nh);
+    s.loo[k].resize(nf * nh);
+    for (std::size_t i = 0; i < nf; ++i) {
+      for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
+      smooth(loo, smooth_rows, sm);
+      std::copy(sm.begin(), sm.end(), s.loo[k].begin() + static_cast<std::ptrdiff_t>(i * nh));
+    }
+  });
+  return s;
+}
+
+std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, const SmoothedProfiles& sp,
+                                             double level, const CrossingOptions& o) {
+  if (sp.smooth_rows != o.smooth_rows || sp.mean.size() != p.profile.size())
+    throw std::logic_error("crossing_heights: smoothed profiles of other options or profiles");
   std::vector<CrossingHeight> out;
   std::vector<std::vector<double>> pseudo;  // jackknife pseudo-values per window
   std::vector<std::size_t> jackknifed;      // windows whose stderr is a jackknife
   const std::size_t nh = p.height_px.size();
-  std::vector<double> loo(nh), sm(nh);
   for (std::size_t k = 0; k < p.profile.size(); ++k) {
     std::span<const double> e;
     if (k < p.stderr_.size()) {
@@ -313,19 +348,17 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
       // below gives the reported uncertainty).
       e = p.stderr_[k];
     }
-    const std::size_t start = bed_peak_index(p.profile[k]);
-    smooth(p.profile[k], o.smooth_rows, sm);
-    auto c = crossing_height(p.height_px, sm, level, start, e, o);
+    const std::size_t start = sp.start[k];
+    auto c = crossing_height(p.height_px, sp.mean[k], level, start, e, o);
     std::size_t nf = k < p.frames.size() ? p.frames[k].size() / nh : 0;
     if (c.found && nf >= 3) {
       const auto& fr = p.frames[k];
-      const auto& mean = p.profile[k];
       double n = static_cast<double>(nf), s1 = 0, s2 = 0;
       std::size_t ok = 0;
       std::vector<double> hi(nf);
       for (std::size_t i = 0; i < nf; ++i) {
-        for (std::size_t j = 0; j < nh; ++j) loo[j] = (n * mean[j] - fr[i * nh + j]) / (n - 1);
-        smooth(loo, o.smooth_rows, sm);
+        // The leave-one-frame-out profile, smoothed (smooth_profiles).
+        const std::span<const double> sm(sp.loo[k].data() + i * nh, nh);
         auto ci = crossing_height(p.height_px, sm, level, start, e, o);
         if (!ci.found) continue;
         hi[i] = ci.height_px;
@@ -383,6 +416,13 @@ std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
   return out;
 }
 
+}  // namespace detail
+
+std::vector<CrossingHeight> crossing_heights(const RowProfiles& p, double level,
+                                             const CrossingOptions& o) {
+  return detail::crossing_heights(p, detail::smooth_profiles(p, o.smooth_rows), level, o);
+}
+
 namespace {
 struct LevelBounds {
   double background, floor, upper;
@@ -434,10 +474,14 @@ LevelChoice choose_level(const RowProfiles& p, const LevelOptions& o) {
   scoring.correlated_frames = false;
   // The candidates' crossings (a jackknife over every frame each) are
   // independent: computed on every core, scored in order below.
+  // The smoothing of every window's profiles and leave-one-frame-out
+  // profiles does not depend on the level: done once, not per candidate
+  // (it was ~90 % of this function's CPU).
+  const detail::SmoothedProfiles sp = detail::smooth_profiles(p, scoring.smooth_rows);
   std::vector<std::vector<CrossingHeight>> all(static_cast<std::size_t>(std::max(0, o.candidates)));
   detail::parallel_for(o.candidates, [&](int i) {
     const double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
-    all[static_cast<std::size_t>(i)] = crossing_heights(p, L, scoring);
+    all[static_cast<std::size_t>(i)] = detail::crossing_heights(p, sp, L, scoring);
   });
   for (int i = 0; i < o.candidates; ++i) {
     double L = lb.floor + (lb.upper - lb.floor) * (i + 0.5) / o.candidates;
