@@ -24,7 +24,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
   int pw = std::max(1, static_cast<int>(std::lround(first.width * scale)));
   int ph = std::max(1, static_cast<int>(std::lround(first.height * scale)));
   // Common gray scaling over the whole set: 1st..99.9th percentile of panel 0.
-  std::vector<float> sample = first.pixels;
+  std::vector<float> sample(first.pixels.begin(), first.pixels.end());
   auto pct = [&](std::size_t i) {
     std::nth_element(sample.begin(), sample.begin() + static_cast<long>(i), sample.end());
     return sample[i];

@@ -293,7 +293,7 @@ void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::Superpo
   w.set_between_chunks([] { throw_if_interrupted("while writing analysis.h5; summary.json was not written"); });
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
-  std::vector<float> cube;
+  imaging::PixelBuffer cube;  // huge pages: 61 MB of fresh 4 KB pages cost ~0.2 s of faults
   cube.reserve(K * H * Wd);
   for (const auto& im : set.images) cube.insert(cube.end(), im.pixels.begin(), im.pixels.end());
   w.write("superpositions/images", std::span<const float>(cube), {K, H, Wd},

@@ -9,13 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/imaging/large_buffer.hpp"
+
 namespace selfcharge::imaging {
 
 // A grayscale image in the input's own gray units (0..255 for 8-bit,
 // 0..65535 for 16-bit), row-major, row 0 at the top.
 struct Image {
   int width = 0, height = 0;
-  std::vector<float> pixels;
+  PixelBuffer pixels;  // a std::vector<float> whose large blocks are huge pages
   float at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
 };
 
