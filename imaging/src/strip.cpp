@@ -16,6 +16,14 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
                                const std::vector<CrossingHeight>& heights,
                                const std::string& png_path, int max_panels) {
   if (s.images.empty()) return;
+  const std::string png = superposition_strip_png(s, plate_row, heights, max_panels);
+  if (png.empty()) throw RuntimeError("cannot encode " + png_path);
+  write_text_atomic(png_path, png);
+}
+
+std::string superposition_strip_png(const SuperpositionSet& s, double plate_row,
+                                    const std::vector<CrossingHeight>& heights, int max_panels) {
+  if (s.images.empty()) return {};
   int n = static_cast<int>(s.images.size());
   int panels = std::min(n, std::max(1, max_panels));
   const Image& first = s.images.front();
@@ -56,9 +64,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
     cv::putText(strip, buf, {x0 + 2, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
   }
-  const std::string png = detail::encode_png_bgr8(strip);
-  if (png.empty()) throw RuntimeError("cannot encode " + png_path);
-  write_text_atomic(png_path, png);
+  return detail::encode_png_bgr8(strip);
 }
 
 }  // namespace selfcharge::imaging

@@ -17,8 +17,14 @@ namespace selfcharge::imaging {
 
 void write_tiff_stack(const SuperpositionSet& s, const std::string& path,
                       const TiffStackOptions& o) {
-  if (s.images.empty()) throw RuntimeError("no superpositions to write to " + path);
   AtomicFile file(path);
+  write_tiff_stack(s, file, o);
+  file.commit();
+}
+
+void write_tiff_stack(const SuperpositionSet& s, AtomicFile& file, const TiffStackOptions& o) {
+  const std::string path = file.final_path().string();
+  if (s.images.empty()) throw RuntimeError("no superpositions to write to " + path);
   // libtiff prints its errors on stderr ("TIFFAppendToStrip: Write error");
   // the return codes below carry them into the one error line instead.
   TIFFSetErrorHandler(nullptr);
@@ -69,7 +75,6 @@ void write_tiff_stack(const SuperpositionSet& s, const std::string& path,
   }
   TIFFClose(tif);
   if (!ok) throw RuntimeError("cannot write " + path + " (disk full?)");
-  file.commit();
 }
 
 }  // namespace selfcharge::imaging

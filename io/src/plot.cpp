@@ -73,6 +73,14 @@ std::string datablock(const std::string& name, const std::vector<std::vector<dou
 }
 
 bool render_png(const std::string& script, const std::filesystem::path& png, PlotSize size) {
+  std::vector<AtomicFile> staged;
+  const bool ok = render_png_staged(script, png, staged, size);
+  for (auto& f : staged) f.commit();
+  return ok;
+}
+
+bool render_png_staged(const std::string& script, const std::filesystem::path& png,
+                       std::vector<AtomicFile>& staged, PlotSize size) {
   std::filesystem::path gp = png;
   gp.replace_extension(".gp");
   AtomicFile out(png);
@@ -90,7 +98,9 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
   // A script that cannot be written means the output directory cannot take
   // files (disk full, permissions): that fails the run like any other output
   // (one error line), where a missing gnuplot only warns.
-  write_text_atomic(gp, saved.str());
+  AtomicFile script_file(gp);
+  write_text_atomic(script_file.tmp_path(), saved.str());
+  staged.push_back(std::move(script_file));
   // gnuplot reads a script from stdin one byte per read() (it treats stdin
   // as interactive): a 0.5 MB profile script cost ~1 s of CPU that way
   // against 0.2 s from a file (measured, docs/imaging.md "Speed"). So the
@@ -108,7 +118,7 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
                  png.c_str(), gp.c_str());
     return false;
   }
-  out.commit();
+  staged.push_back(std::move(out));
   return true;
 }
 

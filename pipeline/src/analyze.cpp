@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <exception>
+#include <functional>
 #include <future>
 
 #include "analyze_plots.hpp"
@@ -393,6 +395,41 @@ void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, co
   w.close();
 }
 
+// Work beside the main line of run_analyze, one thread per task. Every task
+// is joined before the destructor returns (tasks refer to the stages and the
+// output directory); get_all() waits for all and rethrows the first failure
+// in the order the tasks were started.
+class Tasks {
+ public:
+  Tasks() = default;
+  Tasks(const Tasks&) = delete;
+  Tasks& operator=(const Tasks&) = delete;
+  ~Tasks() {
+    for (auto& f : tasks_)
+      if (f.valid()) f.wait();
+  }
+  std::size_t start(std::function<void()> task) {
+    tasks_.push_back(std::async(std::launch::async, std::move(task)));
+    return tasks_.size() - 1;
+  }
+  void get(std::size_t i) { tasks_[i].get(); }
+  void get_all() {
+    std::exception_ptr first;
+    for (auto& f : tasks_) {
+      if (!f.valid()) continue;
+      try {
+        f.get();
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+    }
+    if (first) std::rethrow_exception(first);
+  }
+
+ private:
+  std::vector<std::future<void>> tasks_;
+};
+
 // Missing or unreadable inputs are bad input (exit 2), told before any
 // output exists; a pattern's frames are checked by the reader.
 void check_input_readable(const std::string& input) {
@@ -417,55 +454,63 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   const std::string unwritten = "; nothing was written";
   superpose_stage(o, ctx, s);
   throw_if_interrupted("after reading " + o.input + unwritten);
+  // Each output is written by a task as soon as what it shows is computed,
+  // beside the stages that follow (docs/imaging.md "Speed": start-up,
+  // decoding, then these on every core). The files stay under temporary
+  // names until every stage and task has succeeded; then they are renamed
+  // and summary.json, written last, marks the output complete. A failure or
+  // a signal anywhere leaves nothing of this run. The tasks only read stage
+  // results that are final when they start; one thread at a time uses HDF5
+  // (the cube's task, then write_analysis_h5 after it), as its
+  // non-thread-safe build requires.
   io::H5Writer h5(out.file("analysis.h5"));
-  std::future<void> cube = std::async(std::launch::async, [&] { write_cube(h5, o, s.set); });
-  // Whatever happens below, the cube's thread ends before h5 and s go away.
-  struct Join {
-    std::future<void>& f;
-    ~Join() {
-      if (f.valid()) f.wait();
-    }
-  } join_cube{cube};
+  std::vector<AtomicFile> tif_file, strip_file, profiles_png, height_fit_png, sensitivity_png;
+  Tasks tasks;  // joined before the files above and h5, s and out go away
+  const auto cube = tasks.start([&] { write_cube(h5, o, s.set); });
+  tasks.start([&] {
+    AtomicFile f(out.file("superpositions.tif"));
+    imaging::write_tiff_stack(s.set, f, {o.superposition.window_s, o.px_per_mm});
+    tif_file.push_back(std::move(f));
+  });
   plate_stage(o, s);
   height_stage(o, s);
   throw_if_interrupted("after the heights" + unwritten);
+  tasks.start([&] {
+    plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t, profiles_png);
+  });
+  tasks.start([&] {
+    AtomicFile f(out.file("superpositions.png"));
+    const std::string png = imaging::superposition_strip_png(s.set, s.plate_row, s.crossings);
+    if (png.empty()) throw RuntimeError("cannot encode " + f.final_path().string());
+    write_text_atomic(f.tmp_path(), png);
+    strip_file.push_back(std::move(f));
+  });
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
   throw_if_interrupted("after the fit" + unwritten);
+  tasks.start([&] {
+    plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit, height_fit_png);
+  });
   sensitivity_stage(o, s);
   throw_if_interrupted("before writing the outputs" + unwritten);
+  if (s.have_sensitivity)
+    tasks.start([&] {
+      plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity, sensitivity_png);
+    });
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
-  // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
-  // they only read what is computed above.
-  // A signal is honoured between the figures (each a gnuplot run).
   const std::string writing = "while writing the outputs; summary.json was not written";
-  auto plots = std::async(std::launch::async, [&] {
-    imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
-                                       out.file("superpositions.png").string());
-    throw_if_interrupted(writing);
-    imaging::write_tiff_stack(s.set, out.file("superpositions.tif").string(),
-                              {o.superposition.window_s, o.px_per_mm});
-    throw_if_interrupted(writing);
-    plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
-    throw_if_interrupted(writing);
-    plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
-    throw_if_interrupted(writing);
-    if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
-  });
-  try {
-    cube.get();  // rethrows a failure (or an interruption) of the cube's write
-    write_analysis_h5(h5, s, r.summary["config"], ctx);
-    throw_if_interrupted(writing);
-    io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
-  } catch (...) {
-    plots.wait();
-    throw;
-  }
-  plots.get();  // rethrows a failure of the figure thread
-  // The last moment to stop: summary.json marks the output complete.
+  tasks.get(cube);  // rethrows a failure (or an interruption) of the cube's write
+  write_analysis_h5(h5, s, r.summary["config"], ctx);
   throw_if_interrupted(writing);
+  io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
+  tasks.get_all();  // rethrows the first failure, in the order the tasks started
+  // The last moment to stop: then the figures and the stack take their
+  // names and summary.json marks the output complete.
+  throw_if_interrupted(writing);
+  for (auto* files : {&tif_file, &strip_file, &profiles_png, &height_fit_png, &sensitivity_png})
+    for (auto& f : *files) f.commit();
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();
 

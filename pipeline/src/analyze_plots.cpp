@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "selfcharge/io/plot.hpp"
@@ -10,15 +11,25 @@ namespace selfcharge::pipeline {
 
 void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
                    const imaging::LevelChoice& level, double to_unit, const std::string& unit,
-                   const std::vector<double>& t) {
+                   const std::vector<double>& t, std::vector<AtomicFile>& staged) {
   std::ostringstream gp;
   std::vector<double> height = p.height_px;
   for (auto& v : height) v *= to_unit;
   double gmax = level.background;
   for (auto& prof : p.profile) gmax = std::max(gmax, *std::max_element(prof.begin(), prof.end()));
   const double xmin = level.background - 0.05 * (gmax - level.background);
-  for (std::size_t k = 0; k < p.profile.size(); ++k)
-    gp << io::datablock("p" + std::to_string(k), {p.profile[k], height});
+  // Each profile's time (its colour) is a third data column, not a constant
+  // expression "using 1:2:(t)": gnuplot evaluates an expression at every
+  // point and installs a SIGFPE handler around each evaluation, 41,000
+  // rt_sigaction calls for this figure, half of its 0.2 s of CPU (strace,
+  // perf). The value is the one the expression held (the script's default
+  // 6 significant digits), so the PNG is the same.
+  for (std::size_t k = 0; k < p.profile.size(); ++k) {
+    std::ostringstream tk;
+    tk << t[k];
+    const std::vector<double> colour(height.size(), std::strtod(tk.str().c_str(), nullptr));
+    gp << io::datablock("p" + std::to_string(k), {p.profile[k], height, colour});
+  }
   gp << "set title 'Row profiles of the superpositions (mean over ROI columns)'\n"
      << "set xlabel 'gray level'\nset ylabel 'height above plate [" << unit << "]'\n"
      << "set key outside right\nset grid\n"
@@ -38,15 +49,15 @@ void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles&
      << t.back() << "]\nset cblabel 't [s]'\n";
   gp << "plot ";
   for (std::size_t k = 0; k < p.profile.size(); ++k)
-    gp << (k ? ", " : "") << "$p" << k << " using 1:2:(" << t[k]
-       << ") with lines lw 1.5 lc palette notitle";
+    gp << (k ? ", " : "") << "$p" << k << " using 1:2:3 with lines lw 1.5 lc palette notitle";
   gp << "\n";
-  io::render_png(gp.str(), png);
+  io::render_png_staged(gp.str(), png, staged);
 }
 
 void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
                      const std::vector<double>& h, const std::vector<double>& herr,
-                     const fit::ExpDecayResult& fr, const std::string& unit) {
+                     const fit::ExpDecayResult& fr, const std::string& unit,
+                     std::vector<AtomicFile>& staged) {
   std::vector<double> tm, hm, lo, hi;
   for (int i = 0; i <= 200; ++i) {
     double tt = t.front() + (t.back() - t.front()) * i / 200.0;
@@ -71,10 +82,11 @@ void plot_height_fit(const std::filesystem::path& png, const std::vector<double>
      << "set title ''\nset xlabel 't [s]'\nset ylabel 'residual [" << unit << "]'\nset size 1,0.3\n"
      << "plot $d using 1:4:3 with yerrorbars pt 7 ps 0.6 lc rgb 'black' notitle, 0 with lines lc rgb 'gray' notitle\n"
      << "unset multiplot\n";
-  io::render_png(gp.str(), png);
+  io::render_png_staged(gp.str(), png, staged);
 }
 
-void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v) {
+void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v,
+                            std::vector<AtomicFile>& staged) {
   std::vector<double> L, a, lo, hi;
   for (std::size_t k = 0; k < v.level.size(); ++k)
     if (std::isfinite(v.a_per_s[k])) {
@@ -97,7 +109,7 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
   if (v.chosen.ok)
     gp << ", $c using 1:2:3:4 with yerrorbars pt 5 ps 1.5 lc rgb '#d62728' title 'the fit at the chosen level'";
   gp << "\n";
-  io::render_png(gp.str(), png);
+  io::render_png_staged(gp.str(), png, staged);
 }
 
 }  // namespace selfcharge::pipeline

@@ -365,6 +365,9 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
 void write_superposition_strip(const SuperpositionSet& s, double plate_row,
                                const std::vector<CrossingHeight>& heights,
                                const std::string& png_path, int max_panels = 12);
+// The same strip as PNG bytes (for a caller that writes it with other outputs).
+std::string superposition_strip_png(const SuperpositionSet& s, double plate_row,
+                                    const std::vector<CrossingHeight>& heights, int max_panels = 12);
 
 // Pixel-wise mean of all superpositions (the plate detection's image).
 Image mean_image(const SuperpositionSet& s);

@@ -7,6 +7,7 @@
 // size as X/YResolution in pixels per mm with unit=mm.
 #include <string>
 
+#include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 
 namespace selfcharge::imaging {
@@ -19,5 +20,8 @@ struct TiffStackOptions {
 // Written atomically (temporary + rename). Throws RuntimeError on failure.
 void write_tiff_stack(const SuperpositionSet& s, const std::string& path,
                       const TiffStackOptions& options);
+// Writes the stack to `file`'s temporary and leaves committing (the rename)
+// to the caller, who commits it with the run's other outputs.
+void write_tiff_stack(const SuperpositionSet& s, AtomicFile& file, const TiffStackOptions& options);
 
 }  // namespace selfcharge::imaging

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/core/atomic_file.hpp"
+
 namespace selfcharge::io {
 
 // "$name << EOD ... EOD" with one row per index; columns must have equal length.
@@ -22,5 +24,12 @@ struct PlotSize {
 // the figure can be regenerated. Returns false (and prints one warning line on
 // stderr) when gnuplot is missing or fails: a missing plot never fails a run.
 bool render_png(const std::string& script, const std::filesystem::path& png, PlotSize size = {});
+
+// As render_png, but the PNG and its script are left under their temporary
+// names and moved into `staged`, for the caller to commit (rename) with the
+// rest of a run's outputs once the run has succeeded: a figure drawn beside
+// a computation that then fails replaces nothing in an existing directory.
+bool render_png_staged(const std::string& script, const std::filesystem::path& png,
+                       std::vector<AtomicFile>& staged, PlotSize size = {});
 
 }  // namespace selfcharge::io
