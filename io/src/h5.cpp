@@ -96,14 +96,26 @@ struct H5Writer::Impl {
   void write(H5Writer& w, const std::string& path, std::span<const T> data,
              const std::vector<std::size_t>& dims, const DatasetMeta& meta, hid_t mem_type,
              hid_t file_type) {
-    silence_this_thread();
     if (product(dims) != data.size())
       throw RuntimeError("internal: dataset " + path + " dims do not match data size");
+    const std::size_t row = dims.empty() || dims[0] == 0 ? 0 : data.size() / dims[0];
+    write_rows<T>(w, path, data.empty() ? nullptr : data.data(), [&](std::size_t k) { return data.data() + k * row; },
+                  dims, meta, mem_type, file_type);
+  }
+
+  // The dataset of `dims` whose row k (index k of the first dimension) is at
+  // row(k); `all` is the whole of it when it is contiguous (else null).
+  template <class T, class Row>
+  void write_rows(H5Writer& w, const std::string& path, const T* all, const Row& row,
+                  const std::vector<std::size_t>& dims, const DatasetMeta& meta, hid_t mem_type,
+                  hid_t file_type) {
+    silence_this_thread();
+    const std::size_t total = product(dims);
     auto hd = to_h(dims);
     Id space(H5Screate_simple(static_cast<int>(hd.size()), hd.data(), nullptr), H5Sclose);
     Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     // Chunk + deflate large datasets (superpositions); small ones stay contiguous.
-    if (data.size() > 4096 && !hd.empty()) {
+    if (total > 4096 && !hd.empty()) {
       std::vector<hsize_t> chunk = hd;
       chunk[0] = 1;
       if (hd.size() == 1) chunk[0] = std::min<hsize_t>(hd[0], 65536);
@@ -117,21 +129,27 @@ struct H5Writer::Impl {
     }
     Id ds(H5Dcreate2(fid, path.c_str(), file_type, space, lcpl(), dcpl, H5P_DEFAULT), H5Dclose);
     if (ds < 0) fail("create dataset", path);
-    if (!data.empty() && between_chunks && data.size() > 4096 && hd.size() > 1 && hd[0] > 1) {
+    if (total > 0 && (between_chunks || !all) && total > 4096 && hd.size() > 1 && hd[0] > 1) {
       // One chunk row (chunk[0] = 1) per call, the hook between them.
-      const std::size_t row = data.size() / hd[0];
       std::vector<hsize_t> start(hd.size(), 0), count = hd;
       count[0] = 1;
       Id mem(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
       for (hsize_t k = 0; k < hd[0]; ++k) {
-        if (k > 0) between_chunks();
+        if (k > 0 && between_chunks) between_chunks();
         start[0] = k;
         check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
               "select", path);
-        check(H5Dwrite(ds, mem_type, mem, space, H5P_DEFAULT, data.data() + k * row), "write", path);
+        check(H5Dwrite(ds, mem_type, mem, space, H5P_DEFAULT, row(static_cast<std::size_t>(k))), "write", path);
       }
-    } else if (!data.empty()) {
-      check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "write", path);
+    } else if (total > 0) {
+      std::vector<T> joined;  // rows of a small dataset (or one row): one write
+      if (!all) {
+        const std::size_t n = total / dims[0];
+        joined.reserve(total);
+        for (std::size_t k = 0; k < dims[0]; ++k) joined.insert(joined.end(), row(k), row(k) + n);
+        all = joined.data();
+      }
+      check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, all), "write", path);
     }
     set_meta(meta, path, w);
   }
@@ -165,6 +183,10 @@ void H5Writer::write(const std::string& p, std::span<const double> d,
 void H5Writer::write(const std::string& p, std::span<const float> d,
                      const std::vector<std::size_t>& dims, const DatasetMeta& m) {
   impl_->write(*this, p, d, dims, m, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+}
+void H5Writer::write_rows(const std::string& p, const std::function<const float*(std::size_t)>& row,
+                          const std::vector<std::size_t>& dims, const DatasetMeta& m) {
+  impl_->write_rows<float>(*this, p, nullptr, row, dims, m, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
 }
 void H5Writer::write(const std::string& p, std::span<const std::int64_t> d,
                      const std::vector<std::size_t>& dims, const DatasetMeta& m) {

@@ -283,11 +283,12 @@ std::string gray_units(const imaging::SuperpositionSet& set) {
 }
 
 // The superposition cube, the largest output (61 MB of float32 for 10 s of
-// 640x480 at 0.2 s windows; io compresses it with shuffle + deflate, ~1 s of
-// CPU). It depends on the superpositions only, so run_analyze writes it on a
-// background thread while the plate, the level, the fit and the level
-// sensitivity are computed (none of which touches HDF5: one thread at a time
-// uses the library, as its non-thread-safe build requires).
+// 640x480 at 0.2 s windows; uncompressed unless compress_cube: shuffle +
+// deflate cost ~0.6 s of CPU). It depends on the superpositions only, so
+// run_analyze writes it on a task of its own while the plate, the level, the
+// fit and the level sensitivity are computed (none of which touches HDF5:
+// one thread at a time uses the library, as its non-thread-safe build
+// requires).
 void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::SuperpositionSet& set) {
   w.set_deflate(o.compress_cube);
   const auto& first = set.images.front();
@@ -295,12 +296,12 @@ void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::Superpo
   w.set_between_chunks([] { throw_if_interrupted("while writing analysis.h5; summary.json was not written"); });
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
-  imaging::PixelBuffer cube;  // huge pages: 61 MB of fresh 4 KB pages cost ~0.2 s of faults
-  cube.reserve(K * H * Wd);
-  for (const auto& im : set.images) cube.insert(cube.end(), im.pixels.begin(), im.pixels.end());
-  w.write("superpositions/images", std::span<const float>(cube), {K, H, Wd},
-          {gray_units(set), std::string(imaging::to_string(o.superposition.combine)) +
-                                " of the frames in each window"});
+  // Image by image from the superpositions themselves: joining them first
+  // was a 61 MB copy into fresh memory (~0.1 s of page faults and copying).
+  w.write_rows("superpositions/images", [&](std::size_t k) { return set.images[k].pixels.data(); },
+               {K, H, Wd},
+               {gray_units(set), std::string(imaging::to_string(o.superposition.combine)) +
+                                     " of the frames in each window"});
   w.set_deflate(true);
 }
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -97,4 +98,54 @@ TEST(H5Writer, AbandonedWriterLeavesNoFile) {
 
 TEST(H5Writer, UnwritableLocationIsARuntimeError) {
   EXPECT_THROW(H5Writer("/proc/selfcharge_no/x.h5"), RuntimeError);
+}
+
+// write_rows (rows in separate buffers) makes the dataset write() makes of
+// the joined rows: same values, shape, type, chunks and filters (h5py reads
+// both), for a large dataset (written row by row) and a small one (joined).
+TEST(H5Writer, RowsFromSeparateBuffersMakeTheJoinedDataset) {
+  fs::path d = tmpdir();
+  fs::path f = d / "rows.h5";
+  for (const auto& [K, H, W] : {std::array<std::size_t, 3>{5, 30, 40}, std::array<std::size_t, 3>{3, 4, 5}}) {
+    std::vector<std::vector<float>> rows(K);
+    std::vector<float> joined;
+    for (std::size_t k = 0; k < K; ++k)
+      for (std::size_t i = 0; i < H * W; ++i) {
+        rows[k].push_back(static_cast<float>(k * 1000 + i) * 0.5f);
+        joined.push_back(rows[k].back());
+      }
+    {
+      H5Writer w(f);
+      w.set_deflate(false);
+      int hooks = 0;
+      w.set_between_chunks([&] { ++hooks; });
+      w.write_rows("r", [&](std::size_t k) { return rows[k].data(); }, {K, H, W}, {"gray", "rows"});
+      w.write("j", std::span<const float>(joined), {K, H, W}, {"gray", "rows"});
+      EXPECT_EQ(hooks, K * H * W > 4096 ? 2 * static_cast<int>(K - 1) : 0);
+      w.close();
+    }
+    fs::path py = d / "rows.py";
+    std::ofstream(py) << R"(import h5py, numpy as np, sys
+f = h5py.File(sys.argv[1], 'r')
+r, j = f['r'], f['j']
+assert r.shape == j.shape == tuple(int(x) for x in sys.argv[2:5]), (r.shape, j.shape)
+assert r.dtype == j.dtype == np.float32
+assert r.chunks == j.chunks and r.compression == j.compression and r.shuffle == j.shuffle, (r.chunks, j.chunks)
+assert np.array_equal(r[()], j[()])
+assert r[1, 2, 3] == (1000 + 2 * int(sys.argv[4]) + 3) * 0.5
+assert dict(r.attrs) == dict(j.attrs)
+print('rows-ok')
+)";
+    const std::string cmd = "/usr/bin/python3 " + py.string() + " " + f.string() + " " +
+                            std::to_string(K) + " " + std::to_string(H) + " " + std::to_string(W) + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    char buf[4096];
+    std::string out;
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    EXPECT_EQ(pclose(p), 0) << out;
+    EXPECT_NE(out.find("rows-ok"), std::string::npos) << out;
+    fs::remove(f);
+  }
+  fs::remove_all(d);
 }

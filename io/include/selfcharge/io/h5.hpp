@@ -66,6 +66,13 @@ class H5Writer {
              const std::vector<std::size_t>& dims, const DatasetMeta& meta);
   void write(const std::string& path, std::span<const std::uint16_t> data,
              const std::vector<std::size_t>& dims, const DatasetMeta& meta);
+  // A float dataset whose rows (index k of the first of >= 2 dimensions)
+  // are separate buffers, row(k) pointing at the product of the other dims
+  // values: the same dataset as write() of them joined, without the copy
+  // that joins them (analyze's 61 MB cube of superpositions). Rows are
+  // written one per call, the between_chunks hook between them.
+  void write_rows(const std::string& path, const std::function<const float*(std::size_t)>& row,
+                  const std::vector<std::size_t>& dims, const DatasetMeta& meta);
   // Variable-length string dataset (1-D).
   void write_strings(const std::string& path, const std::vector<std::string>& data);
 
