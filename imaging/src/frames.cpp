@@ -375,6 +375,31 @@ class FrameClock {
   std::vector<double> container_dt_;
 };
 
+// dst[x] += src[x] over a row, and the integer sum of src over [rx, rx + rw)
+// (exact: the row mean is what cv::reduce gave). Once per row of every frame,
+// so compiled for AVX-512 and AVX2 as well, picked at load time by the CPU:
+// 33 ms instead of ~90 ms per 1100 640x480 frames (the baseline x86-64 build
+// has SSE2 only). The same numbers on every path: each element is one
+// rounding-free add of an integer-valued float.
+template <class T>
+std::uint64_t add_row_sum_impl(const T* src, float* dst, int cols, int rx, int rw) {
+  for (int x = 0; x < cols; ++x) dst[x] += static_cast<float>(src[x]);
+  std::uint64_t sum = 0;
+  for (int x = rx; x < rx + rw; ++x) sum += src[x];
+  return sum;
+}
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define SELFCHARGE_ROW_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#else
+#define SELFCHARGE_ROW_CLONES
+#endif
+SELFCHARGE_ROW_CLONES std::uint64_t add_row_sum(const std::uint8_t* src, float* dst, int cols, int rx, int rw) {
+  return add_row_sum_impl(src, dst, cols, rx, rw);
+}
+SELFCHARGE_ROW_CLONES std::uint64_t add_row_sum(const std::uint16_t* src, float* dst, int cols, int rx, int rw) {
+  return add_row_sum_impl(src, dst, cols, rx, rw);
+}
+
 // Stage 2: one window's running sums (the combined image, the per-frame row
 // means over the ROI columns and their squares) and its flush into the set.
 class WindowAccumulator {
@@ -422,12 +447,7 @@ class WindowAccumulator {
   // Adds row y of f to the window sum; returns its mean over [rx, rx + rw).
   template <class T>
   double add_row(const cv::Mat& f, int y, int rx, int rw) {
-    const T* src = f.ptr<T>(y);
-    float* dst = acc_.ptr<float>(y);
-    for (int x = 0; x < f.cols; ++x) dst[x] += static_cast<float>(src[x]);
-    // Integer sum: exact, and the row mean is what cv::reduce gave.
-    std::uint64_t sum = 0;
-    for (int x = rx; x < rx + rw; ++x) sum += src[x];
+    const std::uint64_t sum = add_row_sum(f.ptr<T>(y), acc_.ptr<float>(y), f.cols, rx, rw);
     return static_cast<double>(sum) / rw;
   }
 
