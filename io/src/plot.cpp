@@ -7,6 +7,7 @@
 
 #include <csignal>
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -53,23 +54,28 @@ int run_gnuplot(const std::filesystem::path& script) {
 }  // namespace
 
 std::string datablock(const std::string& name, const std::vector<std::vector<double>>& cols) {
-  std::ostringstream os;
-  os.precision(10);
-  os << "$" << name << " << EOD\n";
-  std::size_t n = cols.empty() ? 0 : cols[0].size();
+  // Numbers as printf's %.10g (what an ostream at precision 10 wrote) by
+  // std::to_chars, without the stream's per-number locale machinery: the
+  // profile figure's block is ~65,000 numbers.
+  std::string out = "$" + name + " << EOD\n";
+  const std::size_t n = cols.empty() ? 0 : cols[0].size();
+  out.reserve(out.size() + n * cols.size() * 12 + 4);
+  char buf[32];
   for (std::size_t r = 0; r < n; ++r) {
     for (std::size_t c = 0; c < cols.size(); ++c) {
-      double v = cols[c][r];
-      if (c) os << ' ';
-      if (std::isfinite(v))
-        os << v;
-      else
-        os << "NaN";
+      const double v = cols[c][r];
+      if (c) out += ' ';
+      if (std::isfinite(v)) {
+        const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10);
+        out.append(buf, res.ptr);
+      } else {
+        out += "NaN";
+      }
     }
-    os << '\n';
+    out += '\n';
   }
-  os << "EOD\n";
-  return os.str();
+  out += "EOD\n";
+  return out;
 }
 
 bool render_png(const std::string& script, const std::filesystem::path& png, PlotSize size) {
