@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <sstream>
 
 #include "selfcharge/core/atomic_file.hpp"
@@ -85,15 +86,26 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
   return ok;
 }
 
-bool render_png_staged(const std::string& script, const std::filesystem::path& png,
-                       std::vector<AtomicFile>& staged, PlotSize size) {
+namespace {
+
+// One figure's files: the saved script (committed with the PNG), the PNG
+// under its temporary name and the script gnuplot runs, which writes there.
+struct Prepared {
+  std::filesystem::path png, gp;
+  AtomicFile script_file, out, render;
+};
+
+std::unique_ptr<Prepared> prepare(const std::string& script, const std::filesystem::path& png,
+                                  PlotSize size) {
   std::filesystem::path gp = png;
   gp.replace_extension(".gp");
-  AtomicFile out(png);
+  auto f = std::unique_ptr<Prepared>(new Prepared{
+      png, gp, AtomicFile(gp), AtomicFile(png),
+      AtomicFile(png.parent_path() / ("." + png.filename().string() + ".render.gp"))});
   std::ostringstream full;
   full << "set terminal pngcairo size " << size.width_px << "," << size.height_px
        << " enhanced font 'DejaVu Sans,11'\n"
-       << "set output '" << out.tmp_path().string() << "'\n"
+       << "set output '" << f->out.tmp_path().string() << "'\n"
        << script << "\nunset output\n";
   // The saved script writes to the final name, so a user can rerun it as is.
   std::ostringstream saved;
@@ -104,28 +116,64 @@ bool render_png_staged(const std::string& script, const std::filesystem::path& p
   // A script that cannot be written means the output directory cannot take
   // files (disk full, permissions): that fails the run like any other output
   // (one error line), where a missing gnuplot only warns.
-  AtomicFile script_file(gp);
-  write_text_atomic(script_file.tmp_path(), saved.str());
-  staged.push_back(std::move(script_file));
+  write_text_atomic(f->script_file.tmp_path(), saved.str());
   // gnuplot reads a script from stdin one byte per read() (it treats stdin
   // as interactive): a 0.5 MB profile script cost ~1 s of CPU that way
   // against 0.2 s from a file (measured, docs/imaging.md "Speed"). So the
   // script goes to a temporary file beside the PNG, named on the command line.
-  AtomicFile render(png.parent_path() / ("." + png.filename().string() + ".render.gp"));
-  write_text_atomic(render.tmp_path(), full.str());
-  const int st = run_gnuplot(render.tmp_path());
+  write_text_atomic(f->render.tmp_path(), full.str());
+  return f;
+}
+
+// gnuplot's exit status `st` for `f`: stages its files (true) or warns.
+bool finish(Prepared& f, int st, std::vector<AtomicFile>& staged) {
+  staged.push_back(std::move(f.script_file));
   if (st < 0) {
-    std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n",
-                 png.c_str());
+    std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n", f.png.c_str());
     return false;
   }
-  if (st != 0 || !std::filesystem::exists(out.tmp_path())) {
-    std::fprintf(stderr, "selfcharge: warning: gnuplot failed for %s (script: %s)\n",
-                 png.c_str(), gp.c_str());
+  if (st != 0 || !std::filesystem::exists(f.out.tmp_path())) {
+    std::fprintf(stderr, "selfcharge: warning: gnuplot failed for %s (script: %s)\n", f.png.c_str(),
+                 f.gp.c_str());
     return false;
   }
-  staged.push_back(std::move(out));
+  staged.push_back(std::move(f.out));
   return true;
+}
+
+}  // namespace
+
+bool render_png_staged(const std::string& script, const std::filesystem::path& png,
+                       std::vector<AtomicFile>& staged, PlotSize size) {
+  auto f = prepare(script, png, size);
+  return finish(*f, run_gnuplot(f->render.tmp_path()), staged);
+}
+
+int render_pngs_staged(const std::vector<Figure>& figures, std::vector<AtomicFile>& staged) {
+  if (figures.empty()) return 0;
+  std::vector<std::unique_ptr<Prepared>> fs;
+  for (const auto& fig : figures) fs.push_back(prepare(fig.script, fig.png, fig.size));
+  // One gnuplot for all: each figure's script loaded after `reset session`
+  // (variables, datablocks and settings back to those of a fresh gnuplot:
+  // the PNGs are byte for byte those of one gnuplot per figure, checked by
+  // tests/io/plot_test.cpp). A gnuplot start (its ~100 libraries, fontconfig)
+  // cost ~0.05 s of CPU per figure.
+  std::ostringstream driver;
+  for (const auto& f : fs) driver << "reset session\nload '" << f->render.tmp_path().string() << "'\n";
+  const std::filesystem::path dir = figures.front().png.parent_path();
+  AtomicFile run(dir / ".figures.render.gp");
+  write_text_atomic(run.tmp_path(), driver.str());
+  const int st = run_gnuplot(run.tmp_path());
+  bool all = st == 0;
+  for (const auto& f : fs) all = all && std::filesystem::exists(f->out.tmp_path());
+  int made = 0;
+  for (auto& f : fs) {
+    // A failed run (a figure gnuplot cannot draw stops it): each figure on
+    // its own, so the others are still drawn and only the failed one warns.
+    const int one = all ? 0 : st < 0 ? -1 : run_gnuplot(f->render.tmp_path());
+    made += finish(*f, one, staged) ? 1 : 0;
+  }
+  return made;
 }
 
 }  // namespace selfcharge::io

@@ -19,6 +19,7 @@
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/imaging/tiff_stack.hpp"
 #include "selfcharge/io/h5.hpp"
+#include "selfcharge/io/plot.hpp"
 #include "selfcharge/io/table.hpp"
 #include "selfcharge/pipeline/fit_json.hpp"
 
@@ -305,7 +306,7 @@ void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::Superpo
   w.set_deflate(true);
 }
 
-// Everything else in analysis.h5, after write_cube.
+// Everything else in analysis.h5, after write_cube (run_analyze closes it).
 void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, const JobContext& ctx) {
   const auto& set = s.set;
   const auto& first = set.images.front();
@@ -393,7 +394,6 @@ void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, co
   w.set_attr("/", "command_line", ctx.command_line);
   w.set_attr("/", "time_source", set.time_source);
   w.set_attr("/", "height_unit", s.unit);
-  w.close();
 }
 
 // Work beside the main line of run_analyze, one thread per task. Every task
@@ -465,7 +465,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   // (the cube's task, then write_analysis_h5 after it), as its
   // non-thread-safe build requires.
   io::H5Writer h5(out.file("analysis.h5"));
-  std::vector<AtomicFile> tif_file, strip_file, profiles_png, height_fit_png, sensitivity_png;
+  std::vector<AtomicFile> tif_file, strip_file, figures;
   Tasks tasks;  // joined before the files above and h5, s and out go away
   const auto cube = tasks.start([&] { write_cube(h5, o, s.set); });
   tasks.start([&] {
@@ -477,9 +477,6 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   height_stage(o, s);
   throw_if_interrupted("after the heights" + unwritten);
   tasks.start([&] {
-    plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t, profiles_png);
-  });
-  tasks.start([&] {
     AtomicFile f(out.file("superpositions.png"));
     const std::string png = imaging::superposition_strip_png(s.set, s.plate_row, s.crossings);
     if (png.empty()) throw RuntimeError("cannot encode " + f.final_path().string());
@@ -489,15 +486,21 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
   throw_if_interrupted("after the fit" + unwritten);
-  tasks.start([&] {
-    plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit, height_fit_png);
-  });
   sensitivity_stage(o, s);
   throw_if_interrupted("before writing the outputs" + unwritten);
-  if (s.have_sensitivity)
-    tasks.start([&] {
-      plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity, sensitivity_png);
-    });
+  // The three figures by one gnuplot (io::render_pngs_staged): a gnuplot
+  // per figure, each started as soon as its figure was computed, cost
+  // ~0.1 s more CPU than the earlier start of two of them gained.
+  tasks.start([&] {
+    std::vector<io::Figure> figs{
+        {profiles_script(s.profiles, s.level, s.to_unit, s.unit, s.t), out.file("profiles.png")},
+        {height_fit_script(s.t, s.h, s.herr, s.fit, s.unit), out.file("height_fit.png")}};
+    if (s.have_sensitivity) {
+      std::string sens = level_sensitivity_script(s.sensitivity);
+      if (!sens.empty()) figs.push_back({std::move(sens), out.file("level_sensitivity.png")});
+    }
+    io::render_pngs_staged(figs, figures);
+  });
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
@@ -505,12 +508,16 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   tasks.get(cube);  // rethrows a failure (or an interruption) of the cube's write
   write_analysis_h5(h5, s, r.summary["config"], ctx);
   throw_if_interrupted(writing);
-  io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
+  AtomicFile csv(out.file("heights.csv"));
+  io::write_csv(csv.tmp_path(), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
   tasks.get_all();  // rethrows the first failure, in the order the tasks started
-  // The last moment to stop: then the figures and the stack take their
-  // names and summary.json marks the output complete.
+  // The last moment to stop: then every file takes its name (analysis.h5
+  // first: its close is the one that writes) and summary.json marks the
+  // output complete.
   throw_if_interrupted(writing);
-  for (auto* files : {&tif_file, &strip_file, &profiles_png, &height_fit_png, &sensitivity_png})
+  h5.close();
+  csv.commit();
+  for (auto* files : {&tif_file, &strip_file, &figures})
     for (auto& f : *files) f.commit();
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();

@@ -9,9 +9,8 @@
 
 namespace selfcharge::pipeline {
 
-void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
-                   const imaging::LevelChoice& level, double to_unit, const std::string& unit,
-                   const std::vector<double>& t, std::vector<AtomicFile>& staged) {
+std::string profiles_script(const imaging::RowProfiles& p, const imaging::LevelChoice& level,
+                            double to_unit, const std::string& unit, const std::vector<double>& t) {
   std::ostringstream gp;
   std::vector<double> height = p.height_px;
   for (auto& v : height) v *= to_unit;
@@ -51,13 +50,12 @@ void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles&
   for (std::size_t k = 0; k < p.profile.size(); ++k)
     gp << (k ? ", " : "") << "$p" << k << " using 1:2:3 with lines lw 1.5 lc palette notitle";
   gp << "\n";
-  io::render_png_staged(gp.str(), png, staged);
+  return gp.str();
 }
 
-void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
-                     const std::vector<double>& h, const std::vector<double>& herr,
-                     const fit::ExpDecayResult& fr, const std::string& unit,
-                     std::vector<AtomicFile>& staged) {
+std::string height_fit_script(const std::vector<double>& t, const std::vector<double>& h,
+                              const std::vector<double>& herr, const fit::ExpDecayResult& fr,
+                              const std::string& unit) {
   std::vector<double> tm, hm, lo, hi;
   for (int i = 0; i <= 200; ++i) {
     double tt = t.front() + (t.back() - t.front()) * i / 200.0;
@@ -82,11 +80,10 @@ void plot_height_fit(const std::filesystem::path& png, const std::vector<double>
      << "set title ''\nset xlabel 't [s]'\nset ylabel 'residual [" << unit << "]'\nset size 1,0.3\n"
      << "plot $d using 1:4:3 with yerrorbars pt 7 ps 0.6 lc rgb 'black' notitle, 0 with lines lc rgb 'gray' notitle\n"
      << "unset multiplot\n";
-  io::render_png_staged(gp.str(), png, staged);
+  return gp.str();
 }
 
-void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v,
-                            std::vector<AtomicFile>& staged) {
+std::string level_sensitivity_script(const imaging::LevelSensitivity& v) {
   std::vector<double> L, a, lo, hi;
   for (std::size_t k = 0; k < v.level.size(); ++k)
     if (std::isfinite(v.a_per_s[k])) {
@@ -95,7 +92,7 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
       lo.push_back(v.a_ci95_lo[k]);
       hi.push_back(v.a_ci95_hi[k]);
     }
-  if (L.empty()) return;
+  if (L.empty()) return {};
   std::ostringstream gp;
   gp << io::datablock("s", {L, a, lo, hi})
      << io::datablock("c", {{v.chosen_level}, {v.chosen.a_per_s}, {v.chosen.a_ci95[0]}, {v.chosen.a_ci95[1]}})
@@ -109,7 +106,7 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
   if (v.chosen.ok)
     gp << ", $c using 1:2:3:4 with yerrorbars pt 5 ps 1.5 lc rgb '#d62728' title 'the fit at the chosen level'";
   gp << "\n";
-  io::render_png_staged(gp.str(), png, staged);
+  return gp.str();
 }
 
 }  // namespace selfcharge::pipeline

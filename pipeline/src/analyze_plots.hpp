@@ -5,21 +5,17 @@
 #include <string>
 #include <vector>
 
-#include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 
 namespace selfcharge::pipeline {
-// Each leaves its PNG and .gp script under temporary names in `staged`
-// (io::render_png_staged); run_analyze commits them with the other outputs.
-void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
-                   const imaging::LevelChoice& level, double to_unit, const std::string& unit,
-                   const std::vector<double>& t, std::vector<AtomicFile>& staged);
-void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
-                     const std::vector<double>& h, const std::vector<double>& herr,
-                     const fit::ExpDecayResult& fr, const std::string& unit,
-                     std::vector<AtomicFile>& staged);
-// a(level) with its 95% intervals, the chosen level marked.
-void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v,
-                            std::vector<AtomicFile>& staged);
+// The gnuplot scripts of the figures (io::render_pngs_staged draws them).
+std::string profiles_script(const imaging::RowProfiles& p, const imaging::LevelChoice& level,
+                            double to_unit, const std::string& unit, const std::vector<double>& t);
+std::string height_fit_script(const std::vector<double>& t, const std::vector<double>& h,
+                              const std::vector<double>& herr, const fit::ExpDecayResult& fr,
+                              const std::string& unit);
+// a(level) with its 95% intervals, the chosen level marked; empty when no
+// level gave a fit (no figure).
+std::string level_sensitivity_script(const imaging::LevelSensitivity& v);
 }  // namespace selfcharge::pipeline

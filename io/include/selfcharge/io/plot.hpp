@@ -32,4 +32,14 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
 bool render_png_staged(const std::string& script, const std::filesystem::path& png,
                        std::vector<AtomicFile>& staged, PlotSize size = {});
 
+// Several figures (of one directory) by one gnuplot process, staged as
+// render_png_staged; the same files, warnings and PNGs as one render_png_staged
+// per figure. Returns how many PNGs were made.
+struct Figure {
+  std::string script;
+  std::filesystem::path png;
+  PlotSize size = {};
+};
+int render_pngs_staged(const std::vector<Figure>& figures, std::vector<AtomicFile>& staged);
+
 }  // namespace selfcharge::io
