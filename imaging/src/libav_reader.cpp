@@ -254,12 +254,17 @@ struct LibavReader::Impl {
     AVFrame* frame = nullptr;
     PlanePool pool;
     std::deque<Job*> queue;
+    // Each worker waits on its own condition, the consumer on `done`: one
+    // shared condition woke every thread at every packet and every decoded
+    // frame (~5 futex calls per frame), all but one of them to sleep again.
+    std::unique_ptr<std::condition_variable> wake = std::make_unique<std::condition_variable>();
     std::thread th;
   };
   std::vector<Worker> workers;
   std::deque<std::unique_ptr<Job>> jobs;  // in packet order
   std::mutex m;
-  std::condition_variable cv;
+  std::condition_variable job_done;  // the job `awaited` is done
+  const Job* awaited = nullptr;
   bool stop = false;
   long dispatched = 0;
   JpegTables first_tables;
@@ -314,7 +319,7 @@ struct LibavReader::Impl {
       std::lock_guard<std::mutex> l(m);
       stop = true;
     }
-    cv.notify_all();
+    for (auto& w : workers) w.wake->notify_all();
     for (auto& w : workers) {
       if (w.th.joinable()) w.th.join();
       av_frame_free(&w.frame);
@@ -336,7 +341,7 @@ struct LibavReader::Impl {
       Job* job = nullptr;
       {
         std::unique_lock<std::mutex> l(m);
-        cv.wait(l, [&] { return stop || !w.queue.empty(); });
+        w.wake->wait(l, [&] { return stop || !w.queue.empty(); });
         if (stop) return;
         job = w.queue.front();
         w.queue.pop_front();
@@ -349,14 +354,16 @@ struct LibavReader::Impl {
       } catch (...) {
         failure = std::current_exception();
       }
+      bool wanted = false;
       {
         std::lock_guard<std::mutex> l(m);
         job->frames = std::move(frames);
         job->errors = errs;
         job->failure = failure;
         job->done = true;
+        wanted = job == awaited;
       }
-      cv.notify_all();
+      if (wanted) job_done.notify_one();
     }
   }
 
@@ -392,13 +399,14 @@ struct LibavReader::Impl {
       }
       auto job = std::make_unique<Job>();
       job->pkt = std::move(p);
+      Worker& w = workers[static_cast<std::size_t>(dispatched % threads)];
       {
         std::lock_guard<std::mutex> l(m);
-        workers[static_cast<std::size_t>(dispatched % threads)].queue.push_back(job.get());
+        w.queue.push_back(job.get());
       }
       jobs.push_back(std::move(job));
       ++dispatched;
-      cv.notify_all();
+      w.wake->notify_one();
     }
   }
 
@@ -418,7 +426,9 @@ struct LibavReader::Impl {
         jobs.pop_front();
         {
           std::unique_lock<std::mutex> l(m);
-          cv.wait(l, [&] { return job->done; });
+          awaited = job.get();
+          job_done.wait(l, [&] { return job->done; });
+          awaited = nullptr;
         }
         if (job->failure) std::rethrow_exception(job->failure);
         errors += job->errors;
