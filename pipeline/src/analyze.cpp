@@ -513,7 +513,10 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   tasks.get_all();  // rethrows the first failure, in the order the tasks started
   // The last moment to stop: then every file takes its name (analysis.h5
   // first: its close is the one that writes) and summary.json marks the
-  // output complete.
+  // output complete. (Over an earlier output, --force, each rename frees the
+  // replaced file's blocks: ~4 ms a file and ~45 ms for the 61 MB stack or
+  // cube on the ext4 measured, with the directory locked, so running them at
+  // once did not help.)
   throw_if_interrupted(writing);
   h5.close();
   csv.commit();
