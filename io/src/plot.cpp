@@ -1,12 +1,14 @@
 #include "selfcharge/io/plot.hpp"
 
 #include <fcntl.h>
+#include <sys/socket.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -25,19 +27,32 @@ namespace {
 // the exit status, or -1 when gnuplot cannot be started. A SIGINT/SIGTERM
 // received while it renders ends it and throws (core/interrupt.hpp), so a
 // long figure does not hold a stopping run.
-int run_gnuplot(const std::filesystem::path& script) {
+// gnuplot with `script` as its argument (or none: commands on stdin),
+// stdin from `stdin_fd` (-1: /dev/null) and its own output to /dev/null (a
+// failure shows as the exit status and a missing PNG). The pid, or -1 when
+// gnuplot cannot be started.
+pid_t spawn_gnuplot(const std::filesystem::path* script, int stdin_fd) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  if (stdin_fd >= 0)
+    posix_spawn_file_actions_adddup2(&fa, stdin_fd, 0);
+  else
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   char arg0[] = "gnuplot";
-  std::string arg1 = script.string();
-  char* argv[] = {arg0, arg1.data(), nullptr};
+  std::string arg1 = script ? script->string() : std::string();
+  char* argv[] = {arg0, script ? arg1.data() : nullptr, nullptr};
   pid_t pid = 0;
   const int st = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&fa);
-  if (st != 0) return -1;
+  return st == 0 ? pid : -1;
+}
+
+// Waits for gnuplot `pid`: its exit status (-1 when it cannot be waited
+// for). A SIGINT/SIGTERM received meanwhile ends it and throws
+// (core/interrupt.hpp), so a long figure does not hold a stopping run.
+int wait_gnuplot(pid_t pid) {
   int status = 0;
   for (;;) {
     const pid_t r = waitpid(pid, &status, WNOHANG);
@@ -48,9 +63,16 @@ int run_gnuplot(const std::filesystem::path& script) {
       waitpid(pid, &status, 0);
       throw_if_interrupted("while drawing a figure; summary.json was not written");
     }
-    usleep(10000);
+    usleep(2000);  // the figures' end is on analyze's critical path: 10 ms polls lost ~5 ms each
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+// gnuplot on the script file `script`: its exit status, or -1 when gnuplot
+// cannot be started.
+int run_gnuplot(const std::filesystem::path& script) {
+  const pid_t pid = spawn_gnuplot(&script, -1);
+  return pid < 0 ? -1 : wait_gnuplot(pid);
 }
 }  // namespace
 
@@ -86,14 +108,15 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
   return ok;
 }
 
-namespace {
-
 // One figure's files: the saved script (committed with the PNG), the PNG
 // under its temporary name and the script gnuplot runs, which writes there.
-struct Prepared {
+struct detail::PreparedFigure {
   std::filesystem::path png, gp;
   AtomicFile script_file, out, render;
 };
+
+namespace {
+using Prepared = detail::PreparedFigure;
 
 std::unique_ptr<Prepared> prepare(const std::string& script, const std::filesystem::path& png,
                                   PlotSize size) {
@@ -126,7 +149,7 @@ std::unique_ptr<Prepared> prepare(const std::string& script, const std::filesyst
 }
 
 // gnuplot's exit status `st` for `f`: stages its files (true) or warns.
-bool finish(Prepared& f, int st, std::vector<AtomicFile>& staged) {
+bool finish_one(Prepared& f, int st, std::vector<AtomicFile>& staged) {
   staged.push_back(std::move(f.script_file));
   if (st < 0) {
     std::fprintf(stderr, "selfcharge: warning: gnuplot not available; skipped %s\n", f.png.c_str());
@@ -146,33 +169,77 @@ bool finish(Prepared& f, int st, std::vector<AtomicFile>& staged) {
 bool render_png_staged(const std::string& script, const std::filesystem::path& png,
                        std::vector<AtomicFile>& staged, PlotSize size) {
   auto f = prepare(script, png, size);
-  return finish(*f, run_gnuplot(f->render.tmp_path()), staged);
+  return finish_one(*f, run_gnuplot(f->render.tmp_path()), staged);
 }
 
-int render_pngs_staged(const std::vector<Figure>& figures, std::vector<AtomicFile>& staged) {
-  if (figures.empty()) return 0;
-  std::vector<std::unique_ptr<Prepared>> fs;
-  for (const auto& fig : figures) fs.push_back(prepare(fig.script, fig.png, fig.size));
-  // One gnuplot for all: each figure's script loaded after `reset session`
-  // (variables, datablocks and settings back to those of a fresh gnuplot:
-  // the PNGs are byte for byte those of one gnuplot per figure, checked by
-  // tests/io/plot_test.cpp). A gnuplot start (its ~100 libraries, fontconfig)
-  // cost ~0.05 s of CPU per figure.
-  std::ostringstream driver;
-  for (const auto& f : fs) driver << "reset session\nload '" << f->render.tmp_path().string() << "'\n";
-  const std::filesystem::path dir = figures.front().png.parent_path();
-  AtomicFile run(dir / ".figures.render.gp");
-  write_text_atomic(run.tmp_path(), driver.str());
-  const int st = run_gnuplot(run.tmp_path());
-  bool all = st == 0;
-  for (const auto& f : fs) all = all && std::filesystem::exists(f->out.tmp_path());
-  int made = 0;
-  for (auto& f : fs) {
-    // A failed run (a figure gnuplot cannot draw stops it): each figure on
-    // its own, so the others are still drawn and only the failed one warns.
-    const int one = all ? 0 : st < 0 ? -1 : run_gnuplot(f->render.tmp_path());
-    made += finish(*f, one, staged) ? 1 : 0;
+FigureQueue::FigureQueue() {
+  int sv[2];
+  // A socket rather than a pipe: send(MSG_NOSIGNAL) to a gnuplot that has
+  // died returns EPIPE instead of raising SIGPIPE in a library's caller.
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) return;
+  pid_ = spawn_gnuplot(nullptr, sv[1]);
+  ::close(sv[1]);
+  if (pid_ < 0) {
+    ::close(sv[0]);
+    return;
   }
+  fd_ = sv[0];
+  // Fonts and the cairo terminal set up before the first figure arrives (a
+  // plot to /dev/null; each figure then starts from `reset session`).
+  send("set terminal pngcairo size 1000,700 enhanced font 'DejaVu Sans,11'\nset output '/dev/null'\n"
+       "plot 0 notitle\nunset output\n");
+}
+
+FigureQueue::~FigureQueue() {
+  if (fd_ >= 0) ::close(fd_);
+  if (pid_ > 0) {
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+  }
+}
+
+void FigureQueue::send(const std::string& commands) {
+  std::size_t done = 0;
+  while (fd_ >= 0 && done < commands.size()) {
+    const ssize_t n = ::send(fd_, commands.data() + done, commands.size() - done, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      lost_ = true;  // gnuplot is gone: finish() draws the figures on their own
+      return;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+void FigureQueue::add(const Figure& f) {
+  figures_.push_back(std::shared_ptr<Prepared>(prepare(f.script, f.png, f.size)));
+  // `reset session`: variables, datablocks and settings back to those of a
+  // fresh gnuplot, so the PNG is byte for byte that of a gnuplot of its own
+  // (tests/io/plot_test.cpp).
+  send("reset session\nload '" + figures_.back()->render.tmp_path().string() + "'\n");
+}
+
+int FigureQueue::finish(std::vector<AtomicFile>& staged) {
+  int st = -1;
+  if (fd_ >= 0) {
+    ::shutdown(fd_, SHUT_WR);  // the end of gnuplot's input: it exits when done
+    const pid_t pid = pid_;
+    pid_ = -1;
+    st = wait_gnuplot(pid);
+    ::close(fd_);
+    fd_ = -1;
+  }
+  bool all = st == 0 && !lost_;
+  for (const auto& f : figures_) all = all && std::filesystem::exists(f->out.tmp_path());
+  int made = 0;
+  for (auto& f : figures_) {
+    // A failed run (a figure gnuplot cannot draw ends it): each figure on
+    // its own, so the others are still drawn and only the failed one warns.
+    const int one = all ? 0 : run_gnuplot(f->render.tmp_path());
+    made += finish_one(*f, one, staged) ? 1 : 0;
+  }
+  figures_.clear();
   return made;
 }
 

@@ -466,6 +466,10 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   // non-thread-safe build requires.
   io::H5Writer h5(out.file("analysis.h5"));
   std::vector<AtomicFile> tif_file, strip_file, figures;
+  // One gnuplot for the three figures, started now: its start-up runs beside
+  // the plate and the level, and each figure is drawn as soon as it is known
+  // (a gnuplot per figure cost ~0.05 s of CPU more each).
+  io::FigureQueue figure_queue;
   Tasks tasks;  // joined before the files above and h5, s and out go away
   const auto cube = tasks.start([&] { write_cube(h5, o, s.set); });
   tasks.start([&] {
@@ -476,6 +480,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   plate_stage(o, s);
   height_stage(o, s);
   throw_if_interrupted("after the heights" + unwritten);
+  figure_queue.add({profiles_script(s.profiles, s.level, s.to_unit, s.unit, s.t), out.file("profiles.png")});
   tasks.start([&] {
     AtomicFile f(out.file("superpositions.png"));
     const std::string png = imaging::superposition_strip_png(s.set, s.plate_row, s.crossings);
@@ -486,21 +491,13 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
   throw_if_interrupted("after the fit" + unwritten);
+  figure_queue.add({height_fit_script(s.t, s.h, s.herr, s.fit, s.unit), out.file("height_fit.png")});
   sensitivity_stage(o, s);
   throw_if_interrupted("before writing the outputs" + unwritten);
-  // The three figures by one gnuplot (io::render_pngs_staged): a gnuplot
-  // per figure, each started as soon as its figure was computed, cost
-  // ~0.1 s more CPU than the earlier start of two of them gained.
-  tasks.start([&] {
-    std::vector<io::Figure> figs{
-        {profiles_script(s.profiles, s.level, s.to_unit, s.unit, s.t), out.file("profiles.png")},
-        {height_fit_script(s.t, s.h, s.herr, s.fit, s.unit), out.file("height_fit.png")}};
-    if (s.have_sensitivity) {
-      std::string sens = level_sensitivity_script(s.sensitivity);
-      if (!sens.empty()) figs.push_back({std::move(sens), out.file("level_sensitivity.png")});
-    }
-    io::render_pngs_staged(figs, figures);
-  });
+  if (s.have_sensitivity) {
+    std::string sens = level_sensitivity_script(s.sensitivity);
+    if (!sens.empty()) figure_queue.add({std::move(sens), out.file("level_sensitivity.png")});
+  }
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
@@ -510,6 +507,7 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   throw_if_interrupted(writing);
   AtomicFile csv(out.file("heights.csv"));
   io::write_csv(csv.tmp_path(), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
+  figure_queue.finish(figures);
   tasks.get_all();  // rethrows the first failure, in the order the tasks started
   // The last moment to stop: then every file takes its name (analysis.h5
   // first: its close is the one that writes) and summary.json marks the

@@ -9,7 +9,7 @@
 #include "selfcharge/imaging/imaging.hpp"
 
 namespace selfcharge::pipeline {
-// The gnuplot scripts of the figures (io::render_pngs_staged draws them).
+// The gnuplot scripts of the figures (run_analyze draws them with io::FigureQueue).
 std::string profiles_script(const imaging::RowProfiles& p, const imaging::LevelChoice& level,
                             double to_unit, const std::string& unit, const std::vector<double>& t);
 std::string height_fit_script(const std::vector<double>& t, const std::vector<double>& h,

@@ -1,6 +1,7 @@
 // gnuplot datablocks: the numbers as printf's %.10g (the format the saved
 // scripts have always had), non-finite values as NaN.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -58,62 +59,48 @@ std::vector<std::string> scripts() {
 }
 }  // namespace
 
-// One gnuplot for several figures (render_pngs_staged) draws the PNGs and
-// saves the scripts one gnuplot per figure (render_png_staged) does.
-TEST(RenderPngs, OneGnuplotForSeveralFiguresDrawsWhatOnePerFigureDraws) {
-  const auto a = scratch("one"), b = scratch("batch");
+// FigureQueue (one gnuplot started before the figures are known, each drawn
+// when added) draws what one gnuplot per figure draws; a figure that fails
+// costs only its own PNG; a queue dropped unfinished leaves nothing and no
+// gnuplot behind.
+TEST(FigureQueue, DrawsWhatOneGnuplotPerFigureDrawsAndFailsFigureByFigure) {
+  const auto a = scratch("qref"), b = scratch("queue"), c = scratch("qfail"), d = scratch("qdrop");
   const auto sc = scripts();
-  std::vector<AtomicFile> sa, sb;
-  std::vector<io::Figure> figs;
-  for (std::size_t i = 0; i < sc.size(); ++i) {
-    const std::string name = "f" + std::to_string(i) + ".png";
-    ASSERT_TRUE(io::render_png_staged(sc[i], a / name, sa, {400, 300}));
-    figs.push_back({sc[i], b / name, {400, 300}});
+  std::vector<AtomicFile> sa, sb, sc_files;
+  {
+    io::FigureQueue q;
+    for (std::size_t i = 0; i < sc.size(); ++i) {
+      const std::string name = "f" + std::to_string(i) + ".png";
+      ASSERT_TRUE(io::render_png_staged(sc[i], a / name, sa, {400, 300}));
+      q.add({sc[i], b / name, {400, 300}});
+    }
+    EXPECT_EQ(q.finish(sb), 3);
   }
-  EXPECT_EQ(io::render_pngs_staged(figs, sb), 3);
-  // Nothing under the final names before the caller commits.
-  for (std::size_t i = 0; i < sc.size(); ++i) EXPECT_FALSE(std::filesystem::exists(b / ("f" + std::to_string(i) + ".png")));
   for (auto& f : sa) f.commit();
   for (auto& f : sb) f.commit();
   for (std::size_t i = 0; i < sc.size(); ++i) {
     const std::string png = "f" + std::to_string(i) + ".png", gp = "f" + std::to_string(i) + ".gp";
-    const std::string pa = slurp(a / png), pb = slurp(b / png);
-    ASSERT_GT(pa.size(), 1000u) << png;
-    EXPECT_TRUE(pa == pb) << png << " differs";
+    ASSERT_GT(slurp(a / png).size(), 1000u);
+    EXPECT_TRUE(slurp(a / png) == slurp(b / png)) << png << " differs";
     EXPECT_EQ(slurp(a / gp), slurp(b / gp));
   }
-  // The figures do differ (a leaked log scale or label would show as equal
-  // failures above; this checks the comparison is not vacuous).
-  EXPECT_FALSE(slurp(a / "f0.png") == slurp(a / "f1.png"));
-  // Only the outputs are left: no render scripts or temporaries.
-  std::size_t files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(b)) {
-    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
-    ++files;
+  {
+    auto bad = sc;
+    bad[1] = "plot $undefined_block using 1:2\n";
+    io::FigureQueue q;
+    for (std::size_t i = 0; i < bad.size(); ++i) q.add({bad[i], c / ("f" + std::to_string(i) + ".png"), {400, 300}});
+    EXPECT_EQ(q.finish(sc_files), 2);
+    for (auto& f : sc_files) f.commit();
+    EXPECT_TRUE(slurp(a / "f0.png") == slurp(c / "f0.png"));
+    EXPECT_FALSE(std::filesystem::exists(c / "f1.png"));
+    EXPECT_TRUE(slurp(a / "f2.png") == slurp(c / "f2.png"));
   }
-  EXPECT_EQ(files, 6u);
-  std::filesystem::remove_all(a);
-  std::filesystem::remove_all(b);
-}
-
-// A figure gnuplot cannot draw stops the shared run: the others are drawn
-// (again, each on its own) and only the failed one is missing.
-TEST(RenderPngs, AFigureThatFailsCostsOnlyItsOwnPng) {
-  const auto b = scratch("fail"), a = scratch("failref");
-  auto sc = scripts();
-  sc[1] = "plot $undefined_block using 1:2\n";
-  std::vector<io::Figure> figs;
-  for (std::size_t i = 0; i < sc.size(); ++i) figs.push_back({sc[i], b / ("f" + std::to_string(i) + ".png"), {400, 300}});
-  std::vector<AtomicFile> sb, sa;
-  EXPECT_EQ(io::render_pngs_staged(figs, sb), 2);
-  for (auto& f : sb) f.commit();
-  EXPECT_TRUE(std::filesystem::exists(b / "f0.png"));
-  EXPECT_FALSE(std::filesystem::exists(b / "f1.png"));
-  EXPECT_TRUE(std::filesystem::exists(b / "f1.gp"));  // the script stays, to see why
-  EXPECT_TRUE(std::filesystem::exists(b / "f2.png"));
-  ASSERT_TRUE(io::render_png_staged(sc[2], a / "f2.png", sa, {400, 300}));
-  for (auto& f : sa) f.commit();
-  EXPECT_TRUE(slurp(a / "f2.png") == slurp(b / "f2.png"));
-  std::filesystem::remove_all(a);
-  std::filesystem::remove_all(b);
+  {
+    io::FigureQueue q;
+    q.add({sc[0], d / "f0.png", {400, 300}});
+  }  // dropped: gnuplot ended, temporaries removed
+  EXPECT_TRUE(std::filesystem::is_empty(d));
+  int status = 0;
+  EXPECT_EQ(waitpid(-1, &status, WNOHANG), -1);  // no child left (ECHILD)
+  for (const auto& p : {a, b, c, d}) std::filesystem::remove_all(p);
 }

@@ -4,6 +4,7 @@
 // scripts stay readable for a user who wants to restyle a figure. Data goes
 // inline as datablocks, so one script file reproduces one figure.
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,14 +33,39 @@ bool render_png(const std::string& script, const std::filesystem::path& png, Plo
 bool render_png_staged(const std::string& script, const std::filesystem::path& png,
                        std::vector<AtomicFile>& staged, PlotSize size = {});
 
-// Several figures (of one directory) by one gnuplot process, staged as
-// render_png_staged; the same files, warnings and PNGs as one render_png_staged
-// per figure. Returns how many PNGs were made.
 struct Figure {
   std::string script;
   std::filesystem::path png;
   PlotSize size = {};
 };
-int render_pngs_staged(const std::vector<Figure>& figures, std::vector<AtomicFile>& staged);
+
+namespace detail {
+struct PreparedFigure;
+}
+
+// Figures drawn by one gnuplot that starts when the queue is made, before
+// the figures are known: its start-up (~100 libraries, fontconfig, the cairo
+// terminal: ~0.06 s) runs while the caller still computes, and each figure
+// is drawn as soon as it is added. Files, warnings and PNGs as one
+// render_png_staged per figure (each loaded after `reset session`).
+class FigureQueue {
+ public:
+  FigureQueue();
+  ~FigureQueue();  // a gnuplot still running is ended and reaped
+  FigureQueue(const FigureQueue&) = delete;
+  FigureQueue& operator=(const FigureQueue&) = delete;
+  void add(const Figure& figure);
+  // Ends gnuplot's input, waits for it (a SIGINT/SIGTERM ends it and throws)
+  // and stages the figures; when that run failed, each figure is drawn on its
+  // own, so only a figure gnuplot cannot draw is missing. Returns how many
+  // PNGs were made.
+  int finish(std::vector<AtomicFile>& staged);
+
+ private:
+  void send(const std::string& commands);
+  int pid_ = -1, fd_ = -1;  // gnuplot, and our end of its stdin
+  bool lost_ = false;       // a command could not be sent (gnuplot has exited)
+  std::vector<std::shared_ptr<detail::PreparedFigure>> figures_;
+};
 
 }  // namespace selfcharge::io
