@@ -379,8 +379,8 @@ class FrameClock {
 // (exact: the row mean is what cv::reduce gave). Once per row of every frame,
 // so compiled for AVX-512 and AVX2 as well, picked at load time by the CPU:
 // 33 ms instead of ~90 ms per 1100 640x480 frames (the baseline x86-64 build
-// has SSE2 only). The same numbers on every path: each element is one
-// rounding-free add of an integer-valued float.
+// has SSE2 only). The same numbers on every path: vector lanes are
+// elements, so each element gets the same float adds in the same order.
 template <class T>
 std::uint64_t add_row_sum_impl(const T* src, float* dst, int cols, int rx, int rw) {
   for (int x = 0; x < cols; ++x) dst[x] += static_cast<float>(src[x]);

@@ -2,10 +2,12 @@
 // OpenCV's image codecs and video I/O (libopencv_imgcodecs, libopencv_videoio)
 // behind a module loaded with dlopen on first use, private to imaging.
 //
-// Why: those two libraries pull in 246 of the 265 shared libraries the CLI
-// used to load at start (GDAL, GStreamer, …: ~0.16 s of dynamic linking per
-// process, measured with LD_DEBUG=statistics and perf, docs/imaging.md
-// "Speed"), while a video read by the libav reader needs neither of them.
+// Why: those two libraries brought 81 of the 265 shared libraries the CLI
+// loaded at start that nothing else needs (GDAL, GStreamer, …; their whole
+// closures are 140 and 244 libraries): ~0.13 s of dynamic linking per
+// process (`selfcharge --version` 0.22 -> 0.09 s; ldd, LD_DEBUG=statistics,
+// perf; docs/analyze_speed.md), while a video read by the libav reader needs
+// neither of them.
 // They are used only for image-sequence frames (imread), the OpenCV video
 // reader (`video_reader` opencv, or the fallback for pixel formats without a
 // luma plane) and synth's writers, so only those paths load the module.

@@ -1,7 +1,7 @@
 #pragma once
 // An 8-bit BGR image as PNG bytes, with libpng directly rather than through
-// OpenCV's imgcodecs, whose ~140 shared libraries cost every run ~0.15 s to
-// load (docs/imaging.md "Speed"). The settings are those cv::imencode(".png")
+// OpenCV's imgcodecs, which with videoio cost every run ~0.13 s of loading
+// shared libraries (docs/analyze_speed.md). The settings are those cv::imencode(".png")
 // uses without parameters (OpenCV 4.6, grfmt_png.cpp PngEncoder::write): the
 // Sub filter, zlib level 1 (Z_BEST_SPEED), the Z_RLE strategy, BGR order; so
 // the bytes are those imencode gives (tests/imaging/superpose_test.cpp

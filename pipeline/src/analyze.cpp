@@ -456,11 +456,11 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   superpose_stage(o, ctx, s);
   throw_if_interrupted("after reading " + o.input + unwritten);
   // Each output is written by a task as soon as what it shows is computed,
-  // beside the stages that follow (docs/imaging.md "Speed": start-up,
+  // beside the stages that follow (docs/analyze_speed.md: start-up,
   // decoding, then these on every core). The files stay under temporary
   // names until every stage and task has succeeded; then they are renamed
   // and summary.json, written last, marks the output complete. A failure or
-  // a signal anywhere leaves nothing of this run. The tasks only read stage
+  // a signal before the renames leaves nothing of this run. The tasks only read stage
   // results that are final when they start; one thread at a time uses HDF5
   // (the cube's task, then write_analysis_h5 after it), as its
   // non-thread-safe build requires.

@@ -3,10 +3,10 @@
 // (>= 512 KB) come from an arena of transparent huge pages.
 //
 // Why: every superposition is a fresh 1.2 MB image (640x480 float) and
-// analyze writes a 61 MB cube of them; first touches of fresh 4 KB pages
-// cost ~7 us each on the machines measured (a paravirtualised kernel:
-// 61 MB took 0.21 s of page faults, 6 ms as 2 MB pages; docs/imaging.md
-// "Speed"), ~0.3 s of analyze's CPU in all. Large blocks are carved in
+// analyze wrote a 61 MB cube of them; first touches of fresh 4 KB pages
+// cost ~10 us each on the machine measured (a paravirtualised kernel: 61 MB
+// took 0.17 s of page faults, 6-60 ms as 2 MB pages; docs/analyze_speed.md),
+// ~0.3 s of analyze's CPU in all. Large blocks are carved in
 // order from 2 MB-aligned 32 MB chunks marked MADV_HUGEPAGE; a chunk is
 // returned to the system when its last block is freed (freed blocks are not
 // reused before that: images of a run are freed together). Where huge pages
