@@ -1,6 +1,8 @@
 // The huge-page arena behind Image::pixels (large_buffer.hpp): blocks are
 // distinct, aligned and keep their contents through interleaved allocations
 // and frees, and the arena gives its memory back when the blocks are gone.
+// (The arena is what the test of large_allocate checks; PixelBuffer uses it
+// for its large blocks, operator new under AddressSanitizer.)
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -22,8 +24,7 @@ long vm_pages() {
 }
 }  // namespace
 
-TEST(LargeBuffer, BlocksKeepTheirContentsAndTheArenaReturnsItsMemory) {
-  const long before = vm_pages();
+TEST(LargeBuffer, BlocksKeepTheirContents) {
   const std::size_t n = 640 * 480;  // one 640x480 float superposition, 1.2 MB
   std::vector<std::unique_ptr<PixelBuffer>> bufs;
   auto fill = [&](PixelBuffer& b, std::size_t id) {
@@ -58,9 +59,27 @@ TEST(LargeBuffer, BlocksKeepTheirContentsAndTheArenaReturnsItsMemory) {
   PixelBuffer small(10, 1.5f), copy = *bufs[0];
   EXPECT_EQ(small[9], 1.5f);
   check(copy, 0);
-  copy.clear();
-  copy.shrink_to_fit();
-  bufs.clear();
-  // Everything freed: the chunks are unmapped (a leak would keep ~145 MB).
+}
+
+// The arena itself (what PixelBuffer's large blocks come from, except under
+// AddressSanitizer): aligned, disjoint blocks, and its chunks unmapped again
+// once their blocks are freed (a leak would keep ~145 MB mapped).
+TEST(LargeBuffer, TheArenaUnmapsItsChunksWhenTheirBlocksAreFreed) {
+  const long before = vm_pages();
+  const std::size_t bytes = 640 * 480 * sizeof(float);
+  std::vector<void*> blocks;
+  for (int i = 0; i < 120; ++i) {
+    void* p = detail::large_allocate(bytes + static_cast<std::size_t>(i % 7));
+    ASSERT_EQ(reinterpret_cast<std::uintptr_t>(p) % 64, 0u);
+    static_cast<unsigned char*>(p)[0] = static_cast<unsigned char>(i);
+    static_cast<unsigned char*>(p)[bytes - 1] = static_cast<unsigned char>(i + 1);
+    blocks.push_back(p);
+  }
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    ASSERT_EQ(static_cast<unsigned char*>(blocks[i])[0], static_cast<unsigned char>(i));
+    ASSERT_EQ(static_cast<unsigned char*>(blocks[i])[bytes - 1], static_cast<unsigned char>(i + 1));
+  }
+  EXPECT_GT(vm_pages() - before, (100L << 20) / 4096);
+  for (std::size_t i = 0; i < blocks.size(); ++i) detail::large_deallocate(blocks[i], bytes + i % 7);
   EXPECT_LT(vm_pages() - before, (16L << 20) / 4096);
 }

@@ -20,7 +20,19 @@ namespace selfcharge::imaging {
 namespace detail {
 void* large_allocate(std::size_t bytes);
 void large_deallocate(void* p, std::size_t bytes) noexcept;
+// Under AddressSanitizer every block comes from operator new, so that reads
+// and writes past an image are still caught.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr std::size_t kLargeBlockBytes = static_cast<std::size_t>(-1);
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr std::size_t kLargeBlockBytes = static_cast<std::size_t>(-1);
+#else
 inline constexpr std::size_t kLargeBlockBytes = 512 * 1024;
+#endif
+#else
+inline constexpr std::size_t kLargeBlockBytes = 512 * 1024;
+#endif
 }  // namespace detail
 
 template <class T>
