@@ -13,13 +13,12 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 #include "libav_reader.hpp"
+#include "opencv_io.hpp"
 
 namespace fs = std::filesystem;
 
@@ -136,6 +135,7 @@ class FrameReader {
       std::snprintf(buf, sizeof buf, pattern_.c_str(), pattern_start_);
       if (!fs::exists(buf))
         throw InputError("no frame matches the pattern " + input + " (tried " + buf + ")");
+      cvio_ = &detail::opencv_io();
       return;
     }
     if (!fs::exists(input, ec)) throw InputError("input " + input + " does not exist");
@@ -147,6 +147,7 @@ class FrameReader {
       if (files_.empty())
         throw InputError("directory " + input +
                          " holds no image frames (.png, .tif, .tiff, .bmp, .jpg, .pgm)");
+      cvio_ = &detail::opencv_io();
       return;
     }
     kind_ = "video";
@@ -168,11 +169,12 @@ class FrameReader {
     }
     reader_ = "opencv";
     decoder_ = "cv::VideoCapture (FFmpeg backend, BGR24 then gray)";
-    if (!cap_.open(input, cv::CAP_FFMPEG) || !cap_.isOpened())
+    cap_ = detail::opencv_io().open_capture(input);
+    if (!cap_)
       throw InputError("cannot decode " + input +
                        ": not a video file FFmpeg can read (corrupt, or wrong extension?)");
-    announced_frames_ = cap_.get(cv::CAP_PROP_FRAME_COUNT);
-    container_fps_ = cap_.get(cv::CAP_PROP_FPS);
+    announced_frames_ = cap_->frame_count();
+    container_fps_ = cap_->fps();
   }
 
   const std::string& kind() const { return kind_; }
@@ -190,8 +192,8 @@ class FrameReader {
     if (libav_) {
       if (!libav_->next(&raw, pos_ms)) return {};
     } else if (kind_ == "video") {
-      if (!cap_.read(raw) || raw.empty()) return {};
-      *pos_ms = cap_.get(cv::CAP_PROP_POS_MSEC);
+      if (!cap_->read(raw) || raw.empty()) return {};
+      *pos_ms = cap_->pos_msec();
     } else {
       std::string path;
       if (kind_ == "directory") {
@@ -205,7 +207,7 @@ class FrameReader {
       }
       ++index_;
       // IMREAD_UNCHANGED keeps 16-bit depth (DESIGN.md §3).
-      raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+      raw = cvio_->imread(path, detail::kImreadUnchanged);
       if (raw.empty()) throw InputError("cannot decode frame " + path + " (corrupt image?)");
     }
     cv::Mat gray;
@@ -226,7 +228,8 @@ class FrameReader {
   int pattern_start_ = 0;
   std::vector<fs::path> files_;
   std::size_t index_ = 0;
-  cv::VideoCapture cap_;
+  const detail::OpenCvIo* cvio_ = nullptr;  // image sequences: imread
+  std::unique_ptr<detail::CvCapture> cap_;
   double announced_frames_ = 0, container_fps_ = 0;
   int rotate_deg_ = 0;
   Flip flip_ = Flip::None;
@@ -317,14 +320,6 @@ class Prefetcher {
   std::thread th_;
 };
 
-Image to_image(const cv::Mat& m32) {
-  Image img;
-  img.width = m32.cols;
-  img.height = m32.rows;
-  img.pixels.assign(m32.ptr<float>(0), m32.ptr<float>(0) + m32.total());
-  return img;
-}
-
 // Stage 1 of superpose(): the time of each frame. Nominal (i / fps over the
 // frames kept) or the container's presentation time, repairing the zeros
 // FFmpeg reports for the frames flushed from an H.264 decoder at the end of a
@@ -380,6 +375,31 @@ class FrameClock {
   std::vector<double> container_dt_;
 };
 
+// dst[x] += src[x] over a row, and the integer sum of src over [rx, rx + rw)
+// (exact: the row mean is what cv::reduce gave). Once per row of every frame,
+// so compiled for AVX-512 and AVX2 as well, picked at load time by the CPU:
+// 33 ms instead of ~90 ms per 1100 640x480 frames (the baseline x86-64 build
+// has SSE2 only). The same numbers on every path: vector lanes are
+// elements, so each element gets the same float adds in the same order.
+template <class T>
+std::uint64_t add_row_sum_impl(const T* src, float* dst, int cols, int rx, int rw) {
+  for (int x = 0; x < cols; ++x) dst[x] += static_cast<float>(src[x]);
+  std::uint64_t sum = 0;
+  for (int x = rx; x < rx + rw; ++x) sum += src[x];
+  return sum;
+}
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define SELFCHARGE_ROW_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#else
+#define SELFCHARGE_ROW_CLONES
+#endif
+SELFCHARGE_ROW_CLONES std::uint64_t add_row_sum(const std::uint8_t* src, float* dst, int cols, int rx, int rw) {
+  return add_row_sum_impl(src, dst, cols, rx, rw);
+}
+SELFCHARGE_ROW_CLONES std::uint64_t add_row_sum(const std::uint16_t* src, float* dst, int cols, int rx, int rw) {
+  return add_row_sum_impl(src, dst, cols, rx, rw);
+}
+
 // Stage 2: one window's running sums (the combined image, the per-frame row
 // means over the ROI columns and their squares) and its flush into the set.
 class WindowAccumulator {
@@ -388,7 +408,11 @@ class WindowAccumulator {
 
   void start(long k, cv::Size size) {
     current_ = k;
-    acc_ = cv::Mat::zeros(size, CV_32F);
+    // One buffer for every window: a fresh 1.2 MB allocation per window is
+    // mmap'ed memory whose first touch page-faults (~5 % of superpose's CPU
+    // with three of them per window, perf).
+    acc_.create(size, CV_32F);
+    acc_.setTo(0);
     rsum_.assign(static_cast<std::size_t>(size.height), 0.0);
     rsum2_.assign(static_cast<std::size_t>(size.height), 0.0);
     frows_.clear();
@@ -423,12 +447,7 @@ class WindowAccumulator {
   // Adds row y of f to the window sum; returns its mean over [rx, rx + rw).
   template <class T>
   double add_row(const cv::Mat& f, int y, int rx, int rw) {
-    const T* src = f.ptr<T>(y);
-    float* dst = acc_.ptr<float>(y);
-    for (int x = 0; x < f.cols; ++x) dst[x] += static_cast<float>(src[x]);
-    // Integer sum: exact, and the row mean is what cv::reduce gave.
-    std::uint64_t sum = 0;
-    for (int x = rx; x < rx + rw; ++x) sum += src[x];
+    const std::uint64_t sum = add_row_sum(f.ptr<T>(y), acc_.ptr<float>(y), f.cols, rx, rw);
     return static_cast<double>(sum) / rw;
   }
 
@@ -438,9 +457,14 @@ class WindowAccumulator {
 
   void flush() {
     if (n_ == 0) return;
-    cv::Mat img;
-    acc_.convertTo(img, CV_32F, o_.combine == Combine::Mean ? 1.0 / n_ : 1.0);
-    out_.images.push_back(to_image(img));
+    // The window's image straight into the set's storage (no cv::Mat in between).
+    Image img;
+    img.width = acc_.cols;
+    img.height = acc_.rows;
+    img.pixels.resize(acc_.total());
+    cv::Mat dst(acc_.rows, acc_.cols, CV_32F, img.pixels.data());
+    acc_.convertTo(dst, CV_32F, o_.combine == Combine::Mean ? 1.0 / n_ : 1.0);
+    out_.images.push_back(std::move(img));
     out_.t_start_s.push_back(o_.t0_s + static_cast<double>(current_) * o_.window_s);
     out_.t_mid_s.push_back(tsum_ / n_);
     out_.frame_count.push_back(n_);

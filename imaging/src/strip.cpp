@@ -2,9 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
+#include "png_writer.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
@@ -15,6 +16,14 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
                                const std::vector<CrossingHeight>& heights,
                                const std::string& png_path, int max_panels) {
   if (s.images.empty()) return;
+  const std::string png = superposition_strip_png(s, plate_row, heights, max_panels);
+  if (png.empty()) throw RuntimeError("cannot encode " + png_path);
+  write_text_atomic(png_path, png);
+}
+
+std::string superposition_strip_png(const SuperpositionSet& s, double plate_row,
+                                    const std::vector<CrossingHeight>& heights, int max_panels) {
+  if (s.images.empty()) return {};
   int n = static_cast<int>(s.images.size());
   int panels = std::min(n, std::max(1, max_panels));
   const Image& first = s.images.front();
@@ -23,7 +32,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
   int pw = std::max(1, static_cast<int>(std::lround(first.width * scale)));
   int ph = std::max(1, static_cast<int>(std::lround(first.height * scale)));
   // Common gray scaling over the whole set: 1st..99.9th percentile of panel 0.
-  std::vector<float> sample = first.pixels;
+  std::vector<float> sample(first.pixels.begin(), first.pixels.end());
   auto pct = [&](std::size_t i) {
     std::nth_element(sample.begin(), sample.begin() + static_cast<long>(i), sample.end());
     return sample[i];
@@ -55,9 +64,7 @@ void write_superposition_strip(const SuperpositionSet& s, double plate_row,
     cv::putText(strip, buf, {x0 + 2, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
   }
-  std::vector<unsigned char> buf;
-  if (!cv::imencode(".png", strip, buf)) throw RuntimeError("cannot encode " + png_path);
-  write_text_atomic(png_path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
+  return detail::encode_png_bgr8(strip);
 }
 
 }  // namespace selfcharge::imaging

@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <exception>
+#include <functional>
 #include <future>
 
 #include "analyze_plots.hpp"
@@ -17,6 +19,7 @@
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/imaging/tiff_stack.hpp"
 #include "selfcharge/io/h5.hpp"
+#include "selfcharge/io/plot.hpp"
 #include "selfcharge/io/table.hpp"
 #include "selfcharge/pipeline/fit_json.hpp"
 
@@ -281,11 +284,12 @@ std::string gray_units(const imaging::SuperpositionSet& set) {
 }
 
 // The superposition cube, the largest output (61 MB of float32 for 10 s of
-// 640x480 at 0.2 s windows; io compresses it with shuffle + deflate, ~1 s of
-// CPU). It depends on the superpositions only, so run_analyze writes it on a
-// background thread while the plate, the level, the fit and the level
-// sensitivity are computed (none of which touches HDF5: one thread at a time
-// uses the library, as its non-thread-safe build requires).
+// 640x480 at 0.2 s windows; uncompressed unless compress_cube: shuffle +
+// deflate cost ~0.6 s of CPU). It depends on the superpositions only, so
+// run_analyze writes it on a task of its own while the plate, the level, the
+// fit and the level sensitivity are computed (none of which touches HDF5:
+// one thread at a time uses the library, as its non-thread-safe build
+// requires).
 void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::SuperpositionSet& set) {
   w.set_deflate(o.compress_cube);
   const auto& first = set.images.front();
@@ -293,16 +297,16 @@ void write_cube(io::H5Writer& w, const AnalyzeOptions& o, const imaging::Superpo
   w.set_between_chunks([] { throw_if_interrupted("while writing analysis.h5; summary.json was not written"); });
   const std::size_t K = set.images.size(), H = static_cast<std::size_t>(first.height),
                     Wd = static_cast<std::size_t>(first.width);
-  std::vector<float> cube;
-  cube.reserve(K * H * Wd);
-  for (const auto& im : set.images) cube.insert(cube.end(), im.pixels.begin(), im.pixels.end());
-  w.write("superpositions/images", std::span<const float>(cube), {K, H, Wd},
-          {gray_units(set), std::string(imaging::to_string(o.superposition.combine)) +
-                                " of the frames in each window"});
+  // Image by image from the superpositions themselves: joining them first
+  // was a 61 MB copy into fresh memory (~0.1 s of page faults and copying).
+  w.write_rows("superpositions/images", [&](std::size_t k) { return set.images[k].pixels.data(); },
+               {K, H, Wd},
+               {gray_units(set), std::string(imaging::to_string(o.superposition.combine)) +
+                                     " of the frames in each window"});
   w.set_deflate(true);
 }
 
-// Everything else in analysis.h5, after write_cube.
+// Everything else in analysis.h5, after write_cube (run_analyze closes it).
 void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, const JobContext& ctx) {
   const auto& set = s.set;
   const auto& first = set.images.front();
@@ -390,8 +394,42 @@ void write_analysis_h5(io::H5Writer& w, const Stages& s, const io::Json& cfg, co
   w.set_attr("/", "command_line", ctx.command_line);
   w.set_attr("/", "time_source", set.time_source);
   w.set_attr("/", "height_unit", s.unit);
-  w.close();
 }
+
+// Work beside the main line of run_analyze, one thread per task. Every task
+// is joined before the destructor returns (tasks refer to the stages and the
+// output directory); get_all() waits for all and rethrows the first failure
+// in the order the tasks were started.
+class Tasks {
+ public:
+  Tasks() = default;
+  Tasks(const Tasks&) = delete;
+  Tasks& operator=(const Tasks&) = delete;
+  ~Tasks() {
+    for (auto& f : tasks_)
+      if (f.valid()) f.wait();
+  }
+  std::size_t start(std::function<void()> task) {
+    tasks_.push_back(std::async(std::launch::async, std::move(task)));
+    return tasks_.size() - 1;
+  }
+  void get(std::size_t i) { tasks_[i].get(); }
+  void get_all() {
+    std::exception_ptr first;
+    for (auto& f : tasks_) {
+      if (!f.valid()) continue;
+      try {
+        f.get();
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+    }
+    if (first) std::rethrow_exception(first);
+  }
+
+ private:
+  std::vector<std::future<void>> tasks_;
+};
 
 // Missing or unreadable inputs are bad input (exit 2), told before any
 // output exists; a pattern's frames are checked by the reader.
@@ -417,55 +455,71 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   const std::string unwritten = "; nothing was written";
   superpose_stage(o, ctx, s);
   throw_if_interrupted("after reading " + o.input + unwritten);
+  // Each output is written by a task as soon as what it shows is computed,
+  // beside the stages that follow (docs/analyze_speed.md: start-up,
+  // decoding, then these on every core). The files stay under temporary
+  // names until every stage and task has succeeded; then they are renamed
+  // and summary.json, written last, marks the output complete. A failure or
+  // a signal before the renames leaves nothing of this run. The tasks only read stage
+  // results that are final when they start; one thread at a time uses HDF5
+  // (the cube's task, then write_analysis_h5 after it), as its
+  // non-thread-safe build requires.
   io::H5Writer h5(out.file("analysis.h5"));
-  std::future<void> cube = std::async(std::launch::async, [&] { write_cube(h5, o, s.set); });
-  // Whatever happens below, the cube's thread ends before h5 and s go away.
-  struct Join {
-    std::future<void>& f;
-    ~Join() {
-      if (f.valid()) f.wait();
-    }
-  } join_cube{cube};
+  std::vector<AtomicFile> tif_file, strip_file, figures;
+  // One gnuplot for the three figures, started now: its start-up runs beside
+  // the plate and the level, and each figure is drawn as soon as it is known
+  // (a gnuplot per figure cost ~0.05 s of CPU more each).
+  io::FigureQueue figure_queue;
+  Tasks tasks;  // joined before the files above and h5, s and out go away
+  const auto cube = tasks.start([&] { write_cube(h5, o, s.set); });
+  tasks.start([&] {
+    AtomicFile f(out.file("superpositions.tif"));
+    imaging::write_tiff_stack(s.set, f, {o.superposition.window_s, o.px_per_mm});
+    tif_file.push_back(std::move(f));
+  });
   plate_stage(o, s);
   height_stage(o, s);
   throw_if_interrupted("after the heights" + unwritten);
+  figure_queue.add({profiles_script(s.profiles, s.level, s.to_unit, s.unit, s.t), out.file("profiles.png")});
+  tasks.start([&] {
+    AtomicFile f(out.file("superpositions.png"));
+    const std::string png = imaging::superposition_strip_png(s.set, s.plate_row, s.crossings);
+    if (png.empty()) throw RuntimeError("cannot encode " + f.final_path().string());
+    write_text_atomic(f.tmp_path(), png);
+    strip_file.push_back(std::move(f));
+  });
   decay_start_stage(o, s);
   s.fit = fit_from(o, s, s.fit_from);  // 5. the fit
   throw_if_interrupted("after the fit" + unwritten);
+  figure_queue.add({height_fit_script(s.t, s.h, s.herr, s.fit, s.unit), out.file("height_fit.png")});
   sensitivity_stage(o, s);
   throw_if_interrupted("before writing the outputs" + unwritten);
+  if (s.have_sensitivity) {
+    std::string sens = level_sensitivity_script(s.sensitivity);
+    if (!sens.empty()) figure_queue.add({std::move(sens), out.file("level_sensitivity.png")});
+  }
 
   AnalyzeResult r;
   r.summary = summary_json(o, s);
-  // The figures (gnuplot processes, PNG encoding) run beside the HDF5 write;
-  // they only read what is computed above.
-  // A signal is honoured between the figures (each a gnuplot run).
   const std::string writing = "while writing the outputs; summary.json was not written";
-  auto plots = std::async(std::launch::async, [&] {
-    imaging::write_superposition_strip(s.set, s.plate_row, s.crossings,
-                                       out.file("superpositions.png").string());
-    throw_if_interrupted(writing);
-    imaging::write_tiff_stack(s.set, out.file("superpositions.tif").string(),
-                              {o.superposition.window_s, o.px_per_mm});
-    throw_if_interrupted(writing);
-    plot_profiles(out.file("profiles.png"), s.profiles, s.level, s.to_unit, s.unit, s.t);
-    throw_if_interrupted(writing);
-    plot_height_fit(out.file("height_fit.png"), s.t, s.h, s.herr, s.fit, s.unit);
-    throw_if_interrupted(writing);
-    if (s.have_sensitivity) plot_level_sensitivity(out.file("level_sensitivity.png"), s.sensitivity);
-  });
-  try {
-    cube.get();  // rethrows a failure (or an interruption) of the cube's write
-    write_analysis_h5(h5, s, r.summary["config"], ctx);
-    throw_if_interrupted(writing);
-    io::write_csv(out.file("heights.csv"), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
-  } catch (...) {
-    plots.wait();
-    throw;
-  }
-  plots.get();  // rethrows a failure of the figure thread
-  // The last moment to stop: summary.json marks the output complete.
+  tasks.get(cube);  // rethrows a failure (or an interruption) of the cube's write
+  write_analysis_h5(h5, s, r.summary["config"], ctx);
   throw_if_interrupted(writing);
+  AtomicFile csv(out.file("heights.csv"));
+  io::write_csv(csv.tmp_path(), io::Table{{"t", "h", "h_stderr"}, {s.t, s.h, s.herr}});
+  figure_queue.finish(figures);
+  tasks.get_all();  // rethrows the first failure, in the order the tasks started
+  // The last moment to stop: then every file takes its name (analysis.h5
+  // first: its close is the one that writes) and summary.json marks the
+  // output complete. (Over an earlier output, --force, each rename frees the
+  // replaced file's blocks: ~4 ms a file and ~45 ms for the 61 MB stack or
+  // cube on the ext4 measured, with the directory locked, so running them at
+  // once did not help.)
+  throw_if_interrupted(writing);
+  h5.close();
+  csv.commit();
+  for (auto* files : {&tif_file, &strip_file, &figures})
+    for (auto& f : *files) f.commit();
   io::write_json(out.file("summary.json"), r.summary);
   out.commit();
 

@@ -2,23 +2,33 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "selfcharge/io/plot.hpp"
 
 namespace selfcharge::pipeline {
 
-void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles& p,
-                   const imaging::LevelChoice& level, double to_unit, const std::string& unit,
-                   const std::vector<double>& t) {
+std::string profiles_script(const imaging::RowProfiles& p, const imaging::LevelChoice& level,
+                            double to_unit, const std::string& unit, const std::vector<double>& t) {
   std::ostringstream gp;
   std::vector<double> height = p.height_px;
   for (auto& v : height) v *= to_unit;
   double gmax = level.background;
   for (auto& prof : p.profile) gmax = std::max(gmax, *std::max_element(prof.begin(), prof.end()));
   const double xmin = level.background - 0.05 * (gmax - level.background);
-  for (std::size_t k = 0; k < p.profile.size(); ++k)
-    gp << io::datablock("p" + std::to_string(k), {p.profile[k], height});
+  // Each profile's time (its colour) is a third data column, not a constant
+  // expression "using 1:2:(t)": gnuplot evaluates an expression at every
+  // point and installs a SIGFPE handler around each evaluation, 41,000
+  // rt_sigaction calls for this figure, half of its 0.2 s of CPU (strace,
+  // perf). The value is the one the expression held (the script's default
+  // 6 significant digits), so the PNG is the same.
+  for (std::size_t k = 0; k < p.profile.size(); ++k) {
+    std::ostringstream tk;
+    tk << t[k];
+    const std::vector<double> colour(height.size(), std::strtod(tk.str().c_str(), nullptr));
+    gp << io::datablock("p" + std::to_string(k), {p.profile[k], height, colour});
+  }
   gp << "set title 'Row profiles of the superpositions (mean over ROI columns)'\n"
      << "set xlabel 'gray level'\nset ylabel 'height above plate [" << unit << "]'\n"
      << "set key outside right\nset grid\n"
@@ -38,15 +48,14 @@ void plot_profiles(const std::filesystem::path& png, const imaging::RowProfiles&
      << t.back() << "]\nset cblabel 't [s]'\n";
   gp << "plot ";
   for (std::size_t k = 0; k < p.profile.size(); ++k)
-    gp << (k ? ", " : "") << "$p" << k << " using 1:2:(" << t[k]
-       << ") with lines lw 1.5 lc palette notitle";
+    gp << (k ? ", " : "") << "$p" << k << " using 1:2:3 with lines lw 1.5 lc palette notitle";
   gp << "\n";
-  io::render_png(gp.str(), png);
+  return gp.str();
 }
 
-void plot_height_fit(const std::filesystem::path& png, const std::vector<double>& t,
-                     const std::vector<double>& h, const std::vector<double>& herr,
-                     const fit::ExpDecayResult& fr, const std::string& unit) {
+std::string height_fit_script(const std::vector<double>& t, const std::vector<double>& h,
+                              const std::vector<double>& herr, const fit::ExpDecayResult& fr,
+                              const std::string& unit) {
   std::vector<double> tm, hm, lo, hi;
   for (int i = 0; i <= 200; ++i) {
     double tt = t.front() + (t.back() - t.front()) * i / 200.0;
@@ -71,10 +80,10 @@ void plot_height_fit(const std::filesystem::path& png, const std::vector<double>
      << "set title ''\nset xlabel 't [s]'\nset ylabel 'residual [" << unit << "]'\nset size 1,0.3\n"
      << "plot $d using 1:4:3 with yerrorbars pt 7 ps 0.6 lc rgb 'black' notitle, 0 with lines lc rgb 'gray' notitle\n"
      << "unset multiplot\n";
-  io::render_png(gp.str(), png);
+  return gp.str();
 }
 
-void plot_level_sensitivity(const std::filesystem::path& png, const imaging::LevelSensitivity& v) {
+std::string level_sensitivity_script(const imaging::LevelSensitivity& v) {
   std::vector<double> L, a, lo, hi;
   for (std::size_t k = 0; k < v.level.size(); ++k)
     if (std::isfinite(v.a_per_s[k])) {
@@ -83,7 +92,7 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
       lo.push_back(v.a_ci95_lo[k]);
       hi.push_back(v.a_ci95_hi[k]);
     }
-  if (L.empty()) return;
+  if (L.empty()) return {};
   std::ostringstream gp;
   gp << io::datablock("s", {L, a, lo, hi})
      << io::datablock("c", {{v.chosen_level}, {v.chosen.a_per_s}, {v.chosen.a_ci95[0]}, {v.chosen.a_ci95[1]}})
@@ -97,7 +106,7 @@ void plot_level_sensitivity(const std::filesystem::path& png, const imaging::Lev
   if (v.chosen.ok)
     gp << ", $c using 1:2:3:4 with yerrorbars pt 5 ps 1.5 lc rgb '#d62728' title 'the fit at the chosen level'";
   gp << "\n";
-  io::render_png(gp.str(), png);
+  return gp.str();
 }
 
 }  // namespace selfcharge::pipeline

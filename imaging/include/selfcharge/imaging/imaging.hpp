@@ -9,13 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/imaging/large_buffer.hpp"
+
 namespace selfcharge::imaging {
 
 // A grayscale image in the input's own gray units (0..255 for 8-bit,
 // 0..65535 for 16-bit), row-major, row 0 at the top.
 struct Image {
   int width = 0, height = 0;
-  std::vector<float> pixels;
+  PixelBuffer pixels;  // a std::vector<float> whose large blocks are huge pages
   float at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
 };
 
@@ -363,6 +365,9 @@ LevelSensitivity level_sensitivity(const RowProfiles& p, std::span<const double>
 void write_superposition_strip(const SuperpositionSet& s, double plate_row,
                                const std::vector<CrossingHeight>& heights,
                                const std::string& png_path, int max_panels = 12);
+// The same strip as PNG bytes (for a caller that writes it with other outputs).
+std::string superposition_strip_png(const SuperpositionSet& s, double plate_row,
+                                    const std::vector<CrossingHeight>& heights, int max_panels = 12);
 
 // Pixel-wise mean of all superpositions (the plate detection's image).
 Image mean_image(const SuperpositionSet& s);
