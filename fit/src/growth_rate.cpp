@@ -100,6 +100,20 @@ class WindowSearch {
     return true;
   }
 
+  // The window [i, j) as the result.
+  void take(const Win& w, std::size_t i, std::size_t j, double rms, GrowthRate& g) const {
+    g.found = true;
+    g.rate_log10 = w.slope;
+    g.rate_ln = w.slope * std::numbers::ln10;
+    g.intercept_log10 = w.intercept;
+    g.t_begin = t[i];
+    g.t_end = t[j - 1];
+    g.i_begin = i;
+    g.i_end = j;
+    g.r2 = w.r2;
+    g.rms_log10 = rms;
+  }
+
   // Windows [i, i + len) with i in [i_lo, i_hi] and i + len in [j_lo, j_hi]:
   // first the longest qualifying length L, then the lowest RMS among lengths
   // ≥ (1 − slack) L.
@@ -129,16 +143,7 @@ class WindowSearch {
         const double rms = std::sqrt(w.ms);
         if (!(rms < best_rms - rms_eps) && best.found) continue;
         best_rms = rms;
-        best.found = true;
-        best.rate_log10 = w.slope;
-        best.rate_ln = w.slope * std::numbers::ln10;
-        best.intercept_log10 = w.intercept;
-        best.t_begin = t[i];
-        best.t_end = t[i + len - 1];
-        best.i_begin = i;
-        best.i_end = i + len;
-        best.r2 = w.r2;
-        best.rms_log10 = rms;
+        take(w, i, i + len, rms, best);
       }
     }
     return best;
@@ -168,16 +173,7 @@ class WindowSearch {
         if (best.found && !better) continue;
         best_rms = rms;
         best_c = c;
-        best.found = true;
-        best.rate_log10 = w.slope;
-        best.rate_ln = w.slope * std::numbers::ln10;
-        best.intercept_log10 = w.intercept;
-        best.t_begin = t[i];
-        best.t_end = t[j - 1];
-        best.i_begin = i;
-        best.i_end = j;
-        best.r2 = w.r2;
-        best.rms_log10 = rms;
+        take(w, i, j, rms, best);
       }
     return best;
   }
