@@ -387,7 +387,8 @@ void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
   }
   // r_cg.png: q̄ and R_cg against time, for the whole bed and for the
   // fastest-charging layers (Fig. 3b, d), per frame.
-  if (a.summary.contains("r_cg_series") && a.summary["r_cg_series"]["bed"].size() == frames.size()) {
+  if (a.summary.contains("r_cg_series") && a.summary.contains("r_cg") &&
+      a.summary["r_cg_series"]["bed"].size() == frames.size()) {
     const auto& series = a.summary["r_cg_series"];
     std::vector<double> t, qf, rb, rl;
     for (std::size_t k = 0; k < frames.size(); ++k) {
