@@ -176,17 +176,16 @@ std::vector<double> detrended(std::span<const double> y) {
   return r;
 }
 // The strongest bin from k = 3 on and its share of the total power; none
-// (0) when it is not a local maximum: the tail of a trend's low-frequency
-// power falls monotonically and has no line of its own.
+// (0) when it does not stand above the bin below it (being the largest from
+// k = 3 on, it already stands above those after it): the tail of a trend's
+// low-frequency power falls monotonically and has no line of its own.
 std::pair<std::size_t, double> peak_from_three(const Spectrum& sp) {
   double total = 0;
   for (double p : sp.power) total += p;
   std::size_t best = 0;
   for (std::size_t k = 3; k < sp.power.size(); ++k)
     if (best == 0 || sp.power[k] > sp.power[best]) best = k;
-  if (best == 0 || !(sp.power[best] > sp.power[best - 1]) ||
-      (best + 1 < sp.power.size() && sp.power[best + 1] > sp.power[best]))
-    return {0, 0.0};
+  if (best == 0 || !(sp.power[best] > sp.power[best - 1])) return {0, 0.0};
   return {best, total > 0 ? sp.power[best] / total : 0.0};
 }
 }  // namespace
