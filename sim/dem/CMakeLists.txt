@@ -5,7 +5,7 @@
 find_package(tomlplusplus REQUIRED)
 add_library(selfcharge_dem STATIC
   src/config.cpp src/config_toml.cpp src/simulation.cpp src/run.cpp
-  src/charge.cpp src/electrostatics.cpp)
+  src/charge.cpp src/electrostatics.cpp src/field_kernels.cpp)
 target_include_directories(selfcharge_dem PUBLIC include)
 # sqrt without the errno branch (results are unchanged: IEEE sqrt either way).
 target_compile_options(selfcharge_dem PRIVATE -fno-math-errno)

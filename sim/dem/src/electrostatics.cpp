@@ -19,6 +19,7 @@
 #include "selfcharge/core/constants.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/charge.hpp"
+#include "field_kernels.hpp"
 
 namespace selfcharge::dem {
 
@@ -41,35 +42,13 @@ inline Vec3 mul(const Sym3& g, const Vec3& v) {
           g.xz * v.x + g.yz * v.y + g.zz * v.z};
 }
 
-// Plain Coulomb field and gradient at r (target − source) of a charge with kq = k_e q.
-inline void charge_field_grad(double kq, const Vec3& r, Vec3& e, Sym3& g) {
-  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2;
-  const double a = kq * inv_r3, b = 3.0 * a / r2;
-  e += a * r;
-  g.xx += a - b * r.x * r.x; g.yy += a - b * r.y * r.y; g.zz += a - b * r.z * r.z;
-  g.xy -= b * r.x * r.y; g.xz -= b * r.x * r.z; g.yz -= b * r.y * r.z;
-}
-
-// Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) and, optionally, its
-// gradient ∂_a E_b = k [3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷].
+// Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) (its gradient:
+// field_kernels.cpp).
 inline void dipole_field(const Vec3& kp, const Vec3& r, Vec3& e) {
   const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
                inv_r5 = inv_r3 / r2;
   const double pr = dot(kp, r);
   e += (3.0 * pr * inv_r5) * r - inv_r3 * kp;
-}
-inline void dipole_field_grad(const Vec3& kp, const Vec3& r, Vec3& e, Sym3& g) {
-  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
-               inv_r5 = inv_r3 / r2, inv_r7 = inv_r5 / r2;
-  const double pr = dot(kp, r);
-  e += (3.0 * pr * inv_r5) * r - inv_r3 * kp;
-  const double a = 3.0 * inv_r5, c = 15.0 * pr * inv_r7;
-  g.xx += a * (2 * kp.x * r.x + pr) - c * r.x * r.x;
-  g.yy += a * (2 * kp.y * r.y + pr) - c * r.y * r.y;
-  g.zz += a * (2 * kp.z * r.z + pr) - c * r.z * r.z;
-  g.xy += a * (kp.x * r.y + kp.y * r.x) - c * r.x * r.y;
-  g.xz += a * (kp.x * r.z + kp.z * r.x) - c * r.x * r.z;
-  g.yz += a * (kp.y * r.z + kp.z * r.y) - c * r.y * r.z;
 }
 // A grain's sources about its centre as a multipole: k_e Q, k_e D and the
 // traceless second moment k_e S (S_ab = Σ q s_a s_b − δ_ab tr/3); the
@@ -108,30 +87,7 @@ struct Multipole {
 //   With the traceless octupole O (potential 5/2 O:rrr/r⁷), v = O:rr:
 //   A += 35/2 O:rrr/r⁹, B += 315/2 O:rrr/r¹¹, w += 105/2 v/r⁹,
 //   E −= 15/2 v/r⁷, ∂_d E_c −= 15 (O·r)_cd/r⁷.
-inline void multipole_field_grad(const Multipole& m, const Vec3& r, Vec3& e, Sym3& g, double& phi) {
-  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
-  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
-  const Vec3 sr = mul(m.s, r);
-  const double* o = m.o.c;
-  // O·r (symmetric) and v = (O·r)·r.
-  const Sym3 orr{o[0] * r.x + o[3] * r.y + o[4] * r.z, o[5] * r.x + o[1] * r.y + o[6] * r.z,
-                 o[7] * r.x + o[8] * r.y + o[2] * r.z, o[3] * r.x + o[5] * r.y + o[9] * r.z,
-                 o[4] * r.x + o[9] * r.y + o[7] * r.z, o[9] * r.x + o[6] * r.y + o[8] * r.z};
-  const Vec3 v = mul(orr, r);
-  const double pr = dot(m.d, r), srr = dot(sr, r), orrr = dot(v, r);
-  const double A = m.q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
-  const double B = 3.0 * m.q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
-  const Vec3 w = (3.0 * i5) * m.d + (15.0 * i7) * sr + (52.5 * i9) * v;
-  const double c5 = 3.0 * i5, c7 = 15.0 * i7;
-  e += A * r - i3 * m.d - c5 * sr - (7.5 * i7) * v;
-  g.xx += A - B * r.x * r.x + 2.0 * w.x * r.x - c5 * m.s.xx - c7 * orr.xx;
-  g.yy += A - B * r.y * r.y + 2.0 * w.y * r.y - c5 * m.s.yy - c7 * orr.yy;
-  g.zz += A - B * r.z * r.z + 2.0 * w.z * r.z - c5 * m.s.zz - c7 * orr.zz;
-  g.xy += -B * r.x * r.y + w.x * r.y + w.y * r.x - c5 * m.s.xy - c7 * orr.xy;
-  g.xz += -B * r.x * r.z + w.x * r.z + w.z * r.x - c5 * m.s.xz - c7 * orr.xz;
-  g.yz += -B * r.y * r.z + w.y * r.z + w.z * r.y - c5 * m.s.yz - c7 * orr.yz;
-  phi += m.q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
-}
+// (kernels::add_multipole_field_grad, field_kernels.cpp, sums these over a batch.)
 // Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
 inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
   const double s2 = dot(r, r) + eps2, inv = 1.0 / std::sqrt(s2);
@@ -216,19 +172,6 @@ void for_all_sources(const Geometry& g, double lx, double ly, std::size_t i, Emi
   }
 }
 
-// Pass A: permanent field and gradient at the target centre.
-inline void add_charge_field(const Geometry& g, const Source& src, const Vec3& at, Vec3& e, Sym3& gr) {
-  for (int l = 0; l < 6; ++l)
-    if (g.kq[src.j][l] != 0.0) charge_field_grad(g.kq[src.j][l], at - (src.c + g.off[src.j][l]), e, gr);
-}
-// Pass C: field (softened charges + plain dipole) and charge potential at one point.
-inline void add_field_at_charge(const Geometry& g, const Source& src, const Vec3& kp, const Vec3& at,
-                                double eps2, Vec3& e, double& phi) {
-  for (int l = 0; l < 6; ++l)
-    if (g.kq[src.j][l] != 0.0) soft_field_pot(g.kq[src.j][l], at - (src.c + g.off[src.j][l]), eps2, e, phi);
-  if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - src.c, e);
-}
-
 // Charge multipoles of every grain (about its centre).
 std::vector<Multipole> charge_multipoles(const Geometry& g) {
   std::vector<Multipole> mp(g.n);
@@ -304,6 +247,13 @@ inline Multipole minus(const Multipole& a, const Multipole& b) {
              a.s.xy - b.s.xy, a.s.xz - b.s.xz, a.s.yz - b.s.yz};
   for (int c = 0; c < 10; ++c) o.o.c[c] = a.o.c[c] - b.o.c[c];
   return o;
+}
+
+// Appends m seen at r (target − centre) to a kernel batch.
+inline void push(kernels::MultipoleBatch& b, const Vec3& r, const Multipole& m) {
+  const double rv[3] = {r.x, r.y, r.z}, d[3] = {m.d.x, m.d.y, m.d.z},
+               sv[6] = {m.s.xx, m.s.yy, m.s.zz, m.s.xy, m.s.xz, m.s.yz};
+  b.push(rv, m.q, d, sv, m.o.c);
 }
 
 // A cell grid over the (wrapped) grain centres at a refresh. Each cell keeps
@@ -481,13 +431,18 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
     return true;
   };
   const long ln = static_cast<long>(n);
-#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
+  // Each target's walk collects its interactions into two batches (full
+  // multipoles, plain dipoles), then the SIMD kernels sum them.
+#pragma omp parallel if (n >= kParallelTargets)
+  {
+  kernels::MultipoleBatch mb;
+  kernels::DipoleBatch db;
+#pragma omp for schedule(static)
   for (long li = 0; li < ln; ++li) {
     const auto i = static_cast<std::size_t>(li);
     const Vec3 xi = x[i];
-    Vec3 ei{};
-    Sym3 gi{};
-    double ph = 0;
+    mb.clear();
+    db.clear();
     // Grain j's copies (sx, sy) with bit (sx + 1) * 3 + (sy + 1) set in mask.
     auto grain_copies = [&](std::uint32_t j, unsigned mask) {
       const Vec3 d0 = min_image(x[j] - xi, lx, ly);
@@ -497,8 +452,8 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
           if (j == i && sx == 0 && sy == 0) continue;
           const Vec3 d = d0 + Vec3{sx * lx, sy * ly, 0.0};
           if (dot(d, d) < cut2) continue;
-          if (dipoles_only) dipole_field_grad(mp[j].d, -1.0 * d, ei, gi);
-          else multipole_field_grad(mp[j], -1.0 * d, ei, gi, ph);
+          if (dipoles_only) db.push(-d.x, -d.y, -d.z, mp[j].d.x, mp[j].d.y, mp[j].d.z);
+          else push(mb, -1.0 * d, mp[j]);
         }
     };
     auto rmin2 = [&](double rad) {
@@ -530,7 +485,7 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
                 const unsigned bit = 1u << ((sx + 1) * 3 + (sy + 1));
                 if (!(mask & bit)) continue;
                 const Vec3 rc = oc + Vec3{(sx - pt[a].mx) * lx, (sy - pt[a].my) * ly, 0.0};
-                if (dot(rc, rc) >= r2min) multipole_field_grad(pt[a].m, -1.0 * rc, ei, gi, ph);
+                if (dot(rc, rc) >= r2min) push(mb, -1.0 * rc, pt[a].m);
                 else rest |= bit;
               }
             if (rest)
@@ -549,7 +504,7 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
               ok = dot(rc[a], rc[a]) >= r2min;
             }
             if (ok)
-              for (int a = 0; a < np; ++a) multipole_field_grad(pt[a].m, -1.0 * rc[a], ei, gi, ph);
+              for (int a = 0; a < np; ++a) push(mb, -1.0 * rc[a], pt[a].m);
             else
               open |= bit;
           }
@@ -570,9 +525,13 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
                  static_cast<std::size_t>(((2 * cz + dz) * ch.ny + (2 * cy + dy)) * ch.nx + (2 * cx + dx)), open);
     };
     for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu);
-    e[i] = ei;
-    gr[i] = gi;
-    if (phi) (*phi)[i] = ph;
+    double o[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    kernels::add_multipole_field_grad(mb, o);
+    kernels::add_dipole_field_grad(db, o);
+    e[i] = Vec3{o[0], o[1], o[2]};
+    gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
+    if (phi) (*phi)[i] = o[9];
+  }
   }
 }
 
@@ -592,14 +551,27 @@ void centre_field_from_charges(const Geometry& g, Sources&& sources, std::vector
   e.assign(g.n, Vec3{});
   gr.assign(g.n, Sym3{});
   const long ln = static_cast<long>(g.n);
-#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    Vec3 ei{};
-    Sym3 gi{};
-    sources(i, [&](const Source& src) { add_charge_field(g, src, g.x[i], ei, gi); });
-    e[i] = ei;
-    gr[i] = gi;
+#pragma omp parallel if (g.n >= kParallelTargets)
+  {
+    kernels::ChargeBatch cb;
+#pragma omp for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      cb.clear();
+      sources(i, [&](const Source& src) {
+        for (int l = 0; l < 6; ++l) {
+          const double kq = g.kq[src.j][l];
+          if (kq == 0.0) continue;
+          const Vec3 c = src.c + g.off[src.j][l];
+          cb.push(c.x, c.y, c.z, kq);
+        }
+      });
+      const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+      double o[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      kernels::add_charge_field_grad(at, cb, o);
+      e[i] = Vec3{o[0], o[1], o[2]};
+      gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
+    }
   }
 }
 
@@ -609,18 +581,28 @@ void centre_field_from_dipoles(const Geometry& g, const std::vector<Vec3>& p, So
   e.assign(g.n, Vec3{});
   gr.assign(g.n, Sym3{});
   const long ln = static_cast<long>(g.n);
-#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    Vec3 ei{};
-    Sym3 gi{};
-    sources(i, [&](const Source& src) { dipole_field_grad(kE * p[src.j], g.x[i] - src.c, ei, gi); });
-    e[i] = ei;
-    gr[i] = gi;
+#pragma omp parallel if (g.n >= kParallelTargets)
+  {
+    kernels::DipoleBatch db;
+#pragma omp for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      db.clear();
+      sources(i, [&](const Source& src) {
+        const Vec3 kp = kE * p[src.j], r = g.x[i] - src.c;
+        db.push(r.x, r.y, r.z, kp.x, kp.y, kp.z);
+      });
+      double o[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      kernels::add_dipole_field_grad(db, o);
+      e[i] = Vec3{o[0], o[1], o[2]};
+      gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
+    }
   }
 }
 
-// Pass C: forces and torques on the permanent charges, and ½ Σ q φ_qq.
+// Pass C: forces and torques on the permanent charges, and ½ Σ q φ_qq. The
+// sources of a target are gathered into flat arrays first and the kernels are
+// SIMD reductions (field_kernels.hpp).
 template <class Sources>
 void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, Sources&& sources,
                    std::vector<Vec3>& f, std::vector<Vec3>& t, std::vector<double>& u) {
@@ -628,55 +610,10 @@ void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, S
   t.assign(g.n, Vec3{});
   u.assign(g.n, 0.0);
   const long ln = static_cast<long>(g.n);
-#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
-  for (long li = 0; li < ln; ++li) {
-    const auto i = static_cast<std::size_t>(li);
-    std::array<Vec3, 6> e{};
-    std::array<double, 6> phi{};
-    std::array<Vec3, 6> at;
-    int active[6], na = 0;
-    for (int k = 0; k < 6; ++k) {
-      at[k] = g.x[i] + g.off[i][k];
-      if (g.kq[i][k] != 0.0) active[na++] = k;
-    }
-    if (na == 0) continue;
-    sources(i, [&](const Source& src) {
-      const Vec3 kp = kE * p[src.j];
-      for (int a = 0; a < na; ++a) {
-        const int k = active[a];
-        add_field_at_charge(g, src, kp, at[k], eps2, e[k], phi[k]);
-      }
-    });
-    Vec3 fi{}, ti{};
-    double ui = 0;
-    for (int a = 0; a < na; ++a) {
-      const int k = active[a];
-      const double q = g.kq[i][k] / kE;
-      const Vec3 fk = q * e[k];
-      fi += fk;
-      ti += cross(g.off[i][k], fk);
-      ui += 0.5 * q * phi[k];
-    }
-    f[i] = fi;
-    t[i] = ti;
-    u[i] = ui;
-  }
-}
-
-// Pass C for near_far: the same sums as charge_forces with the sources of a
-// target gathered into flat arrays first and the kernels written as SIMD
-// reductions (`omp simd`: the lane order is fixed by the build, not by the
-// number of threads).
-template <class Sources>
-void charge_forces_flat(const Geometry& g, const std::vector<Vec3>& p, double eps2, Sources&& sources,
-                        std::vector<Vec3>& f, std::vector<Vec3>& t, std::vector<double>& u) {
-  f.assign(g.n, Vec3{});
-  t.assign(g.n, Vec3{});
-  u.assign(g.n, 0.0);
-  const long ln = static_cast<long>(g.n);
 #pragma omp parallel if (g.n >= kParallelTargets)
   {
-    std::vector<double> qx, qy, qz, qk, dx, dy, dz, px, py, pz;
+    kernels::ChargeBatch cb;
+    kernels::DipoleBatch db;
 #pragma omp for schedule(static)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
@@ -684,52 +621,31 @@ void charge_forces_flat(const Geometry& g, const std::vector<Vec3>& p, double ep
       for (int k = 0; k < 6; ++k)
         if (g.kq[i][k] != 0.0) active[na++] = k;
       if (na == 0) continue;
-      qx.clear(); qy.clear(); qz.clear(); qk.clear();
-      dx.clear(); dy.clear(); dz.clear(); px.clear(); py.clear(); pz.clear();
+      cb.clear();
+      db.clear();
       sources(i, [&](const Source& src) {
         for (int l = 0; l < 6; ++l) {
           const double kq = g.kq[src.j][l];
           if (kq == 0.0) continue;
           const Vec3 c = src.c + g.off[src.j][l];
-          qx.push_back(c.x); qy.push_back(c.y); qz.push_back(c.z); qk.push_back(kq);
+          cb.push(c.x, c.y, c.z, kq);
         }
         const Vec3 kp = kE * p[src.j];
-        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) {
-          dx.push_back(src.c.x); dy.push_back(src.c.y); dz.push_back(src.c.z);
-          px.push_back(kp.x); py.push_back(kp.y); pz.push_back(kp.z);
-        }
+        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) db.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
       });
-      const std::size_t nq = qk.size(), nd = px.size();
-      const double *QX = qx.data(), *QY = qy.data(), *QZ = qz.data(), *QK = qk.data();
-      const double *DX = dx.data(), *DY = dy.data(), *DZ = dz.data(), *PX = px.data(), *PY = py.data(),
-                   *PZ = pz.data();
       Vec3 fi{}, ti{};
       double ui = 0;
       for (int a = 0; a < na; ++a) {
         const int k = active[a];
-        const Vec3 at = g.x[i] + g.off[i][k];
-        double ex = 0, ey = 0, ez = 0, ph = 0;
-#pragma omp simd reduction(+ : ex, ey, ez, ph)
-        for (std::size_t m = 0; m < nq; ++m) {
-          const double rx = at.x - QX[m], ry = at.y - QY[m], rz = at.z - QZ[m];
-          const double s2 = rx * rx + ry * ry + rz * rz + eps2, inv = 1.0 / std::sqrt(s2);
-          ph += QK[m] * inv;
-          const double c = QK[m] * inv / s2;
-          ex += c * rx; ey += c * ry; ez += c * rz;
-        }
-#pragma omp simd reduction(+ : ex, ey, ez)
-        for (std::size_t m = 0; m < nd; ++m) {
-          const double rx = at.x - DX[m], ry = at.y - DY[m], rz = at.z - DZ[m];
-          const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
-                       inv_r5 = inv_r3 / r2;
-          const double pr = PX[m] * rx + PY[m] * ry + PZ[m] * rz, c = 3.0 * pr * inv_r5;
-          ex += c * rx - inv_r3 * PX[m]; ey += c * ry - inv_r3 * PY[m]; ez += c * rz - inv_r3 * PZ[m];
-        }
+        const Vec3 atv = g.x[i] + g.off[i][k];
+        const double at[3] = {atv.x, atv.y, atv.z};
+        double o[4] = {0, 0, 0, 0};
+        kernels::add_soft_charge_and_dipole_field(at, cb, eps2, db, o);
         const double q = g.kq[i][k] / kE;
-        const Vec3 fk = q * Vec3{ex, ey, ez};
+        const Vec3 fk = q * Vec3{o[0], o[1], o[2]};
         fi += fk;
         ti += cross(g.off[i][k], fk);
-        ui += 0.5 * q * ph;
+        ui += 0.5 * q * o[3];
       }
       f[i] = fi;
       t[i] = ti;
@@ -1112,7 +1028,7 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     ind.total.assign(n, Vec3{});
   }
   std::vector<double> uq;
-  charge_forces_flat(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
+  charge_forces(g, ind.total, model.softening_m * model.softening_m, near, f, t, uq);
   double en = 0;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
   for (std::size_t i = 0; i < n; ++i) {

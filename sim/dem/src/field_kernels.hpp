@@ -1,0 +1,98 @@
+// Batched field kernels of the electrostatics (internal to selfcharge_dem).
+//
+// Each kernel sums the field (and gradient, potential) of a batch of sources
+// at one target, the sources in structure-of-arrays form, as an `omp simd`
+// reduction. They are compiled for AVX-512 and AVX2 as well as the SSE2
+// baseline (GCC target_clones, chosen at load time by the CPU): the sums are
+// the same formulas in every version, but the lane partial sums, and so the
+// last bits, follow the vector width. That width is fixed per machine, never
+// by the number of threads, so results stay thread-count independent and
+// resumes bit-identical.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace selfcharge::dem::kernels {
+
+// K columns of doubles (structure of arrays) in one buffer; push is a plain
+// store per column (the gathers run ~10⁶ times per far refresh).
+template <int K>
+struct Soa {
+  static constexpr int kFields = K;
+  std::vector<double> buf;
+  std::size_t n = 0, cap = 0;
+  std::size_t size() const { return n; }
+  void clear() { n = 0; }
+  const double* col(int k) const { return buf.data() + static_cast<std::size_t>(k) * cap; }
+  // A slot for one more row; its K values are written through the pointer
+  // with stride cap (row(k) = first + k · cap).
+  double* next() {
+    if (n == cap) grow();
+    return buf.data() + n++;
+  }
+  void grow() {
+    // Columns 64 bytes apart modulo 4 KiB (an odd number of cache lines):
+    // power-of-two strides put every column of a row in one cache set.
+    const std::size_t nc = cap ? 2 * cap + 8 : 264;
+    std::vector<double> nb(static_cast<std::size_t>(K) * nc);
+    for (int k = 0; k < K; ++k)
+      for (std::size_t m = 0; m < n; ++m)
+        nb[static_cast<std::size_t>(k) * nc + m] = buf[static_cast<std::size_t>(k) * cap + m];
+    buf.swap(nb);
+    cap = nc;
+  }
+};
+
+// Octupole-order multipoles (electrostatics.cpp's Multipole, flattened):
+// r = target − centre, q, d, traceless s (xx yy zz xy xz yz), traceless o
+// (xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz), all already multiplied by k_e.
+struct MultipoleBatch : Soa<23> {
+  void push(const double* r, double q, const double* d, const double* s, const double* o) {
+    double* p = next();
+    const std::size_t c = cap;
+    p[0] = r[0]; p[c] = r[1]; p[2 * c] = r[2];
+    p[3 * c] = q;
+    for (std::size_t k = 0; k < 3; ++k) p[(4 + k) * c] = d[k];
+    for (std::size_t k = 0; k < 6; ++k) p[(7 + k) * c] = s[k];
+    for (std::size_t k = 0; k < 10; ++k) p[(13 + k) * c] = o[k];
+  }
+};
+
+// Point dipoles: r = target − source, k_e p.
+struct DipoleBatch : Soa<6> {
+  void push(double rx, double ry, double rz, double px, double py, double pz) {
+    double* p = next();
+    const std::size_t c = cap;
+    p[0] = rx; p[c] = ry; p[2 * c] = rz; p[3 * c] = px; p[4 * c] = py; p[5 * c] = pz;
+  }
+};
+
+// Point charges: position x, y, z and k_e q.
+struct ChargeBatch : Soa<4> {
+  void push(double x, double y, double z, double kq) {
+    double* p = next();
+    const std::size_t c = cap;
+    p[0] = x; p[c] = y; p[2 * c] = z; p[3 * c] = kq;
+  }
+};
+
+// Adds to out[0..2] the field, out[3..8] its gradient (xx yy zz xy xz yz) and
+// out[9] the potential of every multipole of b at its r (the formulas of
+// electrostatics.cpp's multipole_field_grad).
+void add_multipole_field_grad(const MultipoleBatch& b, double out[10]);
+
+// Adds to out[0..2] the field and out[3..8] the gradient of every dipole of b.
+void add_dipole_field_grad(const DipoleBatch& b, double out[9]);
+
+// Field and gradient at `at` of the point charges (x, y, z, k_e q) of n
+// sources, unsoftened: out[0..2] E, out[3..8] ∇E.
+void add_charge_field_grad(const double at[3], const ChargeBatch& b, double out[9]);
+
+// Softened charges (Plummer ε², φ = kq/√(r² + ε²)) and plain point dipoles
+// at `at`: out[0..2] E, out[3] φ of the charges.
+// The dipoles' r columns hold their positions here (not target − source).
+void add_soft_charge_and_dipole_field(const double at[3], const ChargeBatch& q, double eps2,
+                                      const DipoleBatch& d, double out[4]);
+
+}  // namespace selfcharge::dem::kernels
