@@ -149,6 +149,8 @@ BENCHMARK(BM_NearFar)
     ->Args({1, 8, 256, 32, 1, 2, 30, 20})  // near zone 4 D̄
     ->Args({1, 6, 256, 32, 1, 2, 30, 12})  // finest cells 1.25 D̄
     ->Args({1, 6, 256, 32, 1, 2, 20, 20})  // θ = 0.2
+    ->Args({1, 6, 256, 32, 1, 2, 15, 20})  // θ = 0.15
+    ->Args({1, 6, 256, 32, 1, 2, 10, 20})  // θ = 0.1
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

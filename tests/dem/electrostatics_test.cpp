@@ -347,19 +347,71 @@ std::vector<Vec3> near_far_forces(const Simulation& base, const DemConfig& c) {
 }  // namespace
 
 TEST(Electrostatics, NearFarCellFarZoneCostsLittleAgainstTheDirectSum) {
-  // The far zone from cell multipoles (octupole, θ = 0.3) against the same
-  // split with every far grain's own multipole (θ → 0), both measured
-  // against the direct sum right after a refresh.
+  // The far zone from cell multipoles (octupole, the default θ) against the
+  // same split with every far grain's own multipole (θ → 0), both measured
+  // against the direct sum right after a refresh; the far field acting on
+  // each target's quadrupole (default) and, for comparison, on its monopole
+  // and dipole only.
   Simulation& base = wide_snapshot();
   DemConfig c = base.config();
   c.electrostatics.method = ElectrostaticsMethod::kNearFar;
   const ElectrostaticsResult ref = evaluate_direct(base.state(), make_electrostatics_model(c, base.state(), base.radius_mean_m()));
   const double err_cells = rms_relative_error(near_far_forces(base, c), ref.force_N);
+  DemConfig dip = c;
+  dip.electrostatics.far_target_quadrupole = false;
+  const double err_dipole = rms_relative_error(near_far_forces(base, dip), ref.force_N);
   c.electrostatics.far_theta = 0.01;
   const double err_grains = rms_relative_error(near_far_forces(base, c), ref.force_N);
-  std::printf("right after a refresh: %.3e with cells (theta 0.3), %.3e grain by grain\n", err_cells, err_grains);
-  EXPECT_LT(err_grains, 5e-3);
-  EXPECT_LT(err_cells, err_grains + 1e-3);
+  std::printf("right after a refresh: %.3e with cells (theta %.2f), %.3e grain by grain, %.3e with the "
+              "target's dipole only\n",
+              err_cells, base.config().electrostatics.far_theta, err_grains, err_dipole);
+  // The bound DESIGN.md asks of a fresh evaluation.
+  EXPECT_LT(err_grains, 1e-3);
+  EXPECT_LT(err_cells, 1e-3);
+  EXPECT_LT(err_cells, err_grains + 5e-4);
+  // (R_d/r)² of each far pair is what the quadrupole coupling removes.
+  EXPECT_GT(err_dipole, 3.0 * err_cells);
+}
+
+TEST(Electrostatics, FarFieldActsOnATargetsQuadrupole) {
+  // A target whose charges form a pure quadrupole (+1 pC on the x pair of
+  // domains, −1 pC on the y pair: no net charge, no dipole, no octupole)
+  // beyond the near zone of a charged source, in a box so large that the
+  // copies hardly matter (they are in both sums alike). Through its monopole
+  // and dipole the far field exerts no force on it at all; through its
+  // quadrupole (½ H : Σ q s s) the force is right up to the next even order,
+  // O((R_d/r)²): doubling the distance divides the error by ~4. The source
+  // acts through its own multipole (θ → 0: no cell about it).
+  const double r = 0.00075, L = 0.2;
+  auto error = [&](double dist, bool quadrupole) {
+    const Vec3 dir = Vec3{2, 1, 2} * (1.0 / 3.0);
+    DemConfig c = Scene({Grain({0.1, 0.1, 0.01}, {}, r), Grain(Vec3{0.1, 0.1, 0.01} + dist * dir, {}, r)}, L);
+    c.charging.chi_e = 0.0;
+    c.charging.softening_rel = 0.0;
+    c.grains[0].charges_pC = {2, 0, 0, 0, 0, 0};
+    c.grains[1].charges_pC = {1, 1, -1, -1, 0, 0};
+    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+    c.electrostatics.far_theta = 0.01;
+    c.electrostatics.far_target_quadrupole = quadrupole;
+    GrainState s = state_of(c);
+    s.orientation[1] = axis_angle(Vec3{1, -2, 2} * (1.0 / 3.0), 0.9);
+    const ElectrostaticsModel m = model_for(c, s);
+    const ElectrostaticsResult ref = evaluate_direct(s, m);
+    ElectrostaticsTerm term(c, m, r, 1e-6);
+    std::vector<Vec3> f(2), t(2);
+    term.add_forces_at_step(s, 0, 0.0, f, t);
+    return norm(f[1] - ref.force_N[1]) / norm(ref.force_N[1]);
+  };
+  const double d1 = 0.006, d2 = 0.012;  // 4 and 8 D̄: beyond the 3 D̄ near zone
+  const double q1 = error(d1, true), q2 = error(d2, true), p1 = error(d1, false), p2 = error(d2, false);
+  std::printf("force error on a quadrupole at 4 / 8 D: %.2e / %.2e with the quadrupole coupling, "
+              "%.2e / %.2e without\n", q1, q2, p1, p2);
+  EXPECT_NEAR(p1, 1.0, 1e-6);  // no force at all from the monopole and dipole couplings
+  EXPECT_NEAR(p2, 1.0, 1e-6);
+  const double rd_over_r = (2.0 / 3.0 * r) / d1;
+  EXPECT_LT(q1, 10.0 * rd_over_r * rd_over_r);
+  EXPECT_GT(q1 / q2, 3.0);
+  EXPECT_LT(q1 / q2, 5.5);
 }
 
 TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {

@@ -80,6 +80,17 @@ struct Multipole {
   Sym3 s{};
   Oct o{};
 };
+// Field Hessian H_abc = ∂_a ∂_b E_c (fully symmetric), in kOctIdx order.
+using Hess = Oct;
+// (H·v)_ab = Σ_c H_abc v_c.
+inline Sym3 hdot(const Hess& h, const Vec3& v) {
+  const double* c = h.c;
+  return Sym3{c[0] * v.x + c[3] * v.y + c[4] * v.z, c[5] * v.x + c[1] * v.y + c[6] * v.z,
+              c[7] * v.x + c[8] * v.y + c[2] * v.z, c[3] * v.x + c[5] * v.y + c[9] * v.z,
+              c[4] * v.x + c[9] * v.y + c[7] * v.z, c[9] * v.x + c[6] * v.y + c[8] * v.z};
+}
+// Σ_ab H_abc s_a s_b.
+inline Vec3 hss(const Hess& h, const Vec3& s) { return mul(hdot(h, s), s); }
 // Field, gradient and potential of a multipole at r = target − centre:
 //   E = A r − D/r³ − 3 S r/r⁵,  A = Q/r³ + 3 (D·r)/r⁵ + 15/2 (r·S·r)/r⁷,
 //   ∂_d E_c = A δ − B r_c r_d + w_c r_d + w_d r_c − 3 S_cd/r⁵,
@@ -378,7 +389,8 @@ CellMoments cell_moments(const CellGrid& cg, const std::vector<Vec3>& w, const s
 // by grain.
 void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>& x,
                     const std::vector<Multipole>& mp, bool dipoles_only, double lx, double ly, double cut,
-                    double theta, std::vector<Vec3>& e, std::vector<Sym3>& gr, std::vector<double>* phi) {
+                    double theta, std::vector<Vec3>& e, std::vector<Sym3>& gr, std::vector<double>* phi,
+                    std::vector<Hess>& hess) {
   const std::size_t n = x.size();
   const double cut2 = cut * cut;
   std::vector<Vec3> w(n);
@@ -394,6 +406,7 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
   e.assign(n, Vec3{});
   gr.assign(n, Sym3{});
   if (phi) phi->assign(n, 0.0);
+  hess.assign(n, Hess{});
   struct Part {
     const std::uint32_t* order;
     std::uint32_t k0, k1;
@@ -525,14 +538,57 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
                  static_cast<std::size_t>(((2 * cz + dz) * ch.ny + (2 * cy + dy)) * ch.nx + (2 * cx + dx)), open);
     };
     for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu);
-    double o[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    double o[20] = {};
     kernels::add_multipole_field_grad(mb, o);
-    kernels::add_dipole_field_grad(db, o);
+    kernels::add_dipole_field_grad_hess(db, o);
     e[i] = Vec3{o[0], o[1], o[2]};
     gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
     if (phi) (*phi)[i] = o[9];
+    for (int c = 0; c < 10; ++c) hess[i].c[c] = o[10 + c];
   }
   }
+}
+
+// The cached far field (one grain's row of the far cache from the totals on:
+// E, ∇E, φ⁰, H) acting on charges q_k (C) at offsets s_k from a centre that
+// moved by dx since the refresh: Taylor about the cached centre, to the
+// target's dipole (first order) or quadrupole (second order).
+struct FarOnCharges {
+  Vec3 f, t, e_at;  // force, torque, field at the centre
+  double q = 0;     // net charge
+  Vec3 d;           // dipole Σ q s
+};
+inline FarOnCharges far_on_charges(const double* row, const std::array<double, 6>& q,
+                                   const std::array<Vec3, 6>& off, const Vec3& dx, bool quadrupole) {
+  const Vec3 e{row[0], row[1], row[2]};
+  const Sym3 gr{row[3], row[4], row[5], row[6], row[7], row[8]};
+  FarOnCharges r;
+  for (int k = 0; k < 6; ++k) {
+    r.q += q[k];
+    r.d += q[k] * off[k];
+  }
+  if (!quadrupole) {
+    r.e_at = e + mul(gr, dx);
+    r.f = r.q * r.e_at + mul(gr, r.d);
+    r.t = cross(r.d, r.e_at);
+    for (int k = 0; k < 6; ++k)
+      if (q[k] != 0.0) r.t += q[k] * cross(off[k], mul(gr, off[k]));
+    return r;
+  }
+  Hess h;
+  for (int c = 0; c < 10; ++c) h.c[c] = row[10 + c];
+  r.e_at = e + mul(gr, dx) + 0.5 * hss(h, dx);
+  Sym3 g_at = gr;
+  g_at += hdot(h, dx);
+  r.f = r.q * r.e_at + mul(g_at, r.d);
+  r.t = cross(r.d, r.e_at);
+  for (int k = 0; k < 6; ++k)
+    if (q[k] != 0.0) {
+      const Vec3 hk = hss(h, off[k]);
+      r.f += (0.5 * q[k]) * hk;
+      r.t += q[k] * cross(off[k], mul(g_at, off[k]) + 0.5 * hk);
+    }
+  return r;
 }
 
 // Everything one evaluation over a set of sources produces per target.
@@ -785,7 +841,9 @@ struct ElectrostaticsTerm::Impl {
   std::vector<Vec3> dipoles;
   double energy = 0;
 
-  std::size_t stride() const { return 22 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
+  // x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then the totals:
+  // E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
+  std::size_t stride() const { return 32 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
 
   // Positions unwrapped relative to the refresh (near lists keep their images).
   std::vector<Vec3> unwrapped(const GrainState& s) const {
@@ -927,7 +985,8 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   for (int l = 0; l < kLevels; ++l)
     levels.push_back(make_cell_grid(g.x, lx, ly, span * ncx, span * ncy, span * ncz, zlo, hzf, span >> l));
   const double cut = st.near_cutoff_m, theta = opt.far_theta;
-  far_pass_cells(levels, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far);
+  std::vector<Hess> htot_far, hf;
+  far_pass_cells(levels, g.x, mp, false, lx, ly, cut, theta, e0_far, g0_far, &phi_far, htot_far);
   etot_far = e0_far;
   gtot_far = g0_far;
   for (std::size_t i = 0; i < n; ++i) {
@@ -952,11 +1011,12 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
         for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
         // The secondary increments are smaller (αT ~ 0.1–0.3): a wider opening.
         const double th = b == 0 ? theta : std::min(1.0, 2.0 * theta);
-        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, th, ef, gf, nullptr);
+        far_pass_cells(levels, g.x, dp, true, lx, ly, cut, th, ef, gf, nullptr, hf);
       }
       for (std::size_t i = 0; i < n; ++i) {
         etot_far[i] += ef[i];
         gtot_far[i] += gf[i];
+        for (int c = 0; c < 10; ++c) htot_far[i].c[c] += hf[i].c[c];
       }
       if (b == nit) break;
       std::vector<Vec3> en;
@@ -974,6 +1034,7 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     put3(i, o, etot_far[i]);
     put6(i, o + 3, gtot_far[i]);
     st.far[w * i + o + 9] = phi_far[i];
+    for (std::size_t c = 0; c < 10; ++c) st.far[w * i + o + 10 + c] = htot_far[i].c[c];
   }
   st.cache_valid = 1;
   st.last_refresh_step = step;
@@ -1032,19 +1093,21 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
   double en = 0;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
   for (std::size_t i = 0; i < n; ++i) {
-    // Far zone through the target's monopole and dipole (Taylor about the centre).
-    const Sym3 gf = get6(i, o + 3);
-    const Vec3 e_at = get3(i, o) + mul(gf, dx[i]);
-    const double q = g.kQ[i] / kE;
-    const Vec3 d = (1.0 / kE) * g.ksum_dip[i];
-    f[i] += q * e_at + mul(gf, d);
-    Vec3 tq = cross(d, e_at);
-    for (int k = 0; k < 6; ++k)
-      if (g.kq[i][k] != 0.0) tq += (g.kq[i][k] / kE) * cross(g.off[i][k], mul(gf, g.off[i][k]));
-    t[i] += tq;
-    // ½ Σ_k q φ_far(r_k) ≈ ½ (Q (φ − E⁰_far·Δx) − d·E⁰_far).
+    // Far zone on the target's charges (Taylor about the cached centre).
+    std::array<double, 6> qi;
+    for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;
+    const FarOnCharges fc = far_on_charges(&st.far[w * i + o], qi, g.off[i], dx[i], opt.far_target_quadrupole);
+    f[i] += fc.f;
+    t[i] += fc.t;
+    // ½ Σ_k q φ_far(r_k) ≈ ½ (Q (φ − E⁰_far·Δx) − d·E⁰_far [− ½ Σ_k q s_k·∇E⁰_far s_k]).
     const Vec3 e0f = get3(i, 3);
-    en += uq[i] + 0.5 * (q * (st.far[w * i + o + 9] - dot(e0f, dx[i])) - dot(d, e0f));
+    double uf = fc.q * (st.far[w * i + o + 9] - dot(e0f, dx[i])) - dot(fc.d, e0f);
+    if (opt.far_target_quadrupole) {
+      const Sym3 g0f = get6(i, 6);
+      for (int k = 0; k < 6; ++k)
+        if (qi[k] != 0.0) uf -= 0.5 * qi[k] * dot(g.off[i][k], mul(g0f, g.off[i][k]));
+    }
+    en += uq[i] + 0.5 * uf;
   }
   if (pol) {
     add_dipole_forces(g0, gm, ind, f);
@@ -1290,23 +1353,22 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       du += 0.5 * (g.kq[i][k] + okq[i][k]) / kE * phi_d;
     }
     if (changed[i] && st.cache_valid) {
-      // Far zone through the target's monopole and dipole (as evaluate_near_far).
+      // Far zone on the changed charges Δq (as evaluate_near_far).
       const Vec3 ref{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
       const Vec3 dx = u[i] - ref;
-      const double* gp = &st.far[w * i + o + 3];
-      const Sym3 gf{gp[0], gp[1], gp[2], gp[3], gp[4], gp[5]};
-      const Vec3 e_at = Vec3{st.far[w * i + o], st.far[w * i + o + 1], st.far[w * i + o + 2]} + mul(gf, dx);
-      double dq = 0;
-      Vec3 dd{};
-      for (int k = 0; k < 6; ++k) {
-        dq += dkq[i][k] / kE;
-        dd += (dkq[i][k] / kE) * g.off[i][k];
-        dtq += (dkq[i][k] / kE) * cross(g.off[i][k], mul(gf, g.off[i][k]));
-      }
-      df += dq * e_at + mul(gf, dd);
-      dtq += cross(dd, e_at);
+      std::array<double, 6> dqi;
+      for (int k = 0; k < 6; ++k) dqi[k] = dkq[i][k] / kE;
+      const FarOnCharges fc = far_on_charges(&st.far[w * i + o], dqi, g.off[i], dx, opt.far_target_quadrupole);
+      df += fc.f;
+      dtq += fc.t;
       const Vec3 e0f{st.far[w * i + 3], st.far[w * i + 4], st.far[w * i + 5]};
-      du += dq * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(dd, e0f);
+      du += fc.q * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(fc.d, e0f);
+      if (opt.far_target_quadrupole) {
+        const double* gp = &st.far[w * i + 6];
+        const Sym3 g0f{gp[0], gp[1], gp[2], gp[3], gp[4], gp[5]};
+        for (int k = 0; k < 6; ++k)
+          if (dqi[k] != 0.0) du -= 0.5 * dqi[k] * dot(g.off[i][k], mul(g0f, g.off[i][k]));
+      }
     }
     const double v[6] = {df.x, df.y, df.z, dtq.x, dtq.y, dtq.z};
     for (int c = 0; c < 6; ++c) {

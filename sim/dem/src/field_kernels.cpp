@@ -26,7 +26,8 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
                *O4 = b.col(17), *O5 = b.col(18), *O6 = b.col(19), *O7 = b.col(20),
                *O8 = b.col(21), *O9 = b.col(22);
   double ex = 0, ey = 0, ez = 0, gxx = 0, gyy = 0, gzz = 0, gxy = 0, gxz = 0, gyz = 0, ph = 0;
-#pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph)
+  double h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
+#pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9)
   for (std::size_t m = 0; m < n; ++m) {
     const double rx = RX[m], ry = RY[m], rz = RZ[m];
     const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
@@ -42,12 +43,12 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
                  orrr = vx * rx + vy * ry + vz * rz, q = Q[m];
     const double A = q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
     const double B = 3.0 * q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
-    const double c5 = 3.0 * i5, c7 = 15.0 * i7, c9 = 52.5 * i9, h7 = 7.5 * i7;
+    const double c5 = 3.0 * i5, c7 = 15.0 * i7, c9 = 52.5 * i9, e7 = 7.5 * i7;
     const double wx = c5 * DX[m] + c7 * srx + c9 * vx, wy = c5 * DY[m] + c7 * sry + c9 * vy,
                  wz = c5 * DZ[m] + c7 * srz + c9 * vz;
-    ex += A * rx - i3 * DX[m] - c5 * srx - h7 * vx;
-    ey += A * ry - i3 * DY[m] - c5 * sry - h7 * vy;
-    ez += A * rz - i3 * DZ[m] - c5 * srz - h7 * vz;
+    ex += A * rx - i3 * DX[m] - c5 * srx - e7 * vx;
+    ey += A * ry - i3 * DY[m] - c5 * sry - e7 * vy;
+    ez += A * rz - i3 * DZ[m] - c5 * srz - e7 * vz;
     gxx += A - B * rx * rx + 2.0 * wx * rx - c5 * SXX[m] - c7 * oxx;
     gyy += A - B * ry * ry + 2.0 * wy * ry - c5 * SYY[m] - c7 * oyy;
     gzz += A - B * rz * rz + 2.0 * wz * rz - c5 * SZZ[m] - c7 * ozz;
@@ -55,19 +56,38 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
     gxz += -B * rx * rz + wx * rz + wz * rx - c5 * SXZ[m] - c7 * oxz;
     gyz += -B * ry * rz + wy * rz + wz * ry - c5 * SYZ[m] - c7 * oyz;
     ph += q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
+    // Field Hessian from the monopole and dipole (hessian_terms).
+    const double C1 = 15.0 * q * i7 + 105.0 * pr * i9, C2 = -3.0 * q * i5 - 15.0 * pr * i7, C3 = 3.0 * i5,
+                 C4 = -15.0 * i7;
+    const double px = DX[m], py = DY[m], pz = DZ[m];
+    h0 += C1 * rx * rx * rx + 3.0 * (C2 * rx + C3 * px + C4 * px * rx * rx);
+    h1 += C1 * ry * ry * ry + 3.0 * (C2 * ry + C3 * py + C4 * py * ry * ry);
+    h2 += C1 * rz * rz * rz + 3.0 * (C2 * rz + C3 * pz + C4 * pz * rz * rz);
+    h3 += C1 * rx * rx * ry + C2 * ry + C3 * py + C4 * (2.0 * px * rx * ry + py * rx * rx);
+    h4 += C1 * rx * rx * rz + C2 * rz + C3 * pz + C4 * (2.0 * px * rx * rz + pz * rx * rx);
+    h5 += C1 * rx * ry * ry + C2 * rx + C3 * px + C4 * (px * ry * ry + 2.0 * py * rx * ry);
+    h6 += C1 * ry * ry * rz + C2 * rz + C3 * pz + C4 * (2.0 * py * ry * rz + pz * ry * ry);
+    h7 += C1 * rx * rz * rz + C2 * rx + C3 * px + C4 * (px * rz * rz + 2.0 * pz * rx * rz);
+    h8 += C1 * ry * rz * rz + C2 * ry + C3 * py + C4 * (py * rz * rz + 2.0 * pz * ry * rz);
+    h9 += C1 * rx * ry * rz + C4 * (px * ry * rz + py * rx * rz + pz * rx * ry);
   }
   out[0] += ex; out[1] += ey; out[2] += ez;
   out[3] += gxx; out[4] += gyy; out[5] += gzz; out[6] += gxy; out[7] += gxz; out[8] += gyz;
   out[9] += ph;
+  out[10] += h0; out[11] += h1; out[12] += h2; out[13] += h3; out[14] += h4;
+  out[15] += h5; out[16] += h6; out[17] += h7; out[18] += h8; out[19] += h9;
 }
 
-// E = 3 (p·r) r / r⁵ − p / r³, ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷.
-SELFCHARGE_SIMD_CLONES void add_dipole_field_grad(const DipoleBatch& b, double out[9]) {
+// E = 3 (p·r) r / r⁵ − p / r³, ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷,
+// and with kHess the Hessian (hessian_terms with q = 0) into out[10..19].
+template <bool kHess>
+inline __attribute__((always_inline)) void dipole_batch(const DipoleBatch& b, double* out) {
   const std::size_t n = b.size();
   const double *RX = b.col(0), *RY = b.col(1), *RZ = b.col(2);
   const double *PX = b.col(3), *PY = b.col(4), *PZ = b.col(5);
   double ex = 0, ey = 0, ez = 0, gxx = 0, gyy = 0, gzz = 0, gxy = 0, gxz = 0, gyz = 0;
-#pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz)
+  double h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
+#pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9)
   for (std::size_t m = 0; m < n; ++m) {
     const double rx = RX[m], ry = RY[m], rz = RZ[m], px = PX[m], py = PY[m], pz = PZ[m];
     const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), i3 = inv_r / r2,
@@ -81,9 +101,32 @@ SELFCHARGE_SIMD_CLONES void add_dipole_field_grad(const DipoleBatch& b, double o
     gxy += a * (px * ry + py * rx) - d * rx * ry;
     gxz += a * (px * rz + pz * rx) - d * rx * rz;
     gyz += a * (py * rz + pz * ry) - d * ry * rz;
+    if constexpr (kHess) {
+      const double C1 = 105.0 * pr * i7 / r2, C2 = -d, C3 = a, C4 = -15.0 * i7;
+      h0 += C1 * rx * rx * rx + 3.0 * (C2 * rx + C3 * px + C4 * px * rx * rx);
+      h1 += C1 * ry * ry * ry + 3.0 * (C2 * ry + C3 * py + C4 * py * ry * ry);
+      h2 += C1 * rz * rz * rz + 3.0 * (C2 * rz + C3 * pz + C4 * pz * rz * rz);
+      h3 += C1 * rx * rx * ry + C2 * ry + C3 * py + C4 * (2.0 * px * rx * ry + py * rx * rx);
+      h4 += C1 * rx * rx * rz + C2 * rz + C3 * pz + C4 * (2.0 * px * rx * rz + pz * rx * rx);
+      h5 += C1 * rx * ry * ry + C2 * rx + C3 * px + C4 * (px * ry * ry + 2.0 * py * rx * ry);
+      h6 += C1 * ry * ry * rz + C2 * rz + C3 * pz + C4 * (2.0 * py * ry * rz + pz * ry * ry);
+      h7 += C1 * rx * rz * rz + C2 * rx + C3 * px + C4 * (px * rz * rz + 2.0 * pz * rx * rz);
+      h8 += C1 * ry * rz * rz + C2 * ry + C3 * py + C4 * (py * rz * rz + 2.0 * pz * ry * rz);
+      h9 += C1 * rx * ry * rz + C4 * (px * ry * rz + py * rx * rz + pz * rx * ry);
+    }
   }
   out[0] += ex; out[1] += ey; out[2] += ez;
   out[3] += gxx; out[4] += gyy; out[5] += gzz; out[6] += gxy; out[7] += gxz; out[8] += gyz;
+  if constexpr (kHess) {
+    out[10] += h0; out[11] += h1; out[12] += h2; out[13] += h3; out[14] += h4;
+    out[15] += h5; out[16] += h6; out[17] += h7; out[18] += h8; out[19] += h9;
+  }
+}
+SELFCHARGE_SIMD_CLONES void add_dipole_field_grad(const DipoleBatch& b, double out[9]) {
+  dipole_batch<false>(b, out);
+}
+SELFCHARGE_SIMD_CLONES void add_dipole_field_grad_hess(const DipoleBatch& b, double out[20]) {
+  dipole_batch<true>(b, out);
 }
 
 SELFCHARGE_SIMD_CLONES void add_charge_field_grad(const double at[3], const ChargeBatch& b, double out[9]) {

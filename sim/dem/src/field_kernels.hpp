@@ -77,13 +77,26 @@ struct ChargeBatch : Soa<4> {
   }
 };
 
-// Adds to out[0..2] the field, out[3..8] its gradient (xx yy zz xy xz yz) and
-// out[9] the potential of every multipole of b at its r (the formulas of
-// electrostatics.cpp's multipole_field_grad).
-void add_multipole_field_grad(const MultipoleBatch& b, double out[10]);
+// Field Hessians H_abc = ∂_a ∂_b E_c (fully symmetric, traceless) are stored
+// as xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz. Of a charge q and dipole p at
+// r (target − source), with pr = p·r:
+//   H_abc = C1 r_a r_b r_c + C2 (δ_ab r_c + δ_ac r_b + δ_bc r_a)
+//         + C3 (δ_bc p_a + δ_ac p_b + δ_ab p_c) + C4 (p_a r_b r_c + p_b r_a r_c + p_c r_a r_b),
+//   C1 = 15 q/r⁷ + 105 pr/r⁹, C2 = −3 q/r⁵ − 15 pr/r⁷, C3 = 3/r⁵, C4 = −15/r⁷
+// (the derivative of the dipole gradient below; checked against central
+// differences of the gradient in tests/dem/electrostatics_test.cpp).
 
-// Adds to out[0..2] the field and out[3..8] the gradient of every dipole of b.
+// Adds to out[0..2] the field, out[3..8] its gradient (xx yy zz xy xz yz),
+// out[9] the potential of every multipole of b at its r (electrostatics.cpp's
+// formulas, to octupole) and out[10..19] the Hessian of its monopole and
+// dipole (the quadrupole's share is (R/r)² smaller: it enters the target's
+// quadrupole coupling, itself (R_d/r)² of the far force).
+void add_multipole_field_grad(const MultipoleBatch& b, double out[20]);
+
+// Adds to out[0..2] the field and out[3..8] the gradient of every dipole of b;
+// the _hess form also the Hessian into out[10..19] (out[9] untouched).
 void add_dipole_field_grad(const DipoleBatch& b, double out[9]);
+void add_dipole_field_grad_hess(const DipoleBatch& b, double out[20]);
 
 // Field and gradient at `at` of the point charges (x, y, z, k_e q) of n
 // sources, unsoftened: out[0..2] E, out[3..8] ∇E.

@@ -290,7 +290,13 @@ struct ElectrostaticsOptions {
   // far_theta and beyond the near zone, grain by grain otherwise (three
   // levels, each cell 2×2×2 of the next finer; far_cell_rel is the finest).
   double far_cell_rel = 2.0;
-  double far_theta = 0.3;
+  double far_theta = 0.2;
+  // The far field acts on a target's six charges through its monopole and
+  // dipole (false) or also its quadrupole, with the field Hessian at the
+  // centre, which also carries the Taylor step of the field and gradient to
+  // second order (true). The first leaves ~(R_d / r)² of every far pair
+  // (docs/charging.md).
+  bool far_target_quadrupole = true;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next). Each costs a
   // direct sum (3.4 s at 1000 grains): 0.5 s gives 20 in a 10 s run.
