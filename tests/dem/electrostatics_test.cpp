@@ -456,8 +456,10 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   // A neutralisation-sized change of two grains' domain charges between two
   // near evaluations, positions unchanged: with near_charge_updates the
   // applied forces are at least 10× closer to the direct sum (at the new
-  // charges) than held as they were, and the energy follows the change.
-  // χe = 0, so that the update is exact but for far-zone targets.
+  // charges) than held as they were, and the energy follows the change;
+  // with far_charge_updates as well the far targets follow too, and the
+  // applied forces are as close as a fresh evaluation's. χe = 0, so that the
+  // update is exact.
   Simulation& base = agitated_snapshot();
   GrainState s = base.state();
   DemConfig c = base.config();
@@ -476,9 +478,10 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
       if (norm(d) < best) { best = norm(d); a = i; b = j; }
     }
   const double q0 = s.charges_C[a][0], q3 = s.charges_C[b][3];
-  auto run = [&](bool updates, double& energy_change) {
+  auto run = [&](bool updates, bool far_updates, double& energy_change) {
     DemConfig ci = c;
     ci.electrostatics.near_charge_updates = updates;
+    ci.electrostatics.far_charge_updates = far_updates;
     ElectrostaticsTerm term(ci, m, base.radius_mean_m(), base.dt_s());
     GrainState st = s;
     std::vector<Vec3> f(st.size()), t(st.size());
@@ -494,8 +497,8 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
     const ElectrostaticsResult ref = evaluate_direct(st, m);
     return std::array<double, 2>{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm)};
   };
-  double du_on = 0, du_off = 0;
-  const auto on = run(true, du_on), off = run(false, du_off);
+  double du_on = 0, du_off = 0, du_near = 0;
+  const auto on = run(true, true, du_on), near = run(true, false, du_near), off = run(false, false, du_off);
   // The split's own error at the new charges: a fresh term there.
   GrainState st = s;
   st.charges_C[a][0] = 50.0 * (q0 + q3);
@@ -506,16 +509,20 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   const ElectrostaticsResult ref_new = evaluate_direct(st, m), ref_old = evaluate_direct(s, m);
   const double fresh_err = rms_relative_error(f, ref_new.force_N);
   const double du_ref = ref_new.energy_J - ref_old.energy_J;
-  std::printf("charge change: force error %.2e updated, %.2e held, %.2e fresh; torque %.2e / %.2e; "
-              "dU %.4e updated, %.4e direct\n", on[0], off[0], fresh_err, on[1], off[1], du_on, du_ref);
-  // The update covers the changed grains' near zones and their own far
-  // coupling; targets beyond 3 D̄ see the change at the next far refresh,
-  // which is what remains of the error at this (50× enlarged) change.
-  EXPECT_LT(on[0], 0.1 * off[0]);
-  EXPECT_LT(on[1], 0.1 * off[1]);
-  EXPECT_GT(on[0], fresh_err);  // not better than a fresh evaluation (a check that the test sees the change)
-  // The energy misses the same far-zone part as the forces (a few % of this
-  // enlarged change: 1e-4 and 1.0e-2 measured on two snapshots).
+  std::printf("charge change: force error %.2e updated (near and far), %.2e near zones only, %.2e held, "
+              "%.2e fresh; torque %.2e / %.2e / %.2e; dU %.4e updated, %.4e direct\n",
+              on[0], near[0], off[0], fresh_err, on[1], near[1], off[1], du_on, du_ref);
+  EXPECT_LT(near[0], 0.1 * off[0]);
+  EXPECT_LT(near[1], 0.1 * off[1]);
+  // The near-zone update leaves the targets beyond 3 D̄ of the changed grains
+  // (at this 50× enlarged change, most of its error); the far update gives them the change too.
+  EXPECT_LT(on[0], 0.1 * near[0]);
+  EXPECT_LT(on[1], 0.1 * near[1]);
+  // As close as a fresh evaluation at the new charges (the held forces came
+  // from a fresh evaluation at the old ones; the change itself is exact).
+  EXPECT_LT(on[0], fresh_err + 1e-4);
+  // The energy (the changed grains' own far coupling carries their far pairs).
   EXPECT_NEAR(du_on, du_ref, 5e-2 * std::abs(du_ref));
+  EXPECT_EQ(du_near, du_on);
   EXPECT_EQ(du_off, 0.0);
 }

@@ -192,6 +192,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("error_check_interval_s", c.electrostatics.error_check_interval_s);
     t.boolean("near_extrapolate", c.electrostatics.near_extrapolate);
     t.boolean("near_charge_updates", c.electrostatics.near_charge_updates);
+    t.boolean("far_charge_updates", c.electrostatics.far_charge_updates);
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);

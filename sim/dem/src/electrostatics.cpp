@@ -183,33 +183,37 @@ void for_all_sources(const Geometry& g, double lx, double ly, std::size_t i, Emi
   }
 }
 
+// Multipole (×k_e) of six domain charges kq at offsets off about the centre.
+Multipole multipole_of(const std::array<double, 6>& kq, const std::array<Vec3, 6>& off) {
+  Multipole m;
+  Sym3 s{};
+  Oct o3;
+  for (int k = 0; k < 6; ++k) {
+    const double q = kq[k];
+    if (q == 0.0) continue;
+    const Vec3& v = off[k];
+    m.q += q;
+    m.d += q * v;
+    s.xx += q * v.x * v.x; s.yy += q * v.y * v.y; s.zz += q * v.z * v.z;
+    s.xy += q * v.x * v.y; s.xz += q * v.x * v.z; s.yz += q * v.y * v.z;
+    for (int c = 0; c < 10; ++c)
+      o3.c[c] += q * comp(v, kOctIdx[c][0]) * comp(v, kOctIdx[c][1]) * comp(v, kOctIdx[c][2]);
+  }
+  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+  m.s = s;
+  m.o = traceless(o3);
+  return m;
+}
+
 // Charge multipoles of every grain (about its centre).
 std::vector<Multipole> charge_multipoles(const Geometry& g) {
   std::vector<Multipole> mp(g.n);
   for (std::size_t i = 0; i < g.n; ++i) {
-    Multipole& m = mp[i];
-    m.q = g.kQ[i];
-    m.d = g.ksum_dip[i];
-    Sym3 s{};
-    for (int k = 0; k < 6; ++k) {
-      const double kq = g.kq[i][k];
-      if (kq == 0.0) continue;
-      const Vec3& o = g.off[i][k];
-      s.xx += kq * o.x * o.x; s.yy += kq * o.y * o.y; s.zz += kq * o.z * o.z;
-      s.xy += kq * o.x * o.y; s.xz += kq * o.x * o.z; s.yz += kq * o.y * o.z;
-    }
-    const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
-    s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
-    m.s = s;
-    Oct o3;
-    for (int k = 0; k < 6; ++k) {
-      const double kq = g.kq[i][k];
-      if (kq == 0.0) continue;
-      const Vec3& of = g.off[i][k];
-      for (int c = 0; c < 10; ++c)
-        o3.c[c] += kq * comp(of, kOctIdx[c][0]) * comp(of, kOctIdx[c][1]) * comp(of, kOctIdx[c][2]);
-    }
-    m.o = traceless(o3);
+    mp[i] = multipole_of(g.kq[i], g.off[i]);
+    // Net charge and dipole as the geometry sums them (same order, same bits).
+    mp[i].q = g.kQ[i];
+    mp[i].d = g.ksum_dip[i];
   }
   return mp;
 }
@@ -843,6 +847,9 @@ struct ElectrostaticsTerm::Impl {
 
   // x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then the totals:
   // E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
+  void update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
+                                     const std::vector<char>& changed,
+                                     const std::vector<std::array<double, 6>>& dkq);
   std::size_t stride() const { return 32 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
 
   // Positions unwrapped relative to the refresh (near lists keep their images).
@@ -1316,41 +1323,75 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       okq[i][k] = kE * st.held_charges_C[6 * i + static_cast<std::size_t>(k)];
       dkq[i][k] = g.kq[i][k] - okq[i][k];
     }
-  // Targets: the changed grains and every grain with a changed near source.
-  std::vector<char> target(changed);
+  // Targets: the changed grains and every grain with a changed near source,
+  // found through the changed grains' own near lists (the lists are
+  // symmetric: j is in i's list at lattice shift w exactly when i is in j's
+  // at −w).
+  // i · span + the code of a changed source j as seen from i, and i · span +
+  // 25 n marking a changed target itself.
+  const std::int64_t span = 25 * static_cast<std::int64_t>(n) + 1;
+  std::vector<std::int64_t> seen;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!changed[j]) continue;
+    for (auto e = st.near_offset[j]; e < st.near_offset[j + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const std::int64_t i = code / 25, wx = (code % 25) / 5 - 2, wy = code % 5 - 2;
+      const std::int64_t back = static_cast<std::int64_t>(j) * 25 + (2 - wx) * 5 + (2 - wy);
+      seen.push_back(i * span + back);
+    }
+  }
   for (std::size_t i = 0; i < n; ++i)
-    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1] && !target[i]; ++e)
-      if (changed[static_cast<std::size_t>(st.near_source[static_cast<std::size_t>(e)] / 25)]) target[i] = 1;
+    if (changed[i]) seen.push_back(static_cast<std::int64_t>(i) * span + (span - 1));
+  std::sort(seen.begin(), seen.end());
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(nit);
   double du = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!target[i]) continue;
-    Vec3 df{}, dtq{};
-    for (int k = 0; k < 6; ++k) {
-      const Vec3 at = g.x[i] + g.off[i][k];
-      Vec3 e_old{}, e_d{};
-      double phi_old = 0, phi_d = 0;  // soft_field_pot fills both; the energy needs φ_Δ only
+  kernels::ChargeBatch old_q, dq_src;
+  kernels::DipoleBatch old_p, no_p;
+  for (std::size_t a = 0; a < seen.size();) {
+    // One target i: its changed near sources are seen[a, b).
+    const auto i = static_cast<std::size_t>(seen[a] / span);
+    std::size_t b = a;
+    while (b < seen.size() && static_cast<std::size_t>(seen[b] / span) == i) ++b;
+    dq_src.clear();
+    for (std::size_t m = a; m < b; ++m) {
+      const std::int64_t code = seen[m] - static_cast<std::int64_t>(i) * span;
+      if (code == span - 1) continue;  // the marker of a changed target
+      const Source src = near_entry(code, g, lx, ly);
+      for (int l = 0; l < 6; ++l)
+        if (dkq[src.j][l] != 0.0) {
+          const Vec3 c = src.c + g.off[src.j][l];
+          dq_src.push(c.x, c.y, c.z, dkq[src.j][l]);
+        }
+    }
+    if (changed[i]) {
+      // Its near sources as held: old charges, the last induced dipoles.
+      old_q.clear();
+      old_p.clear();
       for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
         const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
-        const std::size_t j = src.j;
-        if (!changed[i] && !changed[j]) continue;
-        const Vec3& c = src.c;
-        if (changed[i] && dkq[i][k] != 0.0) {
-          for (int l = 0; l < 6; ++l)
-            if (okq[j][l] != 0.0) soft_field_pot(okq[j][l], at - (c + g.off[j][l]), eps2, e_old, phi_old);
-          const Vec3 kp = kE * dipoles[j];
-          if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) dipole_field(kp, at - c, e_old);
-        }
-        if (changed[j])
-          for (int l = 0; l < 6; ++l)
-            if (dkq[j][l] != 0.0) soft_field_pot(dkq[j][l], at - (c + g.off[j][l]), eps2, e_d, phi_d);
+        for (int l = 0; l < 6; ++l)
+          if (okq[src.j][l] != 0.0) {
+            const Vec3 c = src.c + g.off[src.j][l];
+            old_q.push(c.x, c.y, c.z, okq[src.j][l]);
+          }
+        const Vec3 kp = kE * dipoles[src.j];
+        if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) old_p.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
       }
-      const Vec3 fk = (dkq[i][k] / kE) * e_old + (g.kq[i][k] / kE) * e_d;
+    }
+    Vec3 df{}, dtq{};
+    for (int k = 0; k < 6; ++k) {
+      const Vec3 atv = g.x[i] + g.off[i][k];
+      const double at[3] = {atv.x, atv.y, atv.z};
+      double e_old[4] = {0, 0, 0, 0}, e_d[4] = {0, 0, 0, 0};  // E and φ (the energy needs φ_Δ only)
+      if (changed[i] && dkq[i][k] != 0.0) kernels::add_soft_charge_and_dipole_field(at, old_q, eps2, old_p, e_old);
+      kernels::add_soft_charge_and_dipole_field(at, dq_src, eps2, no_p, e_d);
+      const Vec3 fk = (dkq[i][k] / kE) * Vec3{e_old[0], e_old[1], e_old[2]} +
+                      (g.kq[i][k] / kE) * Vec3{e_d[0], e_d[1], e_d[2]};
       df += fk;
       dtq += cross(g.off[i][k], fk);
       // ΔU_qq = ½ Σ (q'q' − qq) K = ½ Σ_a (q'_a + q_a) φ_Δ(a), φ_Δ the
       // potential of the changed sources' Δq (exact for the near pairs).
-      du += 0.5 * (g.kq[i][k] + okq[i][k]) / kE * phi_d;
+      du += 0.5 * (g.kq[i][k] + okq[i][k]) / kE * e_d[3];
     }
     if (changed[i] && st.cache_valid) {
       // Far zone on the changed charges Δq (as evaluate_near_far).
@@ -1375,10 +1416,99 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       st.held[6 * i + static_cast<std::size_t>(c)] += v[c];
       if (st.prev_valid) st.held_prev[6 * i + static_cast<std::size_t>(c)] += v[c];
     }
+    a = b;
   }
+  if (st.cache_valid && opt.far_charge_updates) update_far_for_charge_changes(g, u, changed, dkq);
   st.held_energy_J += du;
   if (st.prev_valid) st.held_prev_energy_J += du;
   hold_charges(s);
+}
+
+// The far zone of every target learns the changed grains' Δq at once: each
+// changed grain's Δq multipole (about its present centre) at every target's
+// cached centre, over the nine copies of the 3×3 window that are not in the
+// target's near list, goes into the target's cached E⁰, ∇E⁰, φ⁰ and total
+// E, ∇E, H, and its far-zone force and torque into the held forces (and the
+// previous evaluation's). Without it a far target sees a neutralisation only
+// at the next far refresh, the largest part of the error just before one in
+// a charging bed (1.5e-2 against 4.7e-3 at η = 0, docs/charging.md). The
+// energy needs nothing here: the changed grain's own far coupling (above)
+// already carries ΔU of its far pairs. The induced dipoles and their far
+// fields follow at the next near evaluation and refresh.
+void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
+                                                             const std::vector<char>& changed,
+                                                             const std::vector<std::array<double, 6>>& dkq) {
+  const std::size_t n = g.n, w = stride();
+  const double lx = model.lx_m, ly = model.ly_m;
+  const std::size_t o = 12 + 9 * static_cast<std::size_t>(model.dipole_iterations);
+  kernels::TargetBatch tb;
+  std::vector<double> acc;
+  std::vector<Vec3> near_pos;  // where the target's near list sees the changed grain
+  std::vector<std::int64_t> near_first(n + 1);
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!changed[j]) continue;
+    const Multipole mj = multipole_of(dkq[j], g.off[j]);
+    const double m[20] = {mj.q,      mj.d.x,   mj.d.y,   mj.d.z,   mj.s.xx,  mj.s.yy,  mj.s.zz,
+                          mj.s.xy,   mj.s.xz,  mj.s.yz,  mj.o.c[0], mj.o.c[1], mj.o.c[2], mj.o.c[3],
+                          mj.o.c[4], mj.o.c[5], mj.o.c[6], mj.o.c[7], mj.o.c[8], mj.o.c[9]};
+    // j's near list, read backwards: target i sees j at u_j − w L (the lists
+    // are symmetric), grouped by target.
+    std::vector<std::pair<std::uint32_t, Vec3>> nl;
+    for (auto e = st.near_offset[j]; e < st.near_offset[j + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const auto i = static_cast<std::uint32_t>(code / 25);
+      const int wx = static_cast<int>((code % 25) / 5) - 2, wy = static_cast<int>(code % 5) - 2;
+      nl.emplace_back(i, u[j] - Vec3{wx * lx, wy * ly, 0.0});
+    }
+    std::sort(nl.begin(), nl.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::fill(near_first.begin(), near_first.end(), 0);
+    for (const auto& e : nl) ++near_first[e.first + 1];
+    for (std::size_t i = 0; i < n; ++i) near_first[i + 1] += near_first[i];
+    for (int sx = -1; sx <= 1; ++sx)
+      for (int sy = -1; sy <= 1; ++sy) {
+        tb.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+          const Vec3 xi{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+          const Vec3 d = min_image(u[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
+          bool far = !(i == j && sx == 0 && sy == 0);
+          for (auto k = near_first[i]; far && k < near_first[i + 1]; ++k) {
+            const Vec3 gap = nl[static_cast<std::size_t>(k)].second - (xi + d);
+            far = std::abs(gap.x) > 0.5 * lx || std::abs(gap.y) > 0.5 * ly;
+          }
+          // A slot left out keeps a harmless offset (one box length).
+          if (far) tb.push(-d.x, -d.y, -d.z, 1.0);
+          else tb.push(lx, 0.0, 0.0, 0.0);
+        }
+        if (acc.size() != 20 * tb.cap) acc.assign(20 * tb.cap, 0.0);
+        kernels::add_multipole_at_targets(m, tb, acc.data());
+      }
+  }
+  if (acc.empty()) return;
+  const std::size_t c = tb.cap;
+  for (std::size_t i = 0; i < n; ++i) {
+    double row[20];
+    for (std::size_t k = 0; k < 20; ++k) row[k] = acc[k * c + i];
+    double* f = &st.far[w * i];
+    for (std::size_t k = 0; k < 3; ++k) {
+      f[3 + k] += row[k];
+      f[o + k] += row[k];
+    }
+    for (std::size_t k = 0; k < 6; ++k) {
+      f[6 + k] += row[3 + k];
+      f[o + 3 + k] += row[3 + k];
+    }
+    f[o + 9] += row[9];
+    for (std::size_t k = 0; k < 10; ++k) f[o + 10 + k] += row[10 + k];
+    std::array<double, 6> qi;
+    for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;
+    const Vec3 dx = u[i] - Vec3{f[0], f[1], f[2]};
+    const FarOnCharges fc = far_on_charges(row, qi, g.off[i], dx, opt.far_target_quadrupole);
+    const double v[6] = {fc.f.x, fc.f.y, fc.f.z, fc.t.x, fc.t.y, fc.t.z};
+    for (std::size_t k = 0; k < 6; ++k) {
+      st.held[6 * i + k] += v[k];
+      if (st.prev_valid) st.held_prev[6 * i + k] += v[k];
+    }
+  }
 }
 
 double ElectrostaticsTerm::energy(const GrainState& state) const {

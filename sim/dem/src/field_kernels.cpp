@@ -16,7 +16,59 @@ namespace selfcharge::dem::kernels {
 #define SELFCHARGE_SIMD_CLONES
 #endif
 
-SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, double out[10]) {
+// One multipole at r (target − centre): field, gradient, potential and the
+// Hessian of its monopole and dipole (hessian_terms in the header), written
+// once for both loop shapes below (inlined, so each stays one SIMD loop).
+struct MpOut {
+  double ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9;
+};
+inline __attribute__((always_inline)) MpOut multipole_pair(double rx, double ry, double rz, double q, double px,
+                                                            double py, double pz, const double* s,
+                                                            const double* o) {
+  const double sxx = s[0], syy = s[1], szz = s[2], sxy = s[3], sxz = s[4], syz = s[5];
+  const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
+  const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
+  const double srx = sxx * rx + sxy * ry + sxz * rz, sry = sxy * rx + syy * ry + syz * rz,
+               srz = sxz * rx + syz * ry + szz * rz;
+  const double oxx = o[0] * rx + o[3] * ry + o[4] * rz, oyy = o[5] * rx + o[1] * ry + o[6] * rz,
+               ozz = o[7] * rx + o[8] * ry + o[2] * rz, oxy = o[3] * rx + o[5] * ry + o[9] * rz,
+               oxz = o[4] * rx + o[9] * ry + o[7] * rz, oyz = o[9] * rx + o[6] * ry + o[8] * rz;
+  const double vx = oxx * rx + oxy * ry + oxz * rz, vy = oxy * rx + oyy * ry + oyz * rz,
+               vz = oxz * rx + oyz * ry + ozz * rz;
+  const double pr = px * rx + py * ry + pz * rz, srr = srx * rx + sry * ry + srz * rz,
+               orrr = vx * rx + vy * ry + vz * rz;
+  const double A = q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
+  const double B = 3.0 * q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
+  const double c5 = 3.0 * i5, c7 = 15.0 * i7, c9 = 52.5 * i9, e7 = 7.5 * i7;
+  const double wx = c5 * px + c7 * srx + c9 * vx, wy = c5 * py + c7 * sry + c9 * vy,
+               wz = c5 * pz + c7 * srz + c9 * vz;
+  MpOut v;
+  v.ex = A * rx - i3 * px - c5 * srx - e7 * vx;
+  v.ey = A * ry - i3 * py - c5 * sry - e7 * vy;
+  v.ez = A * rz - i3 * pz - c5 * srz - e7 * vz;
+  v.gxx = A - B * rx * rx + 2.0 * wx * rx - c5 * sxx - c7 * oxx;
+  v.gyy = A - B * ry * ry + 2.0 * wy * ry - c5 * syy - c7 * oyy;
+  v.gzz = A - B * rz * rz + 2.0 * wz * rz - c5 * szz - c7 * ozz;
+  v.gxy = -B * rx * ry + wx * ry + wy * rx - c5 * sxy - c7 * oxy;
+  v.gxz = -B * rx * rz + wx * rz + wz * rx - c5 * sxz - c7 * oxz;
+  v.gyz = -B * ry * rz + wy * rz + wz * ry - c5 * syz - c7 * oyz;
+  v.ph = q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
+  const double C1 = 15.0 * q * i7 + 105.0 * pr * i9, C2 = -3.0 * q * i5 - 15.0 * pr * i7, C3 = 3.0 * i5,
+               C4 = -15.0 * i7;
+  v.h0 = C1 * rx * rx * rx + 3.0 * (C2 * rx + C3 * px + C4 * px * rx * rx);
+  v.h1 = C1 * ry * ry * ry + 3.0 * (C2 * ry + C3 * py + C4 * py * ry * ry);
+  v.h2 = C1 * rz * rz * rz + 3.0 * (C2 * rz + C3 * pz + C4 * pz * rz * rz);
+  v.h3 = C1 * rx * rx * ry + C2 * ry + C3 * py + C4 * (2.0 * px * rx * ry + py * rx * rx);
+  v.h4 = C1 * rx * rx * rz + C2 * rz + C3 * pz + C4 * (2.0 * px * rx * rz + pz * rx * rx);
+  v.h5 = C1 * rx * ry * ry + C2 * rx + C3 * px + C4 * (px * ry * ry + 2.0 * py * rx * ry);
+  v.h6 = C1 * ry * ry * rz + C2 * rz + C3 * pz + C4 * (2.0 * py * ry * rz + pz * ry * ry);
+  v.h7 = C1 * rx * rz * rz + C2 * rx + C3 * px + C4 * (px * rz * rz + 2.0 * pz * rx * rz);
+  v.h8 = C1 * ry * rz * rz + C2 * ry + C3 * py + C4 * (py * rz * rz + 2.0 * pz * ry * rz);
+  v.h9 = C1 * rx * ry * rz + C4 * (px * ry * rz + py * rx * rz + pz * rx * ry);
+  return v;
+}
+
+SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, double out[20]) {
   const std::size_t n = b.size();
   const double *RX = b.col(0), *RY = b.col(1), *RZ = b.col(2), *Q = b.col(3);
   const double *DX = b.col(4), *DY = b.col(5), *DZ = b.col(6);
@@ -29,53 +81,42 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
   double h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
 #pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9)
   for (std::size_t m = 0; m < n; ++m) {
-    const double rx = RX[m], ry = RY[m], rz = RZ[m];
-    const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
-    const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
-    const double srx = SXX[m] * rx + SXY[m] * ry + SXZ[m] * rz, sry = SXY[m] * rx + SYY[m] * ry + SYZ[m] * rz,
-                 srz = SXZ[m] * rx + SYZ[m] * ry + SZZ[m] * rz;
-    const double oxx = O0[m] * rx + O3[m] * ry + O4[m] * rz, oyy = O5[m] * rx + O1[m] * ry + O6[m] * rz,
-                 ozz = O7[m] * rx + O8[m] * ry + O2[m] * rz, oxy = O3[m] * rx + O5[m] * ry + O9[m] * rz,
-                 oxz = O4[m] * rx + O9[m] * ry + O7[m] * rz, oyz = O9[m] * rx + O6[m] * ry + O8[m] * rz;
-    const double vx = oxx * rx + oxy * ry + oxz * rz, vy = oxy * rx + oyy * ry + oyz * rz,
-                 vz = oxz * rx + oyz * ry + ozz * rz;
-    const double pr = DX[m] * rx + DY[m] * ry + DZ[m] * rz, srr = srx * rx + sry * ry + srz * rz,
-                 orrr = vx * rx + vy * ry + vz * rz, q = Q[m];
-    const double A = q * i3 + 3.0 * pr * i5 + 7.5 * srr * i7 + 17.5 * orrr * i9;
-    const double B = 3.0 * q * i5 + 15.0 * pr * i7 + 52.5 * srr * i9 + 157.5 * orrr * i11;
-    const double c5 = 3.0 * i5, c7 = 15.0 * i7, c9 = 52.5 * i9, e7 = 7.5 * i7;
-    const double wx = c5 * DX[m] + c7 * srx + c9 * vx, wy = c5 * DY[m] + c7 * sry + c9 * vy,
-                 wz = c5 * DZ[m] + c7 * srz + c9 * vz;
-    ex += A * rx - i3 * DX[m] - c5 * srx - e7 * vx;
-    ey += A * ry - i3 * DY[m] - c5 * sry - e7 * vy;
-    ez += A * rz - i3 * DZ[m] - c5 * srz - e7 * vz;
-    gxx += A - B * rx * rx + 2.0 * wx * rx - c5 * SXX[m] - c7 * oxx;
-    gyy += A - B * ry * ry + 2.0 * wy * ry - c5 * SYY[m] - c7 * oyy;
-    gzz += A - B * rz * rz + 2.0 * wz * rz - c5 * SZZ[m] - c7 * ozz;
-    gxy += -B * rx * ry + wx * ry + wy * rx - c5 * SXY[m] - c7 * oxy;
-    gxz += -B * rx * rz + wx * rz + wz * rx - c5 * SXZ[m] - c7 * oxz;
-    gyz += -B * ry * rz + wy * rz + wz * ry - c5 * SYZ[m] - c7 * oyz;
-    ph += q * inv_r + pr * i3 + 1.5 * srr * i5 + 2.5 * orrr * i7;
-    // Field Hessian from the monopole and dipole (hessian_terms).
-    const double C1 = 15.0 * q * i7 + 105.0 * pr * i9, C2 = -3.0 * q * i5 - 15.0 * pr * i7, C3 = 3.0 * i5,
-                 C4 = -15.0 * i7;
-    const double px = DX[m], py = DY[m], pz = DZ[m];
-    h0 += C1 * rx * rx * rx + 3.0 * (C2 * rx + C3 * px + C4 * px * rx * rx);
-    h1 += C1 * ry * ry * ry + 3.0 * (C2 * ry + C3 * py + C4 * py * ry * ry);
-    h2 += C1 * rz * rz * rz + 3.0 * (C2 * rz + C3 * pz + C4 * pz * rz * rz);
-    h3 += C1 * rx * rx * ry + C2 * ry + C3 * py + C4 * (2.0 * px * rx * ry + py * rx * rx);
-    h4 += C1 * rx * rx * rz + C2 * rz + C3 * pz + C4 * (2.0 * px * rx * rz + pz * rx * rx);
-    h5 += C1 * rx * ry * ry + C2 * rx + C3 * px + C4 * (px * ry * ry + 2.0 * py * rx * ry);
-    h6 += C1 * ry * ry * rz + C2 * rz + C3 * pz + C4 * (2.0 * py * ry * rz + pz * ry * ry);
-    h7 += C1 * rx * rz * rz + C2 * rx + C3 * px + C4 * (px * rz * rz + 2.0 * pz * rx * rz);
-    h8 += C1 * ry * rz * rz + C2 * ry + C3 * py + C4 * (py * rz * rz + 2.0 * pz * ry * rz);
-    h9 += C1 * rx * ry * rz + C4 * (px * ry * rz + py * rx * rz + pz * rx * ry);
+    const double sv[6] = {SXX[m], SYY[m], SZZ[m], SXY[m], SXZ[m], SYZ[m]};
+    const double ov[10] = {O0[m], O1[m], O2[m], O3[m], O4[m], O5[m], O6[m], O7[m], O8[m], O9[m]};
+    const MpOut v = multipole_pair(RX[m], RY[m], RZ[m], Q[m], DX[m], DY[m], DZ[m], sv, ov);
+    ex += v.ex; ey += v.ey; ez += v.ez;
+    gxx += v.gxx; gyy += v.gyy; gzz += v.gzz; gxy += v.gxy; gxz += v.gxz; gyz += v.gyz;
+    ph += v.ph;
+    h0 += v.h0; h1 += v.h1; h2 += v.h2; h3 += v.h3; h4 += v.h4;
+    h5 += v.h5; h6 += v.h6; h7 += v.h7; h8 += v.h8; h9 += v.h9;
   }
   out[0] += ex; out[1] += ey; out[2] += ez;
   out[3] += gxx; out[4] += gyy; out[5] += gzz; out[6] += gxy; out[7] += gxz; out[8] += gyz;
   out[9] += ph;
   out[10] += h0; out[11] += h1; out[12] += h2; out[13] += h3; out[14] += h4;
   out[15] += h5; out[16] += h6; out[17] += h7; out[18] += h8; out[19] += h9;
+}
+
+SELFCHARGE_SIMD_CLONES void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out) {
+  const std::size_t n = t.size(), stride = t.cap;
+  const double *RX = t.col(0), *RY = t.col(1), *RZ = t.col(2), *W = t.col(3);
+  const double q = m[0], px = m[1], py = m[2], pz = m[3];
+  const double* sv = m + 4;
+  const double* ov = m + 10;
+  double* o = out;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const MpOut v = multipole_pair(RX[k], RY[k], RZ[k], q, px, py, pz, sv, ov);
+    const double w = W[k];
+    o[k] += w * v.ex; o[stride + k] += w * v.ey; o[2 * stride + k] += w * v.ez;
+    o[3 * stride + k] += w * v.gxx; o[4 * stride + k] += w * v.gyy; o[5 * stride + k] += w * v.gzz;
+    o[6 * stride + k] += w * v.gxy; o[7 * stride + k] += w * v.gxz; o[8 * stride + k] += w * v.gyz;
+    o[9 * stride + k] += w * v.ph;
+    o[10 * stride + k] += w * v.h0; o[11 * stride + k] += w * v.h1; o[12 * stride + k] += w * v.h2;
+    o[13 * stride + k] += w * v.h3; o[14 * stride + k] += w * v.h4; o[15 * stride + k] += w * v.h5;
+    o[16 * stride + k] += w * v.h6; o[17 * stride + k] += w * v.h7; o[18 * stride + k] += w * v.h8;
+    o[19 * stride + k] += w * v.h9;
+  }
 }
 
 // E = 3 (p·r) r / r⁵ − p / r³, ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷,

@@ -93,6 +93,21 @@ struct ChargeBatch : Soa<4> {
 // quadrupole coupling, itself (R_d/r)² of the far force).
 void add_multipole_field_grad(const MultipoleBatch& b, double out[20]);
 
+// Target points r (target − source) with a weight w (1, or 0 to leave a
+// slot out without a branch).
+struct TargetBatch : Soa<4> {
+  void push(double rx, double ry, double rz, double w) {
+    double* p = next();
+    const std::size_t c = cap;
+    p[0] = rx; p[c] = ry; p[2 * c] = rz; p[3 * c] = w;
+  }
+};
+
+// One multipole m = {q, d (3), s (6), o (10)} (×k_e, traceless) at every
+// target of t: adds w times its field, gradient, potential and Hessian (the
+// layout of add_multipole_field_grad) into out's 20 columns of stride t.cap.
+void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out);
+
 // Adds to out[0..2] the field and out[3..8] the gradient of every dipole of b;
 // the _hess form also the Hessian into out[10..19] (out[9] untouched).
 void add_dipole_field_grad(const DipoleBatch& b, double out[9]);

@@ -281,6 +281,13 @@ struct ElectrostaticsOptions {
   // held as evaluated (measured: 18% RMS force error at the first check of
   // the small charging bed, docs/charging.md).
   bool near_charge_updates = true;
+  // ... and the far zone: true: every target's cached far field (and its
+  // held far-zone force) gets the changed grains' Δq at the step the charges
+  // change (one multipole per changed grain at every target, nine copies);
+  // false: far targets see a change at the next far refresh (measured: the
+  // error just before a refresh of the paper's charging bed 1.5e-2 instead
+  // of 4.7e-3 without neutralisation, docs/charging.md).
+  bool far_charge_updates = true;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;
