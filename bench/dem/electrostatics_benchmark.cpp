@@ -72,7 +72,8 @@ BENCHMARK(BM_Direct)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecon
 // range(0): threads, range(1): near cutoff in units of 0.5 D̄, range(2): far
 // interval, range(3): near interval (steps), range(4): extrapolate the held
 // near forces (1) or hold them (0), range(5): forced far refresh after a
-// displacement of range(5)/10 R̄, range(6): far_theta · 100, range(7): far_cell_rel · 10 (0: defaults).
+// displacement of range(5)/10 R̄, range(6): far_theta · 100, range(7): far_cell_rel · 10 (0: defaults),
+// range(8): the far field on the target's quadrupole (1) or its dipole only (0).
 void BM_NearFar(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   Snapshot& s = snapshot();
@@ -86,6 +87,7 @@ void BM_NearFar(benchmark::State& state) {
   c.electrostatics.far_max_displacement_rel = 0.1 * static_cast<double>(state.range(5));
   if (state.range(6) > 0) c.electrostatics.far_theta = 0.01 * static_cast<double>(state.range(6));
   if (state.range(7) > 0) c.electrostatics.far_cell_rel = 0.1 * static_cast<double>(state.range(7));
+  c.electrostatics.far_target_quadrupole = state.range(8) != 0;
   c.electrostatics.error_check_interval_s = 1e9;  // no checks in the timed loop
   const double rbar = s.sim->radius_mean_m();
   std::unique_ptr<ElectrostaticsTerm> term;
@@ -139,18 +141,19 @@ void BM_NearFar(benchmark::State& state) {
   if (!(stale < 0.05 && after < 0.05)) state.SkipWithError("sanity: force error above 5%");
 }
 BENCHMARK(BM_NearFar)
-    ->Args({1, 6, 256, 8, 0, 2, 1, 20})    // grain multipoles only (θ → 0), old intervals
-    ->Args({1, 6, 256, 32, 1, 2, 30, 20})  // the defaults
-    ->Args({2, 6, 256, 32, 1, 2, 30, 20})  // the defaults, 2 threads
-    ->Args({1, 6, 256, 32, 0, 2, 30, 20})  // no extrapolation
-    ->Args({1, 6, 256, 64, 1, 2, 30, 20})  // near interval 64
-    ->Args({1, 6, 256, 32, 1, 4, 30, 20})  // forced far refresh at 0.4 R̄
-    ->Args({1, 6, 256, 32, 1, 2, 40, 20})  // θ = 0.4
-    ->Args({1, 8, 256, 32, 1, 2, 30, 20})  // near zone 4 D̄
-    ->Args({1, 6, 256, 32, 1, 2, 30, 12})  // finest cells 1.25 D̄
-    ->Args({1, 6, 256, 32, 1, 2, 20, 20})  // θ = 0.2
-    ->Args({1, 6, 256, 32, 1, 2, 15, 20})  // θ = 0.15
-    ->Args({1, 6, 256, 32, 1, 2, 10, 20})  // θ = 0.1
+    ->Args({1, 6, 256, 8, 0, 2, 1, 20, 1})    // grain multipoles only (θ → 0), old intervals
+    ->Args({1, 6, 256, 32, 1, 2, 20, 20, 1})  // the defaults
+    ->Args({2, 6, 256, 32, 1, 2, 20, 20, 1})  // the defaults, 2 threads
+    ->Args({1, 6, 256, 32, 1, 2, 20, 20, 0})  // the target's dipole only
+    ->Args({1, 6, 256, 32, 1, 2, 30, 20, 0})  // the previous default: θ = 0.3, target's dipole only
+    ->Args({1, 6, 256, 32, 1, 2, 30, 20, 1})  // θ = 0.3
+    ->Args({1, 6, 256, 32, 1, 2, 15, 20, 1})  // θ = 0.15
+    ->Args({1, 6, 256, 32, 0, 2, 20, 20, 1})  // no extrapolation
+    ->Args({1, 6, 256, 64, 1, 2, 20, 20, 1})  // near interval 64
+    ->Args({1, 6, 256, 16, 1, 2, 20, 20, 1})  // near interval 16
+    ->Args({1, 6, 256, 32, 1, 4, 20, 20, 1})  // forced far refresh at 0.4 R̄
+    ->Args({1, 8, 256, 32, 1, 2, 20, 20, 1})  // near zone 4 D̄
+    ->Args({1, 6, 256, 32, 1, 2, 20, 12, 1})  // finest cells 1.25 D̄
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

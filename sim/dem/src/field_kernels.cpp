@@ -22,17 +22,19 @@ namespace selfcharge::dem::kernels {
 struct MpOut {
   double ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9;
 };
-inline __attribute__((always_inline)) MpOut multipole_pair(double rx, double ry, double rz, double q, double px,
-                                                            double py, double pz, const double* s,
-                                                            const double* o) {
-  const double sxx = s[0], syy = s[1], szz = s[2], sxy = s[3], sxz = s[4], syz = s[5];
+struct Moments {
+  double q, px, py, pz, sxx, syy, szz, sxy, sxz, syz, o0, o1, o2, o3, o4, o5, o6, o7, o8, o9;
+};
+inline __attribute__((always_inline)) MpOut multipole_pair(double rx, double ry, double rz, const Moments& M) {
+  const double q = M.q, px = M.px, py = M.py, pz = M.pz;
+  const double sxx = M.sxx, syy = M.syy, szz = M.szz, sxy = M.sxy, sxz = M.sxz, syz = M.syz;
   const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
   const double i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u, i9 = i7 * u, i11 = i9 * u;
   const double srx = sxx * rx + sxy * ry + sxz * rz, sry = sxy * rx + syy * ry + syz * rz,
                srz = sxz * rx + syz * ry + szz * rz;
-  const double oxx = o[0] * rx + o[3] * ry + o[4] * rz, oyy = o[5] * rx + o[1] * ry + o[6] * rz,
-               ozz = o[7] * rx + o[8] * ry + o[2] * rz, oxy = o[3] * rx + o[5] * ry + o[9] * rz,
-               oxz = o[4] * rx + o[9] * ry + o[7] * rz, oyz = o[9] * rx + o[6] * ry + o[8] * rz;
+  const double oxx = M.o0 * rx + M.o3 * ry + M.o4 * rz, oyy = M.o5 * rx + M.o1 * ry + M.o6 * rz,
+               ozz = M.o7 * rx + M.o8 * ry + M.o2 * rz, oxy = M.o3 * rx + M.o5 * ry + M.o9 * rz,
+               oxz = M.o4 * rx + M.o9 * ry + M.o7 * rz, oyz = M.o9 * rx + M.o6 * ry + M.o8 * rz;
   const double vx = oxx * rx + oxy * ry + oxz * rz, vy = oxy * rx + oyy * ry + oyz * rz,
                vz = oxz * rx + oyz * ry + ozz * rz;
   const double pr = px * rx + py * ry + pz * rz, srr = srx * rx + sry * ry + srz * rz,
@@ -81,9 +83,9 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
   double h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
 #pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9)
   for (std::size_t m = 0; m < n; ++m) {
-    const double sv[6] = {SXX[m], SYY[m], SZZ[m], SXY[m], SXZ[m], SYZ[m]};
-    const double ov[10] = {O0[m], O1[m], O2[m], O3[m], O4[m], O5[m], O6[m], O7[m], O8[m], O9[m]};
-    const MpOut v = multipole_pair(RX[m], RY[m], RZ[m], Q[m], DX[m], DY[m], DZ[m], sv, ov);
+    const Moments M{Q[m],   DX[m],  DY[m],  DZ[m],  SXX[m], SYY[m], SZZ[m], SXY[m], SXZ[m], SYZ[m],
+                    O0[m],  O1[m],  O2[m],  O3[m],  O4[m],  O5[m],  O6[m],  O7[m],  O8[m],  O9[m]};
+    const MpOut v = multipole_pair(RX[m], RY[m], RZ[m], M);
     ex += v.ex; ey += v.ey; ez += v.ez;
     gxx += v.gxx; gyy += v.gyy; gzz += v.gzz; gxy += v.gxy; gxz += v.gxz; gyz += v.gyz;
     ph += v.ph;
@@ -100,13 +102,12 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
 SELFCHARGE_SIMD_CLONES void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out) {
   const std::size_t n = t.size(), stride = t.cap;
   const double *RX = t.col(0), *RY = t.col(1), *RZ = t.col(2), *W = t.col(3);
-  const double q = m[0], px = m[1], py = m[2], pz = m[3];
-  const double* sv = m + 4;
-  const double* ov = m + 10;
+  const Moments M{m[0],  m[1],  m[2],  m[3],  m[4],  m[5],  m[6],  m[7],  m[8],  m[9],
+                  m[10], m[11], m[12], m[13], m[14], m[15], m[16], m[17], m[18], m[19]};
   double* o = out;
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) {
-    const MpOut v = multipole_pair(RX[k], RY[k], RZ[k], q, px, py, pz, sv, ov);
+    const MpOut v = multipole_pair(RX[k], RY[k], RZ[k], M);
     const double w = W[k];
     o[k] += w * v.ex; o[stride + k] += w * v.ey; o[2 * stride + k] += w * v.ez;
     o[3 * stride + k] += w * v.gxx; o[4 * stride + k] += w * v.gyy; o[5 * stride + k] += w * v.gzz;
