@@ -447,6 +447,16 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
     }
     return true;
   };
+  // The nearest image of every grain: each grain's own multipole, summed by
+  // a SIMD kernel over all grains (at the default θ nearly every cell of the
+  // nearest-image window would open anyway); only the eight other copies go
+  // through the cell tree.
+  kernels::GrainSources src;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double c[3] = {x[j].x, x[j].y, x[j].z}, d[3] = {mp[j].d.x, mp[j].d.y, mp[j].d.z},
+                 sv[6] = {mp[j].s.xx, mp[j].s.yy, mp[j].s.zz, mp[j].s.xy, mp[j].s.xz, mp[j].s.yz};
+    src.push(c, mp[j].q, d, sv, mp[j].o.c);
+  }
   const long ln = static_cast<long>(n);
   // Each target's walk collects its interactions into two batches (full
   // multipoles, plain dipoles), then the SIMD kernels sum them.
@@ -541,8 +551,11 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
             self(self, l + 1,
                  static_cast<std::size_t>(((2 * cz + dz) * ch.ny + (2 * cy + dy)) * ch.nx + (2 * cx + dx)), open);
     };
-    for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu);
+    // Copy bit (sx + 1) · 3 + (sy + 1) = 4 is the grains' nearest image.
+    for (std::size_t c = 0; c < levels[0].centre.size(); ++c) visit(visit, 0, c, 0x1FFu & ~(1u << 4));
     double o[20] = {};
+    const double at[3] = {xi.x, xi.y, xi.z};
+    kernels::add_nearest_images(at, src, i, lx, ly, cut2, dipoles_only, o);
     kernels::add_multipole_field_grad(mb, o);
     kernels::add_dipole_field_grad_hess(db, o);
     e[i] = Vec3{o[0], o[1], o[2]};

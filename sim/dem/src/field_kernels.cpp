@@ -99,6 +99,63 @@ SELFCHARGE_SIMD_CLONES void add_multipole_field_grad(const MultipoleBatch& b, do
   out[15] += h5; out[16] += h6; out[17] += h7; out[18] += h8; out[19] += h9;
 }
 
+// Round to nearest, ties to even, as std::nearbyint in the default mode
+// (|v| < 2^51), written so that it vectorises.
+inline __attribute__((always_inline)) double round_even(double v) {
+  return (v + 6755399441055744.0) - 6755399441055744.0;
+}
+
+template <bool kDipolesOnly>
+inline __attribute__((always_inline)) void nearest_images(const double at[3], const GrainSources& src,
+                                                          std::size_t self, double lx, double ly, double cut2,
+                                                          double out[20]) {
+  const std::size_t n = src.size();
+  const double *X = src.col(0), *Y = src.col(1), *Z = src.col(2), *Q = src.col(3);
+  const double *DX = src.col(4), *DY = src.col(5), *DZ = src.col(6);
+  const double *SXX = src.col(7), *SYY = src.col(8), *SZZ = src.col(9), *SXY = src.col(10),
+               *SXZ = src.col(11), *SYZ = src.col(12);
+  const double *O0 = src.col(13), *O1 = src.col(14), *O2 = src.col(15), *O3 = src.col(16),
+               *O4 = src.col(17), *O5 = src.col(18), *O6 = src.col(19), *O7 = src.col(20),
+               *O8 = src.col(21), *O9 = src.col(22);
+  const double ax = at[0], ay = at[1], az = at[2];
+  double ex = 0, ey = 0, ez = 0, gxx = 0, gyy = 0, gzz = 0, gxy = 0, gxz = 0, gyz = 0, ph = 0;
+  double h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
+#pragma omp simd reduction(+ : ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9)
+  for (std::size_t m = 0; m < n; ++m) {
+    double dx = X[m] - ax, dy = Y[m] - ay;
+    const double dz = Z[m] - az;
+    dx -= lx * round_even(dx / lx);
+    dy -= ly * round_even(dy / ly);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const bool far = m != self && !(d2 < cut2);
+    const double w = far ? 1.0 : 0.0;
+    // r = target − source; a slot left out gets a harmless one box length.
+    const double rx = far ? -dx : lx, ry = far ? -dy : 0.0, rz = far ? -dz : 0.0;
+    const Moments M = kDipolesOnly
+                          ? Moments{0, DX[m], DY[m], DZ[m], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0}
+                          : Moments{Q[m],  DX[m],  DY[m],  DZ[m],  SXX[m], SYY[m], SZZ[m], SXY[m], SXZ[m], SYZ[m],
+                                    O0[m], O1[m],  O2[m],  O3[m],  O4[m],  O5[m],  O6[m],  O7[m],  O8[m],  O9[m]};
+    const MpOut v = multipole_pair(rx, ry, rz, M);
+    ex += w * v.ex; ey += w * v.ey; ez += w * v.ez;
+    gxx += w * v.gxx; gyy += w * v.gyy; gzz += w * v.gzz; gxy += w * v.gxy; gxz += w * v.gxz; gyz += w * v.gyz;
+    ph += w * v.ph;
+    h0 += w * v.h0; h1 += w * v.h1; h2 += w * v.h2; h3 += w * v.h3; h4 += w * v.h4;
+    h5 += w * v.h5; h6 += w * v.h6; h7 += w * v.h7; h8 += w * v.h8; h9 += w * v.h9;
+  }
+  out[0] += ex; out[1] += ey; out[2] += ez;
+  out[3] += gxx; out[4] += gyy; out[5] += gzz; out[6] += gxy; out[7] += gxz; out[8] += gyz;
+  out[9] += ph;
+  out[10] += h0; out[11] += h1; out[12] += h2; out[13] += h3; out[14] += h4;
+  out[15] += h5; out[16] += h6; out[17] += h7; out[18] += h8; out[19] += h9;
+}
+
+SELFCHARGE_SIMD_CLONES void add_nearest_images(const double at[3], const GrainSources& src, std::size_t self,
+                                               double lx, double ly, double cut2, bool dipoles_only,
+                                               double out[20]) {
+  if (dipoles_only) nearest_images<true>(at, src, self, lx, ly, cut2, out);
+  else nearest_images<false>(at, src, self, lx, ly, cut2, out);
+}
+
 SELFCHARGE_SIMD_CLONES void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out) {
   const std::size_t n = t.size(), stride = t.cap;
   const double *RX = t.col(0), *RY = t.col(1), *RZ = t.col(2), *W = t.col(3);

@@ -108,6 +108,18 @@ struct TargetBatch : Soa<4> {
 // layout of add_multipole_field_grad) into out's 20 columns of stride t.cap.
 void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out);
 
+// Every grain's multipole at its own centre: the r columns of a
+// MultipoleBatch hold the centres (x, y, z), the rest the moments (×k_e).
+using GrainSources = MultipoleBatch;
+
+// The nearest image of every grain j ≠ self of src (seen from `at` in a box
+// periodic in x, y: d = x_j − at − L·nearbyint(·/L), as min_image) whose
+// squared distance is not below cut2 (the complement of the near list): adds
+// their field, gradient, potential and Hessian to out (layout of
+// add_multipole_field_grad). dipoles_only: the sources' dipoles alone.
+void add_nearest_images(const double at[3], const GrainSources& src, std::size_t self, double lx, double ly,
+                        double cut2, bool dipoles_only, double out[20]);
+
 // Adds to out[0..2] the field and out[3..8] the gradient of every dipole of b;
 // the _hess form also the Hessian into out[10..19] (out[9] untouched).
 void add_dipole_field_grad(const DipoleBatch& b, double out[9]);
