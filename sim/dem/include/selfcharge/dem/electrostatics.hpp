@@ -40,12 +40,15 @@
 //  - near_far: pairs whose centres were closer than near_cutoff_rel · D̄ at the
 //    last far refresh are summed exactly (near list, images kept as lattice
 //    shifts); the rest (the far zone) is evaluated at the refresh as a field
-//    E and gradient G at each grain's centre and applied until the next
-//    refresh through the target's monopole and dipole, F = Q E + G d,
-//    τ = d × E + Σ_k q_k s_k × (G s_k), with the centre moved by a
-//    first-order Taylor step. The far sources are multipoles: every grain's
-//    six charges to octupole about its centre (induced dipoles exact), and,
-//    beyond an opening radius max(r_cell / far_theta, cutoff + r_cell), the
+//    E, gradient G and Hessian H at each grain's centre and applied until
+//    the next refresh through the target's monopole, dipole and quadrupole
+//    (far_target_quadrupole), F = Q E + G d + ½ Σ_k q_k H:s_k s_k,
+//    τ = d × E + Σ_k q_k s_k × (G s_k + ½ H:s_k s_k), with the centre moved
+//    by a second-order Taylor step (monopole and dipole, first order, when
+//    the option is off). The far sources are multipoles: every grain's six
+//    charges to octupole about its centre (induced dipoles exact) for every
+//    grain's nearest image, and for the eight other copies, beyond an
+//    opening radius max(r_cell / far_theta, cutoff + r_cell), the
 //    cells of a three-level grid (finest about far_cell_rel · D̄, each cell
 //    2×2×2 of the next finer), to octupole. The 3×3 window of a target has
 //    its seam at x_i ± L/2 (wrapped): a cell cut by it is split into its two
@@ -58,7 +61,11 @@
 //    last refresh; the near zone every near_interval_steps, the forces and
 //    torques in between extrapolated linearly from the last two near
 //    evaluations when both saw the same far cache (near_extrapolate), held
-//    otherwise. The term measures its RMS relative force error against the
+//    otherwise. Charges changed by neutralisation between evaluations reach
+//    the held forces at once: exactly in the changed grains' near zones
+//    (near_charge_updates) and through the changed grains' Δq multipoles in
+//    every target's far cache (far_charge_updates). The term measures its
+//    RMS relative force error against the
 //    direct sum every error_check_interval_s at a far refresh (the first
 //    after one initial far interval, so short runs measure too): "before" is the
 //    larger of the applied (extrapolated) forces and the old far cache with
