@@ -153,8 +153,12 @@ elif GROUP == "sweep":
     check(r.returncode == 0, f"uninterrupted sweep exits 0 in {whole_s:.1f} s ({r.stderr.strip()[-200:]})")
     out = os.path.join(d, "killed")
     kills = 0
+    # Each rerun resumes the finished points and checkpoints, so it has less
+    # left to do: kills early in each run (5–20% of the whole) keep five
+    # attempts from finishing the sweep before three kills landed, also when
+    # the machine is busier during the reference run than after it.
     for k in range(5):
-        killed, _ = kill_at(["sweep", "dem", "--config", cfg, "--out", out], ("after", rng.uniform(0.1, 0.35) * whole_s),
+        killed, _ = kill_at(["sweep", "dem", "--config", cfg, "--out", out], ("after", rng.uniform(0.05, 0.2) * whole_s),
                             out)
         kills += killed
     print(f"     {kills} kills")
