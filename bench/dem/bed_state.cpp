@@ -1,15 +1,21 @@
 // The measured bed-state table of docs/dem.md: for each kick reading, the
 // agitated bed from ONE settled state per box (mechanics only).
 //
-//   bed_state CONFIG.toml OUT.json [agitation_s] [reading ...]
+//   bed_state CONFIG.toml OUT.json [agitation_s] [variant ...]
 //
 // CONFIG is a generated-bed config (e.g. sample_data/dem_bed.toml; the
-// charge model must be off). The bed is settled once (no kicks, the config's
-// settling rule), its state kept in memory as a continuation point
-// (RunCheckpoint), and every kick reading (default: set_on_touch,
-// max_on_release, additive, quadrature) continues from that same state for
-// agitation_s (default 0.6 s) — so the readings differ only by the kick. A
-// release reading gets the one start kick of its resting grains
+// charge model must be off). A variant is a kick reading with optional
+// changes of the config, `READING[:kf=F][:kx=S]`:
+//   kf=F  kick_factor F (V = F sqrt(2 g R̄)); default the config's,
+//   kx=S  both Walton–Braun stiffnesses × S (k_l/k_u, hence the
+//         restitution, unchanged; the automatic dt follows, ∝ 1/sqrt(S)).
+// Default variants: set_on_touch, max_on_release, additive, quadrature.
+// The bed is settled once per stiffness (no kicks, the config's settling
+// rule; a stiffness change needs its own settle, since the overlaps and dt
+// differ), its state kept in memory as a continuation point (RunCheckpoint),
+// and every variant of that stiffness continues from that same state for
+// agitation_s (default 0.6 s) — so variants of one stiffness differ only by
+// the kick. A release reading gets the one start kick of its resting grains
 // (kick_resting_at_start), as a run of that reading would.
 //
 // Measured over the agitation after its first 0.1 s (frames every 5 ms):
@@ -18,12 +24,16 @@
 // collision rate (grain–grain first touches by the height of the pair's
 // midpoint, per second), the highest slice with collisions, whether the bed
 // reaches >= 1.5 x its settled p99 height with collisions in every slice up
-// to there ("collisional"), the largest overlap, and an overlap-guard trip
-// (the time, the message) if there is one. Not a ctest: each reading costs
-// minutes of CPU.
+// to there ("collisional"), the largest overlap, an overlap-guard trip
+// (the time, the message) if there is one, and the CPU time of the settle
+// and of each variant. Not a ctest: each variant costs minutes of CPU.
+// bed_state_table.py turns OUT.json into the docs' table rows.
 #include <algorithm>
+#include <ctime>
+#include <map>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -113,16 +123,68 @@ void add_frame(const Simulation& sim, Profile& p) {
   ++p.frames;
 }
 
+double cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 KickMode parse_mode(const std::string& m) {
   if (m == "set_on_touch") return KickMode::kSetOnTouch;
   if (m == "max_on_release") return KickMode::kMaxOnRelease;
   if (m == "additive") return KickMode::kAdditive;
   if (m == "quadrature") return KickMode::kQuadrature;
+  if (m == "quadrature_lasting") return KickMode::kQuadratureLasting;
   throw InputError("unknown kick reading '" + m + "'");
 }
 
+struct Variant {
+  std::string spec;
+  KickMode mode = KickMode::kQuadrature;
+  double kick_factor = -1;  // < 0: the config's
+  double k_scale = 1;
+};
+
+Variant parse_variant(const std::string& spec) {
+  Variant v;
+  v.spec = spec;
+  std::size_t pos = spec.find(':');
+  v.mode = parse_mode(spec.substr(0, pos));
+  while (pos != std::string::npos) {
+    const std::size_t next = spec.find(':', pos + 1);
+    const std::string kv = spec.substr(pos + 1, next == std::string::npos ? std::string::npos : next - pos - 1);
+    const std::size_t eq = kv.find('=');
+    if (eq == std::string::npos) throw InputError("variant '" + spec + "': '" + kv + "' is not key=value");
+    const std::string key = kv.substr(0, eq);
+    double val = 0;
+    try {
+      val = std::stod(kv.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw InputError("variant '" + spec + "': '" + kv + "' needs a number");
+    }
+    if (key == "kf" && std::isfinite(val) && val >= 0) v.kick_factor = val;
+    else if (key == "kx" && std::isfinite(val) && val > 0) v.k_scale = val;
+    else throw InputError("variant '" + spec + "': unknown or invalid '" + kv + "' (kf=F >= 0, kx=S > 0)");
+    pos = next;
+  }
+  return v;
+}
+
+DemConfig with_stiffness(DemConfig c, double k_scale) {
+  c.contact.k_load_N_m *= k_scale;
+  c.contact.k_unload_N_m *= k_scale;
+  return c;
+}
+
+struct Settled {
+  RunCheckpoint cp;
+  double p99_m = 0;
+  io::Json info;
+};
+
 io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double settled_p99,
                      KickMode mode, double agitation_s) {
+  const double cpu0 = cpu_s();
   DemConfig c = base;
   c.run.kick = true;
   c.run.kick_mode = mode;
@@ -164,6 +226,11 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
   const double window = sim.time_s() - t0 - kTransient;
   io::Json j;
   j["reading"] = to_string(mode);
+  j["kick_factor"] = c.run.kick_factor;
+  j["k_load_N_m"] = c.contact.k_load_N_m;
+  j["k_unload_N_m"] = c.contact.k_unload_N_m;
+  j["dt_s"] = sim.dt_s();
+  j["cpu_s"] = cpu_s() - cpu0;
   j["box"] = to_string(c.box.reading);
   j["box_side_m"] = c.box.lx_m;
   j["kick_speed_m_s"] = sim.kick_speed_m_s();
@@ -219,46 +286,97 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: bed_state CONFIG.toml OUT.json [agitation_s] [reading ...]\n");
+    std::fprintf(stderr, "usage: bed_state CONFIG.toml OUT.json [agitation_s] [READING[:kf=F][:kx=S] ...]\n");
     return 2;
   }
   try {
     DemConfig base = load_dem_config(argv[1]);
     if (base.charging.active() || !base.grains.empty())
       throw InputError(std::string(argv[1]) + ": the bed-state table is for generated beds with chi_e = eta = 0");
-    const double agitation = argc > 3 ? std::stod(argv[3]) : 0.6;
-    std::vector<KickMode> modes;
-    for (int a = 4; a < argc; ++a) modes.push_back(parse_mode(argv[a]));
-    if (modes.empty())
-      modes = {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature};
-    // Settle once (no kicks), keep the state.
-    DemConfig sc = base;
-    sc.run.kick = false;
-    sc.run.t_end_s = 0.0;
-    DemRun settle(sc);
-    settle.advance(0, nullptr, nullptr);
-    const RunCheckpoint cp = settle.checkpoint_state();
-    const double settled_p99 = p99_top(settle.sim().state());
-    std::fprintf(stderr, "bed_state: settled at %.4g s (%s), max speed %.3g m/s, p99 top %.2f D, %.4g s wall\n",
-                 settle.settle().end_s, settle.settle().reason.c_str(), settle.settle().max_speed_m_s,
-                 settled_p99 / (2 * settle.sim().radius_mean_m()), settle.wall_s());
+    double agitation = 0.6;
+    if (argc > 3) {
+      char* end = nullptr;
+      agitation = std::strtod(argv[3], &end);
+      if (end == argv[3] || *end != '\0' || !(agitation > 0.1))
+        throw InputError(std::string("agitation_s must be a number > 0.1 (the transient left out), got '") + argv[3] + "'");
+    }
+    std::vector<Variant> variants;
+    for (int a = 4; a < argc; ++a) variants.push_back(parse_variant(argv[a]));
+    if (variants.empty())
+      for (const char* m : {"set_on_touch", "max_on_release", "additive", "quadrature"})
+        variants.push_back(parse_variant(m));
+    for (const Variant& v : variants) {
+      DemConfig c = with_stiffness(base, v.k_scale);
+      if (v.kick_factor >= 0) c.run.kick_factor = v.kick_factor;
+      std::string err;
+      if (!c.IsValid(&err)) throw InputError("variant '" + v.spec + "': " + err);
+    }
     io::Json out;
     out["config"] = argv[1];
-    out["settle"] = {{"end_s", settle.settle().end_s},
-                     {"reason", settle.settle().reason},
-                     {"max_speed_m_s", settle.settle().max_speed_m_s},
-                     {"packing_fraction", settle.settle().packing_fraction},
-                     {"p99_top_D", settled_p99 / (2 * settle.sim().radius_mean_m())},
-                     {"wall_s", settle.wall_s()}};
+    out["agitation_s"] = agitation;
+    out["settles"] = io::Json::array();
     out["readings"] = io::Json::array();
-    for (KickMode m : modes) {
-      io::Json j = run_reading(base, cp, settled_p99, m, agitation);
-      std::fprintf(stderr, "bed_state: %-14s p99 %.2f D, dense %.2f D, max %.1f D, collisions %.3g/s, guard %s\n",
-                   to_string(m), j.value("p99_top_D", 0.0), j.value("dense_top_D", 0.0),
-                   j.value("max_top_D", 0.0), j["collisions_per_s"].is_null() ? 0.0 : j["collisions_per_s"].get<double>(),
-                   j["overlap_guard_tripped"].get<bool>() ? "TRIPPED" : "ok");
+    std::map<double, Settled> settled;  // by stiffness scale
+    for (const Variant& v : variants) {
+      const DemConfig vc = with_stiffness(base, v.k_scale);
+      auto it = settled.find(v.k_scale);
+      if (it == settled.end()) {
+        // Settle once per stiffness (no kicks), keep the state.
+        const double cpu0 = cpu_s();
+        DemConfig sc = vc;
+        sc.run.kick = false;
+        sc.run.t_end_s = 0.0;
+        DemRun settle(sc);
+        settle.advance(0, nullptr, nullptr);
+        Settled st;
+        st.cp = settle.checkpoint_state();
+        st.p99_m = p99_top(settle.sim().state());
+        const double D = 2 * settle.sim().radius_mean_m();
+        st.info = {{"k_scale", v.k_scale},
+                   {"k_load_N_m", sc.contact.k_load_N_m},
+                   {"k_unload_N_m", sc.contact.k_unload_N_m},
+                   {"dt_s", settle.sim().dt_s()},
+                   {"end_s", settle.settle().end_s},
+                   {"reason", settle.settle().reason},
+                   {"max_speed_m_s", settle.settle().max_speed_m_s},
+                   {"packing_fraction", settle.settle().packing_fraction},
+                   {"p99_top_D", st.p99_m / D},
+                   {"wall_s", settle.wall_s()},
+                   {"cpu_s", cpu_s() - cpu0}};
+        std::fprintf(stderr,
+                     "bed_state: k x%g settled at %.4g s (%s), max speed %.3g m/s, p99 top %.2f D, "
+                     "dt %.3g s, %.4g s CPU\n",
+                     v.k_scale, settle.settle().end_s, settle.settle().reason.c_str(),
+                     settle.settle().max_speed_m_s, st.p99_m / D, settle.sim().dt_s(),
+                     st.info["cpu_s"].get<double>());
+        out["settles"].push_back(st.info);
+        if (v.k_scale == 1.0) out["settle"] = st.info;
+        it = settled.emplace(v.k_scale, std::move(st)).first;
+      }
+      DemConfig rc = vc;
+      if (v.kick_factor >= 0) rc.run.kick_factor = v.kick_factor;
+      io::Json j = run_reading(rc, it->second.cp, it->second.p99_m, v.mode, agitation);
+      j["variant"] = v.spec;
+      j["k_scale"] = v.k_scale;
+      std::fprintf(stderr,
+                   "bed_state: %-24s p99 %.2f D, dense %.2f D, max %.1f D, collisions %.3g/s, "
+                   "max overlap %.3g, guard %s, collisional %s, %.4g s CPU\n",
+                   v.spec.c_str(), j.value("p99_top_D", 0.0), j.value("dense_top_D", 0.0),
+                   j.value("max_top_D", 0.0),
+                   j["collisions_per_s"].is_null() ? 0.0 : j["collisions_per_s"].get<double>(),
+                   j["max_overlap_rel"].get<double>(),
+                   j["overlap_guard_tripped"].get<bool>() ? "TRIPPED" : "ok",
+                   j.value("reaches_1_5_settled_with_collisions", false) ? "yes" : "no",
+                   j["cpu_s"].get<double>());
       out["readings"].push_back(j);
-      std::ofstream(argv[2]) << out.dump(1) << "\n";  // after every reading: a long run keeps what it has
+      // After every variant, to a temporary then renamed: a long run keeps what it has.
+      const std::string tmp = std::string(argv[2]) + ".tmp";
+      {
+        std::ofstream f(tmp);
+        f << out.dump(1) << "\n";
+        if (!f) throw RuntimeError("cannot write " + tmp);
+      }
+      if (std::rename(tmp.c_str(), argv[2]) != 0) throw RuntimeError("cannot rename " + tmp + " to " + argv[2]);
     }
     return 0;
   } catch (const InputError& e) {

@@ -344,14 +344,17 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   for (const auto& c : cp.contacts) {
     ci.push_back(c.i);
     cj.push_back(c.j == kWall ? -1 : static_cast<std::int64_t>(c.j));
-    flags.push_back(c.history.touching | (c.history.loaded << 1));
+    // Bits 0, 1, 2: touching, loaded, kicked; from bit 3 the wall contact's
+    // age in steps (ContactHistory; both 0 in checkpoints written before them).
+    flags.push_back(c.history.touching | (c.history.loaded << 1) | (c.history.kicked << 2) |
+                    (static_cast<std::int64_t>(c.history.age_steps) << 3));
     dmax.push_back(c.history.delta_max_m);
     xi.insert(xi.end(), {c.history.xi_m.x, c.history.xi_m.y, c.history.xi_m.z});
   }
   const std::size_t m = cp.contacts.size();
   w.write("/contacts/i", std::span<const std::int64_t>(ci), {m}, {"1", "grain i"});
   w.write("/contacts/j", std::span<const std::int64_t>(cj), {m}, {"1", "grain j (-1: bottom wall)"});
-  w.write("/contacts/flags", std::span<const std::int64_t>(flags), {m}, {"1", "1 touching | 2 loaded"});
+  w.write("/contacts/flags", std::span<const std::int64_t>(flags), {m}, {"1", "1 touching | 2 loaded | 4 kicked | 8 x wall contact age (steps)"});
   w.write("/contacts/delta_max_m", std::span<const double>(dmax), {m}, {"m", "Walton-Braun max overlap"});
   w.write("/contacts/xi_m", std::span<const double>(xi), {m, 3}, {"m", "Cundall-Strack spring"});
   write_charge_state(w, cp);
@@ -392,9 +395,11 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
     PairContact& c = cp.contacts[k];
     c.i = static_cast<std::uint32_t>(ci[k]);
     c.j = cj[k] < 0 ? kWall : static_cast<std::uint32_t>(cj[k]);
-    const auto f = static_cast<int>(fl[k]);
+    const auto f = static_cast<std::int64_t>(fl[k]);
     c.history.touching = static_cast<std::uint8_t>(f & 1);
     c.history.loaded = static_cast<std::uint8_t>((f >> 1) & 1);
+    c.history.kicked = static_cast<std::uint8_t>((f >> 2) & 1);
+    c.history.age_steps = static_cast<std::uint32_t>(f >> 3);
     c.history.delta_max_m = dm[k];
     c.history.xi_m = {xi[3 * k], xi[3 * k + 1], xi[3 * k + 2]};
   }

@@ -1,6 +1,6 @@
 selfcharge_gtest(dem_tests
   SOURCES contact_test.cpp bed_test.cpp config_test.cpp charge_force_purity_test.cpp
-    electrostatics_test.cpp charge_model_test.cpp kick_test.cpp
+    electrostatics_test.cpp charge_model_test.cpp kick_test.cpp kick_lasting_test.cpp
   LIBS selfcharge_dem selfcharge_io selfcharge_core)
 
 # SIGINT/SIGTERM: stop within a second, keep the checkpoint, resume bit-identically.

@@ -191,7 +191,8 @@ TEST(DemSettling, DampedSettlingReachesThePapersCriterionTheUndampedOneDoesNot) 
 }
 
 TEST(DemKickReadings, TomlKeysSelectTheReadingsAndBadValuesNameTheKey) {
-  for (KickMode m : {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature}) {
+  for (KickMode m : {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature,
+                     KickMode::kQuadratureLasting}) {
     const DemConfig c = parse_dem_config(std::string("[run]\nkick_mode = \"") + to_string(m) + "\"\n");
     EXPECT_EQ(c.run.kick_mode, m);
   }

@@ -36,6 +36,7 @@ const char* to_string(KickMode m) {
     case KickMode::kMaxOnRelease: return "max_on_release";
     case KickMode::kAdditive: return "additive";
     case KickMode::kQuadrature: return "quadrature";
+    case KickMode::kQuadratureLasting: return "quadrature_lasting";
   }
   return "?";
 }

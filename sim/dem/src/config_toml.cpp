@@ -114,9 +114,10 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
       else if (mode == "max_on_release") c.run.kick_mode = KickMode::kMaxOnRelease;
       else if (mode == "additive") c.run.kick_mode = KickMode::kAdditive;
       else if (mode == "quadrature") c.run.kick_mode = KickMode::kQuadrature;
+      else if (mode == "quadrature_lasting") c.run.kick_mode = KickMode::kQuadratureLasting;
       else
-        t.bad("kick_mode", "must be \"set_on_touch\", \"max_on_release\", \"additive\" or "
-                           "\"quadrature\" (got \"" + mode + "\")");
+        t.bad("kick_mode", "must be \"set_on_touch\", \"max_on_release\", \"additive\", "
+                           "\"quadrature\" or \"quadrature_lasting\" (got \"" + mode + "\")");
     }
     if (t.string("kick_restitution", mode)) {
       if (mode == "contact") c.run.kick_restitution = KickRestitution::kContact;

@@ -70,6 +70,13 @@ struct Simulation::Impl {
   // the step: nothing to checkpoint), and e·sqrt(k_l/m_i) = k_l/sqrt(k_u m_i),
   // which turns it into the Walton–Braun outgoing speed e·|v_in|.
   std::vector<double> wall_release_dmax, wall_law_gain;
+  // quadrature_lasting: steps of grain i's isolated floor collision,
+  // ceil(t_c/dt); a wall contact that lasts that long is one more hit.
+  std::vector<std::uint32_t> wall_hit_steps;
+  // quadrature_lasting: the contact that released in this step had its last
+  // kick less than t_c before (set and used within the step, like
+  // wall_release_dmax): the release ends that hit and does not kick.
+  std::vector<std::uint8_t> wall_release_counted;
   std::vector<Vec3> ref_pos;  // positions at the last rebuild
 
   // Minimum image for two positions inside [0, L): |d| < L, one shift at most
@@ -422,6 +429,10 @@ Simulation::Simulation(const DemConfig& cfg) : cfg_(cfg), impl_(std::make_unique
   m.wall_law_gain.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     m.wall_law_gain[i] = cfg_.contact.k_load_N_m / std::sqrt(cfg_.contact.k_unload_N_m * state_.mass_kg[i]);
+  m.wall_release_counted.assign(n, 0);
+  m.wall_hit_steps.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    m.wall_hit_steps[i] = static_cast<std::uint32_t>(std::ceil(m.normal.duration(state_.mass_kg[i]) / dt_)) + 1;
   reinitialise();
 }
 
@@ -430,7 +441,8 @@ double kicked_speed(KickMode mode, double u, double V) {
     case KickMode::kSetOnTouch:
     case KickMode::kMaxOnRelease: return std::max(u, V);
     case KickMode::kAdditive: return u + V;
-    case KickMode::kQuadrature: return std::sqrt(u * u + V * V);
+    case KickMode::kQuadrature:
+    case KickMode::kQuadratureLasting: return std::sqrt(u * u + V * V);
   }
   return V;
 }
@@ -439,6 +451,24 @@ void Simulation::set_velocity_damping(double rate_per_s) {
   damping_rate_ = rate_per_s > 0 ? rate_per_s : 0.0;
   damping_factor_ = std::exp(-damping_rate_ * dt_);
 }
+
+namespace {
+// A kick given to a grain in lasting floor contact is that contact's release:
+// the contact is unloaded now (δ_max raised so that δ_0 = (1 − k_l/k_u) δ_max
+// = δ, force zero), so the same contact does not release, and kick, again as
+// the grain leaves. Only a new loading (δ > δ_0) makes a new collision. The
+// contact's recoverable energy, ½ k_u (δ − δ_0)² (~1e-11 J at rest), is
+// dropped with it. (With k_l = k_u there is no δ_0 and the contact keeps its
+// elastic force: it releases, and kicks, once more when it opens.)
+void unload_after_kick(ContactHistory& h, double delta, double plastic) {
+  if (plastic > 0 && delta > 0) {
+    h.delta_max_m = std::max(h.delta_max_m, delta / plastic);
+    h.loaded = 0;
+  }
+  h.age_steps = 0;  // quadrature_lasting: the contact's hit is counted
+  h.kicked = 1;
+}
+}  // namespace
 
 std::int64_t Simulation::kick_resting_grains() {
   Impl& m = *impl_;
@@ -449,18 +479,7 @@ std::int64_t Simulation::kick_resting_grains() {
     if (!h.touching) continue;
     Vec3& v = state_.velocity_m_s[i];
     v.z = kicked_speed(m.kick_mode, std::max(v.z, 0.0), kick_speed_);
-    // This kick is the resting contact's release: the contact is unloaded
-    // now (δ_max raised so that δ_0 = (1 − k_l/k_u) δ_max = δ, force zero),
-    // so the same contact does not release, and kick, again as the grain
-    // leaves. Only a new loading (δ > δ_0) makes a new collision. The
-    // contact's recoverable energy, ½ k_u (δ − δ_0)² (~1e-11 J at rest), is
-    // dropped with it. (With k_l = k_u there is no δ_0 and the contact keeps
-    // its elastic force: it releases, and kicks, once more when it opens.)
-    const double delta = state_.radius_m[i] - state_.position_m[i].z;
-    if (m.normal.plastic > 0 && delta > 0) {
-      h.delta_max_m = std::max(h.delta_max_m, delta / m.normal.plastic);
-      h.loaded = 0;
-    }
+    unload_after_kick(h, state_.radius_m[i] - state_.position_m[i].z, m.normal.plastic);
     ++k;
   }
   return k;
@@ -652,8 +671,10 @@ struct ContactEvaluator {
           ++c_fresh;
         }
         advance_history(h, g, normal, tang, dt);
+        if (h.age_steps < std::numeric_limits<std::uint32_t>::max()) ++h.age_steps;
         m.wall_released[i] = was_loaded && !h.loaded;
         m.wall_release_dmax[i] = h.delta_max_m;
+        m.wall_release_counted[i] = h.kicked && h.age_steps < m.wall_hit_steps[i];
       } else {
         hf = &history_for_force(h, scratch, g, normal, tang, dt);
       }
@@ -665,6 +686,7 @@ struct ContactEvaluator {
     } else if (commit && h.touching) {
       m.wall_released[i] = h.loaded;
       m.wall_release_dmax[i] = h.delta_max_m;
+      m.wall_release_counted[i] = h.kicked && h.age_steps + 1 < m.wall_hit_steps[i];
       h = ContactHistory{};
     }
   }
@@ -848,8 +870,11 @@ void Simulation::step_forward() {
   const bool law = m.kick_restitution == KickRestitution::kWaltonBraun;
   const bool damp = damping_rate_ > 0;
   const double damp_f = damping_factor_;
-  const ContactHistory* __restrict wh = m.wall_hist.data();
+  const bool lasting = mode == KickMode::kQuadratureLasting;
+  ContactHistory* __restrict wh = m.wall_hist.data();
+  const std::uint32_t* __restrict hit_steps = m.wall_hit_steps.data();
   const std::uint8_t* __restrict released = m.wall_released.data();
+  const std::uint8_t* __restrict counted = m.wall_release_counted.data();
   const double* __restrict rel_dmax = m.wall_release_dmax.data();
   const double* __restrict law_gain = m.wall_law_gain.data();
   auto close = [&](std::size_t i) -> int {
@@ -869,7 +894,27 @@ void Simulation::step_forward() {
     }
     // Release readings: the kick acts once per wall collision, when its
     // Walton–Braun force has returned to zero (simulation.hpp kicked_speed).
-    if (!released[i]) return 0;
+    if (!released[i]) {
+      // quadrature_lasting: a floor contact that has lasted one collision
+      // duration since it began or since the last kick is one more hit
+      // (config.hpp KickMode::kQuadratureLasting).
+      // The contact is left loaded (unloading it here would let a grain
+      // held down by the bed sink by F/k_u per kick); its release as the
+      // grain leaves is this hit's end, not a new one (below).
+      if (!lasting || !wh[i].touching || wh[i].age_steps < hit_steps[i]) return 0;
+      v[i].z = kicked_speed(mode, std::max(v[i].z, 0.0), V);
+      wh[i].age_steps = 0;
+      wh[i].kicked = 1;
+      return 1;
+    }
+    if (lasting) {
+      // A release within t_c of this contact's last kick ends that hit.
+      if (counted[i]) return 0;
+      if (wh[i].touching) {  // (an opened contact's history is already reset)
+        wh[i].age_steps = 0;
+        wh[i].kicked = 1;
+      }
+    }
     const double u = law ? rel_dmax[i] * law_gain[i] : std::max(v[i].z, 0.0);
     if (mode == KickMode::kMaxOnRelease && u >= V) {  // a fast rebound is left as it is
       if (law) v[i].z = u;

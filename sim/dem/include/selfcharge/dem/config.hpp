@@ -94,6 +94,19 @@ enum class KickMode {
   // the spread of the other bounded readings, and its energy input is
   // bounded (largest overlap in the table 11%).
   kQuadrature,
+  // quadrature, and a floor contact that lasts is one hit per collision
+  // duration t_c = π/(2ω_l) + π/(2ω_u) (ω = sqrt(k/m_i), the duration of that
+  // grain's isolated floor collision). A wall contact is kicked,
+  // v_z <- sqrt(max(v_z, 0)² + V²), at its release if that comes first (an
+  // ordinary collision: exactly quadrature), else when it has lasted t_c,
+  // and then once per further t_c while it lasts; a release after the
+  // contact's first kick ends a hit already counted and does not kick. The
+  // paper's "any grain that hits the bottom" read as "any grain at the
+  // bottom, once per collision time": grains pressed to the floor by the bed
+  // above are kicked, which the release readings never do after the start.
+  // ½ m V² per kick from rest. The contact's age and kicked flag are contact
+  // history (ContactHistory, checkpointed).
+  kQuadratureLasting,
 };
 // The outgoing speed u a release kick (max_on_release, additive, quadrature)
 // starts from.

@@ -20,6 +20,12 @@ struct ContactHistory {
   std::uint8_t touching = 0; // geometric overlap at the last evaluation
   std::uint8_t loaded = 0;   // Walton–Braun force > 0 at the last evaluation
   std::uint8_t fresh = 0;    // the contact began at the last evaluation (not checkpointed)
+  // Bottom-wall contacts only (the quadrature_lasting kick reading counts a
+  // lasting floor contact as one hit per collision duration; config.hpp):
+  // the contact has been kicked, and the steps it has lasted since it began
+  // or since its last kick. Zero for grain pairs. Checkpointed.
+  std::uint8_t kicked = 0;
+  std::uint32_t age_steps = 0;
 };
 
 // Walton & Braun (1986), linear hysteretic normal force:
