@@ -207,9 +207,16 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
   std::string guard_msg;
   const std::int64_t col0 = sim.total_contacts(), wall0 = sim.total_wall_contacts();
   std::int64_t col_window0 = -1, wall_window0 = -1;
+  // One step per advance: the largest overlap is taken over every step (a
+  // sample every frame would miss the peaks of single collisions).
+  double max_overlap_window = 0;
+  std::uint64_t steps = 0;
   try {
-    while (!run->advance(frame_every, nullptr, nullptr)) {
-      max_overlap = std::max(max_overlap, sim.stats().max_overlap_rel);
+    while (!run->advance(1, nullptr, nullptr)) {
+      const double ov = sim.stats().max_overlap_rel;
+      max_overlap = std::max(max_overlap, ov);
+      if (cc->counting) max_overlap_window = std::max(max_overlap_window, ov);
+      if (++steps % frame_every != 0) continue;
       if (sim.time_s() - t0 >= kTransient) {
         if (!cc->counting) {
           cc->counting = true;
@@ -219,9 +226,11 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
         add_frame(sim, p);
       }
     }
+    max_overlap = std::max(max_overlap, sim.stats().max_overlap_rel);  // the last step
   } catch (const RuntimeError& e) {
     guard_t = sim.time_s() - t0;
     guard_msg = e.what();
+    max_overlap = std::max(max_overlap, sim.stats().max_overlap_rel);  // the step that tripped
   }
   const double window = sim.time_s() - t0 - kTransient;
   io::Json j;
@@ -239,6 +248,7 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
   j["frames"] = p.frames;
   j["settled_p99_D"] = settled_p99 / D;
   j["max_overlap_rel"] = max_overlap;
+  j["max_overlap_window_rel"] = max_overlap_window;  // after the first kTransient
   j["overlap_guard_tripped"] = guard_t >= 0;
   j["overlap_guard_t_s"] = guard_t >= 0 ? io::Json(guard_t) : io::Json(nullptr);
   j["overlap_guard_message"] = guard_msg;
