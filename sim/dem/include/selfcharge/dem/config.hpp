@@ -158,7 +158,10 @@ struct RunOptions {
   // kicks start gets one kick from u = max(v_z, 0), which sets the settled bed
   // in motion; afterwards every release counts. false: no such kick.
   bool kick_resting_at_start = true;
-  double kick_factor = 2.7;    // V = kick_factor · sqrt(2 g R̄)
+  // V = kick_factor · sqrt(2 g R̄). At the paper's 2.7 no reading and no
+  // stiffness tried lifts the 1000-grain bed; 20 with k × 30 does
+  // (docs/dem.md, The collisional bed; sample_data/dem_collisional.toml).
+  double kick_factor = 2.7;
   double kick_speed_m_s = 0.0; // > 0 overrides the formula (e.g. in microgravity)
   // Overlap guard: the run stops with a RuntimeError when any overlap exceeds
   // this fraction of the smaller radius of the contact (the linear contact
