@@ -70,8 +70,9 @@ struct Simulation::Impl {
   // the step: nothing to checkpoint), and e·sqrt(k_l/m_i) = k_l/sqrt(k_u m_i),
   // which turns it into the Walton–Braun outgoing speed e·|v_in|.
   std::vector<double> wall_release_dmax, wall_law_gain;
-  // quadrature_lasting: steps of grain i's isolated floor collision,
-  // ceil(t_c/dt); a wall contact that lasts that long is one more hit.
+  // quadrature_lasting: a wall contact of grain i that has lasted this many
+  // steps, ceil(t_c/dt) + 1 with t_c its isolated floor collision's duration
+  // (the + 1: an isolated collision always releases first), is one more hit.
   std::vector<std::uint32_t> wall_hit_steps;
   // quadrature_lasting: the contact that released in this step had its last
   // kick less than t_c before (set and used within the step, like
@@ -453,7 +454,7 @@ void Simulation::set_velocity_damping(double rate_per_s) {
 }
 
 namespace {
-// A kick given to a grain in lasting floor contact is that contact's release:
+// The start kick of a grain resting on the floor is that contact's release:
 // the contact is unloaded now (δ_max raised so that δ_0 = (1 − k_l/k_u) δ_max
 // = δ, force zero), so the same contact does not release, and kick, again as
 // the grain leaves. Only a new loading (δ > δ_0) makes a new collision. The
