@@ -24,7 +24,8 @@
 // collision rate (grain–grain first touches by the height of the pair's
 // midpoint, per second), the highest slice with collisions, whether the bed
 // reaches >= 1.5 x its settled p99 height with collisions in every slice up
-// to there ("collisional"), the largest overlap, an overlap-guard trip
+// to there ("collisional"), the largest overlap over every step (and over the
+// averaging window alone), an overlap-guard trip
 // (the time, the message) if there is one, and the CPU time of the settle
 // and of each variant. Not a ctest: each variant costs minutes of CPU.
 // bed_state_table.py turns OUT.json into the docs' table rows.
