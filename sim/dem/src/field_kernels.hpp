@@ -22,6 +22,7 @@ struct Soa {
   static constexpr int kFields = K;
   std::vector<double> buf;
   std::size_t n = 0, cap = 0;
+  Soa() { grow(); }  // never empty: col() is a real pointer even before the first push
   std::size_t size() const { return n; }
   void clear() { n = 0; }
   const double* col(int k) const { return buf.data() + static_cast<std::size_t>(k) * cap; }
