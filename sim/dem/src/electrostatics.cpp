@@ -616,61 +616,64 @@ struct Partial {
   std::vector<std::vector<Sym3>> gm; // ∇E_dip[p'_m]
 };
 
-// The chain of induction (centre fields) for one set of sources per target,
-// given the dipole increments; `sources(i, emit)` enumerates them.
-template <class Sources>
-void centre_field_from_charges(const Geometry& g, Sources&& sources, std::vector<Vec3>& e,
-                               std::vector<Sym3>& gr) {
+// Field and gradient at every target's centre: fill(i, batch) gathers the
+// target's sources, sum(i, batch, out) runs the kernel (E, then ∇E).
+template <class Batch, class Fill, class Sum>
+void centre_fields(const Geometry& g, std::vector<Vec3>& e, std::vector<Sym3>& gr, Fill&& fill, Sum&& sum) {
   e.assign(g.n, Vec3{});
   gr.assign(g.n, Sym3{});
   const long ln = static_cast<long>(g.n);
 #pragma omp parallel if (g.n >= kParallelTargets)
   {
-    kernels::ChargeBatch cb;
+    Batch b;
 #pragma omp for schedule(static)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
-      cb.clear();
-      sources(i, [&](const Source& src) {
-        for (int l = 0; l < 6; ++l) {
-          const double kq = g.kq[src.j][l];
-          if (kq == 0.0) continue;
-          const Vec3 c = src.c + g.off[src.j][l];
-          cb.push(c.x, c.y, c.z, kq);
-        }
-      });
-      const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+      b.clear();
+      fill(i, b);
       double o[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-      kernels::add_charge_field_grad(at, cb, o);
+      sum(i, b, o);
       e[i] = Vec3{o[0], o[1], o[2]};
       gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
     }
   }
 }
 
+// The chain of induction (centre fields) for one set of sources per target,
+// given the dipole increments; `sources(i, emit)` enumerates them.
+template <class Sources>
+void centre_field_from_charges(const Geometry& g, Sources&& sources, std::vector<Vec3>& e,
+                               std::vector<Sym3>& gr) {
+  centre_fields<kernels::ChargeBatch>(
+      g, e, gr,
+      [&](std::size_t i, kernels::ChargeBatch& cb) {
+        sources(i, [&](const Source& src) {
+          for (int l = 0; l < 6; ++l) {
+            const double kq = g.kq[src.j][l];
+            if (kq == 0.0) continue;
+            const Vec3 c = src.c + g.off[src.j][l];
+            cb.push(c.x, c.y, c.z, kq);
+          }
+        });
+      },
+      [&](std::size_t i, const kernels::ChargeBatch& cb, double* o) {
+        const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+        kernels::add_charge_field_grad(at, cb, o);
+      });
+}
+
 template <class Sources>
 void centre_field_from_dipoles(const Geometry& g, const std::vector<Vec3>& p, Sources&& sources,
                                std::vector<Vec3>& e, std::vector<Sym3>& gr) {
-  e.assign(g.n, Vec3{});
-  gr.assign(g.n, Sym3{});
-  const long ln = static_cast<long>(g.n);
-#pragma omp parallel if (g.n >= kParallelTargets)
-  {
-    kernels::DipoleBatch db;
-#pragma omp for schedule(static)
-    for (long li = 0; li < ln; ++li) {
-      const auto i = static_cast<std::size_t>(li);
-      db.clear();
-      sources(i, [&](const Source& src) {
-        const Vec3 kp = kE * p[src.j], r = g.x[i] - src.c;
-        db.push(r.x, r.y, r.z, kp.x, kp.y, kp.z);
-      });
-      double o[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-      kernels::add_dipole_field_grad(db, o);
-      e[i] = Vec3{o[0], o[1], o[2]};
-      gr[i] = Sym3{o[3], o[4], o[5], o[6], o[7], o[8]};
-    }
-  }
+  centre_fields<kernels::DipoleBatch>(
+      g, e, gr,
+      [&](std::size_t i, kernels::DipoleBatch& db) {
+        sources(i, [&](const Source& src) {
+          const Vec3 kp = kE * p[src.j], r = g.x[i] - src.c;
+          db.push(r.x, r.y, r.z, kp.x, kp.y, kp.z);
+        });
+      },
+      [&](std::size_t, const kernels::DipoleBatch& db, double* o) { kernels::add_dipole_field_grad(db, o); });
 }
 
 // Pass C: forces and torques on the permanent charges, and ½ Σ q φ_qq. The
