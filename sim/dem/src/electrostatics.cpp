@@ -169,6 +169,17 @@ inline Source near_entry(std::int64_t code, const Geometry& g, double lx, double
   return Source{j, g.x[j] + Vec3{tx * lx, ty * ly, 0.0}};
 }
 
+// Source j's six domain charges (k_e q, nonzero ones) at src.c + offsets,
+// appended to a kernel batch.
+inline void push_charges(kernels::ChargeBatch& cb, const std::array<double, 6>& kq,
+                         const std::array<Vec3, 6>& off, const Vec3& centre) {
+  for (int l = 0; l < 6; ++l) {
+    if (kq[l] == 0.0) continue;
+    const Vec3 c = centre + off[l];
+    cb.push(c.x, c.y, c.z, kq[l]);
+  }
+}
+
 // All sources of target i for the direct sum: each grain j at the nearest
 // image plus the nine shifts; i's own copies, not i itself.
 template <class Emit>
@@ -647,14 +658,7 @@ void centre_field_from_charges(const Geometry& g, Sources&& sources, std::vector
   centre_fields<kernels::ChargeBatch>(
       g, e, gr,
       [&](std::size_t i, kernels::ChargeBatch& cb) {
-        sources(i, [&](const Source& src) {
-          for (int l = 0; l < 6; ++l) {
-            const double kq = g.kq[src.j][l];
-            if (kq == 0.0) continue;
-            const Vec3 c = src.c + g.off[src.j][l];
-            cb.push(c.x, c.y, c.z, kq);
-          }
-        });
+        sources(i, [&](const Source& src) { push_charges(cb, g.kq[src.j], g.off[src.j], src.c); });
       },
       [&](std::size_t i, const kernels::ChargeBatch& cb, double* o) {
         const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
@@ -700,12 +704,7 @@ void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, S
       cb.clear();
       db.clear();
       sources(i, [&](const Source& src) {
-        for (int l = 0; l < 6; ++l) {
-          const double kq = g.kq[src.j][l];
-          if (kq == 0.0) continue;
-          const Vec3 c = src.c + g.off[src.j][l];
-          cb.push(c.x, c.y, c.z, kq);
-        }
+        push_charges(cb, g.kq[src.j], g.off[src.j], src.c);
         const Vec3 kp = kE * p[src.j];
         if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) db.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
       });
@@ -1373,11 +1372,7 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       const std::int64_t code = seen[m] - static_cast<std::int64_t>(i) * span;
       if (code == span - 1) continue;  // the marker of a changed target
       const Source src = near_entry(code, g, lx, ly);
-      for (int l = 0; l < 6; ++l)
-        if (dkq[src.j][l] != 0.0) {
-          const Vec3 c = src.c + g.off[src.j][l];
-          dq_src.push(c.x, c.y, c.z, dkq[src.j][l]);
-        }
+      push_charges(dq_src, dkq[src.j], g.off[src.j], src.c);
     }
     if (changed[i]) {
       // Its near sources as held: old charges, the last induced dipoles.
@@ -1385,11 +1380,7 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       old_p.clear();
       for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
         const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
-        for (int l = 0; l < 6; ++l)
-          if (okq[src.j][l] != 0.0) {
-            const Vec3 c = src.c + g.off[src.j][l];
-            old_q.push(c.x, c.y, c.z, okq[src.j][l]);
-          }
+        push_charges(old_q, okq[src.j], g.off[src.j], src.c);
         const Vec3 kp = kE * dipoles[src.j];
         if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) old_p.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
       }
