@@ -1549,7 +1549,8 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
   if (st.method != static_cast<std::int64_t>(m.method) || st.dipole_Cm.size() != 3 * n ||
       (st.cache_valid && (st.far.size() != m.stride() * n || st.near_offset.size() != n + 1)))
     throw InputError("electrostatics checkpoint state does not match this scene (grains, method "
-                     "or charging.dipole_iterations differ)");
+                     "or charging.dipole_iterations differ, or the checkpoint was written by a build "
+                     "with another far-cache layout)");
   if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n) ||
       (st.near_valid && !st.held_charges_C.empty() && st.held_charges_C.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
