@@ -1450,7 +1450,6 @@ void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, 
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(model.dipole_iterations);
   kernels::TargetBatch tb;
   std::vector<double> acc;
-  std::vector<Vec3> near_pos;  // where the target's near list sees the changed grain
   std::vector<std::int64_t> near_first(n + 1);
   for (std::size_t j = 0; j < n; ++j) {
     if (!changed[j]) continue;
