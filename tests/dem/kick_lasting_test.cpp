@@ -136,7 +136,9 @@ TEST(DemKickLasting, AHeldContactIsKickedOncePerCollisionDuration) {
   EXPECT_EQ(sim.total_wall_contacts(), 1) << "one contact throughout";
 }
 
-TEST(DemKickLasting, KilledRunResumedFromTheCommandLineIsBitIdentical) {
+// Named DemCli.* as the other tests that run the command-line binary (the
+// sanitizer run builds the test executables only and leaves them out).
+TEST(DemCli, LastingKickRunStoppedAndResumedIsBitIdentical) {
   const fs::path dir = fs::temp_directory_path() / ("selfcharge_dem_lasting" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
