@@ -131,12 +131,9 @@ double cpu_s() {
 }
 
 KickMode parse_mode(const std::string& m) {
-  if (m == "set_on_touch") return KickMode::kSetOnTouch;
-  if (m == "max_on_release") return KickMode::kMaxOnRelease;
-  if (m == "additive") return KickMode::kAdditive;
-  if (m == "quadrature") return KickMode::kQuadrature;
-  if (m == "quadrature_lasting") return KickMode::kQuadratureLasting;
-  throw InputError("unknown kick reading '" + m + "'");
+  KickMode k{};
+  if (!kick_mode_from_string(m, k)) throw InputError("unknown kick reading '" + m + "'");
+  return k;
 }
 
 struct Variant {

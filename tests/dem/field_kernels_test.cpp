@@ -17,8 +17,11 @@ namespace {
 // xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz) of one multipole at r.
 std::array<double, 20> multipole_at(const double r[3], double q, const double d[3], const double s[6],
                                     const double o[10]) {
+  double m[20] = {q, d[0], d[1], d[2]};
+  for (int k = 0; k < 6; ++k) m[4 + k] = s[k];
+  for (int k = 0; k < 10; ++k) m[10 + k] = o[k];
   MultipoleBatch b;
-  b.push(r, q, d, s, o);
+  b.push(r, m);
   std::array<double, 20> out{};
   add_multipole_field_grad(b, out.data());
   return out;

@@ -41,6 +41,16 @@ const char* to_string(KickMode m) {
   return "?";
 }
 
+bool kick_mode_from_string(std::string_view s, KickMode& m) {
+  for (KickMode k : {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature,
+                     KickMode::kQuadratureLasting})
+    if (s == to_string(k)) {
+      m = k;
+      return true;
+    }
+  return false;
+}
+
 const char* to_string(KickRestitution r) {
   switch (r) {
     case KickRestitution::kContact: return "contact";

@@ -110,12 +110,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("settle_damping_per_s", c.run.settle_damping_per_s);
     std::string mode;
     if (t.string("kick_mode", mode)) {
-      if (mode == "set_on_touch") c.run.kick_mode = KickMode::kSetOnTouch;
-      else if (mode == "max_on_release") c.run.kick_mode = KickMode::kMaxOnRelease;
-      else if (mode == "additive") c.run.kick_mode = KickMode::kAdditive;
-      else if (mode == "quadrature") c.run.kick_mode = KickMode::kQuadrature;
-      else if (mode == "quadrature_lasting") c.run.kick_mode = KickMode::kQuadratureLasting;
-      else
+      if (!kick_mode_from_string(mode, c.run.kick_mode))
         t.bad("kick_mode", "must be \"set_on_touch\", \"max_on_release\", \"additive\", "
                            "\"quadrature\" or \"quadrature_lasting\" (got \"" + mode + "\")");
     }

@@ -42,14 +42,6 @@ inline Vec3 mul(const Sym3& g, const Vec3& v) {
           g.xz * v.x + g.yz * v.y + g.zz * v.z};
 }
 
-// Point-dipole field E = k (3 (p·r) r / r⁵ − p / r³) (its gradient:
-// field_kernels.cpp).
-inline void dipole_field(const Vec3& kp, const Vec3& r, Vec3& e) {
-  const double r2 = dot(r, r), inv_r = 1.0 / std::sqrt(r2), inv_r3 = inv_r / r2,
-               inv_r5 = inv_r3 / r2;
-  const double pr = dot(kp, r);
-  e += (3.0 * pr * inv_r5) * r - inv_r3 * kp;
-}
 // A grain's sources about its centre as a multipole: k_e Q, k_e D and the
 // traceless second moment k_e S (S_ab = Σ q s_a s_b − δ_ab tr/3); the
 // potential is kQ/r + kD·r/r³ + 3/2 r·S·r/r⁵ (r = target − centre).
@@ -99,12 +91,6 @@ inline Vec3 hss(const Hess& h, const Vec3& s) { return mul(hdot(h, s), s); }
 //   A += 35/2 O:rrr/r⁹, B += 315/2 O:rrr/r¹¹, w += 105/2 v/r⁹,
 //   E −= 15/2 v/r⁷, ∂_d E_c −= 15 (O·r)_cd/r⁷.
 // (kernels::add_multipole_field_grad, field_kernels.cpp, sums these over a batch.)
-// Softened charge–charge field and potential: φ = kq / sqrt(r² + ε²).
-inline void soft_field_pot(double kq, const Vec3& r, double eps2, Vec3& e, double& phi) {
-  const double s2 = dot(r, r) + eps2, inv = 1.0 / std::sqrt(s2);
-  phi += kq * inv;
-  e += (kq * inv / s2) * r;
-}
 
 std::string num(double v) {
   std::ostringstream os;
@@ -275,11 +261,16 @@ inline Multipole minus(const Multipole& a, const Multipole& b) {
   return o;
 }
 
-// Appends m seen at r (target − centre) to a kernel batch.
+// A multipole as the kernels take it: q, d, s (xx yy zz xy xz yz), o.
+inline std::array<double, 20> moments(const Multipole& m) {
+  return {m.q,      m.d.x,    m.d.y,    m.d.z,    m.s.xx,   m.s.yy,   m.s.zz,
+          m.s.xy,   m.s.xz,   m.s.yz,   m.o.c[0], m.o.c[1], m.o.c[2], m.o.c[3],
+          m.o.c[4], m.o.c[5], m.o.c[6], m.o.c[7], m.o.c[8], m.o.c[9]};
+}
+// Appends m at r (target − centre, or the centre itself for GrainSources).
 inline void push(kernels::MultipoleBatch& b, const Vec3& r, const Multipole& m) {
-  const double rv[3] = {r.x, r.y, r.z}, d[3] = {m.d.x, m.d.y, m.d.z},
-               sv[6] = {m.s.xx, m.s.yy, m.s.zz, m.s.xy, m.s.xz, m.s.yz};
-  b.push(rv, m.q, d, sv, m.o.c);
+  const double rv[3] = {r.x, r.y, r.z};
+  b.push(rv, moments(m).data());
 }
 
 // A cell grid over the (wrapped) grain centres at a refresh. Each cell keeps
@@ -463,11 +454,7 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
   // nearest-image window would open anyway); only the eight other copies go
   // through the cell tree.
   kernels::GrainSources src;
-  for (std::size_t j = 0; j < n; ++j) {
-    const double c[3] = {x[j].x, x[j].y, x[j].z}, d[3] = {mp[j].d.x, mp[j].d.y, mp[j].d.z},
-                 sv[6] = {mp[j].s.xx, mp[j].s.yy, mp[j].s.zz, mp[j].s.xy, mp[j].s.xz, mp[j].s.yz};
-    src.push(c, mp[j].q, d, sv, mp[j].o.c);
-  }
+  for (std::size_t j = 0; j < n; ++j) push(src, x[j], mp[j]);
   const long ln = static_cast<long>(n);
   // Each target's walk collects its interactions into two batches (full
   // multipoles, plain dipoles), then the SIMD kernels sum them.
@@ -619,13 +606,17 @@ inline FarOnCharges far_on_charges(const double* row, const std::array<double, 6
   return r;
 }
 
-// Everything one evaluation over a set of sources produces per target.
-struct Partial {
-  std::vector<Vec3> e0;              // E⁰ at centres
-  std::vector<Sym3> g0;              // ∇E⁰
-  std::vector<std::vector<Vec3>> em; // E_dip[p'_m] at centres, m = 0..n−1
-  std::vector<std::vector<Sym3>> gm; // ∇E_dip[p'_m]
-};
+// −½ Σ_k q_k s_k·∇E⁰ s_k: the target quadrupole's share of ½ Σ_k q_k φ⁰(r_k)
+// (g0: the cached ∇E⁰, xx yy zz xy xz yz).
+inline double far_quadrupole_energy(const double* g0, const std::array<double, 6>& q,
+                                    const std::array<Vec3, 6>& off) {
+  const Sym3 gr{g0[0], g0[1], g0[2], g0[3], g0[4], g0[5]};
+  double u = 0;
+  for (int k = 0; k < 6; ++k)
+    if (q[k] != 0.0) u -= 0.5 * q[k] * dot(off[k], mul(gr, off[k]));
+  return u;
+}
+
 
 // Field and gradient at every target's centre: fill(i, batch) gathers the
 // target's sources, sum(i, batch, out) runs the kernel (E, then ∇E).
@@ -860,11 +851,11 @@ struct ElectrostaticsTerm::Impl {
   std::vector<Vec3> dipoles;
   double energy = 0;
 
-  // x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then the totals:
-  // E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
   void update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                      const std::vector<char>& changed,
                                      const std::vector<std::array<double, 6>>& dkq);
+  // Far cache row: x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then
+  // the totals: E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
   std::size_t stride() const { return 32 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
 
   // Positions unwrapped relative to the refresh (near lists keep their images).
@@ -1124,11 +1115,7 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     // ½ Σ_k q φ_far(r_k) ≈ ½ (Q (φ − E⁰_far·Δx) − d·E⁰_far [− ½ Σ_k q s_k·∇E⁰_far s_k]).
     const Vec3 e0f = get3(i, 3);
     double uf = fc.q * (st.far[w * i + o + 9] - dot(e0f, dx[i])) - dot(fc.d, e0f);
-    if (opt.far_target_quadrupole) {
-      const Sym3 g0f = get6(i, 6);
-      for (int k = 0; k < 6; ++k)
-        if (qi[k] != 0.0) uf -= 0.5 * qi[k] * dot(g.off[i][k], mul(g0f, g.off[i][k]));
-    }
+    if (opt.far_target_quadrupole) uf += far_quadrupole_energy(&st.far[w * i + 6], qi, g.off[i]);
     en += uq[i] + 0.5 * uf;
   }
   if (pol) {
@@ -1411,12 +1398,7 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       dtq += fc.t;
       const Vec3 e0f{st.far[w * i + 3], st.far[w * i + 4], st.far[w * i + 5]};
       du += fc.q * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(fc.d, e0f);
-      if (opt.far_target_quadrupole) {
-        const double* gp = &st.far[w * i + 6];
-        const Sym3 g0f{gp[0], gp[1], gp[2], gp[3], gp[4], gp[5]};
-        for (int k = 0; k < 6; ++k)
-          if (dqi[k] != 0.0) du -= 0.5 * dqi[k] * dot(g.off[i][k], mul(g0f, g.off[i][k]));
-      }
+      if (opt.far_target_quadrupole) du += far_quadrupole_energy(&st.far[w * i + 6], dqi, g.off[i]);
     }
     const double v[6] = {df.x, df.y, df.z, dtq.x, dtq.y, dtq.z};
     for (int c = 0; c < 6; ++c) {
@@ -1453,10 +1435,7 @@ void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, 
   std::vector<std::int64_t> near_first(n + 1);
   for (std::size_t j = 0; j < n; ++j) {
     if (!changed[j]) continue;
-    const Multipole mj = multipole_of(dkq[j], g.off[j]);
-    const double m[20] = {mj.q,      mj.d.x,   mj.d.y,   mj.d.z,   mj.s.xx,  mj.s.yy,  mj.s.zz,
-                          mj.s.xy,   mj.s.xz,  mj.s.yz,  mj.o.c[0], mj.o.c[1], mj.o.c[2], mj.o.c[3],
-                          mj.o.c[4], mj.o.c[5], mj.o.c[6], mj.o.c[7], mj.o.c[8], mj.o.c[9]};
+    const std::array<double, 20> m = moments(multipole_of(dkq[j], g.off[j]));
     // j's near list, read backwards: target i sees j at u_j − w L (the lists
     // are symmetric), grouped by target.
     std::vector<std::pair<std::uint32_t, Vec3>> nl;
@@ -1486,7 +1465,7 @@ void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, 
           else tb.push(lx, 0.0, 0.0, 0.0);
         }
         if (acc.size() != 20 * tb.cap) acc.assign(20 * tb.cap, 0.0);
-        kernels::add_multipole_at_targets(m, tb, acc.data());
+        kernels::add_multipole_at_targets(m.data(), tb, acc.data());
       }
   }
   if (acc.empty()) return;

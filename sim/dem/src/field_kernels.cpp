@@ -17,7 +17,7 @@ namespace selfcharge::dem::kernels {
 #endif
 
 // One multipole at r (target − centre): field, gradient, potential and the
-// Hessian of its monopole and dipole (hessian_terms in the header), written
+// Hessian of its monopole and dipole (the formula in the header), written
 // once for both loop shapes below (inlined, so each stays one SIMD loop).
 struct MpOut {
   double ex, ey, ez, gxx, gyy, gzz, gxy, gxz, gyz, ph, h0, h1, h2, h3, h4, h5, h6, h7, h8, h9;
@@ -178,7 +178,7 @@ SELFCHARGE_SIMD_CLONES void add_multipole_at_targets(const double m[20], const T
 }
 
 // E = 3 (p·r) r / r⁵ − p / r³, ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab) / r⁵ − 15 (p·r) r_a r_b / r⁷,
-// and with kHess the Hessian (hessian_terms with q = 0) into out[10..19].
+// and with kHess the Hessian (the header's formula with q = 0) into out[10..19].
 template <bool kHess>
 inline __attribute__((always_inline)) void dipole_batch(const DipoleBatch& b, double* out) {
   const std::size_t n = b.size();

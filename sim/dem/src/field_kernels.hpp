@@ -49,14 +49,12 @@ struct Soa {
 // r = target − centre, q, d, traceless s (xx yy zz xy xz yz), traceless o
 // (xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz), all already multiplied by k_e.
 struct MultipoleBatch : Soa<23> {
-  void push(const double* r, double q, const double* d, const double* s, const double* o) {
+  // m: q, d (3), s (6), o (10), the layout add_multipole_at_targets takes.
+  void push(const double* r, const double* m) {
     double* p = next();
     const std::size_t c = cap;
     p[0] = r[0]; p[c] = r[1]; p[2 * c] = r[2];
-    p[3 * c] = q;
-    for (std::size_t k = 0; k < 3; ++k) p[(4 + k) * c] = d[k];
-    for (std::size_t k = 0; k < 6; ++k) p[(7 + k) * c] = s[k];
-    for (std::size_t k = 0; k < 10; ++k) p[(13 + k) * c] = o[k];
+    for (std::size_t k = 0; k < 20; ++k) p[(3 + k) * c] = m[k];
   }
 };
 

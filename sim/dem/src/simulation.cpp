@@ -454,6 +454,12 @@ void Simulation::set_velocity_damping(double rate_per_s) {
 }
 
 namespace {
+// quadrature_lasting: a kick counts the contact's hit and restarts its count.
+inline void count_hit(ContactHistory& h) {
+  h.age_steps = 0;
+  h.kicked = 1;
+}
+
 // The start kick of a grain resting on the floor is that contact's release:
 // the contact is unloaded now (δ_max raised so that δ_0 = (1 − k_l/k_u) δ_max
 // = δ, force zero), so the same contact does not release, and kick, again as
@@ -466,8 +472,7 @@ void unload_after_kick(ContactHistory& h, double delta, double plastic) {
     h.delta_max_m = std::max(h.delta_max_m, delta / plastic);
     h.loaded = 0;
   }
-  h.age_steps = 0;  // quadrature_lasting: the contact's hit is counted
-  h.kicked = 1;
+  count_hit(h);
 }
 }  // namespace
 
@@ -904,17 +909,13 @@ void Simulation::step_forward() {
       // grain leaves is this hit's end, not a new one (below).
       if (!lasting || !wh[i].touching || wh[i].age_steps < hit_steps[i]) return 0;
       v[i].z = kicked_speed(mode, std::max(v[i].z, 0.0), V);
-      wh[i].age_steps = 0;
-      wh[i].kicked = 1;
+      count_hit(wh[i]);
       return 1;
     }
     if (lasting) {
       // A release within t_c of this contact's last kick ends that hit.
       if (counted[i]) return 0;
-      if (wh[i].touching) {  // (an opened contact's history is already reset)
-        wh[i].age_steps = 0;
-        wh[i].kicked = 1;
-      }
+      if (wh[i].touching) count_hit(wh[i]);  // (an opened contact's history is already reset)
     }
     const double u = law ? rel_dmax[i] * law_gain[i] : std::max(v[i].z, 0.0);
     if (mode == KickMode::kMaxOnRelease && u >= V) {  // a fast rebound is left as it is

@@ -125,6 +125,8 @@ enum class KickRestitution {
 };
 const char* to_string(KickRestitution r);
 const char* to_string(KickMode m);
+// The reading named s (to_string's names); false for an unknown name.
+bool kick_mode_from_string(std::string_view s, KickMode& m);
 
 struct RunOptions {
   bool settle = true;    // settling phase without kicks first
