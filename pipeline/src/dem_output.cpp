@@ -239,6 +239,11 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
           {"N, N m", "the near evaluation before (extrapolation)"});
   w.write(E + "/held_charges_C", std::span<const double>(e.held_charges_C), {e.held_charges_C.size()},
           {"C", "domain charges of the held forces"});
+  w.write(E + "/checks", std::span<const double>(e.checks), {e.checks.size() / dem::kCheckColumns, dem::kCheckColumns},
+          {"1", "error measurements: step, time_s, before, after, before (fresh near), before (held), far and "
+                "near interval (steps), near cutoff (m), sum |q| (C)"});
+  w.write(E + "/near_fields", std::span<const double>(e.near_fields), {e.near_fields.size()},
+          {"V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)"});
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -288,6 +293,9 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   // Absent in checkpoints written before the held forces followed charge
   // changes: the first near evaluation after the resume fills it.
   if (r.exists(E + "/held_charges_C")) e.held_charges_C = r.read(E + "/held_charges_C").data;
+  // Absent before the measurements were kept: the history starts at the resume.
+  if (r.exists(E + "/checks")) e.checks = r.read(E + "/checks").data;
+  if (r.exists(E + "/near_fields")) e.near_fields = r.read(E + "/near_fields").data;
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");
@@ -297,6 +305,44 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   nt.pair_j = to_i64(r.read(N + "/pair_j").data);
   for (double v : r.read(N + "/last_touch_step").data)
     nt.last_touch_step.push_back(static_cast<std::uint64_t>(v));
+}
+// The electrostatics' measurements against the direct sum, one row each,
+// as columns over a time scale (opens as one xarray Dataset).
+void write_error_checks(io::H5Writer& w, std::span<const double> rows) {
+  constexpr std::size_t C = dem::kCheckColumns;
+  const std::size_t m = rows.size() / C;
+  if (m == 0) return;
+  auto col = [&](std::size_t k) {
+    std::vector<double> v(m);
+    for (std::size_t r = 0; r < m; ++r) v[r] = rows[r * C + k];
+    return v;
+  };
+  const std::string G = "/electrostatics_checks";
+  w.create_group(G);
+  struct Col {
+    const char* name;
+    std::size_t k;
+    const char* units;
+    const char* long_name;
+  };
+  const Col cols[] = {
+      {"time_s", 1, "s", "time of the measurement (at a far refresh)"},
+      {"step", 0, "1", "simulation step"},
+      {"error_before_refresh", 2, "1", "RMS relative force error against the direct sum, stalest forces"},
+      {"error_after_refresh", 3, "1", "RMS relative force error against the direct sum, right after the refresh"},
+      {"error_before_refresh_fresh_near", 4, "1", "the same, near zone evaluated now over the stale far cache"},
+      {"error_before_refresh_held", 5, "1", "the same, the held (extrapolated) near-zone forces"},
+      {"far_interval_steps", 6, "1", "far-refresh interval after the measurement"},
+      {"near_interval_steps", 7, "1", "near-zone interval after the measurement"},
+      {"near_cutoff_m", 8, "m", "near-zone radius after the measurement"},
+      {"sum_abs_charge_C", 9, "C", "sum of |domain charge| over the bed"},
+  };
+  for (const auto& c : cols) {
+    const auto v = col(c.k);
+    w.write(G + "/" + c.name, std::span<const double>(v), {m}, {c.units, c.long_name});
+  }
+  for (const auto& c : cols)
+    if (std::string(c.name) != "time_s") w.attach_scale(G + "/" + c.name, 0, G + "/time_s");
 }
 }  // namespace
 
@@ -667,6 +713,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
       w.attach_scale("/observables/r_cg_bed", 0, "/observables/time_s");
       w.attach_scale("/observables/r_cg_fastest_layers", 0, "/observables/time_s");
     }
+    if (run.charging_on()) write_error_checks(w, run.charging().electrostatics->check_history());
     w.close();
   }
   write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n));

@@ -526,3 +526,126 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   EXPECT_EQ(du_near, du_on);
   EXPECT_EQ(du_off, 0.0);
 }
+
+TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluations) {
+  // The same neutralisation-sized change with χe = 1: the held forces get
+  // the charge–charge change exactly, but the induced dipoles of the grains
+  // next to the changed pair change with it (Δp = α ΔE⁰), and so do the
+  // forces they make. Following them (dipole_follow_rel) must bring the
+  // applied forces and the energy much closer to the direct sum at the new
+  // charges than dipoles held until the next near evaluation; what is left
+  // is the secondary dipoles of Δp (first order only, α T ~ (R_d / r)³).
+  Simulation& base = agitated_snapshot();
+  GrainState s = base.state();
+  DemConfig c = base.config();
+  c.charging.chi_e = 1.0;
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 64;
+  c.electrostatics.near_interval_steps = 16;
+  c.electrostatics.near_extrapolate = false;
+  c.electrostatics.error_check_interval_s = 1e9;
+  const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
+  std::size_t a = 0, b = 1;
+  double best = 1e9;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const Vec3 d = min_image(s.position_m[j] - s.position_m[i], c.box.lx_m, c.box.ly_m);
+      if (norm(d) < best) { best = norm(d); a = i; b = j; }
+    }
+  const double q0 = s.charges_C[a][0], q3 = s.charges_C[b][3];
+  GrainState changed = s;
+  changed.charges_C[a][0] = 50.0 * (q0 + q3);
+  changed.charges_C[b][3] = -49.0 * (q0 + q3);
+  const ElectrostaticsResult ref_new = evaluate_direct(changed, m), ref_old = evaluate_direct(s, m);
+  auto run = [&](double follow_rel, double& energy_change, std::vector<Vec3>* dip) {
+    DemConfig ci = c;
+    ci.electrostatics.dipole_follow_rel = follow_rel;
+    ElectrostaticsTerm term(ci, m, base.radius_mean_m(), base.dt_s());
+    GrainState st = s;
+    std::vector<Vec3> f(st.size()), t(st.size());
+    term.add_forces_at_step(st, 0, 0.0, f, t);
+    const double e0 = term.energy(st);
+    st = changed;
+    std::fill(f.begin(), f.end(), Vec3{});
+    std::fill(t.begin(), t.end(), Vec3{});
+    term.add_forces_at_step(st, 5, 0.0, f, t);
+    energy_change = term.energy(st) - e0;
+    if (dip) *dip = term.induced_dipoles_Cm();
+    return std::array<double, 2>{rms_relative_error(f, ref_new.force_N), rms_relative_error(t, ref_new.torque_Nm)};
+  };
+  double du_held = 0, du_follow = 0, du_all = 0;
+  std::vector<Vec3> p_held, p_follow;
+  const auto held = run(0.0, du_held, &p_held), follow = run(1.5, du_follow, &p_follow),
+             all = run(3.0, du_all, nullptr);
+  // A fresh evaluation at the new charges: the split's own error.
+  ElectrostaticsTerm fresh(c, m, base.radius_mean_m(), base.dt_s());
+  std::vector<Vec3> f(s.size()), t(s.size());
+  GrainState st = changed;
+  fresh.add_forces_at_step(st, 0, 0.0, f, t);
+  const double fresh_err = rms_relative_error(f, ref_new.force_N);
+  const double du_ref = ref_new.energy_J - ref_old.energy_J;
+  const double dp_err_held = rms_relative_error(p_held, ref_new.dipole_Cm);
+  const double dp_err_follow = rms_relative_error(p_follow, ref_new.dipole_Cm);
+  std::printf("induced dipoles following a charge change: force error %.2e held, %.2e followed within 1.5 D, "
+              "%.2e within 3 D, %.2e fresh; torque %.2e / %.2e / %.2e; dipoles %.2e held, %.2e followed; "
+              "dU %.4e held, %.4e followed, %.4e direct\n",
+              held[0], follow[0], all[0], fresh_err, held[1], follow[1], all[1], dp_err_held, dp_err_follow,
+              du_held, du_follow, du_ref);
+  EXPECT_LT(follow[0], 0.2 * held[0]);
+  // Measured: 3.6e-2 against 5.1e-1; following the whole near zone (3 D̄)
+  // gives no better (3.8e-2): what remains is the secondary dipoles.
+  EXPECT_LT(all[0], 0.2 * held[0]);
+  EXPECT_LT(dp_err_follow, 0.3 * dp_err_held);
+  EXPECT_LT(std::abs(du_follow - du_ref), 0.2 * std::abs(du_held - du_ref));
+}
+
+TEST(Electrostatics, NearFarMeasuresItsErrorWhenTheBedsChargeHasGrownByTheFactor) {
+  // Checks far apart in time, refreshes every 8 steps: the first measurement
+  // comes one far interval after the start; then none until the bed's Σ|q|
+  // has grown by error_check_charge_factor (here the charges are scaled by
+  // 2.5 at step 30: a measurement at the refresh of step 32), and none at all
+  // with the factor 0. The history keeps one row per measurement with the
+  // Σ|q| it saw.
+  Simulation& base = agitated_snapshot();
+  const GrainState s0 = base.state();
+  DemConfig c = base.config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 8;
+  c.electrostatics.near_interval_steps = 4;
+  c.electrostatics.error_check_interval_s = 1e9;
+  c.electrostatics.tolerance = 0.5;  // no adaptation: the schedule alone is tested
+  const ElectrostaticsModel m = make_electrostatics_model(c, s0, base.radius_mean_m());
+  auto run = [&](double factor) {
+    DemConfig ci = c;
+    ci.electrostatics.error_check_charge_factor = factor;
+    ElectrostaticsTerm term(ci, m, base.radius_mean_m(), base.dt_s());
+    GrainState st = s0;
+    std::vector<Vec3> f(st.size()), t(st.size());
+    std::vector<std::int64_t> checks;
+    for (std::uint64_t k = 0; k <= 40; ++k) {
+      if (k == 30)
+        for (auto& q : st.charges_C)
+          for (double& v : q) v *= 2.5;
+      term.add_forces_at_step(st, k, 0.0, f, t);
+      checks.push_back(term.error_checks());
+    }
+    const auto h = term.check_history();
+    EXPECT_EQ(h.size(), kCheckColumns * static_cast<std::size_t>(term.error_checks()));
+    // The last measurement saw the scaled charges (factor > 0) or the first ones.
+    double sq = 0;
+    for (const auto& q : (factor > 0 ? st : s0).charges_C)
+      for (double v : q) sq += std::abs(v);
+    if (!h.empty()) {
+      EXPECT_DOUBLE_EQ(h[h.size() - 1], sq);
+    }
+    return checks;
+  };
+  const auto on = run(1.0), off = run(0.0);
+  EXPECT_EQ(on[7], 0);
+  EXPECT_EQ(on[8], 1);
+  EXPECT_EQ(on[31], 1);
+  EXPECT_EQ(on[32], 2);
+  EXPECT_EQ(on[40], 2);
+  EXPECT_EQ(off[8], 1);
+  EXPECT_EQ(off[40], 1);
+}

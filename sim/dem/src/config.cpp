@@ -210,6 +210,13 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
     return fail(error, "electrostatics.near_interval_steps must be >= 1");
   if (!positive(error_check_interval_s))
     return fail(error, "electrostatics.error_check_interval_s must be > 0");
+  if (!(std::isfinite(error_check_charge_factor) && error_check_charge_factor >= 0))
+    return fail(error, "electrostatics.error_check_charge_factor must be >= 0 (got " +
+                           num(error_check_charge_factor) + ")");
+  if (!(std::isfinite(dipole_follow_rel) && dipole_follow_rel >= 0))
+    return fail(error, "electrostatics.dipole_follow_rel must be >= 0 (got " + num(dipole_follow_rel) + ")");
+  if (error_check_refreshes_when_tightened < 1)
+    return fail(error, "electrostatics.error_check_refreshes_when_tightened must be >= 1");
   if (!positive(far_max_displacement_rel))
     return fail(error, "electrostatics.far_max_displacement_rel must be > 0 (got " +
                            num(far_max_displacement_rel) + ")");

@@ -186,9 +186,12 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.integer("max_far_interval_steps", c.electrostatics.max_far_interval_steps);
     t.integer("near_interval_steps", c.electrostatics.near_interval_steps);
     t.number("error_check_interval_s", c.electrostatics.error_check_interval_s);
+    t.number("error_check_charge_factor", c.electrostatics.error_check_charge_factor);
+    t.integer("error_check_refreshes_when_tightened", c.electrostatics.error_check_refreshes_when_tightened);
     t.boolean("near_extrapolate", c.electrostatics.near_extrapolate);
     t.boolean("near_charge_updates", c.electrostatics.near_charge_updates);
     t.boolean("far_charge_updates", c.electrostatics.far_charge_updates);
+    t.number("dipole_follow_rel", c.electrostatics.dipole_follow_rel);
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);

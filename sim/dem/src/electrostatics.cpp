@@ -12,8 +12,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <sstream>
 
 #include "selfcharge/core/constants.hpp"
@@ -877,10 +875,16 @@ struct ElectrostaticsTerm::Impl {
   // The forces, torques and energy applied at `step` from the held near
   // evaluations (extrapolated linearly from the last two when allowed).
   double applied(std::uint64_t step, std::size_t n, std::span<Vec3> f, std::span<Vec3> t, bool add) const;
-  void check_and_adapt(const GrainState& s, std::uint64_t step);
+  void check_and_adapt(const GrainState& s, std::uint64_t step, double t_s, double sum_abs_q);
+  // A measurement is due at this refresh: by time, or by the change of the
+  // bed's Σ|q| since the last one (error_check_charge_factor).
+  bool check_due(std::uint64_t step, double sum_abs_q) const;
   // Held forces: the change of the charge–charge forces since the charges
   // they were made with (near_charge_updates).
-  void correct_for_charge_changes(const GrainState& s);
+  // far_only: only the far cache learns the changes (before a near
+  // evaluation, which sees the new charges itself).
+  void correct_for_charge_changes(const GrainState& s, bool far_only = false);
+  void follow_dipoles(const Geometry& g, const std::vector<std::pair<std::size_t, Vec3>>& dps);
   void hold_charges(const GrainState& s);
 };
 
@@ -1121,6 +1125,15 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
   if (pol) {
     add_dipole_forces(g0, gm, ind, f);
     for (std::size_t i = 0; i < n; ++i) en -= 0.5 * dot(ind.total[i], e0[i]);
+    st.near_fields.resize(9 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      Sym3 gt = g0[i];
+      for (const auto& gb : gm) gt += gb[i];
+      const double v[9] = {e0[i].x, e0[i].y, e0[i].z, gt.xx, gt.yy, gt.zz, gt.xy, gt.xz, gt.yz};
+      std::copy(v, v + 9, st.near_fields.begin() + static_cast<long>(9 * i));
+    }
+  } else {
+    st.near_fields.clear();
   }
   dipoles = ind.total;
   energy = en;
@@ -1164,21 +1177,47 @@ bool ElectrostaticsTerm::Impl::refresh_due(const GrainState& s, std::uint64_t st
   return false;
 }
 
-void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_t step) {
+namespace {
+double sum_abs_charge(const GrainState& s) {
+  double a = 0;
+  for (const auto& q : s.charges_C)
+    for (double v : q) a += std::abs(v);
+  return a;
+}
+}  // namespace
+
+bool ElectrostaticsTerm::Impl::check_due(std::uint64_t step, double sum_abs_q) const {
+  if (step >= st.next_check_step) return true;
+  const double c = opt.error_check_charge_factor;
+  if (c <= 0 || st.checks.empty()) return false;
+  const double last = st.checks.back() /* Σ|q| column */;
+  if (!(last > 0)) return sum_abs_q > 0;
+  const double r = sum_abs_q / last;
+  return r >= 1 + c || r * (1 + c) <= 1;
+}
+
+void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_t step, double t_s,
+                                               double sum_abs_q) {
   // Called at a due refresh: the stale cache gives the worst error of the
   // interval, the fresh one the error of the near/far split itself.
   const ElectrostaticsResult ref = evaluate_direct(s, model);
   std::vector<Vec3> f, t;
-  double before = 0;
+  // Two stale errors: the near zone evaluated now over the stale far cache,
+  // and the held forces (near zone as old as its interval, extrapolated).
+  // Both as the run would apply them at this step without the refresh: with
+  // the charges changed since the last evaluation already followed.
+  if (st.near_valid && opt.near_charge_updates) correct_for_charge_changes(s);
+  double before_fresh_near = 0, before_held = 0;
   if (st.cache_valid) {
     evaluate_near_far(s, f, t);
-    before = rms_relative_error(f, ref.force_N);
+    before_fresh_near = rms_relative_error(f, ref.force_N);
   }
   if (st.near_valid) {
     std::vector<Vec3> held(s.size()), held_t(s.size());
     applied(step, s.size(), held, held_t, false);
-    before = std::max(before, rms_relative_error(held, ref.force_N));
+    before_held = rms_relative_error(held, ref.force_N);
   }
+  const double before = std::max(before_fresh_near, before_held);
   refresh(s, step);
   evaluate_near_far(s, f, t);
   const double after = rms_relative_error(f, ref.force_N);
@@ -1186,7 +1225,6 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
   st.error_after_refresh = after;
   st.error_max = std::max({st.error_max, before, after});
   ++st.error_checks;
-  st.next_check_step = step + check_every;
   const double tol = opt.tolerance;
   if (after > tol) {
     // The split itself is too coarse: widen the near zone, refresh again.
@@ -1201,12 +1239,35 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
   } else if (before > tol) {
     st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
     st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
-  } else if (before < 0.25 * tol && after < 0.25 * tol) {
+  } else if (before < 0.5 * tol && after < 0.5 * tol) {
     st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
     st.near_interval_steps = std::min<std::int64_t>(
         std::min<std::int64_t>(st.interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps)),
         2 * st.near_interval_steps);
   }
+  // While tightened, the next measurement comes error_check_refreshes_when_
+  // tightened far intervals later, doubling with every measurement that
+  // leaves the intervals as they were (up to error_check_interval_s): soon
+  // after a change, rarely once the intervals have settled.
+  const bool tightened = st.interval_steps < opt.far_interval_steps ||
+                         st.near_interval_steps < std::min(opt.near_interval_steps, opt.far_interval_steps);
+  std::uint64_t spacing = check_every;
+  if (tightened) {
+    int same = 0;
+    for (std::size_t r = st.checks.size() / kCheckColumns; r-- > 0 && same < 40;) {
+      const double* row = &st.checks[r * kCheckColumns];
+      if (row[6] != static_cast<double>(st.interval_steps) || row[7] != static_cast<double>(st.near_interval_steps))
+        break;
+      ++same;
+    }
+    const double sp = static_cast<double>(opt.error_check_refreshes_when_tightened) *
+                      static_cast<double>(st.interval_steps) * std::ldexp(1.0, same);
+    spacing = sp < static_cast<double>(check_every) ? static_cast<std::uint64_t>(sp) : check_every;
+  }
+  st.next_check_step = step + spacing;
+  st.checks.insert(st.checks.end(),
+                   {static_cast<double>(step), t_s, before, after, before_fresh_near, before_held, static_cast<double>(st.interval_steps),
+                    static_cast<double>(st.near_interval_steps), st.near_cutoff_m, sum_abs_q});
 }
 
 void ElectrostaticsTerm::add_forces(const GrainState& state, double t_s, std::span<Vec3> force_N,
@@ -1258,11 +1319,17 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
                         step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
   if (far_due) {
-    if (step >= m.st.next_check_step) m.check_and_adapt(state, step);
+    const double sq = sum_abs_charge(state);
+    if (m.check_due(step, sq)) m.check_and_adapt(state, step, t_s, sq);
     else m.refresh(state, step);
   }
   const std::size_t n = state.size();
   if (near_due) {
+    // The far cache must learn the charges changed since the last
+    // evaluation here too (a refresh rebuilds it): otherwise every change
+    // that falls just before a near evaluation stays unseen by far targets
+    // until the next refresh, and shorter near intervals would miss more.
+    if (!far_due && m.st.near_valid && m.opt.near_charge_updates) m.correct_for_charge_changes(state, true);
     std::vector<Vec3> f, t;
     m.evaluate_near_far(state, f, t);
     // The last evaluation becomes the previous one, usable for the
@@ -1305,7 +1372,7 @@ void ElectrostaticsTerm::Impl::hold_charges(const GrainState& s) {
 // The same correction goes into the previous evaluation's forces so that
 // the extrapolation's slope is unchanged. The energy gets the change of
 // U_qq to the same order.
-void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
+void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, bool far_only) {
   const std::size_t n = s.size();
   if (st.held_charges_C.size() != 6 * n) return;
   std::vector<char> changed(n, 0);
@@ -1325,6 +1392,11 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       okq[i][k] = kE * st.held_charges_C[6 * i + static_cast<std::size_t>(k)];
       dkq[i][k] = g.kq[i][k] - okq[i][k];
     }
+  if (far_only) {
+    if (st.cache_valid && opt.far_charge_updates) update_far_for_charge_changes(g, u, changed, dkq);
+    hold_charges(s);
+    return;
+  }
   // Targets: the changed grains and every grain with a changed near source,
   // found through the changed grains' own near lists (the lists are
   // symmetric: j is in i's list at lattice shift w exactly when i is in j's
@@ -1349,17 +1421,25 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
   double du = 0;
   kernels::ChargeBatch old_q, dq_src;
   kernels::DipoleBatch old_p, no_p;
+  // Dipoles that follow the changes (dipole_follow_rel), applied after the
+  // loop so that every target above sees the dipoles as held.
+  const bool follow = polarisable(model) && st.near_fields.size() == 9 * n;
+  const double follow2 = std::pow(opt.dipole_follow_rel * 2.0 * radius_mean, 2);
+  std::vector<std::pair<std::size_t, Vec3>> dps;
   for (std::size_t a = 0; a < seen.size();) {
     // One target i: its changed near sources are seen[a, b).
     const auto i = static_cast<std::size_t>(seen[a] / span);
     std::size_t b = a;
     while (b < seen.size() && static_cast<std::size_t>(seen[b] / span) == i) ++b;
     dq_src.clear();
+    bool close = false;
     for (std::size_t m = a; m < b; ++m) {
       const std::int64_t code = seen[m] - static_cast<std::int64_t>(i) * span;
       if (code == span - 1) continue;  // the marker of a changed target
       const Source src = near_entry(code, g, lx, ly);
       push_charges(dq_src, dkq[src.j], g.off[src.j], src.c);
+      const Vec3 d = src.c - g.x[i];
+      close = close || dot(d, d) <= follow2;
     }
     if (changed[i]) {
       // Its near sources as held: old charges, the last induced dipoles.
@@ -1400,6 +1480,24 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
       du += fc.q * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(fc.d, e0f);
       if (opt.far_target_quadrupole) du += far_quadrupole_energy(&st.far[w * i + 6], dqi, g.off[i]);
     }
+    if (follow && dq_src.size() > 0) {
+      // The changed charges' field ΔE⁰ and gradient ΔG at i's centre: the
+      // force on i's dipole as held, ΔG p (the reaction of the Δq charges
+      // feeling p above), and, for a grain close enough, Δp = α ΔE⁰ with
+      // G Δp + ΔG Δp; U_pol = −½ p·E⁰ changes with both.
+      double fg[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+      kernels::add_charge_field_grad(at, dq_src, fg);
+      double* nf = &st.near_fields[9 * i];
+      const Vec3 de{fg[0], fg[1], fg[2]}, e0{nf[0], nf[1], nf[2]};
+      const Sym3 dg{fg[3], fg[4], fg[5], fg[6], fg[7], fg[8]}, gt{nf[3], nf[4], nf[5], nf[6], nf[7], nf[8]};
+      const Vec3 p = dipoles[i];
+      const Vec3 dp = close ? model.alpha[i] * de : Vec3{};
+      df += mul(dg, p) + mul(gt, dp) + mul(dg, dp);
+      du -= 0.5 * (dot(p + dp, e0 + de) - dot(p, e0));
+      for (int c = 0; c < 9; ++c) nf[c] += fg[c];
+      if (close) dps.emplace_back(i, dp);
+    }
     const double v[6] = {df.x, df.y, df.z, dtq.x, dtq.y, dtq.z};
     for (int c = 0; c < 6; ++c) {
       st.held[6 * i + static_cast<std::size_t>(c)] += v[c];
@@ -1407,10 +1505,62 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s) {
     }
     a = b;
   }
+  if (!dps.empty()) follow_dipoles(g, dps);
   if (st.cache_valid && opt.far_charge_updates) update_far_for_charge_changes(g, u, changed, dkq);
   st.held_energy_J += du;
   if (st.prev_valid) st.held_prev_energy_J += du;
   hold_charges(s);
+}
+
+// Field and gradient of a point dipole kp (×k_e) at r = target − dipole:
+//   E = 3 (p·r) r/r⁵ − p/r³,
+//   ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab)/r⁵ − 15 (p·r) r_a r_b/r⁷.
+inline void dipole_field_at(const Vec3& kp, const Vec3& r, Vec3& e, Sym3* grad) {
+  const double r2 = dot(r, r), ir2 = 1.0 / r2, ir3 = ir2 / std::sqrt(r2), ir5 = ir3 * ir2;
+  const double pr = dot(kp, r);
+  e = (3.0 * pr * ir5) * r - ir3 * kp;
+  if (!grad) return;
+  const double a = 3.0 * ir5, b = 15.0 * pr * ir5 * ir2;
+  *grad = Sym3{a * (2 * kp.x * r.x + pr) - b * r.x * r.x, a * (2 * kp.y * r.y + pr) - b * r.y * r.y,
+               a * (2 * kp.z * r.z + pr) - b * r.z * r.z, a * (kp.x * r.y + kp.y * r.x) - b * r.x * r.y,
+               a * (kp.x * r.z + kp.z * r.x) - b * r.x * r.z, a * (kp.y * r.z + kp.z * r.y) - b * r.y * r.z};
+}
+
+// The followed dipoles' Δp act on their near zones at once: on every near
+// source's charges (as they are now, with their torques) and on its dipole
+// (as now, Δp included); the same into the previous evaluation's forces.
+// Δp's far zone and the secondary dipoles it induces follow at the next
+// near evaluation and refresh.
+void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
+                                              const std::vector<std::pair<std::size_t, Vec3>>& dps) {
+  const double lx = model.lx_m, ly = model.ly_m;
+  for (const auto& [i, dp] : dps) dipoles[i] += dp;
+  for (const auto& [i, dp] : dps) {
+    const Vec3 kdp = kE * dp;
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+      const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
+      const std::size_t j = src.j;
+      Vec3 fj{}, tj{}, ek;
+      for (int k = 0; k < 6; ++k) {
+        if (g.kq[j][k] == 0.0) continue;
+        dipole_field_at(kdp, src.c + g.off[j][k] - g.x[i], ek, nullptr);
+        const Vec3 fk = (g.kq[j][k] / kE) * ek;
+        fj += fk;
+        tj += cross(g.off[j][k], fk);
+      }
+      Sym3 gr;
+      dipole_field_at(kdp, src.c - g.x[i], ek, &gr);
+      fj += mul(gr, dipoles[j]);
+      double* nf = st.near_fields.data() + 9 * j;
+      const double gv[6] = {gr.xx, gr.yy, gr.zz, gr.xy, gr.xz, gr.yz};
+      for (int c = 0; c < 6; ++c) nf[3 + c] += gv[c];
+      const double v[6] = {fj.x, fj.y, fj.z, tj.x, tj.y, tj.z};
+      for (int c = 0; c < 6; ++c) {
+        st.held[6 * j + static_cast<std::size_t>(c)] += v[c];
+        if (st.prev_valid) st.held_prev[6 * j + static_cast<std::size_t>(c)] += v[c];
+      }
+    }
+  }
 }
 
 // The far zone of every target learns the changed grains' Δq at once: each
@@ -1509,6 +1659,7 @@ double ElectrostaticsTerm::error_after_refresh() const { return impl_->st.error_
 double ElectrostaticsTerm::error_before_refresh() const { return impl_->st.error_before_refresh; }
 double ElectrostaticsTerm::measured_rel_force_error() const { return impl_->st.error_max; }
 std::int64_t ElectrostaticsTerm::error_checks() const { return impl_->st.error_checks; }
+std::span<const double> ElectrostaticsTerm::check_history() const { return impl_->st.checks; }
 std::int64_t ElectrostaticsTerm::refreshes() const { return impl_->st.refreshes; }
 std::int64_t ElectrostaticsTerm::interval_steps() const { return impl_->st.interval_steps; }
 double ElectrostaticsTerm::near_cutoff_m() const { return impl_->st.near_cutoff_m; }

@@ -289,8 +289,13 @@ struct ElectrostaticsOptions {
   int near_interval_steps = 32;
   // Between two near evaluations the held forces and torques are
   // extrapolated linearly from the last two (when no far refresh came
-  // between them); false: held constant.
-  bool near_extrapolate = true;
+  // between them); false: held constant. Off by default: in a charging bed
+  // the charges change between any two evaluations, and the part of that
+  // change the held forces do not follow (secondary dipoles, far dipole
+  // fields) becomes a slope; measured in the growth of the paper's charging
+  // bed, the error just before a refresh reached 1e-1 with it and stayed
+  // below 1.4e-2 without (docs/charging.md).
+  bool near_extrapolate = false;
   // Between two near evaluations, domain charges changed by neutralisation
   // are not seen by the held forces; true: the held forces and torques get
   // the exact change of the charge–charge forces (near zone, and the far
@@ -306,6 +311,15 @@ struct ElectrostaticsOptions {
   // error just before a refresh of the paper's charging bed 1.5e-2 instead
   // of 4.7e-3 without neutralisation, docs/charging.md).
   bool far_charge_updates = true;
+  // ... and the induced dipoles: grains within this many D̄ (centre to
+  // centre) of a grain whose charges changed get Δp = α ΔE⁰ at once, with
+  // the forces it makes on their near zone, and every near grain's dipole
+  // feels the field gradient of the changed charges (first order: the
+  // secondary dipoles of Δp follow at the next near evaluation). 0: the
+  // dipoles follow at the next near evaluation only (measured in the growth
+  // of the paper's charging bed: the held forces then err by 1–4e-2,
+  // docs/charging.md). Needs near_charge_updates.
+  double dipole_follow_rel = 1.5;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;
@@ -326,6 +340,20 @@ struct ElectrostaticsOptions {
   // (one right after a far refresh, one just before the next). Each costs a
   // direct sum (3.4 s at 1000 grains): 0.5 s gives 20 in a 10 s run.
   double error_check_interval_s = 0.5;
+  // A measurement is also due at the next far refresh once the bed's total
+  // domain charge Σ|q| has grown or shrunk by this factor since the last
+  // one (1: a factor 2). The growth of a charging bed takes ~0.1 s, which a
+  // time spacing alone passes unmeasured; at 55 decades/s this gives ~10
+  // checks over it. 0: off.
+  double error_check_charge_factor = 1.0;
+  // While the intervals are below their initial values (tightened by a
+  // measurement over the tolerance), the next measurement comes this many
+  // far intervals later, doubling with each measurement that leaves the
+  // intervals unchanged (up to error_check_interval_s): so that they widen
+  // again soon after the cause (e.g. the growth) has passed, instead of one
+  // error_check_interval_s later, without a direct sum every few refreshes
+  // once they have settled.
+  int error_check_refreshes_when_tightened = 8;
   bool IsValid(std::string* error) const;
 };
 

@@ -143,7 +143,18 @@ struct ElectrostaticsState {
   // Domain charges the held forces were made with (6 per grain): charges
   // changed since (neutralisation) are corrected for in the held forces.
   std::vector<double> held_charges_C;
+  // One row per error measurement (kCheckColumns): step, time (s), RMS
+  // relative force error just before (the larger of the next two) and right
+  // after the refresh, before it with the near zone evaluated fresh and with
+  // the held near forces, the far and near intervals and
+  // near cutoff it left, and the bed's Σ|q| (C) at it.
+  std::vector<double> checks;
+  // Per grain (9): E⁰ at the centre (3) and the total field gradient there
+  // (6: xx yy zz xy xz yz) of the last near evaluation, kept up to date with
+  // charge changes so that the induced dipoles can follow them.
+  std::vector<double> near_fields;
 };
+inline constexpr std::size_t kCheckColumns = 10;
 
 class ElectrostaticsTerm : public ForceTerm {
  public:
@@ -173,6 +184,8 @@ class ElectrostaticsTerm : public ForceTerm {
   double error_before_refresh() const;
   double measured_rel_force_error() const;
   std::int64_t error_checks() const;
+  // Every measurement so far, kCheckColumns per row (ElectrostaticsState::checks).
+  std::span<const double> check_history() const;
   std::int64_t refreshes() const;
   std::int64_t interval_steps() const;
   double near_cutoff_m() const;
