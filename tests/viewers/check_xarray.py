@@ -1,6 +1,7 @@
 """Opens the HDF5 outputs with xarray (h5netcdf engine), as a user would, and
 selects by coordinate: dimension scales must give every dataset named
 dimensions tied to its coordinates. Usage: check_xarray.py ANALYZE_DIR TURING_DIR DEM_DIR"""
+import json
 import os
 import sys
 
@@ -51,5 +52,13 @@ pos = xr.open_dataset(os.path.join(de, "dem.h5"), engine="h5netcdf",
                       group="particles/all/position", phony_dims="sort")
 check(pos.step.dims == ("time",) and pos.value.shape[0] == pos.time.size,
       f"H5MD position: step over time, value has one row per time ({pos.value.dims})")
+ec = opened(os.path.join(de + "_charged", "dem.h5"), "electrostatics_checks")
+check(ec.error_before_refresh.dims == ("time_s",) and ec.time_s.size >= 1,
+      f"electrostatics_checks over time_s ({ec.error_before_refresh.dims}, {ec.time_s.size} rows)")
+with open(os.path.join(de + "_charged", "summary.json")) as f:
+    es = json.load(f)["electrostatics"]
+check(ec.time_s.size == es["error_checks"], f"one row per measurement ({ec.time_s.size} vs {es['error_checks']})")
+worst = max(float(ec.error_before_refresh.max()), float(ec.error_after_refresh.max()))
+check(worst == es["measured_rel_force_error"], f"the largest row is summary's measured_rel_force_error ({worst})")
 print("FAILED" if failures else "all xarray checks passed")
 sys.exit(1 if failures else 0)
