@@ -452,6 +452,20 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
   EXPECT_EQ(differ, 0u);
 }
 
+namespace {
+// The pair of grains with the smallest centre distance (nearest images).
+std::pair<std::size_t, std::size_t> closest_pair(const GrainState& s, const DemConfig& c) {
+  std::size_t a = 0, b = 1;
+  double best = 1e9;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const Vec3 d = min_image(s.position_m[j] - s.position_m[i], c.box.lx_m, c.box.ly_m);
+      if (norm(d) < best) { best = norm(d); a = i; b = j; }
+    }
+  return {a, b};
+}
+}  // namespace
+
 TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations) {
   // A neutralisation-sized change of two grains' domain charges between two
   // near evaluations, positions unchanged: with near_charge_updates the
@@ -470,13 +484,7 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   c.electrostatics.error_check_interval_s = 1e9;
   const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
   // Two neighbouring grains: the pair with the smallest centre distance.
-  std::size_t a = 0, b = 1;
-  double best = 1e9;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    for (std::size_t j = i + 1; j < s.size(); ++j) {
-      const Vec3 d = min_image(s.position_m[j] - s.position_m[i], c.box.lx_m, c.box.ly_m);
-      if (norm(d) < best) { best = norm(d); a = i; b = j; }
-    }
+  const auto [a, b] = closest_pair(s, c);
   const double q0 = s.charges_C[a][0], q3 = s.charges_C[b][3];
   auto run = [&](bool updates, bool far_updates, double& energy_change) {
     DemConfig ci = c;
@@ -545,13 +553,7 @@ TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluat
   c.electrostatics.near_extrapolate = false;
   c.electrostatics.error_check_interval_s = 1e9;
   const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
-  std::size_t a = 0, b = 1;
-  double best = 1e9;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    for (std::size_t j = i + 1; j < s.size(); ++j) {
-      const Vec3 d = min_image(s.position_m[j] - s.position_m[i], c.box.lx_m, c.box.ly_m);
-      if (norm(d) < best) { best = norm(d); a = i; b = j; }
-    }
+  const auto [a, b] = closest_pair(s, c);
   const double q0 = s.charges_C[a][0], q3 = s.charges_C[b][3];
   GrainState changed = s;
   changed.charges_C[a][0] = 50.0 * (q0 + q3);
