@@ -192,6 +192,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.boolean("near_charge_updates", c.electrostatics.near_charge_updates);
     t.boolean("far_charge_updates", c.electrostatics.far_charge_updates);
     t.number("dipole_follow_rel", c.electrostatics.dipole_follow_rel);
+    t.boolean("far_dipole_updates", c.electrostatics.far_dipole_updates);
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);

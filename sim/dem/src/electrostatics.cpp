@@ -852,6 +852,11 @@ struct ElectrostaticsTerm::Impl {
   void update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                      const std::vector<char>& changed,
                                      const std::vector<std::array<double, 6>>& dkq);
+  // Sources (grain, moments ×k_e about its present centre) added to every
+  // far target's cache and held forces; permanent: charges (also E⁰, φ⁰),
+  // else induced dipoles (the totals and the first induction stage).
+  void add_far_sources(const std::vector<Vec3>& u, const Geometry& g,
+                       const std::vector<std::pair<std::size_t, std::array<double, 20>>>& src, bool permanent);
   // Far cache row: x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then
   // the totals: E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
   std::size_t stride() const { return 32 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
@@ -1506,7 +1511,20 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, b
     a = b;
   }
   if (!dps.empty()) follow_dipoles(g, dps);
-  if (st.cache_valid && opt.far_charge_updates) update_far_for_charge_changes(g, u, changed, dkq);
+  if (st.cache_valid && opt.far_charge_updates) {
+    update_far_for_charge_changes(g, u, changed, dkq);
+    if (opt.far_dipole_updates && !dps.empty()) {
+      std::vector<std::pair<std::size_t, std::array<double, 20>>> src;
+      for (const auto& [j, dp] : dps) {
+        std::array<double, 20> m{};
+        m[1] = kE * dp.x;
+        m[2] = kE * dp.y;
+        m[3] = kE * dp.z;
+        src.emplace_back(j, m);
+      }
+      add_far_sources(u, g, src, false);
+    }
+  }
   st.held_energy_J += du;
   if (st.prev_valid) st.held_prev_energy_J += du;
   hold_charges(s);
@@ -1577,15 +1595,22 @@ void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
 void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                                              const std::vector<char>& changed,
                                                              const std::vector<std::array<double, 6>>& dkq) {
+  std::vector<std::pair<std::size_t, std::array<double, 20>>> src;
+  for (std::size_t j = 0; j < g.n; ++j)
+    if (changed[j]) src.emplace_back(j, moments(multipole_of(dkq[j], g.off[j])));
+  add_far_sources(u, g, src, true);
+}
+
+void ElectrostaticsTerm::Impl::add_far_sources(const std::vector<Vec3>& u, const Geometry& g,
+                                               const std::vector<std::pair<std::size_t, std::array<double, 20>>>& src,
+                                               bool permanent) {
   const std::size_t n = g.n, w = stride();
   const double lx = model.lx_m, ly = model.ly_m;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(model.dipole_iterations);
   kernels::TargetBatch tb;
   std::vector<double> acc;
   std::vector<std::int64_t> near_first(n + 1);
-  for (std::size_t j = 0; j < n; ++j) {
-    if (!changed[j]) continue;
-    const std::array<double, 20> m = moments(multipole_of(dkq[j], g.off[j]));
+  for (const auto& [j, m] : src) {
     // j's near list, read backwards: target i sees j at u_j − w L (the lists
     // are symmetric), grouped by target.
     std::vector<std::pair<std::uint32_t, Vec3>> nl;
@@ -1624,15 +1649,20 @@ void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, 
     double row[20];
     for (std::size_t k = 0; k < 20; ++k) row[k] = acc[k * c + i];
     double* f = &st.far[w * i];
+    // Charges: E⁰ and ∇E⁰ far (3..11, induction) and the totals with φ⁰;
+    // dipoles: the first induction stage's far field (12..20) and the
+    // totals without φ⁰ (the charge–charge potential of the energy).
+    const std::size_t part = permanent ? 3 : 12;
     for (std::size_t k = 0; k < 3; ++k) {
-      f[3 + k] += row[k];
+      f[part + k] += row[k];
       f[o + k] += row[k];
     }
     for (std::size_t k = 0; k < 6; ++k) {
-      f[6 + k] += row[3 + k];
+      f[part + 3 + k] += row[3 + k];
       f[o + 3 + k] += row[3 + k];
     }
-    f[o + 9] += row[9];
+    if (permanent) f[o + 9] += row[9];
+    else row[9] = 0.0;
     for (std::size_t k = 0; k < 10; ++k) f[o + 10 + k] += row[10 + k];
     std::array<double, 6> qi;
     for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;

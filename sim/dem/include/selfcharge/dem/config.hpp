@@ -320,6 +320,9 @@ struct ElectrostaticsOptions {
   // of the paper's charging bed: the held forces then err by 1–4e-2,
   // docs/charging.md). Needs near_charge_updates.
   double dipole_follow_rel = 1.5;
+  // ... and their Δp reach every far target's cached field too (one dipole
+  // per followed grain at every target, nine copies).
+  bool far_dipole_updates = false;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;
