@@ -5,17 +5,25 @@
 //
 // CONFIG is a generated-bed config (e.g. sample_data/dem_bed.toml; the
 // charge model must be off). A variant is a kick reading with optional
-// changes of the config, `READING[:kf=F][:kx=S]`:
+// changes of the config, `READING[:key=value]...`, keys in any order:
 //   kf=F  kick_factor F (V = F sqrt(2 g R̄)); default the config's,
 //   kx=S  both Walton–Braun stiffnesses × S (k_l/k_u, hence the
-//         restitution, unchanged; the automatic dt follows, ∝ 1/sqrt(S)).
+//         restitution, unchanged; the automatic dt follows, ∝ 1/sqrt(S)),
+//   e=E   Walton–Braun restitution E in (0, 1]: k_u = k_l / E² (after kx),
+//         k_l kept — the binary restitution of the linear hysteretic law is
+//         e = sqrt(k_l/k_u) (Walton & Braun 1986), and k_l sets the overlap
+//         of a loading contact, so the loading side stays the paper's,
+//   ku=K  k_u × K directly (after kx; e = sqrt(k_l/(K k_u))); not with e=,
+//   mu=M  Coulomb friction M >= 0 (paper 0.4),
+//   td=Z  tangential_damping_ratio Z in [0, 1].
 // Default variants: set_on_touch, max_on_release, additive, quadrature.
-// The bed is settled once per stiffness (no kicks, the config's settling
-// rule; a stiffness change needs its own settle, since the overlaps and dt
-// differ), its state kept in memory as a continuation point (RunCheckpoint),
-// and every variant of that stiffness continues from that same state for
-// agitation_s (default 0.6 s) — so variants of one stiffness differ only by
-// the kick. A release reading gets the one start kick of its resting grains
+// The bed is settled once per normal stiffness pair (k_l, k_u) (no kicks,
+// the config's settling rule; a stiffness change needs its own settle, since
+// the overlaps and dt differ), its state kept in memory as a continuation
+// point (RunCheckpoint), and every variant of that pair continues from that
+// same state for agitation_s (default 0.6 s) — so variants of one pair differ
+// only by the kick, the friction and the tangential damping (those act from
+// the first kicked step on; the settled packing is the config's). A release reading gets the one start kick of its resting grains
 // (kick_resting_at_start), as a run of that reading would.
 //
 // Measured over the agitation after its first 0.1 s (frames every 5 ms):
@@ -141,6 +149,10 @@ struct Variant {
   KickMode mode = KickMode::kQuadrature;
   double kick_factor = -1;  // < 0: the config's
   double k_scale = 1;
+  double restitution = -1;  // < 0: the config's k_u (after k_scale)
+  double ku_scale = 1;
+  double friction = -1;     // < 0: the config's
+  double tangential_damping = -1;  // < 0: the config's
 };
 
 Variant parse_variant(const std::string& spec) {
@@ -162,15 +174,35 @@ Variant parse_variant(const std::string& spec) {
     }
     if (key == "kf" && std::isfinite(val) && val >= 0) v.kick_factor = val;
     else if (key == "kx" && std::isfinite(val) && val > 0) v.k_scale = val;
-    else throw InputError("variant '" + spec + "': unknown or invalid '" + kv + "' (kf=F >= 0, kx=S > 0)");
+    else if (key == "e" && std::isfinite(val) && val > 0 && val <= 1) v.restitution = val;
+    else if (key == "ku" && std::isfinite(val) && val > 0) v.ku_scale = val;
+    else if (key == "mu" && std::isfinite(val) && val >= 0) v.friction = val;
+    else if (key == "td" && std::isfinite(val) && val >= 0 && val <= 1) v.tangential_damping = val;
+    else
+      throw InputError("variant '" + spec + "': unknown or invalid '" + kv +
+                       "' (kf=F >= 0, kx=S > 0, e=E in (0, 1], ku=K > 0, mu=M >= 0, td=Z in [0, 1])");
     pos = next;
   }
+  if (v.restitution > 0 && v.ku_scale != 1)
+    throw InputError("variant '" + spec + "': give e= or ku=, not both");
   return v;
 }
 
-DemConfig with_stiffness(DemConfig c, double k_scale) {
-  c.contact.k_load_N_m *= k_scale;
-  c.contact.k_unload_N_m *= k_scale;
+// The normal contact of a variant: both stiffnesses × kx, then k_u from the
+// restitution (k_u = k_l/e²) or × ku.
+DemConfig with_stiffness(DemConfig c, const Variant& v) {
+  c.contact.k_load_N_m *= v.k_scale;
+  c.contact.k_unload_N_m *= v.k_scale;
+  if (v.restitution > 0) c.contact.k_unload_N_m = c.contact.k_load_N_m / (v.restitution * v.restitution);
+  c.contact.k_unload_N_m *= v.ku_scale;
+  return c;
+}
+
+// Everything of a variant but the normal contact (which needs its own settle).
+DemConfig with_kick_and_tangential(DemConfig c, const Variant& v) {
+  if (v.kick_factor >= 0) c.run.kick_factor = v.kick_factor;
+  if (v.friction >= 0) c.contact.friction = v.friction;
+  if (v.tangential_damping >= 0) c.contact.tangential_damping_ratio = v.tangential_damping;
   return c;
 }
 
@@ -236,6 +268,9 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
   j["kick_factor"] = c.run.kick_factor;
   j["k_load_N_m"] = c.contact.k_load_N_m;
   j["k_unload_N_m"] = c.contact.k_unload_N_m;
+  j["restitution"] = c.contact.restitution();
+  j["friction"] = c.contact.friction;
+  j["tangential_damping_ratio"] = c.contact.tangential_damping_ratio;
   j["dt_s"] = sim.dt_s();
   j["cpu_s"] = cpu_s() - cpu0;
   j["box"] = to_string(c.box.reading);
@@ -294,7 +329,7 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: bed_state CONFIG.toml OUT.json [agitation_s] [READING[:kf=F][:kx=S] ...]\n");
+    std::fprintf(stderr, "usage: bed_state CONFIG.toml OUT.json [agitation_s] [READING[:kf=F][:kx=S][:e=E|:ku=K][:mu=M][:td=Z] ...]\n");
     return 2;
   }
   try {
@@ -314,8 +349,7 @@ int main(int argc, char** argv) {
       for (const char* m : {"set_on_touch", "max_on_release", "additive", "quadrature"})
         variants.push_back(parse_variant(m));
     for (const Variant& v : variants) {
-      DemConfig c = with_stiffness(base, v.k_scale);
-      if (v.kick_factor >= 0) c.run.kick_factor = v.kick_factor;
+      const DemConfig c = with_kick_and_tangential(with_stiffness(base, v), v);
       std::string err;
       if (!c.IsValid(&err)) throw InputError("variant '" + v.spec + "': " + err);
     }
@@ -324,10 +358,11 @@ int main(int argc, char** argv) {
     out["agitation_s"] = agitation;
     out["settles"] = io::Json::array();
     out["readings"] = io::Json::array();
-    std::map<double, Settled> settled;  // by stiffness scale
+    std::map<std::pair<double, double>, Settled> settled;  // by (k_l, k_u)
     for (const Variant& v : variants) {
-      const DemConfig vc = with_stiffness(base, v.k_scale);
-      auto it = settled.find(v.k_scale);
+      const DemConfig vc = with_stiffness(base, v);
+      const std::pair<double, double> key{vc.contact.k_load_N_m, vc.contact.k_unload_N_m};
+      auto it = settled.find(key);
       if (it == settled.end()) {
         // Settle once per stiffness (no kicks), keep the state.
         const double cpu0 = cpu_s();
@@ -358,11 +393,10 @@ int main(int argc, char** argv) {
                      settle.settle().max_speed_m_s, st.p99_m / D, settle.sim().dt_s(),
                      st.info["cpu_s"].get<double>());
         out["settles"].push_back(st.info);
-        if (v.k_scale == 1.0) out["settle"] = st.info;
-        it = settled.emplace(v.k_scale, std::move(st)).first;
+        if (key == std::pair{base.contact.k_load_N_m, base.contact.k_unload_N_m}) out["settle"] = st.info;
+        it = settled.emplace(key, std::move(st)).first;
       }
-      DemConfig rc = vc;
-      if (v.kick_factor >= 0) rc.run.kick_factor = v.kick_factor;
+      const DemConfig rc = with_kick_and_tangential(vc, v);
       io::Json j = run_reading(rc, it->second.cp, it->second.p99_m, v.mode, agitation);
       j["variant"] = v.spec;
       j["k_scale"] = v.k_scale;

@@ -9,6 +9,10 @@ collisions per grain and second in the bottom slice (0-1 D̄), the middle
 slice (half the highest occupied slice) and the highest occupied slice, wall
 collisions per second, collisional to 1.5x (a run the overlap guard stopped
 is not), largest overlap (fraction of the smaller radius), guard, CPU seconds.
+When the JSON records the contact's dissipation (bed_state's friction,
+restitution and tangential damping, written since the mu=/e=/td= variant
+keys), three columns follow k_l/k_u: friction μ, restitution e = sqrt(k_l/k_u)
+and the tangential damping ratio.
 """
 import json
 import sys
@@ -24,12 +28,16 @@ def fmt(x, digits=2):
     return f"{x:.{digits}g}" if abs(x) < 10 else f"{x:.0f}"
 
 
-def row(r):
+def row(r, contact):
     kf = r.get("kick_factor")
     kl, ku = r.get("k_load_N_m"), r.get("k_unload_N_m")
     tripped = r.get("overlap_guard_tripped", False)
     guard = (f"**tripped** at {r['overlap_guard_t_s']:.3f} s" if tripped else "no")
-    cells = [r["reading"], f"{kf:g}", f"{kl:g}/{ku:g}", f"{r['settled_p99_D']:.2f}"]
+    cells = [r["reading"], f"{kf:g}", f"{kl:g}/{ku:g}"]
+    if contact:
+        cells += [f"{r.get('friction', 0.4):g}", f"{(kl / ku) ** 0.5:.3f}",
+                  f"{r.get('tangential_damping_ratio', 0.0):g}"]
+    cells.append(f"{r['settled_p99_D']:.2f}")
     if "by_height" not in r:
         cells += ["-"] * 9
     else:
@@ -49,20 +57,21 @@ def row(r):
 
 
 def main(paths):
-    print("| reading | kick factor | k_l/k_u (N/m) | settled p99 | dense top | p99 top | highest grain "
+    docs = []
+    for p in paths:
+        with open(p) as f:
+            docs.append(json.load(f))
+    contact = any("friction" in r for d in docs for r in d["readings"])
+    print("| reading | kick factor | k_l/k_u (N/m) | " + ("μ | e | td | " if contact else "") + "settled p99 | dense top | p99 top | highest grain "
           "| granular T (m²/s²) bottom / middle / top slice | collisions per grain·s bottom / middle / top "
           "| wall collisions /s | collisional to 1.5× | largest overlap | overlap guard | CPU (s) |")
-    print("|" + "---|" * 15)
-    for p in paths:
-        with open(p) as f:
-            d = json.load(f)
+    print("|" + "---|" * (18 if contact else 15))
+    for d in docs:
         for r in d["readings"]:
-            print(row(r))
-    for p in paths:
-        with open(p) as f:
-            d = json.load(f)
+            print(row(r, contact))
+    for p, d in zip(paths, docs):
         for s in d.get("settles", []):
-            print(f"settle k x{s['k_scale']:g}: {s['end_s']:.3f} s ({s['reason']}), max speed "
+            print(f"settle k x{s['k_scale']:g} ({s['k_load_N_m']:g}/{s['k_unload_N_m']:g} N/m): {s['end_s']:.3f} s ({s['reason']}), max speed "
                   f"{s['max_speed_m_s']:.2g} m/s, phi {s['packing_fraction']:.3f}, p99 {s['p99_top_D']:.2f} D, "
                   f"dt {s['dt_s']:.3g} s, CPU {s['cpu_s']:.0f} s  [{p}]", file=sys.stderr)
 
