@@ -10,3 +10,7 @@ target_link_libraries(electrostatics_benchmark PRIVATE selfcharge_dem benchmark:
 # settled state per box; not run by ctest, minutes per reading).
 add_executable(bed_state bed_state.cpp)
 target_link_libraries(bed_state PRIVATE selfcharge_dem selfcharge_io selfcharge_warnings)
+# overlap_tail: the largest overlap of every step of a (charged) run against
+# the overlap guard, for a contact stiffness scale (docs/dem.md; not run by ctest).
+add_executable(overlap_tail overlap_tail.cpp)
+target_link_libraries(overlap_tail PRIVATE selfcharge_dem selfcharge_io selfcharge_warnings)

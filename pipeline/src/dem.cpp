@@ -7,9 +7,11 @@
 #include "dem_output.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 #include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/dem/run.hpp"
+#include "selfcharge/io/h5.hpp"
 
 namespace selfcharge::pipeline {
 
@@ -62,6 +64,9 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
     if (!fs::exists(ckpt))
       throw InputError("{resume}: " + ckpt.string() + " does not exist (run without {resume})");
     out = std::make_unique<OutputDir>(dir, true);
+    // A failed run's note is about the attempt this one replaces.
+    std::error_code ec;
+    fs::remove(dir / "failure.txt", ec);
     StreamCounts counts;
     run = dem::DemRun::from_checkpoint(cfg, read_checkpoint(ckpt, cfg, &counts));
     writer = std::make_unique<DemOutput>(dir, cfg, run->sim().state().size(), &counts);
@@ -79,7 +84,38 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   Progress progress("dem", run->total_steps(), "steps", ctx.quiet);
   // SIGINT/SIGTERM (core/interrupt.hpp): stop between steps at a checkpoint.
   run->set_stop_check([] { return interrupt_signal() != 0; });
-  const bool done = run->advance(o.max_steps, writer.get(), &progress);
+  bool done = false;
+  try {
+    done = run->advance(o.max_steps, writer.get(), &progress);
+  } catch (const RuntimeError& e) {
+    progress.finish();
+    // A runtime failure (the overlap guard, a diverging step) keeps the last
+    // complete checkpoint — hours of charging are not thrown away with the
+    // run — and the partial stream it covers; dem.h5 and summary.json are not
+    // written, so nothing looks finished. failure.txt says what happened.
+    // Without a checkpoint yet there is nothing to continue from: the
+    // directory goes as before (OutputDir).
+    writer.reset();  // the partial stream closed (kept) before anything is read
+    if (!fs::exists(ckpt)) throw;
+    double ckpt_t = 0;
+    try {
+      ckpt_t = io::H5Reader(ckpt).attr_double("/meta", "time_s");
+    } catch (const std::exception&) {
+      throw e;  // not a readable checkpoint: as if none
+    }
+    out->commit();
+    char where[256];
+    std::snprintf(where, sizeof where, "; the last checkpoint (t = %.6g s) is kept in %s: resuming the run "
+                  "continues from it (a resume may change [run] overlap_guard_rel and t_end_s)",
+                  ckpt_t, ckpt.string().c_str());
+    const std::string msg = one_line(e.what()) + where;
+    try {
+      write_text_atomic(dir / "failure.txt", msg + "\n");
+    } catch (const std::exception&) {
+      // The error line below still says it; a full disk must not hide the failure.
+    }
+    throw RuntimeError(msg);
+  }
   progress.finish();
   DemResult r;
   r.finished = done;

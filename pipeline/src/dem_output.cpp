@@ -43,6 +43,8 @@ const SeriesField kSeries[] = {
      "bed height: 95% quantile of grain tops z_i + R_i"},
     {"delta_z_m", &Sample::delta_z_m, nullptr, "m", "mean |z_c - z_i|"},
     {"max_overlap_rel", &Sample::max_overlap_rel, nullptr, "1", "largest overlap / smaller radius"},
+    {"overlap_p999_rel", &Sample::overlap_p999_rel, nullptr, "1",
+     "99.9th percentile of overlap / smaller radius over the contacts now"},
     {"max_speed_m_s", &Sample::max_speed_m_s, nullptr, "m/s", "largest grain speed"},
     {"contacts", nullptr, &Sample::contacts, "1", "grain-grain contacts now"},
     {"wall_contacts", nullptr, &Sample::wall_contacts, "1", "grains touching the wall now"},
@@ -308,6 +310,8 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   w.create_group("/meta");
   w.set_attr("/meta", "format", std::string(kCheckpointFormat));
   w.set_attr("/meta", "config_fnv1a", dem::config_fingerprint(cfg));
+  // The same without the options a resume may change (dem::kResumableKeys).
+  w.set_attr("/meta", "config_fnv1a_resumable", dem::config_resume_fingerprint(cfg));
   w.set_attr("/meta", "step", static_cast<std::int64_t>(cp.step));
   w.set_attr("/meta", "time_s", cp.time_s);
   w.set_attr("/meta", "phase", static_cast<std::int64_t>(cp.phase));
@@ -367,9 +371,20 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
   if (!r.exists("/meta") || r.attr_string("/meta", "format") != kCheckpointFormat)
     throw InputError(path.string() + " is not a checkpoint of this selfcharge version; start the run "
                      "again without {resume}");
-  if (r.attr_string("/meta", "config_fnv1a") != dem::config_fingerprint(cfg))
+  // The same text, or one that differs only in the resumable options
+  // ([run] t_end_s, overlap_guard_rel); checkpoints written before those
+  // existed need the same text.
+  auto resumable_matches = [&] {
+    try {
+      return r.attr_string("/meta", "config_fnv1a_resumable") == dem::config_resume_fingerprint(cfg);
+    } catch (const InputError&) {
+      return false;  // a checkpoint from before the resumable options
+    }
+  };
+  if (r.attr_string("/meta", "config_fnv1a") != dem::config_fingerprint(cfg) && !resumable_matches())
     throw InputError("the config differs from the one " + path.string() +
-                     " was written with; {resume} with the same config file");
+                     " was written with in more than [run] t_end_s and overlap_guard_rel (the options "
+                     "a resume may change); {resume} with that config file");
   dem::RunCheckpoint cp;
   const auto n = static_cast<std::size_t>(r.attr_double("/meta", "grains"));
   GrainState& g = cp.grains;

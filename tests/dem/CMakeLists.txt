@@ -22,3 +22,12 @@ if(TARGET selfcharge)
     ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>;FIG2A_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_fig2a.py"
     TIMEOUT 600)
 endif()
+
+# A run stopped by the overlap guard keeps its checkpoint; a resume with a
+# wider guard ends bit-identical to a run that had it from the start.
+if(TARGET selfcharge)
+  add_test(NAME DemCli.FailedRunKeepsItsCheckpointAndResumesWithAWiderGuard
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/failed_run_test.py)
+  set_tests_properties(DemCli.FailedRunKeepsItsCheckpointAndResumesWithAWiderGuard PROPERTIES
+    ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
+endif()

@@ -256,3 +256,39 @@ TEST(DemNeighbours, CellVerletListFindsExactlyTheContactsOfABruteForceSearch) {
   EXPECT_GT(checked, 300u);  // ~660 contacts over the 20 checks
   EXPECT_GT(sim.neighbour_rebuilds(), 20);
 }
+
+// Simulation::overlap_quantile_rel: nearest-rank quantiles of δ / min(R_i, R_j)
+// over the contacts now, against overlaps set by construction (a row of four
+// grains overlapping their neighbours by 5%, 10% and 20% of the smaller
+// radius, and one more resting 2% into the floor).
+TEST(DemOverlap, QuantilesOfTheOverlapsAreThoseOfTheScene) {
+  const double R = 0.00075, r = 0.0006;
+  DemConfig c;
+  c.box.reading = BoxReading::kExplicit;
+  c.box.lx_m = c.box.ly_m = 0.012;
+  c.box.bottom_wall = true;
+  c.run.settle = false;
+  c.run.kick = false;
+  c.run.gravity_m_s2 = {0, 0, 0};
+  auto grain = [](Vec3 x, double radius) {
+    GrainSpec g;
+    g.position_m = x;
+    g.radius_m = radius;
+    return g;
+  };
+  const double z = 0.004;
+  const double x0 = 0.002, x1 = x0 + 2 * R - 0.05 * R, x2 = x1 + R + r - 0.10 * r,
+               x3 = x2 + r + R - 0.20 * r;
+  c.grains = {grain({x0, 0.006, z}, R), grain({x1, 0.006, z}, R), grain({x2, 0.006, z}, r),
+              grain({x3, 0.006, z}, R), grain({0.008, 0.002, 0.98 * R}, R)};
+  Simulation sim(c);
+  // Sorted: 0.02 (wall), 0.05, 0.10, 0.20.
+  EXPECT_NEAR(sim.overlap_quantile_rel(0.0), 0.02, 1e-9);
+  EXPECT_NEAR(sim.overlap_quantile_rel(0.25), 0.02, 1e-9);
+  EXPECT_NEAR(sim.overlap_quantile_rel(0.5), 0.05, 1e-9);
+  EXPECT_NEAR(sim.overlap_quantile_rel(0.75), 0.10, 1e-9);
+  EXPECT_NEAR(sim.overlap_quantile_rel(0.999), 0.20, 1e-9);
+  EXPECT_NEAR(sim.overlap_quantile_rel(1.0), sim.stats().max_overlap_rel, 1e-12);
+  EXPECT_EQ(sim.stats().contacts, 3);
+  EXPECT_EQ(sim.stats().wall_contacts, 1);
+}

@@ -7,6 +7,7 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/config.hpp"
+#include "selfcharge/dem/run.hpp"
 #include "selfcharge/dem/simulation.hpp"
 
 using namespace selfcharge;
@@ -130,4 +131,49 @@ TEST(DemConfig, UnknownKeysAndSectionsAreRefusedByName) {
 TEST(DemConfig, ExplicitBoxTooSmallForTheGrainsIsRefused) {
   const std::string e = ErrorOf("[box]\nlx_m = 0.003\n[[grain]]\nposition_m = [0.001, 0.001, 0.002]\n");
   EXPECT_NE(e.find("too small"), std::string::npos) << e;
+}
+
+// A resume may change [run] t_end_s and overlap_guard_rel only
+// (kResumableKeys): the fingerprint without them is equal for configs that
+// differ there — a value, a comment on that line, the line added or removed —
+// and differs for any other change, while the full-text fingerprint sees
+// every change.
+TEST(DemConfig, ResumeFingerprintIgnoresExactlyTheResumableOptions) {
+  const std::string head = "[bed]\ngrains = 30\n[run]\nsettle = false\n";
+  auto fp = [](const std::string& text) {
+    const DemConfig c = parse_dem_config(text, "t.toml");
+    return std::pair{config_fingerprint(c), config_resume_fingerprint(c)};
+  };
+  const auto base = fp(head + "t_end_s = 1.0   # one second\nkick_factor = 2.7\n");
+  for (const std::string& same :
+       {head + "t_end_s = 20.0  # longer, another comment\nkick_factor = 2.7\n",
+        head + "kick_factor = 2.7\n",
+        head + "t_end_s = 1.0\noverlap_guard_rel = 0.4\nkick_factor = 2.7\n",
+        head + "overlap_guard_rel = 0.35 # wider\nt_end_s = 3\nkick_factor = 2.7\n"}) {
+    const auto f = fp(same);
+    EXPECT_NE(f.first, base.first) << same;
+    EXPECT_EQ(f.second, base.second) << same;
+  }
+  for (const std::string& other :
+       {head + "t_end_s = 1.0   # one second\nkick_factor = 2.8\n",
+        head + "t_end_s = 1.0   # one second\nkick_factor = 2.7\nseed = 2\n",
+        head + "t_end_s = 1.0   # one second\nkick_factor = 2.7\n[contact]\nfriction = 0.3\n",
+        head + "t_end_s = 1.0; kick_factor = 2.7\n"}) {
+    std::string err;
+    DemConfig c;
+    try {
+      c = parse_dem_config(other, "t.toml");
+    } catch (const InputError&) {
+      continue;  // not TOML (the last one): nothing to resume with
+    }
+    EXPECT_NE(config_resume_fingerprint(c), base.second) << other;
+  }
+  // A key of the same name in another section is not resumable.
+  const auto a = fp(head + "[output]\nsample_interval_s = 1e-3\n");
+  const auto b = fp(head + "[output]\nsample_interval_s = 2e-3\n");
+  EXPECT_NE(a.second, b.second);
+  // Appended text (a sweep point's tag) is part of both fingerprints.
+  DemConfig c = parse_dem_config(head + "t_end_s = 1.0   # one second\nkick_factor = 2.7\n", "t.toml");
+  c.source_text += "\n# point 3\n";
+  EXPECT_NE(config_resume_fingerprint(c), base.second);
 }

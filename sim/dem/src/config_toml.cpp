@@ -3,6 +3,7 @@
 // InputError naming the key, so a typo never silently falls back to a default.
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -29,6 +30,51 @@ class Table : public TomlTable {
   }
 };
 
+// Byte offset of a toml++ source position (1-based line, 1-based column in
+// code points) in `text`.
+std::size_t byte_offset(std::string_view text, const toml::source_position& p) {
+  std::size_t off = 0;
+  for (toml::source_index line = 1; line < p.line && off < text.size(); ++off)
+    if (text[off] == '\n') ++line;
+  for (toml::source_index col = 1; col < p.column && off < text.size(); ++col) {
+    ++off;  // past the first byte of the code point, then its continuation bytes
+    while (off < text.size() && (static_cast<unsigned char>(text[off]) & 0xC0) == 0x80) ++off;
+  }
+  return std::min(off, text.size());
+}
+
+// The spans of DemConfig::resumable_spans: each kResumableKeys entry of [run]
+// from its key to the end of its value, widened to its whole line (with a
+// trailing comment and the newline) when nothing else shares that line.
+std::vector<std::pair<std::size_t, std::size_t>> resumable_spans(std::string_view text,
+                                                                 const toml::table& root) {
+  std::vector<std::pair<std::size_t, std::size_t>> spans;
+  const toml::table* run = root["run"].as_table();
+  if (!run) return spans;
+  for (auto&& [k, v] : *run) {
+    bool resumable = false;
+    for (const char* r : kResumableKeys) resumable = resumable || k.str() == r;
+    if (!resumable || !k.source().begin || !v.source().end) continue;
+    std::size_t b = byte_offset(text, k.source().begin), e = byte_offset(text, v.source().end);
+    if (e <= b) continue;
+    std::size_t lb = b;
+    while (lb > 0 && (text[lb - 1] == ' ' || text[lb - 1] == '\t')) --lb;
+    std::size_t le = e;
+    while (le < text.size() && (text[le] == ' ' || text[le] == '\t')) ++le;
+    if (le < text.size() && text[le] == '#')
+      while (le < text.size() && text[le] != '\n') ++le;
+    if ((lb == 0 || text[lb - 1] == '\n') && (le == text.size() || text[le] == '\n' || text[le] == '\r')) {
+      b = lb;
+      e = le;
+      if (e < text.size() && text[e] == '\r') ++e;
+      if (e < text.size() && text[e] == '\n') ++e;
+    }
+    spans.emplace_back(b, e);
+  }
+  std::sort(spans.begin(), spans.end());
+  return spans;
+}
+
 }  // namespace
 
 DemConfig parse_dem_config(std::string_view text, std::string_view source_view) {
@@ -44,6 +90,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
   }
   DemConfig c;
   c.source_text = std::string(text);
+  c.resumable_spans = resumable_spans(text, root);
   static const std::set<std::string> kSections{"box", "run", "bed", "contact", "neighbour",
                                                "output", "charging", "electrostatics",
                                                "execution", "grain"};

@@ -33,15 +33,34 @@ void set_thread_count(int n) {
 }
 int thread_count() { return omp_get_max_threads(); }
 
-std::string config_fingerprint(const DemConfig& cfg) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : cfg.source_text) {
+namespace {
+std::uint64_t fnv1a(std::uint64_t h, std::string_view text) {
+  for (unsigned char ch : text) {
     h ^= ch;
     h *= 1099511628211ull;
   }
+  return h;
+}
+std::string hex16(std::uint64_t h) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
+}
+constexpr std::uint64_t kFnvBasis = 1469598103934665603ull;
+}  // namespace
+
+std::string config_fingerprint(const DemConfig& cfg) { return hex16(fnv1a(kFnvBasis, cfg.source_text)); }
+
+std::string config_resume_fingerprint(const DemConfig& cfg) {
+  const std::string_view text = cfg.source_text;
+  std::uint64_t h = kFnvBasis;
+  std::size_t at = 0;
+  for (const auto& [b, e] : cfg.resumable_spans) {
+    if (b < at || e > text.size()) break;  // not spans of this text: hash the rest whole
+    h = fnv1a(h, text.substr(at, b - at));
+    at = e;
+  }
+  return hex16(fnv1a(h, text.substr(at)));
 }
 
 DemRun::DemRun(std::unique_ptr<Simulation> sim) : sim_(std::move(sim)) {
@@ -141,6 +160,7 @@ Sample DemRun::current_sample() const {
   r.bed_height_m = bed_height(g);
   r.delta_z_m = mean_abs_height_spread(g);
   r.max_overlap_rel = s.stats().max_overlap_rel;
+  r.overlap_p999_rel = s.overlap_quantile_rel(0.999);
   r.max_speed_m_s = max_speed(g);
   r.contacts = s.stats().contacts;
   r.wall_contacts = s.stats().wall_contacts;
@@ -225,6 +245,12 @@ RunCheckpoint DemRun::checkpoint_state() const {
 
 std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunCheckpoint& cp) {
   auto sim = std::make_unique<Simulation>(cfg);
+  if (cp.phase == Phase::kAgitation &&
+      cp.settle.end_step + static_cast<std::uint64_t>(std::llround(cfg.run.t_end_s / sim->dt_s())) <= cp.step)
+    throw InputError("[run] t_end_s = " + std::to_string(cfg.run.t_end_s) +
+                     " s of agitation ends at or before the checkpoint (t = " + std::to_string(cp.time_s) +
+                     " s, " + std::to_string(cp.time_s - cp.settle.end_s) +
+                     " s after settling); give a later t_end_s to continue");
   const std::size_t n = sim->state().size();
   const GrainState& g = cp.grains;
   if (g.size() != n || g.position_m.size() != n || g.orientation.size() != n ||

@@ -1005,6 +1005,31 @@ double Simulation::extra_energy() const {
   return e;
 }
 
+double Simulation::overlap_quantile_rel(double q) const {
+  const Impl& m = *impl_;
+  const GrainState& s = state_;
+  std::vector<double> rel;
+  // Geometric overlaps of the neighbour-list pairs, as the guard's largest
+  // (stats().max_overlap_rel) is taken, whatever the committed history says.
+  for (std::size_t p = 0; p < m.pi.size(); ++p) {
+    const std::uint32_t i = m.pi[p], j = m.pj[p];
+    const double delta = s.radius_m[i] + s.radius_m[j] - norm(m.min_image(s.position_m[j] - s.position_m[i]));
+    if (delta > 0) rel.push_back(delta / std::min(s.radius_m[i], s.radius_m[j]));
+  }
+  if (m.wall)
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double delta = s.radius_m[i] - s.position_m[i].z;
+      if (delta > 0) rel.push_back(delta / s.radius_m[i]);
+    }
+  if (rel.empty()) return 0.0;
+  // Nearest rank: the smallest value with at least q of the values at or below it.
+  const auto n = rel.size();
+  const auto rank = static_cast<std::size_t>(std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(n)));
+  const std::size_t k = rank == 0 ? 0 : rank - 1;
+  std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(k), rel.end());
+  return rel[k];
+}
+
 // ---------------------------------------------------------------- history I/O
 std::vector<PairContact> Simulation::contacts() const {
   const Impl& m = *impl_;

@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include <utility>
 
 #include "selfcharge/dem/vec3.hpp"
 
@@ -350,8 +351,20 @@ struct DemConfig {
   ExecutionOptions execution;
   std::vector<GrainSpec> grains;  // non-empty: explicit scene replaces the bed
   std::string source_text;        // the TOML text (checkpoints check it on resume)
+  // Byte ranges [begin, end) of source_text holding the options a resume may
+  // change (kResumableKeys: the key, its value and, when they fill their
+  // line, the line with its comment), sorted and disjoint. Texts appended to
+  // source_text later (a sweep point's tag) keep them valid.
+  std::vector<std::pair<std::size_t, std::size_t>> resumable_spans;
   bool IsValid(std::string* error) const;
 };
+
+// The options `selfcharge dem --resume` may change from the checkpoint's
+// config: how long to run on ([run] t_end_s; not to before the checkpoint)
+// and the overlap guard ([run] overlap_guard_rel: a check after each step,
+// never a force, so a wider guard continues the same trajectory). Everything
+// else changes the physics or the outputs' layout and must be as written.
+inline constexpr const char* kResumableKeys[] = {"t_end_s", "overlap_guard_rel"};
 
 // TOML -> DemConfig. Unknown keys, wrong types and invalid values throw
 // selfcharge::InputError with one line naming the key and `source`.

@@ -41,6 +41,9 @@ struct Sample {
   double kinetic_J = 0, rotational_J = 0;
   double com_height_m = 0, bed_height_m = 0, delta_z_m = 0;
   double max_overlap_rel = 0, max_speed_m_s = 0;
+  // 99.9th percentile of the overlaps now (Simulation::overlap_quantile_rel):
+  // the tail under the largest one, which the overlap guard watches.
+  double overlap_p999_rel = 0;
   std::int64_t contacts = 0, wall_contacts = 0;
   std::int64_t collisions = 0, wall_collisions = 0;  // cumulative first touches
   // Charging (zero when the charge model is off).
@@ -89,8 +92,9 @@ class DemRun {
  public:
   // Throws InputError for an invalid config.
   explicit DemRun(const DemConfig& cfg);
-  // Continues from a checkpoint of a run with the same config (the caller
-  // checks that the config is the same one).
+  // Continues from a checkpoint of a run with the same config, up to the
+  // resumable options (kResumableKeys; the caller checks the rest). Throws
+  // InputError when cfg's t_end_s ends at or before the checkpoint.
   static std::unique_ptr<DemRun> from_checkpoint(const DemConfig& cfg, const RunCheckpoint& cp);
 
   // Reports the initial sample and frame to `observer` (a fresh run only).
@@ -140,5 +144,9 @@ int thread_count();
 
 // FNV-1a of a config's text: a continuation refuses a different config.
 std::string config_fingerprint(const DemConfig& cfg);
+// FNV-1a of the text without its resumable options (DemConfig::resumable_spans):
+// equal for two configs that differ only in [run] t_end_s and
+// overlap_guard_rel (kResumableKeys), which a continuation may change.
+std::string config_resume_fingerprint(const DemConfig& cfg);
 
 }  // namespace selfcharge::dem

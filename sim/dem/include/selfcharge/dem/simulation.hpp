@@ -166,6 +166,11 @@ class Simulation {
 
   // Contacts touching now, sorted (i, j), wall contacts with j == kWall.
   std::vector<PairContact> contacts() const;
+  // The q-quantile (0..1, nearest rank) of δ / min(R_i, R_j) over the
+  // grain–grain and grain–wall pairs overlapping now (0 without any):
+  // how the tail of the overlaps sits below the largest, which the guard
+  // watches (q = 1 is stats().max_overlap_rel).
+  double overlap_quantile_rel(double q) const;
   // Restores a checkpointed state: time, step, contact history. Forces are
   // taken from the state (the checkpoint carries them); reinitialise() would
   // recompute the same bits, because evaluation is pure. Force terms and the
