@@ -35,7 +35,8 @@
 // to there ("collisional"), the largest overlap over every step (and over the
 // averaging window alone), an overlap-guard trip
 // (the time, the message) if there is one, and the CPU time of the settle
-// and of each variant. Not a ctest: each variant costs minutes of CPU.
+// and of each variant; per frame the p99 top and the kinetic energy per grain,
+// and their means over the window's two halves (is it stationary?). Not a ctest: each variant costs minutes of CPU.
 // bed_state_table.py turns OUT.json into the docs' table rows.
 #include <algorithm>
 #include <ctime>
@@ -85,6 +86,9 @@ struct Profile {
                       contacts = grains;
   double p99 = 0, dense = 0, max_top = 0;
   int frames = 0;
+  // Per frame, to see whether the window is stationary: time from the first
+  // kick, p99 top, kinetic energy per grain (translational + rotational).
+  std::vector<double> t_s, p99_m, ke_J;
 };
 
 double p99_top(const GrainState& s) {
@@ -127,6 +131,8 @@ void add_frame(const Simulation& sim, Profile& p) {
       p.contacts[std::min(kSlices - 1, static_cast<std::size_t>(
                                            std::max(0.0, 0.5 * (s.position_m[pc.i].z + s.position_m[pc.j].z)) / D))] += 1;
   p.dense += static_cast<double>(dense) * D;
+  p.p99_m.push_back(p99_top(s));
+  p.ke_J.push_back((sim.kinetic_energy() + sim.rotational_energy()) / static_cast<double>(s.size()));
   p.p99 += p99_top(s);
   p.max_top = std::max(p.max_top, top);
   ++p.frames;
@@ -254,6 +260,7 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
           wall_window0 = sim.total_wall_contacts();
         }
         add_frame(sim, p);
+        p.t_s.push_back(sim.time_s() - t0);
       }
     }
     max_overlap = std::max(max_overlap, sim.stats().max_overlap_rel);  // the last step
@@ -313,6 +320,21 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
   const std::size_t need = static_cast<std::size_t>(std::ceil(1.5 * settled_p99 / D));
   bool throughout = true;
   for (std::size_t k = 0; k < std::min(need, kSlices); ++k) throughout = throughout && cc->by_slice[k] > 0;
+  // Stationarity: the mean p99 top and kinetic energy over the first and the
+  // second half of the window's frames.
+  {
+    const std::size_t h2 = p.p99_m.size() / 2;
+    auto mean = [](const std::vector<double>& v, std::size_t a, std::size_t b) {
+      double m = 0;
+      for (std::size_t k = a; k < b; ++k) m += v[k];
+      return b > a ? m / static_cast<double>(b - a) : 0.0;
+    };
+    j["p99_top_halves_D"] = {mean(p.p99_m, 0, h2) / D, mean(p.p99_m, h2, p.p99_m.size()) / D};
+    j["kinetic_energy_halves_J_per_grain"] = {mean(p.ke_J, 0, h2), mean(p.ke_J, h2, p.ke_J.size())};
+    io::Json pd = io::Json::array();
+    for (double v : p.p99_m) pd.push_back(v / D);
+    j["frames_series"] = {{"t_s", p.t_s}, {"p99_top_D", pd}, {"kinetic_energy_J_per_grain", p.ke_J}};
+  }
   j["highest_slice_with_collisions_D"] = static_cast<double>(top_collisions);
   j["reaches_1_5_settled_with_collisions"] = p99 >= 1.5 * settled_p99 && throughout;
   j["by_height"] = {{"height_D", h},

@@ -12,7 +12,10 @@ is not), largest overlap (fraction of the smaller radius), guard, CPU seconds.
 When the JSON records the contact's dissipation (bed_state's friction,
 restitution and tangential damping, written since the mu=/e=/td= variant
 keys), three columns follow k_l/k_u: friction μ, restitution e = sqrt(k_l/k_u)
-and the tangential damping ratio.
+and the tangential damping ratio. When it records the window's halves, one
+more column follows the largest overlap: the mean p99 top over the first /
+second half of the window (D̄) and the ratio of the kinetic energy per grain
+second / first half — a stationary bed has both near equal.
 """
 import json
 import sys
@@ -28,7 +31,7 @@ def fmt(x, digits=2):
     return f"{x:.{digits}g}" if abs(x) < 10 else f"{x:.0f}"
 
 
-def row(r, contact):
+def row(r, contact, halves):
     kf = r.get("kick_factor")
     kl, ku = r.get("k_load_N_m"), r.get("k_unload_N_m")
     tripped = r.get("overlap_guard_tripped", False)
@@ -52,7 +55,11 @@ def row(r, contact):
                   fmt(r.get("wall_collisions_per_s"), 3)]
         coll = r.get("reaches_1_5_settled_with_collisions", False) and not tripped
         cells.append("**yes**" if coll else "no")
-    cells += [f"{100 * r['max_overlap_rel']:.1f}%", guard, f"{r['cpu_s']:.0f}"]
+    cells.append(f"{100 * r['max_overlap_rel']:.1f}%")
+    if halves:
+        h, ke = r.get("p99_top_halves_D"), r.get("kinetic_energy_halves_J_per_grain")
+        cells.append(f"{h[0]:.2f} / {h[1]:.2f}, KE ×{ke[1] / ke[0]:.2f}" if h and ke and ke[0] > 0 else "-")
+    cells += [guard, f"{r['cpu_s']:.0f}"]
     return "| " + " | ".join(cells) + " |"
 
 
@@ -62,13 +69,15 @@ def main(paths):
         with open(p) as f:
             docs.append(json.load(f))
     contact = any("friction" in r for d in docs for r in d["readings"])
+    halves = any("p99_top_halves_D" in r for d in docs for r in d["readings"])
     print("| reading | kick factor | k_l/k_u (N/m) | " + ("μ | e | td | " if contact else "") + "settled p99 | dense top | p99 top | highest grain "
           "| granular T (m²/s²) bottom / middle / top slice | collisions per grain·s bottom / middle / top "
-          "| wall collisions /s | collisional to 1.5× | largest overlap | overlap guard | CPU (s) |")
-    print("|" + "---|" * (18 if contact else 15))
+          "| wall collisions /s | collisional to 1.5× | largest overlap | "
+          + ("p99 top 1st / 2nd half, KE 2nd/1st | " if halves else "") + "overlap guard | CPU (s) |")
+    print("|" + "---|" * (15 + 3 * contact + halves))
     for d in docs:
         for r in d["readings"]:
-            print(row(r, contact))
+            print(row(r, contact, halves))
     for p, d in zip(paths, docs):
         for s in d.get("settles", []):
             print(f"settle k x{s['k_scale']:g} ({s['k_load_N_m']:g}/{s['k_unload_N_m']:g} N/m): {s['end_s']:.3f} s ({s['reason']}), max speed "
