@@ -16,7 +16,9 @@
 // histogram in 0.5% bins, the number of steps above 15/20/25/30/35/40%, the
 // largest with its time), per 1 ms sample the 99.9th percentile and the
 // largest overlap (Simulation::overlap_quantile_rel), per 10 ms window the
-// largest, q̄ at the end, and the CPU time. One step per advance, so no peak
+// largest, q̄ at the end, and the CPU time; for the largest overlap and for
+// each 10 ms window's largest above 15%, the pair, its radii and the closest
+// distance between a charge domain of one grain and one of the other. One step per advance, so no peak
 // is missed. Not a ctest: minutes of CPU with the charge model.
 #include <algorithm>
 #include <cmath>
@@ -50,6 +52,60 @@ double number_arg(const char* s, const char* what) {
   return v;
 }
 
+// The pair (or floor contact) with the largest overlap now, its radii, and
+// the smallest distance between a charge domain of one grain and one of the
+// other (both in R̄): where the electrostatics of two deeply overlapping
+// grains becomes near-singular (domains at R_d from the centres).
+io::Json worst_pair(const Simulation& sim, const std::vector<double>& r_d) {
+  const GrainState& s = sim.state();
+  const DemConfig& c = sim.config();
+  const double Rb = sim.radius_mean_m();
+  double best = -1;
+  std::uint32_t bi = 0, bj = 0;
+  auto wrap = [](double d, double L) { return d - L * std::nearbyint(d / L); };
+  for (const PairContact& pc : sim.contacts()) {
+    double rel = 0;
+    if (pc.j == kWall) {
+      rel = (s.radius_m[pc.i] - s.position_m[pc.i].z) / s.radius_m[pc.i];
+    } else {
+      const Vec3 d{wrap(s.position_m[pc.j].x - s.position_m[pc.i].x, c.box.lx_m),
+                   wrap(s.position_m[pc.j].y - s.position_m[pc.i].y, c.box.ly_m),
+                   s.position_m[pc.j].z - s.position_m[pc.i].z};
+      rel = (s.radius_m[pc.i] + s.radius_m[pc.j] - norm(d)) / std::min(s.radius_m[pc.i], s.radius_m[pc.j]);
+    }
+    if (rel > best) {
+      best = rel;
+      bi = pc.i;
+      bj = pc.j;
+    }
+  }
+  io::Json j;
+  if (best < 0) return j;
+  j["overlap_rel"] = best;
+  j["i"] = bi;
+  j["radius_i_over_mean"] = s.radius_m[bi] / Rb;
+  if (bj == kWall) {
+    j["j"] = "wall";
+    return j;
+  }
+  j["j"] = bj;
+  j["radius_j_over_mean"] = s.radius_m[bj] / Rb;
+  if (r_d.empty()) return j;
+  const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  const Vec3 d{wrap(s.position_m[bj].x - s.position_m[bi].x, c.box.lx_m),
+               wrap(s.position_m[bj].y - s.position_m[bi].y, c.box.ly_m),
+               s.position_m[bj].z - s.position_m[bi].z};
+  double dmin = 1e300;
+  for (const Vec3& a : axes)
+    for (const Vec3& b : axes) {
+      const Vec3 pa = rotate(s.orientation[bi], a) * r_d[bi];
+      const Vec3 pb = d + rotate(s.orientation[bj], b) * r_d[bj];
+      dmin = std::min(dmin, norm(pb - pa));
+    }
+  j["closest_domains_over_mean"] = dmin / Rb;
+  return j;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +136,13 @@ int main(int argc, char** argv) {
     std::vector<double> above(std::size(thresholds), 0.0);
     io::Json t_ms = io::Json::array(), p999 = t_ms, smax = t_ms, p99 = t_ms, w_t = t_ms, w_max = t_ms;
     double worst = 0, worst_t = 0, settle_worst = 0, window_max = 0, kick_cpu0 = -1;
+    std::vector<double> r_d;
+    if (run.charging_on()) r_d = domain_radii_m(sim.state(), cfg.charging, sim.radius_mean_m());
+    io::Json worst_at;
+    // Events: every 10 ms window's worst contact, once above 15%.
+    io::Json events = io::Json::array();
+    double window_worst = 0;
+    io::Json window_worst_pair;
     std::uint64_t kicked_steps = 0;
     double guard_t = -1;
     std::string guard_msg;
@@ -98,6 +161,12 @@ int main(int argc, char** argv) {
           if (ov > worst) {
             worst = ov;
             worst_t = sim.time_s() - run.settle().end_s;
+            if (ov > 0.15) worst_at = worst_pair(sim, r_d);
+          }
+          if (ov > window_worst && ov > 0.15) {
+            window_worst = ov;
+            window_worst_pair = worst_pair(sim, r_d);
+            window_worst_pair["t_s"] = sim.time_s() - run.settle().end_s;
           }
           window_max = std::max(window_max, ov);
           if (kicked_steps % sample_every == 0) {
@@ -110,6 +179,9 @@ int main(int argc, char** argv) {
             w_t.push_back(sim.time_s() - run.settle().end_s);
             w_max.push_back(window_max);
             window_max = 0;
+            if (!window_worst_pair.is_null()) events.push_back(window_worst_pair);
+            window_worst = 0;
+            window_worst_pair = io::Json();
           }
         }
         if (done) break;
@@ -133,6 +205,8 @@ int main(int argc, char** argv) {
     j["kicked_steps"] = kicked_steps;
     j["max_overlap_rel"] = worst;
     j["max_overlap_t_s"] = worst_t;  // from the end of settling
+    j["max_overlap_pair"] = worst_at;
+    j["window_events_above_15pct"] = events;
     j["overlap_guard_tripped"] = guard_t >= 0;
     j["overlap_guard_t_s"] = guard_t >= 0 ? io::Json(guard_t) : io::Json(nullptr);
     j["overlap_guard_message"] = guard_msg;
