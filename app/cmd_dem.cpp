@@ -30,7 +30,9 @@ const RegisterCommand reg{"dem", 60, [](CLI::App& app) {
       "summary.json, dem.h5 (time series + H5MD), dem.xdmf (ParaView), plots, checkpoint.h5");
   sub->add_option("--config", a->config, "TOML config (docs/dem.md lists every key)")->required();
   add_out_options(sub, a->out);
-  sub->add_flag("--resume", a->o.resume, "continue a stopped or killed run from DIR/checkpoint.h5");
+  sub->add_flag("--resume", a->o.resume,
+                "continue a stopped, killed or failed run from DIR/checkpoint.h5 (the same config, "
+                "but [run] t_end_s and overlap_guard_rel may change)");
   sub->add_option("--threads", a->o.threads,
                   "OpenMP threads (0: default; > 1 forces the threaded loops, which by default start "
                   "at [execution] parallel_min_grains); results do not depend on it");

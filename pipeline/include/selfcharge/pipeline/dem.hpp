@@ -18,7 +18,10 @@ namespace selfcharge::pipeline {
 struct DemOptions {
   std::filesystem::path config;  // TOML (docs/dem.md lists every key)
   OutputOptions output;
-  // Continue a stopped or killed run from DIR/checkpoint.h5 (the same config).
+  // Continue a stopped, killed or failed run from DIR/checkpoint.h5 (the
+  // same config up to dem::kResumableKeys: [run] t_end_s, overlap_guard_rel).
+  // A runtime failure (exit 1) keeps the last checkpoint and writes
+  // DIR/failure.txt; a resume removes it.
   bool resume = false;
   // OpenMP threads (0: the default). > 1 also forces the threaded loops below
   // execution.parallel_min_grains. Results do not depend on it.
