@@ -322,7 +322,9 @@ struct ElectrostaticsOptions {
   // docs/charging.md). Needs near_charge_updates.
   double dipole_follow_rel = 1.5;
   // ... and their Δp reach every far target's cached field too (one dipole
-  // per followed grain at every target, nine copies).
+  // per followed grain at every target, nine copies). Off: measured in the
+  // growth of the charging bed, the stale far error 4.6e-3 instead of
+  // 5.8e-3, intervals no wider, at 1.3× the CPU (docs/charging.md).
   bool far_dipole_updates = false;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
