@@ -559,9 +559,10 @@ TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluat
   changed.charges_C[a][0] = 50.0 * (q0 + q3);
   changed.charges_C[b][3] = -49.0 * (q0 + q3);
   const ElectrostaticsResult ref_new = evaluate_direct(changed, m), ref_old = evaluate_direct(s, m);
-  auto run = [&](double follow_rel, double& energy_change, std::vector<Vec3>* dip) {
+  auto run = [&](double follow_rel, double& energy_change, std::vector<Vec3>* dip, bool far = false) {
     DemConfig ci = c;
     ci.electrostatics.dipole_follow_rel = follow_rel;
+    ci.electrostatics.far_dipole_updates = far;
     ElectrostaticsTerm term(ci, m, base.radius_mean_m(), base.dt_s());
     GrainState st = s;
     std::vector<Vec3> f(st.size()), t(st.size());
@@ -575,10 +576,10 @@ TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluat
     if (dip) *dip = term.induced_dipoles_Cm();
     return std::array<double, 2>{rms_relative_error(f, ref_new.force_N), rms_relative_error(t, ref_new.torque_Nm)};
   };
-  double du_held = 0, du_follow = 0, du_all = 0;
+  double du_held = 0, du_follow = 0, du_all = 0, du_far = 0;
   std::vector<Vec3> p_held, p_follow;
   const auto held = run(0.0, du_held, &p_held), follow = run(1.5, du_follow, &p_follow),
-             all = run(3.0, du_all, nullptr);
+             all = run(3.0, du_all, nullptr), far = run(1.5, du_far, nullptr, true);
   // A fresh evaluation at the new charges: the split's own error.
   ElectrostaticsTerm fresh(c, m, base.radius_mean_m(), base.dt_s());
   std::vector<Vec3> f(s.size()), t(s.size());
@@ -589,14 +590,17 @@ TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluat
   const double dp_err_held = rms_relative_error(p_held, ref_new.dipole_Cm);
   const double dp_err_follow = rms_relative_error(p_follow, ref_new.dipole_Cm);
   std::printf("induced dipoles following a charge change: force error %.2e held, %.2e followed within 1.5 D, "
-              "%.2e within 3 D, %.2e fresh; torque %.2e / %.2e / %.2e; dipoles %.2e held, %.2e followed; "
+              "%.2e within 3 D, %.2e with their far fields, %.2e fresh; torque %.2e / %.2e / %.2e; dipoles %.2e held, %.2e followed; "
               "dU %.4e held, %.4e followed, %.4e direct\n",
-              held[0], follow[0], all[0], fresh_err, held[1], follow[1], all[1], dp_err_held, dp_err_follow,
+              held[0], follow[0], all[0], far[0], fresh_err, held[1], follow[1], all[1], dp_err_held, dp_err_follow,
               du_held, du_follow, du_ref);
   EXPECT_LT(follow[0], 0.2 * held[0]);
   // Measured: 3.6e-2 against 5.1e-1; following the whole near zone (3 D̄)
   // gives no better (3.8e-2): what remains is the secondary dipoles.
   EXPECT_LT(all[0], 0.2 * held[0]);
+  // The far fields of Δp (far_dipole_updates) follow more of the change.
+  EXPECT_LT(far[0], follow[0]);
+  EXPECT_EQ(du_far, du_follow);
   EXPECT_LT(dp_err_follow, 0.3 * dp_err_held);
   EXPECT_LT(std::abs(du_follow - du_ref), 0.2 * std::abs(du_held - du_ref));
 }
