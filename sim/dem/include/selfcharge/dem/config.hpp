@@ -344,7 +344,7 @@ struct ElectrostaticsOptions {
   bool far_target_quadrupole = true;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next). Each costs a
-  // direct sum (3.4 s at 1000 grains): 0.5 s gives 20 in a 10 s run.
+  // direct sum (0.7 s at 1000 grains on one core): 0.5 s gives 20 in a 10 s run.
   double error_check_interval_s = 0.5;
   // A measurement is also due at the next far refresh once the bed's total
   // domain charge Σ|q| has grown or shrunk by this factor since the last
