@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/charge.hpp"
 #include "selfcharge/dem/run.hpp"
 #include "selfcharge/io/json.hpp"
 
@@ -62,15 +63,12 @@ io::Json worst_pair(const Simulation& sim, const std::vector<double>& r_d) {
   const double Rb = sim.radius_mean_m();
   double best = -1;
   std::uint32_t bi = 0, bj = 0;
-  auto wrap = [](double d, double L) { return d - L * std::nearbyint(d / L); };
   for (const PairContact& pc : sim.contacts()) {
     double rel = 0;
     if (pc.j == kWall) {
       rel = (s.radius_m[pc.i] - s.position_m[pc.i].z) / s.radius_m[pc.i];
     } else {
-      const Vec3 d{wrap(s.position_m[pc.j].x - s.position_m[pc.i].x, c.box.lx_m),
-                   wrap(s.position_m[pc.j].y - s.position_m[pc.i].y, c.box.ly_m),
-                   s.position_m[pc.j].z - s.position_m[pc.i].z};
+      const Vec3 d = min_image(s.position_m[pc.j] - s.position_m[pc.i], c.box.lx_m, c.box.ly_m);
       rel = (s.radius_m[pc.i] + s.radius_m[pc.j] - norm(d)) / std::min(s.radius_m[pc.i], s.radius_m[pc.j]);
     }
     if (rel > best) {
@@ -91,15 +89,12 @@ io::Json worst_pair(const Simulation& sim, const std::vector<double>& r_d) {
   j["j"] = bj;
   j["radius_j_over_mean"] = s.radius_m[bj] / Rb;
   if (r_d.empty()) return j;
-  const Vec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  const Vec3 d{wrap(s.position_m[bj].x - s.position_m[bi].x, c.box.lx_m),
-               wrap(s.position_m[bj].y - s.position_m[bi].y, c.box.ly_m),
-               s.position_m[bj].z - s.position_m[bi].z};
+  const Vec3 d = min_image(s.position_m[bj] - s.position_m[bi], c.box.lx_m, c.box.ly_m);
   double dmin = 1e300;
-  for (const Vec3& a : axes)
-    for (const Vec3& b : axes) {
-      const Vec3 pa = rotate(s.orientation[bi], a) * r_d[bi];
-      const Vec3 pb = d + rotate(s.orientation[bj], b) * r_d[bj];
+  for (int ka = 0; ka < 6; ++ka)
+    for (int kb = 0; kb < 6; ++kb) {
+      const Vec3 pa = rotate(s.orientation[bi], domain_axis_body(ka)) * r_d[bi];
+      const Vec3 pb = d + rotate(s.orientation[bj], domain_axis_body(kb)) * r_d[bj];
       dmin = std::min(dmin, norm(pb - pa));
     }
   j["closest_domains_over_mean"] = dmin / Rb;
