@@ -246,6 +246,8 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
                 "near interval (steps), near cutoff (m), sum |q| (C)"});
   w.write(E + "/near_fields", std::span<const double>(e.near_fields), {e.near_fields.size()},
           {"V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)"});
+  w.write(E + "/far_rate", std::span<const double>(e.far_rate), {e.far_rate.size()},
+          {"per s", "time derivative of the far cache (far_rate; empty when off)"});
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -298,6 +300,7 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   // Absent before the measurements were kept: the history starts at the resume.
   if (r.exists(E + "/checks")) e.checks = r.read(E + "/checks").data;
   if (r.exists(E + "/near_fields")) e.near_fields = r.read(E + "/near_fields").data;
+  if (r.exists(E + "/far_rate")) e.far_rate = r.read(E + "/far_rate").data;
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");

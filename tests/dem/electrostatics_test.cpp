@@ -655,3 +655,61 @@ TEST(Electrostatics, NearFarMeasuresItsErrorWhenTheBedsChargeHasGrownByTheFactor
   EXPECT_EQ(off[8], 1);
   EXPECT_EQ(off[40], 1);
 }
+
+TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
+  // A charged source grain moving and spinning (v, ω fixed: no forces act in
+  // this replay) beyond the near zone of a charged target at rest, in a box
+  // so large that the copies hardly matter. The far cache is refreshed once
+  // (step 0); later evaluations see it aged by the source's motion only. Held
+  // (far_rate off) the force on the target errs by O(τ): doubling the age
+  // doubles the error; with its rate the error is O(τ²): doubling the age
+  // quadruples it, and it is far smaller. Both against the direct sum at the
+  // moved state.
+  const double r = 0.00075, L = 0.2, dt = 1e-5;
+  const Vec3 v{0.9, -0.5, 0.4}, omega{300.0, -800.0, 500.0};
+  auto error = [&](bool rate, int age) {
+    DemConfig c = Scene({Grain({0.1, 0.1, 0.01}, v, r), Grain(Vec3{0.1, 0.1, 0.01} + Vec3{0.008, 0.004, 0.008}, {}, r)},
+                        L);
+    c.charging.chi_e = 0.0;
+    c.charging.softening_rel = 0.0;
+    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
+    c.grains[1].charges_pC = {1, 0.2, -1, 0.7, 0.3, 0.9};
+    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+    c.electrostatics.far_theta = 0.01;
+    c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 1 << 20;
+    c.electrostatics.near_interval_steps = 1;
+    c.electrostatics.far_max_displacement_rel = 1e9;
+    c.electrostatics.error_check_interval_s = 1e9;
+    c.electrostatics.error_check_charge_factor = 0;
+    c.electrostatics.far_rate = rate;
+    GrainState s = state_of(c);
+    s.velocity_m_s[0] = v;
+    s.angular_velocity_rad_s[0] = omega;
+    s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
+    s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
+    const ElectrostaticsModel m = model_for(c, s);
+    ElectrostaticsTerm term(c, m, r, dt);
+    std::vector<Vec3> f(2), t(2);
+    term.add_forces_at_step(s, 0, 0.0, f, t);
+    const Quat q0 = s.orientation[0];
+    const double tau = age * dt;
+    s.position_m[0] = s.position_m[0] + tau * v;
+    s.orientation[0] = axis_angle(omega * (1.0 / norm(omega)), norm(omega) * tau) * q0;
+    f.assign(2, Vec3{});
+    t.assign(2, Vec3{});
+    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
+    EXPECT_EQ(term.refreshes(), 1);
+    const ElectrostaticsResult ref = evaluate_direct(s, m);
+    return norm(f[1] - ref.force_N[1]) / norm(ref.force_N[1]);
+  };
+  const double h1 = error(false, 20), h2 = error(false, 40), r1 = error(true, 20), r2 = error(true, 40);
+  const double fresh = error(true, 0);
+  std::printf("force error on the far target after 0.2 / 0.4 ms (source moved 0.22 / 0.44 mm, turned "
+              "0.2 / 0.4 rad): held %.2e / %.2e, with the rate %.2e / %.2e; fresh %.2e\n",
+              h1, h2, r1, r2, fresh);
+  EXPECT_GT(h1, 1e-2);               // the motion matters at this age
+  EXPECT_NEAR(h2 / h1, 2.0, 0.3);    // O(τ)
+  EXPECT_NEAR(r2 / r1, 4.0, 0.8);    // O(τ²)
+  EXPECT_LT(r1, 0.1 * h1);
+  EXPECT_LT(fresh, 0.2 * r1);        // the expansion itself is not what is measured
+}

@@ -201,6 +201,37 @@ Multipole multipole_of(const std::array<double, 6>& kq, const std::array<Vec3, 6
   return m;
 }
 
+// Time derivative of multipole_of's moments (about the grain's centre held
+// fixed) when each charge moves with u_k = v + ω × s_k: ḋ = Σ q u,
+// Ṡ = tl Σ q (u s + s u), Ȯ = tl Σ q (u s s + s u s + s s u) (traceless
+// projections are linear, so they commute with d/dt). The centre's own
+// translation is in u: a monopole moving with v is a dipole rate Q v.
+Multipole multipole_rate_of(const std::array<double, 6>& kq, const std::array<Vec3, 6>& off, const Vec3& v,
+                            const Vec3& omega) {
+  Multipole m;
+  Sym3 s{};
+  Oct o3;
+  for (int k = 0; k < 6; ++k) {
+    const double q = kq[k];
+    if (q == 0.0) continue;
+    const Vec3& p = off[k];
+    const Vec3 u = v + cross(omega, p);
+    m.d += q * u;
+    s.xx += 2 * q * u.x * p.x; s.yy += 2 * q * u.y * p.y; s.zz += 2 * q * u.z * p.z;
+    s.xy += q * (u.x * p.y + u.y * p.x); s.xz += q * (u.x * p.z + u.z * p.x); s.yz += q * (u.y * p.z + u.z * p.y);
+    for (int c = 0; c < 10; ++c) {
+      const int a = kOctIdx[c][0], b = kOctIdx[c][1], e = kOctIdx[c][2];
+      o3.c[c] += q * (comp(u, a) * comp(p, b) * comp(p, e) + comp(p, a) * comp(u, b) * comp(p, e) +
+                      comp(p, a) * comp(p, b) * comp(u, e));
+    }
+  }
+  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+  m.s = s;
+  m.o = traceless(o3);
+  return m;
+}
+
 // Charge multipoles of every grain (about its centre).
 std::vector<Multipole> charge_multipoles(const Geometry& g) {
   std::vector<Multipole> mp(g.n);
@@ -875,7 +906,12 @@ struct ElectrostaticsTerm::Impl {
   void refresh(const GrainState& s, std::uint64_t step);
   void build_near_list(const Geometry& g);
   // Forces from the near zone now + the far cache.
-  void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t);
+  // tau: seconds since the refresh (the far cache applied with its rate, far_rate).
+  void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t, double tau = 0.0);
+  double tau_at(std::uint64_t step) const {
+    return st.far_rate.empty() || step < st.last_refresh_step ? 0.0
+                                                                : static_cast<double>(step - st.last_refresh_step) * dt;
+  }
   bool refresh_due(const GrainState& s, std::uint64_t step) const;
   // The forces, torques and energy applied at `step` from the held near
   // evaluations (extrapolated linearly from the last two when allowed).
@@ -888,7 +924,7 @@ struct ElectrostaticsTerm::Impl {
   // they were made with (near_charge_updates).
   // far_only: only the far cache learns the changes (before a near
   // evaluation, which sees the new charges itself).
-  void correct_for_charge_changes(const GrainState& s, bool far_only = false);
+  void correct_for_charge_changes(const GrainState& s, bool far_only = false, double tau = 0.0);
   void follow_dipoles(const Geometry& g, const std::vector<std::pair<std::size_t, Vec3>>& dps);
   void hold_charges(const GrainState& s);
 };
@@ -1058,14 +1094,46 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     st.far[w * i + o + 9] = phi_far[i];
     for (std::size_t c = 0; c < 10; ++c) st.far[w * i + o + 10 + c] = htot_far[i].c[c];
   }
+  st.far_rate.clear();
+  if (opt.far_rate) {
+    // The same far pass over the charges' moment rates (v and ω of the
+    // state: velocity Verlet's half-step values, O(dt) off) gives ∂/∂t of
+    // E⁰, ∇E⁰, φ⁰ and H far at the fixed centres; the targets' own motion is
+    // the Taylor step. The dipoles' far fields keep no rate.
+    std::vector<Multipole> mr(n);
+    for (std::size_t i = 0; i < n; ++i)
+      mr[i] = multipole_rate_of(g.kq[i], g.off[i], s.velocity_m_s[i], s.angular_velocity_rad_s[i]);
+    std::vector<Vec3> er;
+    std::vector<Sym3> gr;
+    std::vector<double> phr;
+    std::vector<Hess> hr;
+    far_pass_cells(levels, g.x, mr, false, lx, ly, cut, theta, er, gr, &phr, hr);
+    st.far_rate.assign(w * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      double* r = &st.far_rate[w * i];
+      const double e3[3] = {er[i].x, er[i].y, er[i].z};
+      const double g6[6] = {gr[i].xx, gr[i].yy, gr[i].zz, gr[i].xy, gr[i].xz, gr[i].yz};
+      for (std::size_t k = 0; k < 3; ++k) r[3 + k] = r[o + k] = e3[k];
+      for (std::size_t k = 0; k < 6; ++k) r[6 + k] = r[o + 3 + k] = g6[k];
+      r[o + 9] = phr[i];
+      for (std::size_t c = 0; c < 10; ++c) r[o + 10 + c] = hr[i].c[c];
+    }
+  }
   st.cache_valid = 1;
   st.last_refresh_step = step;
   ++st.refreshes;
 }
 
 void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vector<Vec3>& f,
-                                                 std::vector<Vec3>& t) {
+                                                 std::vector<Vec3>& t, double tau) {
   const std::size_t n = s.size(), w = stride();
+  // The far cache as applied now: with its rate, cache + rate · τ.
+  std::vector<double> far_now;
+  if (tau != 0.0 && st.far_rate.size() == st.far.size()) {
+    far_now = st.far;
+    for (std::size_t k = 0; k < far_now.size(); ++k) far_now[k] += tau * st.far_rate[k];
+  }
+  const double* F = far_now.empty() ? st.far.data() : far_now.data();
   const int nit = model.dipole_iterations;
   const double lx = model.lx_m, ly = model.ly_m;
   const std::vector<Vec3> u = unwrapped(s);
@@ -1076,10 +1144,10 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     }
   };
   auto get3 = [&](std::size_t i, std::size_t o) {
-    return Vec3{st.far[w * i + o], st.far[w * i + o + 1], st.far[w * i + o + 2]};
+    return Vec3{F[w * i + o], F[w * i + o + 1], F[w * i + o + 2]};
   };
   auto get6 = [&](std::size_t i, std::size_t o) {
-    const double* p = &st.far[w * i + o];
+    const double* p = &F[w * i + o];
     return Sym3{p[0], p[1], p[2], p[3], p[4], p[5]};
   };
   std::vector<Vec3> dx(n);
@@ -1118,13 +1186,13 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
     // Far zone on the target's charges (Taylor about the cached centre).
     std::array<double, 6> qi;
     for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;
-    const FarOnCharges fc = far_on_charges(&st.far[w * i + o], qi, g.off[i], dx[i], opt.far_target_quadrupole);
+    const FarOnCharges fc = far_on_charges(&F[w * i + o], qi, g.off[i], dx[i], opt.far_target_quadrupole);
     f[i] += fc.f;
     t[i] += fc.t;
     // ½ Σ_k q φ_far(r_k) ≈ ½ (Q (φ − E⁰_far·Δx) − d·E⁰_far [− ½ Σ_k q s_k·∇E⁰_far s_k]).
     const Vec3 e0f = get3(i, 3);
-    double uf = fc.q * (st.far[w * i + o + 9] - dot(e0f, dx[i])) - dot(fc.d, e0f);
-    if (opt.far_target_quadrupole) uf += far_quadrupole_energy(&st.far[w * i + 6], qi, g.off[i]);
+    double uf = fc.q * (F[w * i + o + 9] - dot(e0f, dx[i])) - dot(fc.d, e0f);
+    if (opt.far_target_quadrupole) uf += far_quadrupole_energy(&F[w * i + 6], qi, g.off[i]);
     en += uq[i] + 0.5 * uf;
   }
   if (pol) {
@@ -1211,10 +1279,10 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
   // and the held forces (near zone as old as its interval, extrapolated).
   // Both as the run would apply them at this step without the refresh: with
   // the charges changed since the last evaluation already followed.
-  if (st.near_valid && opt.near_charge_updates) correct_for_charge_changes(s);
+  if (st.near_valid && opt.near_charge_updates) correct_for_charge_changes(s, false, tau_at(step));
   double before_fresh_near = 0, before_held = 0;
   if (st.cache_valid) {
-    evaluate_near_far(s, f, t);
+    evaluate_near_far(s, f, t, tau_at(step));
     before_fresh_near = rms_relative_error(f, ref.force_N);
   }
   if (st.near_valid) {
@@ -1241,6 +1309,21 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
                          " m; raise electrostatics.tolerance or use electrostatics.method = direct");
     st.near_cutoff_m *= 1.5;
     refresh(s, step);
+  } else if (opt.adapt_intervals_apart) {
+    // Each interval by its own error. The far cache's age error (the near
+    // zone fresh over the stale cache) is kept within half the tolerance,
+    // so that the held near forces, which carry it too, have the rest.
+    const std::int64_t near_cap =
+        std::min<std::int64_t>(opt.max_far_interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps));
+    if (before_fresh_near > 0.5 * tol)
+      st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
+    else if (before_fresh_near < 0.25 * tol && after < 0.5 * tol)
+      st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
+    if (before_held > tol)
+      st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
+    else if (before_held < 0.5 * tol)
+      st.near_interval_steps = std::min(near_cap, 2 * st.near_interval_steps);
+    st.near_interval_steps = std::min(st.near_interval_steps, st.interval_steps);
   } else if (before > tol) {
     st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
     st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
@@ -1336,7 +1419,7 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     // until the next refresh, and shorter near intervals would miss more.
     if (!far_due && m.st.near_valid && m.opt.near_charge_updates) m.correct_for_charge_changes(state, true);
     std::vector<Vec3> f, t;
-    m.evaluate_near_far(state, f, t);
+    m.evaluate_near_far(state, f, t, m.tau_at(step));
     // The last evaluation becomes the previous one, usable for the
     // extrapolation only when both saw the same far cache.
     m.st.prev_valid = m.st.near_valid && !far_due && step > m.st.last_near_step &&
@@ -1358,7 +1441,7 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.last_near_step = step;
     m.hold_charges(state);
   } else if (m.opt.near_charge_updates) {
-    m.correct_for_charge_changes(state);
+    m.correct_for_charge_changes(state, false, m.tau_at(step));
   }
   m.energy = m.applied(step, n, force_N, torque_Nm, true);
 }
@@ -1377,7 +1460,7 @@ void ElectrostaticsTerm::Impl::hold_charges(const GrainState& s) {
 // The same correction goes into the previous evaluation's forces so that
 // the extrapolation's slope is unchanged. The energy gets the change of
 // U_qq to the same order.
-void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, bool far_only) {
+void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, bool far_only, double tau) {
   const std::size_t n = s.size();
   if (st.held_charges_C.size() != 6 * n) return;
   std::vector<char> changed(n, 0);
@@ -1474,16 +1557,20 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, b
     }
     if (changed[i] && st.cache_valid) {
       // Far zone on the changed charges Δq (as evaluate_near_far).
-      const Vec3 ref{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+      // Its far row as applied now (with the rate, far_rate).
+      std::vector<double> row(st.far.begin() + static_cast<long>(w * i), st.far.begin() + static_cast<long>(w * (i + 1)));
+      if (tau != 0.0 && st.far_rate.size() == st.far.size())
+        for (std::size_t k = 0; k < w; ++k) row[k] += tau * st.far_rate[w * i + k];
+      const Vec3 ref{row[0], row[1], row[2]};
       const Vec3 dx = u[i] - ref;
       std::array<double, 6> dqi;
       for (int k = 0; k < 6; ++k) dqi[k] = dkq[i][k] / kE;
-      const FarOnCharges fc = far_on_charges(&st.far[w * i + o], dqi, g.off[i], dx, opt.far_target_quadrupole);
+      const FarOnCharges fc = far_on_charges(&row[o], dqi, g.off[i], dx, opt.far_target_quadrupole);
       df += fc.f;
       dtq += fc.t;
-      const Vec3 e0f{st.far[w * i + 3], st.far[w * i + 4], st.far[w * i + 5]};
-      du += fc.q * (st.far[w * i + o + 9] - dot(e0f, dx)) - dot(fc.d, e0f);
-      if (opt.far_target_quadrupole) du += far_quadrupole_energy(&st.far[w * i + 6], dqi, g.off[i]);
+      const Vec3 e0f{row[3], row[4], row[5]};
+      du += fc.q * (row[o + 9] - dot(e0f, dx)) - dot(fc.d, e0f);
+      if (opt.far_target_quadrupole) du += far_quadrupole_energy(&row[6], dqi, g.off[i]);
     }
     if (follow && dq_src.size() > 0) {
       // The changed charges' field ΔE⁰ and gradient ΔG at i's centre: the
@@ -1713,6 +1800,9 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
   if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n) ||
       (st.near_valid && !st.held_charges_C.empty() && st.held_charges_C.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
+  // A rate is rebuilt at the next refresh; until then an absent one means none.
+  if (!st.far_rate.empty() && st.far_rate.size() != st.far.size())
+    throw InputError("electrostatics checkpoint state: the far-cache rate does not match the far cache");
   m.st = st;
   m.st.dipole_Cm.clear();
   m.energy = st.energy_J;

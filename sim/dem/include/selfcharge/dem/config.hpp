@@ -326,6 +326,26 @@ struct ElectrostaticsOptions {
   // growth of the charging bed, the stale far error 4.6e-3 instead of
   // 5.8e-3, intervals no wider, at 1.3× the CPU (docs/charging.md).
   bool far_dipole_updates = false;
+  // The far cache also carries its first-order time derivative, from the
+  // far sources' motion at the refresh: each grain's charges moving with
+  // v + ω × s give moment rates (ḋ = Σ q u, Ṡ and Ȯ likewise, to octupole),
+  // summed by the same far pass; between refreshes the cache is applied as
+  // cache + rate · (t − t_refresh). The induced dipoles' far fields are held
+  // (their rate is not computed). Measured on the saturated charging bed
+  // (docs/charging.md, "The stale far cache"): the cache's error after 128
+  // steps 3.3e-3 with it, 1.8e-2 without (motion of the sources is nearly
+  // all of it), for one more far pass per refresh.
+  bool far_rate = true;
+  // How a measurement adapts the two intervals. true: each by its own error —
+  // the far interval halves when the stale far cache (the near zone
+  // evaluated fresh over it) errs by more than half the tolerance and
+  // doubles below a quarter; the near interval halves when the held forces
+  // err by more than the tolerance and doubles below half (the held forces
+  // carry the far cache's error too, hence its smaller share). false: both
+  // halve when the larger of the two exceeds the tolerance and double when
+  // both are below half of it (measured: the far interval then stays at the
+  // near one's pace, 32 instead of 128 steps on the saturated bed).
+  bool adapt_intervals_apart = true;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;

@@ -58,7 +58,9 @@
 //    cutoff test as the near list), so near and far zones partition the
 //    direct sum. The far field is refreshed every `interval` steps, or
 //    earlier when a grain has moved far_max_displacement_rel · R̄ since the
-//    last refresh; the near zone every near_interval_steps, the forces and
+//    last refresh; in between it is applied with its first-order time
+//    derivative from the far sources' motion at the refresh (far_rate: the
+//    same pass over the charges' moment rates). The near zone every near_interval_steps, the forces and
 //    torques in between extrapolated linearly from the last two near
 //    evaluations when both saw the same far cache (near_extrapolate), held
 //    otherwise. Charges changed by neutralisation between evaluations reach
@@ -69,11 +71,13 @@
 //    direct sum every error_check_interval_s at a far refresh (the first
 //    after one initial far interval, so short runs measure too): "before" is the
 //    larger of the applied (extrapolated) forces and the old far cache with
-//    an exact near zone, "after" the fresh evaluation. When "before" exceeds
-//    the tolerance both intervals are halved; when "after" does, the near
-//    zone is widened by 1.5; when both are below a quarter of it both
-//    intervals are doubled (up to their maxima); it throws RuntimeError when
-//    the tolerance cannot be met.
+//    an exact near zone, "after" the fresh evaluation. When "after" exceeds
+//    the tolerance the near zone is widened by 1.5; otherwise each interval
+//    follows its own error (adapt_intervals_apart): the far interval halves
+//    when the stale far cache errs by more than half the tolerance and
+//    doubles below a quarter, the near interval halves when the held forces
+//    err by more than the tolerance and doubles below half (up to their
+//    maxima); it throws RuntimeError when the tolerance cannot be met.
 // A scene with no charge pays one O(6N) scan per step; χe = 0 skips all
 // induction passes.
 #include <cstdint>
@@ -153,6 +157,9 @@ struct ElectrostaticsState {
   // (6: xx yy zz xy xz yz) of the last near evaluation, kept up to date with
   // charge changes so that the induced dipoles can follow them.
   std::vector<double> near_fields;
+  // far_rate: the far cache's time derivative (same layout as `far`, per
+  // second; empty when off).
+  std::vector<double> far_rate;
 };
 inline constexpr std::size_t kCheckColumns = 10;
 

@@ -1,0 +1,133 @@
+// A window of a charging run continued from its checkpoint with other
+// electrostatics options, for side-by-side cost and error of those options
+// on the same saturated bed (docs/charging.md, "The stale far cache").
+//
+//   charging_window CONFIG.toml CHECKPOINT.h5 OUT.json STEPS [key=value ...]
+//
+// CONFIG and CHECKPOINT are a charging run's (the checkpoint must lie before
+// the config's t_end_s). keys: the [electrostatics] options far_rate (0/1),
+// far_interval_steps, near_interval_steps, max_far_interval_steps,
+// far_max_displacement_rel, tolerance, error_check_interval_s,
+// adapt_intervals_apart (0/1); and
+// reset_intervals=1 (start from the options' intervals instead of the
+// checkpoint's adapted ones). The run's own adaptation and error
+// measurements go on as in `selfcharge dem`; reported: CPU and wall time of
+// the window, steps, refreshes, the term's measurements in the window
+// (every row of its check history) and q̄ at both ends. Unlike a resume of
+// `selfcharge dem` (which must keep the config), the options may differ from
+// the checkpoint's run: the window is a measurement, not a continuation.
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+
+#include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/electrostatics.hpp"
+#include "selfcharge/dem/run.hpp"
+#include "selfcharge/io/json.hpp"
+#include "selfcharge/pipeline/dem.hpp"
+
+using namespace selfcharge;
+using namespace selfcharge::dem;
+
+namespace {
+
+double cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double wall_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 5) {
+    std::fprintf(stderr, "usage: charging_window CONFIG.toml CHECKPOINT.h5 OUT.json STEPS [key=value ...]\n");
+    return 2;
+  }
+  try {
+    const DemConfig base = load_dem_config(argv[1]);
+    RunCheckpoint cp = pipeline::read_checkpoint(argv[2], base);
+    const long steps = std::atol(argv[4]);
+    if (steps < 1) throw InputError("STEPS must be >= 1");
+    DemConfig cfg = base;
+    ElectrostaticsOptions& e = cfg.electrostatics;
+    bool reset = false;
+    io::Json opts = io::Json::object();
+    for (int a = 5; a < argc; ++a) {
+      const std::string kv = argv[a];
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) throw InputError("expected key=value, got '" + kv + "'");
+      const std::string k = kv.substr(0, eq);
+      const double v = std::atof(kv.c_str() + eq + 1);
+      opts[k] = v;
+      if (k == "far_rate") e.far_rate = v != 0;
+      else if (k == "far_interval_steps") e.far_interval_steps = static_cast<int>(v);
+      else if (k == "near_interval_steps") e.near_interval_steps = static_cast<int>(v);
+      else if (k == "max_far_interval_steps") e.max_far_interval_steps = static_cast<int>(v);
+      else if (k == "far_max_displacement_rel") e.far_max_displacement_rel = v;
+      else if (k == "tolerance") e.tolerance = v;
+      else if (k == "error_check_interval_s") e.error_check_interval_s = v;
+      else if (k == "adapt_intervals_apart") e.adapt_intervals_apart = v != 0;
+      else if (k == "reset_intervals") reset = v != 0;
+      else throw InputError("unknown key '" + k + "'");
+    }
+    std::string why;
+    if (!cfg.IsValid(&why)) throw InputError(why);
+    ElectrostaticsState& es = cp.charge_state.electrostatics;
+    if (reset) {
+      es.interval_steps = e.far_interval_steps;
+      es.near_interval_steps = std::min(e.near_interval_steps, e.far_interval_steps);
+    }
+    const std::size_t rows0 = es.checks.size() / kCheckColumns;
+    auto run = DemRun::from_checkpoint(cfg, cp);
+    const double q0 = run->current_sample().q_bar_C;
+    const double c0 = cpu_s(), w0 = wall_s();
+    const std::int64_t r0 = run->charging().electrostatics->refreshes();
+    run->advance(static_cast<std::uint64_t>(steps), nullptr, nullptr);
+    const double cpu = cpu_s() - c0, wall = wall_s() - w0;
+    const ElectrostaticsTerm& term = *run->charging().electrostatics;
+    io::Json out;
+    out["config"] = std::string(argv[1]);
+    out["checkpoint_time_s"] = cp.time_s;
+    out["options"] = opts;
+    out["threads"] = omp_get_max_threads();
+    out["steps"] = steps;
+    out["cpu_s"] = cpu;
+    out["wall_s"] = wall;
+    out["wall_ms_per_step"] = 1e3 * wall / static_cast<double>(steps);
+    out["refreshes"] = term.refreshes() - r0;
+    out["q_bar_start_pC"] = 1e12 * q0;
+    out["q_bar_end_pC"] = 1e12 * run->current_sample().q_bar_C;
+    out["max_overlap_rel_end"] = run->current_sample().max_overlap_rel;
+    io::Json rows = io::Json::array();
+    const auto h = term.check_history();
+    for (std::size_t r = rows0; r < h.size() / kCheckColumns; ++r) {
+      const double* c = &h[r * kCheckColumns];
+      rows.push_back({{"t_s", c[1]}, {"before", c[2]}, {"after", c[3]}, {"before_fresh_near", c[4]},
+                      {"before_held", c[5]}, {"far_interval", c[6]}, {"near_interval", c[7]}});
+      std::fprintf(stderr, "  t %.4f s  before %.2e (far %.2e, held %.2e)  after %.2e  -> %g / %g\n", c[1], c[2],
+                   c[4], c[5], c[3], c[6], c[7]);
+    }
+    out["checks"] = rows;
+    std::fprintf(stderr, "charging_window: %ld steps, %.1f s wall (%.2f ms/step), %.1f s CPU, %lld refreshes\n",
+                 steps, wall, 1e3 * wall / static_cast<double>(steps), cpu,
+                 static_cast<long long>(term.refreshes() - r0));
+    io::write_json(argv[3], out);
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "charging_window: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "charging_window: %s\n", e.what());
+    return 1;
+  }
+}
