@@ -337,14 +337,15 @@ struct ElectrostaticsOptions {
   // all of it), for one more far pass per refresh.
   bool far_rate = true;
   // How a measurement adapts the two intervals. true: each by its own error —
-  // the far interval halves when the stale far cache (the near zone
-  // evaluated fresh over it) errs by more than half the tolerance and
-  // doubles below a quarter; the near interval halves when the held forces
-  // err by more than the tolerance and doubles below half (the held forces
-  // carry the far cache's error too, hence its smaller share). false: both
-  // halve when the larger of the two exceeds the tolerance and double when
-  // both are below half of it (measured: the far interval then stays at the
-  // near one's pace, 32 instead of 128 steps on the saturated bed).
+  // when "before" exceeds the tolerance, the far interval halves if the
+  // stale far cache (the near zone evaluated fresh over it) errs by more
+  // than half of it (the held forces carry that error too) and the near
+  // interval if the held forces exceed it; within the tolerance, the far
+  // interval doubles when the stale cache errs by less than a quarter of it,
+  // the near one when the held forces err by less than half. false: both
+  // halve when the larger "before" exceeds the tolerance and double when both
+  // errors are below half of it (measured: the far interval then stays at
+  // the near one's pace, 32 instead of 128 steps on the saturated bed).
   bool adapt_intervals_apart = true;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
