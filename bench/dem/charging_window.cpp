@@ -24,6 +24,7 @@
 #include <ctime>
 #include <string>
 
+#include "bench_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -32,21 +33,8 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
-
-namespace {
-
-double cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-double wall_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-}  // namespace
+using selfcharge::bench::cpu_s;
+using selfcharge::bench::wall_s;
 
 int main(int argc, char** argv) {
   if (argc < 5) {

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -38,14 +39,9 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
+using selfcharge::bench::cpu_s;
 
 namespace {
-
-double cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/charge.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -36,14 +37,9 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
+using selfcharge::bench::cpu_s;
 
 namespace {
-
-double cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 double number_arg(const char* s, const char* what) {
   char* end = nullptr;

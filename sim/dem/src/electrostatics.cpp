@@ -178,6 +178,14 @@ void for_all_sources(const Geometry& g, double lx, double ly, std::size_t i, Emi
   }
 }
 
+// m's quadrupole and octupole from the raw second and third moments.
+inline void set_traceless(Multipole& m, Sym3 s, const Oct& o3) {
+  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
+  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
+  m.s = s;
+  m.o = traceless(o3);
+}
+
 // Multipole (×k_e) of six domain charges kq at offsets off about the centre.
 Multipole multipole_of(const std::array<double, 6>& kq, const std::array<Vec3, 6>& off) {
   Multipole m;
@@ -194,10 +202,7 @@ Multipole multipole_of(const std::array<double, 6>& kq, const std::array<Vec3, 6
     for (int c = 0; c < 10; ++c)
       o3.c[c] += q * comp(v, kOctIdx[c][0]) * comp(v, kOctIdx[c][1]) * comp(v, kOctIdx[c][2]);
   }
-  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
-  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
-  m.s = s;
-  m.o = traceless(o3);
+  set_traceless(m, s, o3);
   return m;
 }
 
@@ -225,10 +230,7 @@ Multipole multipole_rate_of(const std::array<double, 6>& kq, const std::array<Ve
                       comp(p, a) * comp(p, b) * comp(u, e));
     }
   }
-  const double tr3 = (s.xx + s.yy + s.zz) / 3.0;
-  s.xx -= tr3; s.yy -= tr3; s.zz -= tr3;
-  m.s = s;
-  m.o = traceless(o3);
+  set_traceless(m, s, o3);
   return m;
 }
 
