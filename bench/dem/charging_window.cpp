@@ -8,9 +8,9 @@
 // the config's t_end_s). keys: the [electrostatics] options far_rate (0/1),
 // far_interval_steps, near_interval_steps, max_far_interval_steps,
 // far_max_displacement_rel, tolerance, error_check_interval_s,
-// adapt_intervals_apart (0/1); and
-// reset_intervals=1 (start from the options' intervals instead of the
-// checkpoint's adapted ones). The run's own adaptation and error
+// adapt_intervals_apart (0/1), near_inner_rel; reset_intervals=1 (start from the options' intervals instead of the
+// checkpoint's adapted ones) and no_checks=1 (no error measurements in the
+// window: fixed intervals, for the cost alone). The run's own adaptation and error
 // measurements go on as in `selfcharge dem`; reported: CPU and wall time of
 // the window, steps, refreshes, the term's measurements in the window
 // (every row of its check history) and q̄ at both ends. Unlike a resume of
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     if (steps < 1) throw InputError("STEPS must be >= 1");
     DemConfig cfg = base;
     ElectrostaticsOptions& e = cfg.electrostatics;
-    bool reset = false;
+    bool reset = false, no_checks = false;
     io::Json opts = io::Json::object();
     for (int a = 5; a < argc; ++a) {
       const std::string kv = argv[a];
@@ -65,7 +65,9 @@ int main(int argc, char** argv) {
       else if (k == "tolerance") e.tolerance = v;
       else if (k == "error_check_interval_s") e.error_check_interval_s = v;
       else if (k == "adapt_intervals_apart") e.adapt_intervals_apart = v != 0;
+      else if (k == "near_inner_rel") e.near_inner_rel = v;
       else if (k == "reset_intervals") reset = v != 0;
+      else if (k == "no_checks") no_checks = v != 0;
       else throw InputError("unknown key '" + k + "'");
     }
     std::string why;
@@ -74,6 +76,11 @@ int main(int argc, char** argv) {
     if (reset) {
       es.interval_steps = e.far_interval_steps;
       es.near_interval_steps = std::min(e.near_interval_steps, e.far_interval_steps);
+    }
+    if (no_checks) {
+      // Fixed intervals, no direct sums in the window: for the cost alone.
+      es.next_check_step = ~std::uint64_t{0};
+      e.error_check_charge_factor = 0;
     }
     const std::size_t rows0 = es.checks.size() / kCheckColumns;
     auto run = DemRun::from_checkpoint(cfg, cp);

@@ -16,7 +16,12 @@
 //   frozen_q_chi0  frozen charges and χe = 0 (no induced dipoles; the direct
 //                  sum with χe = 0 too): the cache ages by motion only;
 //   rate           as_run with electrostatics.far_rate on (the far cache's
-//                  first-order time derivative, electrostatics.hpp).
+//                  first-order time derivative, electrostatics.hpp);
+//   held           as_run with far_rate, the near zone too evaluated at step 0
+//                  only: the held forces as they age (with the charge and
+//                  dipole corrections the term applies between evaluations);
+//   held_inner_X   the same with electrostatics.near_inner_rel = X (D̄).
+// Every variant but as_run, frozen_q and frozen_q_chi0 has far_rate on.
 // `variants` is a comma list of these (default all). Each term refreshes its
 // far cache at step 0 only (far interval and displacement limit out of
 // reach, no error checks) and evaluates its near zone every step; the error
@@ -81,17 +86,19 @@ int main(int argc, char** argv) {
     out["dt_s"] = dt;
     io::Json res = io::Json::object();
     for (const std::string& v : variants) {
-      if (v != "as_run" && v != "frozen_q" && v != "frozen_q_chi0" && v != "rate")
+      const bool held = v == "held" || v.rfind("held_inner_", 0) == 0;
+      if (v != "as_run" && v != "frozen_q" && v != "frozen_q_chi0" && v != "rate" && !held)
         throw InputError("unknown variant '" + v + "'");
       DemConfig c = cfg;
       ElectrostaticsOptions& e = c.electrostatics;
       e.method = ElectrostaticsMethod::kNearFar;
       e.far_interval_steps = e.max_far_interval_steps = 1 << 30;
-      e.near_interval_steps = 1;
+      e.near_interval_steps = held ? 1 << 30 : 1;
+      e.near_inner_rel = v.rfind("held_inner_", 0) == 0 ? std::atof(v.c_str() + 11) : 0.0;
       e.far_max_displacement_rel = 1e9;
       e.error_check_interval_s = 1e9;
       e.error_check_charge_factor = 0;
-      e.far_rate = v == "rate";
+      e.far_rate = v == "rate" || held;
       if (v == "frozen_q_chi0") c.charging.chi_e = 0;
       const ElectrostaticsModel model = make_electrostatics_model(c, states.front(), rbar);
       ElectrostaticsTerm term(c, model, rbar, dt);

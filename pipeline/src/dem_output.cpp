@@ -248,6 +248,12 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
           {"V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)"});
   w.write(E + "/far_rate", std::span<const double>(e.far_rate), {e.far_rate.size()},
           {"per s", "time derivative of the far cache (far_rate; empty when off)"});
+  w.write(E + "/inner_offset", std::span<const std::int64_t>(e.inner_offset), {e.inner_offset.size()},
+          {"1", "inner zone (near_inner_rel): CSR offsets over targets"});
+  w.write(E + "/inner_source", std::span<const std::int64_t>(e.inner_source), {e.inner_source.size()},
+          {"1", "inner zone: source grain * 25 + image code"});
+  w.write(E + "/inner_geometry", std::span<const double>(e.inner_geometry), {e.inner_geometry.size()},
+          {"m", "inner zone: centres and domain offsets at the last near evaluation (21 per grain)"});
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -301,6 +307,11 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   if (r.exists(E + "/checks")) e.checks = r.read(E + "/checks").data;
   if (r.exists(E + "/near_fields")) e.near_fields = r.read(E + "/near_fields").data;
   if (r.exists(E + "/far_rate")) e.far_rate = r.read(E + "/far_rate").data;
+  if (r.exists(E + "/inner_geometry")) {
+    e.inner_offset = to_i64(r.read(E + "/inner_offset").data);
+    e.inner_source = to_i64(r.read(E + "/inner_source").data);
+    e.inner_geometry = r.read(E + "/inner_geometry").data;
+  }
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");

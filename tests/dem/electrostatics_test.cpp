@@ -431,25 +431,30 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
     sim.step_forward();
     replay.push_back(sim.state());
   }
-  auto run = [&](int threads) {
-    omp_set_num_threads(threads);
-    ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
-                            base.radius_mean_m(), base.dt_s());
-    std::vector<Vec3> all;
-    for (std::size_t k = 0; k < replay.size(); ++k) {
-      std::vector<Vec3> f(replay[k].size()), t(f.size());
-      term.add_forces_at_step(replay[k], k, 0.0, f, t);
-      all.insert(all.end(), f.begin(), f.end());
-      all.insert(all.end(), t.begin(), t.end());
-    }
-    return all;
-  };
-  const std::vector<Vec3> one = run(1), two = run(2);
-  ASSERT_EQ(one.size(), two.size());
-  ASSERT_GE(replay.front().size(), 200u);
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
-  EXPECT_EQ(differ, 0u);
+  // Both with the default near zone and with the inner zone following the
+  // motion between near evaluations (near_inner_rel).
+  for (const double inner : {0.0, 1.25}) {
+    c.electrostatics.near_inner_rel = inner;
+    auto run = [&](int threads) {
+      omp_set_num_threads(threads);
+      ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
+                              base.radius_mean_m(), base.dt_s());
+      std::vector<Vec3> all;
+      for (std::size_t k = 0; k < replay.size(); ++k) {
+        std::vector<Vec3> f(replay[k].size()), t(f.size());
+        term.add_forces_at_step(replay[k], k, 0.0, f, t);
+        all.insert(all.end(), f.begin(), f.end());
+        all.insert(all.end(), t.begin(), t.end());
+      }
+      return all;
+    };
+    const std::vector<Vec3> one = run(1), two = run(2);
+    ASSERT_EQ(one.size(), two.size());
+    ASSERT_GE(replay.front().size(), 200u);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
+    EXPECT_EQ(differ, 0u) << "near_inner_rel = " << inner;
+  }
 }
 
 namespace {
@@ -712,4 +717,109 @@ TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
   EXPECT_NEAR(r2 / r1, 4.0, 0.8);    // O(τ²)
   EXPECT_LT(r1, 0.1 * h1);
   EXPECT_LT(fresh, 0.2 * r1);        // the expansion itself is not what is measured
+}
+
+TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
+  // Two charged grains 1.1 D̄ apart (an inner pair at near_inner_rel 1.25),
+  // moving apart and spinning, χe = 0 (no induced dipoles), in a box so
+  // large that the copies hardly change. The near zone is evaluated at step
+  // 0 only. Held, the forces err by the pair's motion; with the inner zone
+  // the pair's charge–charge forces (all there is here) are those of the
+  // moved grains, so the error falls to the copies' (far, unchanged) share:
+  // against the direct sum at the moved state.
+  const double r = 0.00075, L = 0.2, dt = 1e-5;
+  const Vec3 v0{0.2, -0.1, 0.3}, v1{-0.3, 0.2, -0.1}, w0{900.0, -400.0, 200.0}, w1{-300.0, 700.0, 500.0};
+  auto error = [&](double inner, int age, double* torque_error) {
+    const Vec3 x0{0.1, 0.1, 0.01}, x1 = x0 + 0.0011 * Vec3{2, 1, 2} * (1.0 / 3.0) * 1.5;
+    DemConfig c = Scene({Grain(x0, v0, r), Grain(x1, v1, r)}, L);
+    c.charging.chi_e = 0.0;
+    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
+    c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
+    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+    c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 1 << 20;
+    c.electrostatics.near_interval_steps = 1 << 20;
+    c.electrostatics.far_max_displacement_rel = 1e9;
+    c.electrostatics.error_check_interval_s = 1e9;
+    c.electrostatics.error_check_charge_factor = 0;
+    c.electrostatics.near_inner_rel = inner;
+    GrainState s = state_of(c);
+    s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
+    s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
+    const ElectrostaticsModel m = model_for(c, s);
+    ElectrostaticsTerm term(c, m, r, dt);
+    std::vector<Vec3> f(2), t(2);
+    term.add_forces_at_step(s, 0, 0.0, f, t);
+    const double tau = age * dt;
+    const Vec3 v[2] = {v0, v1}, w[2] = {w0, w1};
+    for (std::size_t i = 0; i < 2; ++i) {
+      s.position_m[i] = s.position_m[i] + tau * v[i];
+      s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
+    }
+    f.assign(2, Vec3{});
+    t.assign(2, Vec3{});
+    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
+    const ElectrostaticsResult ref = evaluate_direct(s, m);
+    if (torque_error) *torque_error = rms_relative_error(t, ref.torque_Nm);
+    return rms_relative_error(f, ref.force_N);
+  };
+  double th = 0, ti = 0;
+  const double held = error(0.0, 20, &th), inner = error(1.25, 20, &ti);
+  std::printf("touching pair after 0.2 ms (moved ~0.07 mm, turned ~0.2 rad): force error held %.2e, "
+              "with the inner zone %.2e; torque error %.2e / %.2e\n", held, inner, th, ti);
+  EXPECT_GT(held, 1e-2);  // the motion matters at this age
+  EXPECT_LT(inner, 1e-5 * held);  // what is left: the copies 0.2 m away
+  EXPECT_LT(ti, 1e-5 * th);
+}
+
+TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
+  // The agitated snapshot replayed with the far cache carrying its rate and
+  // the near zone held for 32 steps: at the first measurement the held
+  // forces err far more than the near zone evaluated fresh over the far
+  // cache (h > 2 f). With a tolerance between them the rule of
+  // adapt_intervals_apart moves only the interval at fault: over the
+  // tolerance (2 f < tol < h) the near interval halves and the far one
+  // stays; within it (h < tol, f < tol / 4) the far interval doubles and
+  // the near one stays. The joint rule halves both in the first case.
+  Simulation& base = agitated_snapshot();
+  auto first_check = [&](double tol, bool apart) {
+    DemConfig c = base.config();
+    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+    c.electrostatics.tolerance = tol;
+    c.electrostatics.far_interval_steps = 32;
+    c.electrostatics.near_interval_steps = 32;
+    c.electrostatics.error_check_interval_s = 32 * base.dt_s();
+    c.electrostatics.error_check_charge_factor = 0;
+    c.electrostatics.adapt_intervals_apart = apart;
+    ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
+                            base.radius_mean_m(), base.dt_s());
+    Simulation sim(c);
+    sim.mutable_state() = base.state();
+    sim.set_kicks_enabled(true);
+    sim.reinitialise();
+    std::vector<Vec3> f(sim.state().size()), t(sim.state().size());
+    for (int k = 0; k < 40 && term.error_checks() == 0; ++k) {
+      sim.step_forward();
+      term.add_forces_at_step(sim.state(), sim.step(), sim.time_s(), f, t);
+    }
+    EXPECT_EQ(term.error_checks(), 1);
+    const auto h = term.check_history();
+    return std::array<double, 4>{h[4], h[5], h[6], h[7]};  // fresh near, held, far and near interval
+  };
+  const auto m = first_check(0.9, true);
+  const double fr = m[0], held = m[1];
+  std::printf("first measurement: near fresh over the far cache %.2e, held forces %.2e\n", fr, held);
+  ASSERT_GT(held, 2.5 * fr);
+  const double over = 0.5 * (2.0 * fr + held);  // 2 f < tol < h
+  const auto a = first_check(over, true);
+  EXPECT_EQ(a[0], fr);  // the same replay measures the same
+  EXPECT_EQ(a[2], 32.0);
+  EXPECT_EQ(a[3], 16.0);
+  const auto j = first_check(over, false);
+  EXPECT_EQ(j[2], 16.0);
+  EXPECT_EQ(j[3], 16.0);
+  const double within = std::max(1.01 * held, 4.01 * fr);  // h < tol ≤ 2 h, f < tol / 4
+  ASSERT_LT(within, 2.0 * held);
+  const auto b = first_check(within, true);
+  EXPECT_EQ(b[2], 64.0);
+  EXPECT_EQ(b[3], 32.0);
 }

@@ -2,8 +2,10 @@
 (h5compare.py: every group, dataset and attribute of every .h5 file the run
 leaves, wall-clock fields excepted):
 
-  dem direct|near_far   a charging bed (130 grains: the electrostatics' team
-                        threshold is 128 targets) with the threaded loops forced
+  dem direct|near_far|near_far_inner
+                        a charging bed (130 grains: the electrostatics' team
+                        threshold is 128 targets; near_far_inner: near_far
+                        with electrostatics.near_inner_rel = 1.25) with the threaded loops forced
                         ([execution] parallel_min_grains = 0), run with
                         OMP_NUM_THREADS=1 and =2; and a run stopped part-way
                         (--max-steps, then SIGINT) and resumed (--resume) with the
@@ -63,12 +65,15 @@ def same_outputs(dir_a, dir_b, what, skip=("checkpoint.h5",)):
 
 def dem(method, d):
     cfg = os.path.join(d, "bed.toml")
+    # near_far_inner: near_far with the inner zone following the motion
+    # between near evaluations (its state is in the checkpoint too).
+    extra = "near_inner_rel = 1.25\n" if method == "near_far_inner" else ""
     with open(cfg, "w") as f:
         # 1.5 ms: about 800 steps, the bed's first floor contacts charge it.
         f.write("[box]\nlx_m = 0.012\nly_m = 0.012\n[bed]\ngrains = 130\n"
                 "[run]\nsettle_max_s = 0.001\nt_end_s = 0.0015\n"
                 "[charging]\nchi_e = 1.0\neta = 1.0\n"
-                f"[electrostatics]\nmethod = \"{method}\"\n"
+                f"[electrostatics]\nmethod = \"{method.replace('_inner', '')}\"\n{extra}"
                 "[execution]\nparallel_min_grains = 0\n"
                 "[output]\nsnapshot_interval_s = 0.0005\ncheckpoint_interval_s = 0.0005\n")
     one, two = os.path.join(d, "t1"), os.path.join(d, "t2")

@@ -929,6 +929,11 @@ struct ElectrostaticsTerm::Impl {
   void correct_for_charge_changes(const GrainState& s, bool far_only = false, double tau = 0.0);
   void follow_dipoles(const Geometry& g, const std::vector<std::pair<std::size_t, Vec3>>& dps);
   void hold_charges(const GrainState& s);
+  // near_inner_rel: the inner pairs and the geometry of the near evaluation
+  // just made, and the change of their charge–charge forces since.
+  bool inner_on() const { return opt.near_inner_rel > 0 && !st.inner_offset.empty(); }
+  void hold_inner(const GrainState& s);
+  double add_inner_change(const GrainState& s, std::span<Vec3> f, std::span<Vec3> t) const;
 };
 
 ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel model,
@@ -1283,14 +1288,15 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
   // the charges changed since the last evaluation already followed.
   if (st.near_valid && opt.near_charge_updates) correct_for_charge_changes(s, false, tau_at(step));
   double before_fresh_near = 0, before_held = 0;
-  if (st.cache_valid) {
-    evaluate_near_far(s, f, t, tau_at(step));
-    before_fresh_near = rms_relative_error(f, ref.force_N);
-  }
   if (st.near_valid) {
     std::vector<Vec3> held(s.size()), held_t(s.size());
     applied(step, s.size(), held, held_t, false);
+    add_inner_change(s, held, held_t);
     before_held = rms_relative_error(held, ref.force_N);
+  }
+  if (st.cache_valid) {
+    evaluate_near_far(s, f, t, tau_at(step));
+    before_fresh_near = rms_relative_error(f, ref.force_N);
   }
   const double before = std::max(before_fresh_near, before_held);
   refresh(s, step);
@@ -1446,10 +1452,115 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.near_valid = 1;
     m.st.last_near_step = step;
     m.hold_charges(state);
+    m.hold_inner(state);
   } else if (m.opt.near_charge_updates) {
     m.correct_for_charge_changes(state, false, m.tau_at(step));
   }
   m.energy = m.applied(step, n, force_N, torque_Nm, true);
+  if (!near_due) m.energy += m.add_inner_change(state, force_N, torque_Nm);
+}
+
+void ElectrostaticsTerm::Impl::hold_inner(const GrainState& s) {
+  st.inner_offset.clear();
+  st.inner_source.clear();
+  st.inner_geometry.clear();
+  if (!(opt.near_inner_rel > 0)) return;
+  const std::size_t n = s.size();
+  const double lx = model.lx_m, ly = model.ly_m;
+  const double r2 = std::pow(opt.near_inner_rel * 2.0 * radius_mean, 2);
+  const std::vector<Vec3> u = unwrapped(s);
+  const Geometry g = make_geometry(s, model, &u);
+  st.inner_offset.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+      const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
+      const Vec3 d = near_entry(code, g, lx, ly).c - g.x[i];
+      if (dot(d, d) < r2) st.inner_source.push_back(code);
+    }
+    st.inner_offset[i + 1] = static_cast<std::int64_t>(st.inner_source.size());
+  }
+  st.inner_geometry.resize(21 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* r = &st.inner_geometry[21 * i];
+    r[0] = g.x[i].x; r[1] = g.x[i].y; r[2] = g.x[i].z;
+    for (int k = 0; k < 6; ++k) {
+      r[3 + 3 * k] = g.off[i][k].x; r[4 + 3 * k] = g.off[i][k].y; r[5 + 3 * k] = g.off[i][k].z;
+    }
+  }
+}
+
+// F_qq,inner(now) − F_qq,inner(at the near evaluation), both with the present
+// charges: what the grains' motion since then changed in the inner pairs'
+// charge–charge forces (the held forces and their charge corrections
+// already carry the present charges at the evaluation's positions, to first
+// order in Δq's position). Returns the energy change of the same pairs.
+double ElectrostaticsTerm::Impl::add_inner_change(const GrainState& s, std::span<Vec3> f,
+                                                  std::span<Vec3> t) const {
+  if (!inner_on()) return 0.0;
+  const std::size_t n = s.size();
+  const double lx = model.lx_m, ly = model.ly_m, eps2 = model.softening_m * model.softening_m;
+  const std::vector<Vec3> u = unwrapped(s);
+  const Geometry now = make_geometry(s, model, &u);
+  Geometry then = now;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* r = &st.inner_geometry[21 * i];
+    then.x[i] = {r[0], r[1], r[2]};
+    for (int k = 0; k < 6; ++k) then.off[i][k] = {r[3 + 3 * k], r[4 + 3 * k], r[5 + 3 * k]};
+  }
+  auto inner_of = [&](const Geometry& g) {
+    return [&, gp = &g](std::size_t i, auto&& emit) {
+      for (auto e = st.inner_offset[i]; e < st.inner_offset[i + 1]; ++e)
+        emit(near_entry(st.inner_source[static_cast<std::size_t>(e)], *gp, lx, ly));
+    };
+  };
+  std::vector<Vec3> f1, t1, f0, t0;
+  std::vector<double> u1, u0;
+  // On the permanent charges: the inner sources' charges and their induced
+  // dipoles as held (the charges' forces; torques from them only).
+  charge_forces(now, dipoles, eps2, inner_of(now), f1, t1, u1);
+  charge_forces(then, dipoles, eps2, inner_of(then), f0, t0, u0);
+  double du = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    f[i] += f1[i] - f0[i];
+    t[i] += t1[i] - t0[i];
+    du += u1[i] - u0[i];
+  }
+  if (!polarisable(model)) return du;
+  // On the held dipoles: (p·∇)E⁰ of the inner sources' charges at the centre,
+  // now against then (U_pol = −½ p·E⁰ changes by −½ p·ΔE⁰).
+  const long ln = static_cast<long>(n);
+  std::vector<double> dup(n, 0.0);
+#pragma omp parallel if (n >= kParallelTargets)
+  {
+    kernels::ChargeBatch cb;
+#pragma omp for schedule(static)
+    for (long li = 0; li < ln; ++li) {
+      const auto i = static_cast<std::size_t>(li);
+      const Vec3 p = dipoles[i];
+      if (p.x == 0.0 && p.y == 0.0 && p.z == 0.0) continue;
+      if (st.inner_offset[i] == st.inner_offset[i + 1]) continue;
+      Vec3 fe[2];
+      Vec3 ee[2];
+      const Geometry* gs[2] = {&now, &then};
+      for (int w = 0; w < 2; ++w) {
+        const Geometry& g = *gs[w];
+        cb.clear();
+        for (auto e = st.inner_offset[i]; e < st.inner_offset[i + 1]; ++e) {
+          const Source src = near_entry(st.inner_source[static_cast<std::size_t>(e)], g, lx, ly);
+          push_charges(cb, g.kq[src.j], g.off[src.j], src.c);
+        }
+        double fg[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+        const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+        kernels::add_charge_field_grad(at, cb, fg);
+        fe[w] = mul(Sym3{fg[3], fg[4], fg[5], fg[6], fg[7], fg[8]}, p);
+        ee[w] = Vec3{fg[0], fg[1], fg[2]};
+      }
+      f[i] += fe[0] - fe[1];
+      dup[i] = -0.5 * dot(p, ee[0] - ee[1]);
+    }
+  }
+  for (double v : dup) du += v;
+  return du;
 }
 
 void ElectrostaticsTerm::Impl::hold_charges(const GrainState& s) {
@@ -1806,6 +1917,10 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
   if ((st.near_valid && st.held.size() != 6 * n) || (st.prev_valid && st.held_prev.size() != 6 * n) ||
       (st.near_valid && !st.held_charges_C.empty() && st.held_charges_C.size() != 6 * n))
     throw InputError("electrostatics checkpoint state: held forces do not match the grains");
+  if (!st.inner_offset.empty() &&
+      (st.inner_offset.size() != n + 1 || st.inner_geometry.size() != 21 * n ||
+       static_cast<std::size_t>(st.inner_offset.back()) != st.inner_source.size()))
+    throw InputError("electrostatics checkpoint state: the inner zone does not match the grains");
   // A rate is rebuilt at the next refresh; until then an absent one means none.
   if (!st.far_rate.empty() && st.far_rate.size() != st.far.size())
     throw InputError("electrostatics checkpoint state: the far-cache rate does not match the far cache");

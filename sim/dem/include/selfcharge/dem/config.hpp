@@ -347,6 +347,15 @@ struct ElectrostaticsOptions {
   // errors are below half of it (measured: the far interval then stays at
   // the near one's pace, 32 instead of 128 steps on the saturated bed).
   bool adapt_intervals_apart = true;
+  // Inner zone: near pairs whose centres are closer than this many D̄ at a
+  // near evaluation have the change of their charge–charge forces and
+  // torques since that evaluation added at every step in between (their
+  // domains at the present positions and orientations against those of the
+  // evaluation, with the present charges); the rest of the near zone and
+  // the induced dipoles' forces stay held. Touching grains' facing domains
+  // are 0.2–0.5 mm apart and turn with the grains: their forces age fastest.
+  // 0: off (all near forces held).
+  double near_inner_rel = 0.0;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
   double far_max_displacement_rel = 0.2;

@@ -63,7 +63,9 @@
 //    same pass over the charges' moment rates). The near zone every near_interval_steps, the forces and
 //    torques in between extrapolated linearly from the last two near
 //    evaluations when both saw the same far cache (near_extrapolate), held
-//    otherwise. Charges changed by neutralisation between evaluations reach
+//    otherwise; with near_inner_rel, the inner pairs' forces (charges and
+//    the held dipoles) follow the grains' motion at every step in between.
+//    Charges changed by neutralisation between evaluations reach
 //    the held forces at once: exactly in the changed grains' near zones
 //    (near_charge_updates) and through the changed grains' Δq multipoles in
 //    every target's far cache (far_charge_updates). The term measures its
@@ -160,6 +162,12 @@ struct ElectrostaticsState {
   // far_rate: the far cache's time derivative (same layout as `far`, per
   // second; empty when off).
   std::vector<double> far_rate;
+  // near_inner_rel: the inner pairs of the last near evaluation (CSR over
+  // targets, codes as near_source) and the grains' geometry then (21 per
+  // grain: centre, unwrapped as the near list's, and the six domain offsets).
+  std::vector<std::int64_t> inner_offset;
+  std::vector<std::int64_t> inner_source;
+  std::vector<double> inner_geometry;
 };
 inline constexpr std::size_t kCheckColumns = 10;
 
