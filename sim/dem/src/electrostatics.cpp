@@ -934,6 +934,21 @@ struct ElectrostaticsTerm::Impl {
   bool inner_on() const { return opt.near_inner_rel > 0 && !st.inner_offset.empty(); }
   void hold_inner(const GrainState& s);
   double add_inner_change(const GrainState& s, std::span<Vec3> f, std::span<Vec3> t) const;
+  struct InnerForces {
+    Vec3 f{}, t{};
+    double u = 0;
+  };
+  InnerForces inner_target(const Geometry& g, std::size_t i, const std::vector<Vec3>& p, kernels::ChargeBatch& cb,
+                           kernels::DipoleBatch& db) const;
+  // The evaluation's side of add_inner_change per target, with the charges
+  // and dipoles it was made with (derived from the state: not checkpointed,
+  // rebuilt in full after a resume, with the same result).
+  struct InnerCache {
+    std::vector<InnerForces> then;
+    std::vector<std::array<double, 6>> q;
+    std::vector<Vec3> p;
+  };
+  mutable InnerCache inner_cache;
 };
 
 ElectrostaticsTerm::ElectrostaticsTerm(const DemConfig& cfg, ElectrostaticsModel model,
@@ -1461,6 +1476,7 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
 }
 
 void ElectrostaticsTerm::Impl::hold_inner(const GrainState& s) {
+  inner_cache = InnerCache{};
   st.inner_offset.clear();
   st.inner_source.clear();
   st.inner_geometry.clear();
@@ -1489,78 +1505,122 @@ void ElectrostaticsTerm::Impl::hold_inner(const GrainState& s) {
   }
 }
 
-// F_qq,inner(now) − F_qq,inner(at the near evaluation), both with the present
-// charges: what the grains' motion since then changed in the inner pairs'
-// charge–charge forces (the held forces and their charge corrections
-// already carry the present charges at the evaluation's positions, to first
-// order in Δq's position). Returns the energy change of the same pairs.
+// One target's inner forces in geometry g with dipoles p: on its charges
+// from the inner sources' charges and dipoles (force, torque, ½ Σ q φ), and
+// on its dipole from their charges ((p·∇)E⁰ and E⁰ at the centre).
+ElectrostaticsTerm::Impl::InnerForces ElectrostaticsTerm::Impl::inner_target(
+    const Geometry& g, std::size_t i, const std::vector<Vec3>& p, kernels::ChargeBatch& cb,
+    kernels::DipoleBatch& db) const {
+  const double lx = model.lx_m, ly = model.ly_m, eps2 = model.softening_m * model.softening_m;
+  InnerForces o;
+  cb.clear();
+  db.clear();
+  for (auto e = st.inner_offset[i]; e < st.inner_offset[i + 1]; ++e) {
+    const Source src = near_entry(st.inner_source[static_cast<std::size_t>(e)], g, lx, ly);
+    push_charges(cb, g.kq[src.j], g.off[src.j], src.c);
+    const Vec3 kp = kE * p[src.j];
+    if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) db.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
+  }
+  if (cb.size() == 0 && db.size() == 0) return o;
+  for (int k = 0; k < 6; ++k) {
+    if (g.kq[i][k] == 0.0) continue;
+    const Vec3 atv = g.x[i] + g.off[i][k];
+    const double at[3] = {atv.x, atv.y, atv.z};
+    double e[4] = {0, 0, 0, 0};
+    kernels::add_soft_charge_and_dipole_field(at, cb, eps2, db, e);
+    const double q = g.kq[i][k] / kE;
+    const Vec3 fk = q * Vec3{e[0], e[1], e[2]};
+    o.f += fk;
+    o.t += cross(g.off[i][k], fk);
+    o.u += 0.5 * q * e[3];
+  }
+  const Vec3 pi = p[i];
+  if (cb.size() > 0 && (pi.x != 0.0 || pi.y != 0.0 || pi.z != 0.0)) {
+    double fg[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
+    kernels::add_charge_field_grad(at, cb, fg);
+    o.f += mul(Sym3{fg[3], fg[4], fg[5], fg[6], fg[7], fg[8]}, pi);
+    o.u -= 0.5 * dot(pi, Vec3{fg[0], fg[1], fg[2]});
+  }
+  return o;
+}
+
+// F_inner(now) − F_inner(at the near evaluation), both with the present
+// charges and dipoles: what the grains' motion since then changed in the
+// inner pairs' forces (the held forces and their charge corrections already
+// carry the present charges at the evaluation's positions, to first order
+// in Δq's position). The evaluation's side is kept per target and redone
+// only for targets whose own or inner sources' charges or dipoles changed.
+// Returns the energy change of the same pairs.
 double ElectrostaticsTerm::Impl::add_inner_change(const GrainState& s, std::span<Vec3> f,
                                                   std::span<Vec3> t) const {
   if (!inner_on()) return 0.0;
   const std::size_t n = s.size();
-  const double lx = model.lx_m, ly = model.ly_m, eps2 = model.softening_m * model.softening_m;
   const std::vector<Vec3> u = unwrapped(s);
   const Geometry now = make_geometry(s, model, &u);
-  Geometry then = now;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double* r = &st.inner_geometry[21 * i];
-    then.x[i] = {r[0], r[1], r[2]};
-    for (int k = 0; k < 6; ++k) then.off[i][k] = {r[3 + 3 * k], r[4 + 3 * k], r[5 + 3 * k]};
+  // The evaluation's side: redo the targets touched by a change since it was
+  // last made (all of them after a new near evaluation).
+  InnerCache& c = inner_cache;
+  std::vector<std::uint32_t> redo;
+  if (c.then.size() != n) {
+    c.then.assign(n, InnerForces{});
+    c.q.assign(n, {});
+    c.p.assign(n, Vec3{});
+    for (std::size_t i = 0; i < n; ++i) redo.push_back(static_cast<std::uint32_t>(i));
+  } else {
+    std::vector<char> mark(n, 0);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3& pj = dipoles[j];
+      if (s.charges_C[j] == c.q[j] && pj.x == c.p[j].x && pj.y == c.p[j].y && pj.z == c.p[j].z) continue;
+      mark[j] = 1;
+      for (auto e = st.inner_offset[j]; e < st.inner_offset[j + 1]; ++e)
+        mark[static_cast<std::size_t>(st.inner_source[static_cast<std::size_t>(e)] / 25)] = 1;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (mark[i]) redo.push_back(static_cast<std::uint32_t>(i));
   }
-  auto inner_of = [&](const Geometry& g) {
-    return [&, gp = &g](std::size_t i, auto&& emit) {
-      for (auto e = st.inner_offset[i]; e < st.inner_offset[i + 1]; ++e)
-        emit(near_entry(st.inner_source[static_cast<std::size_t>(e)], *gp, lx, ly));
-    };
-  };
-  std::vector<Vec3> f1, t1, f0, t0;
-  std::vector<double> u1, u0;
-  // On the permanent charges: the inner sources' charges and their induced
-  // dipoles as held (the charges' forces; torques from them only).
-  charge_forces(now, dipoles, eps2, inner_of(now), f1, t1, u1);
-  charge_forces(then, dipoles, eps2, inner_of(then), f0, t0, u0);
-  double du = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    f[i] += f1[i] - f0[i];
-    t[i] += t1[i] - t0[i];
-    du += u1[i] - u0[i];
+  if (!redo.empty()) {
+    Geometry then = now;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double* r = &st.inner_geometry[21 * i];
+      then.x[i] = {r[0], r[1], r[2]};
+      for (int k = 0; k < 6; ++k) then.off[i][k] = {r[3 + 3 * k], r[4 + 3 * k], r[5 + 3 * k]};
+    }
+    const long lr = static_cast<long>(redo.size());
+#pragma omp parallel if (redo.size() >= kParallelTargets)
+    {
+      kernels::ChargeBatch cb;
+      kernels::DipoleBatch db;
+#pragma omp for schedule(static)
+      for (long li = 0; li < lr; ++li) {
+        const std::size_t i = redo[static_cast<std::size_t>(li)];
+        c.then[i] = inner_target(then, i, dipoles, cb, db);
+      }
+    }
+    for (const std::uint32_t i : redo) {
+      c.q[i] = s.charges_C[i];
+      c.p[i] = dipoles[i];
+    }
   }
-  if (!polarisable(model)) return du;
-  // On the held dipoles: (p·∇)E⁰ of the inner sources' charges at the centre,
-  // now against then (U_pol = −½ p·E⁰ changes by −½ p·ΔE⁰).
+  std::vector<double> du(n, 0.0);
   const long ln = static_cast<long>(n);
-  std::vector<double> dup(n, 0.0);
 #pragma omp parallel if (n >= kParallelTargets)
   {
     kernels::ChargeBatch cb;
+    kernels::DipoleBatch db;
 #pragma omp for schedule(static)
     for (long li = 0; li < ln; ++li) {
       const auto i = static_cast<std::size_t>(li);
-      const Vec3 p = dipoles[i];
-      if (p.x == 0.0 && p.y == 0.0 && p.z == 0.0) continue;
       if (st.inner_offset[i] == st.inner_offset[i + 1]) continue;
-      Vec3 fe[2];
-      Vec3 ee[2];
-      const Geometry* gs[2] = {&now, &then};
-      for (int w = 0; w < 2; ++w) {
-        const Geometry& g = *gs[w];
-        cb.clear();
-        for (auto e = st.inner_offset[i]; e < st.inner_offset[i + 1]; ++e) {
-          const Source src = near_entry(st.inner_source[static_cast<std::size_t>(e)], g, lx, ly);
-          push_charges(cb, g.kq[src.j], g.off[src.j], src.c);
-        }
-        double fg[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-        const double at[3] = {g.x[i].x, g.x[i].y, g.x[i].z};
-        kernels::add_charge_field_grad(at, cb, fg);
-        fe[w] = mul(Sym3{fg[3], fg[4], fg[5], fg[6], fg[7], fg[8]}, p);
-        ee[w] = Vec3{fg[0], fg[1], fg[2]};
-      }
-      f[i] += fe[0] - fe[1];
-      dup[i] = -0.5 * dot(p, ee[0] - ee[1]);
+      const InnerForces a = inner_target(now, i, dipoles, cb, db), &b = c.then[i];
+      f[i] += a.f - b.f;
+      t[i] += a.t - b.t;
+      du[i] = a.u - b.u;
     }
   }
-  for (double v : dup) du += v;
-  return du;
+  double sum = 0;
+  for (double v : du) sum += v;
+  return sum;
 }
 
 void ElectrostaticsTerm::Impl::hold_charges(const GrainState& s) {
@@ -1926,6 +1986,7 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
     throw InputError("electrostatics checkpoint state: the far-cache rate does not match the far cache");
   m.st = st;
   m.st.dipole_Cm.clear();
+  m.inner_cache = Impl::InnerCache{};
   m.energy = st.energy_J;
   m.dipoles.resize(n);
   for (std::size_t i = 0; i < n; ++i)

@@ -348,13 +348,16 @@ struct ElectrostaticsOptions {
   // the near one's pace, 32 instead of 128 steps on the saturated bed).
   bool adapt_intervals_apart = true;
   // Inner zone: near pairs whose centres are closer than this many D̄ at a
-  // near evaluation have the change of their charge–charge forces and
-  // torques since that evaluation added at every step in between (their
-  // domains at the present positions and orientations against those of the
-  // evaluation, with the present charges); the rest of the near zone and
-  // the induced dipoles' forces stay held. Touching grains' facing domains
-  // are 0.2–0.5 mm apart and turn with the grains: their forces age fastest.
-  // 0: off (all near forces held).
+  // near evaluation have the change of their forces since that evaluation
+  // added at every step in between — on the charges from the neighbours'
+  // charges and held induced dipoles, on the held dipoles from the
+  // neighbours' charges — at the present positions and orientations against
+  // those of the evaluation, with the present charges; the rest of the near
+  // zone stays held. Touching grains' facing domains are 0.2–0.5 mm apart
+  // and turn with the grains: their forces age fastest. Measured on the
+  // saturated charging bed at 1.25: the held forces' error divided by ~3,
+  // for ~1 ms per step on one thread; the adaptive run 5% faster but nearer
+  // its tolerance (docs/charging.md, "The stale far cache"). 0: off.
   double near_inner_rel = 0.0;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
