@@ -111,10 +111,12 @@ int main(int argc, char** argv) {
     const auto h = term.check_history();
     for (std::size_t r = rows0; r < h.size() / kCheckColumns; ++r) {
       const double* c = &h[r * kCheckColumns];
-      rows.push_back({{"t_s", c[1]}, {"before", c[2]}, {"after", c[3]}, {"before_fresh_near", c[4]},
-                      {"before_held", c[5]}, {"far_interval", c[6]}, {"near_interval", c[7]}});
-      std::fprintf(stderr, "  t %.4f s  before %.2e (far %.2e, held %.2e)  after %.2e  -> %g / %g\n", c[1], c[2],
-                   c[4], c[5], c[3], c[6], c[7]);
+      rows.push_back({{"t_s", c[kCheckTime]}, {"before", c[kCheckBefore]}, {"after", c[kCheckAfter]},
+                      {"before_fresh_near", c[kCheckBeforeFreshNear]}, {"before_held", c[kCheckBeforeHeld]},
+                      {"far_interval", c[kCheckFarInterval]}, {"near_interval", c[kCheckNearInterval]}});
+      std::fprintf(stderr, "  t %.4f s  before %.2e (far %.2e, held %.2e)  after %.2e  -> %g / %g\n", c[kCheckTime],
+                   c[kCheckBefore], c[kCheckBeforeFreshNear], c[kCheckBeforeHeld], c[kCheckAfter],
+                   c[kCheckFarInterval], c[kCheckNearInterval]);
     }
     out["checks"] = rows;
     std::fprintf(stderr, "charging_window: %ld steps, %.1f s wall (%.2f ms/step), %.1f s CPU, %lld refreshes\n",

@@ -342,16 +342,18 @@ void write_error_checks(io::H5Writer& w, std::span<const double> rows) {
     const char* long_name;
   };
   const Col cols[] = {
-      {"time_s", 1, "s", "time of the measurement (at a far refresh)"},
-      {"step", 0, "1", "simulation step"},
-      {"error_before_refresh", 2, "1", "RMS relative force error against the direct sum, stalest forces"},
-      {"error_after_refresh", 3, "1", "RMS relative force error against the direct sum, right after the refresh"},
-      {"error_before_refresh_fresh_near", 4, "1", "the same, near zone evaluated now over the stale far cache"},
-      {"error_before_refresh_held", 5, "1", "the same, the held (extrapolated) near-zone forces"},
-      {"far_interval_steps", 6, "1", "far-refresh interval after the measurement"},
-      {"near_interval_steps", 7, "1", "near-zone interval after the measurement"},
-      {"near_cutoff_m", 8, "m", "near-zone radius after the measurement"},
-      {"sum_abs_charge_C", 9, "C", "sum of |domain charge| over the bed"},
+      {"time_s", dem::kCheckTime, "s", "time of the measurement (at a far refresh)"},
+      {"step", dem::kCheckStep, "1", "simulation step"},
+      {"error_before_refresh", dem::kCheckBefore, "1", "RMS relative force error against the direct sum, stalest forces"},
+      {"error_after_refresh", dem::kCheckAfter, "1",
+       "RMS relative force error against the direct sum, right after the refresh"},
+      {"error_before_refresh_fresh_near", dem::kCheckBeforeFreshNear, "1",
+       "the same, near zone evaluated now over the stale far cache"},
+      {"error_before_refresh_held", dem::kCheckBeforeHeld, "1", "the same, the held (extrapolated) near-zone forces"},
+      {"far_interval_steps", dem::kCheckFarInterval, "1", "far-refresh interval after the measurement"},
+      {"near_interval_steps", dem::kCheckNearInterval, "1", "near-zone interval after the measurement"},
+      {"near_cutoff_m", dem::kCheckNearCutoff, "m", "near-zone radius after the measurement"},
+      {"sum_abs_charge_C", dem::kCheckSumAbsCharge, "C", "sum of |domain charge| over the bed"},
   };
   for (const auto& c : cols) {
     const auto v = col(c.k);

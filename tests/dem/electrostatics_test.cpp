@@ -647,7 +647,7 @@ TEST(Electrostatics, NearFarMeasuresItsErrorWhenTheBedsChargeHasGrownByTheFactor
     for (const auto& q : (factor > 0 ? st : s0).charges_C)
       for (double v : q) sq += std::abs(v);
     if (!h.empty()) {
-      EXPECT_DOUBLE_EQ(h[h.size() - 1], sq);
+      EXPECT_DOUBLE_EQ(h[h.size() - kCheckColumns + kCheckSumAbsCharge], sq);
     }
     return checks;
   };
@@ -803,7 +803,8 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
     }
     EXPECT_EQ(term.error_checks(), 1);
     const auto h = term.check_history();
-    return std::array<double, 4>{h[4], h[5], h[6], h[7]};  // fresh near, held, far and near interval
+    return std::array<double, 4>{h[kCheckBeforeFreshNear], h[kCheckBeforeHeld], h[kCheckFarInterval],
+                                 h[kCheckNearInterval]};
   };
   const auto m = first_check(0.9, true);
   const double fr = m[0], held = m[1];

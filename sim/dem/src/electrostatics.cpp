@@ -1285,7 +1285,7 @@ bool ElectrostaticsTerm::Impl::check_due(std::uint64_t step, double sum_abs_q) c
   if (step >= st.next_check_step) return true;
   const double c = opt.error_check_charge_factor;
   if (c <= 0 || st.checks.empty()) return false;
-  const double last = st.checks.back() /* Σ|q| column */;
+  const double last = st.checks[st.checks.size() - kCheckColumns + kCheckSumAbsCharge];
   if (!(last > 0)) return sum_abs_q > 0;
   const double r = sum_abs_q / last;
   return r >= 1 + c || r * (1 + c) <= 1;
@@ -1371,7 +1371,8 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     int same = 0;
     for (std::size_t r = st.checks.size() / kCheckColumns; r-- > 0 && same < 40;) {
       const double* row = &st.checks[r * kCheckColumns];
-      if (row[6] != static_cast<double>(st.interval_steps) || row[7] != static_cast<double>(st.near_interval_steps))
+      if (row[kCheckFarInterval] != static_cast<double>(st.interval_steps) ||
+          row[kCheckNearInterval] != static_cast<double>(st.near_interval_steps))
         break;
       ++same;
     }

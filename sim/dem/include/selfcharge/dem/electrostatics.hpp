@@ -170,6 +170,19 @@ struct ElectrostaticsState {
   std::vector<double> inner_geometry;
 };
 inline constexpr std::size_t kCheckColumns = 10;
+// The columns of a row of ElectrostaticsState::checks.
+enum CheckColumn : std::size_t {
+  kCheckStep = 0,
+  kCheckTime = 1,
+  kCheckBefore = 2,            // the larger of the next two
+  kCheckAfter = 3,
+  kCheckBeforeFreshNear = 4,   // near zone evaluated now over the stale far cache
+  kCheckBeforeHeld = 5,        // the held near forces
+  kCheckFarInterval = 6,       // intervals and near cutoff it left
+  kCheckNearInterval = 7,
+  kCheckNearCutoff = 8,
+  kCheckSumAbsCharge = 9,      // the bed's Σ|q| (C)
+};
 
 class ElectrostaticsTerm : public ForceTerm {
  public:
