@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <memory>
 
 #include "dem_test_util.hpp"
 #include "selfcharge/core/constants.hpp"
@@ -233,6 +234,16 @@ Simulation& agitated_snapshot() {
   }
   return *sim;
 }
+
+// A simulation with config c continuing from base's state, kicks on: the
+// replays below feed its steps to terms under test.
+std::unique_ptr<Simulation> continued(const Simulation& base, const DemConfig& c) {
+  auto sim = std::make_unique<Simulation>(c);
+  sim->mutable_state() = base.state();
+  sim->set_kicks_enabled(true);
+  sim->reinitialise();
+  return sim;
+}
 }  // namespace
 
 TEST(Electrostatics, DirectSumIsBitIdenticalOnOneAndTwoThreads) {
@@ -262,10 +273,8 @@ TEST(Electrostatics, NearFarStaysWithinItsToleranceOfTheDirectSumOnAnAgitatedBed
   ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
                           base.radius_mean_m(), base.dt_s());
   // Replay 300 steps of the bed's own motion into the term.
-  Simulation sim(c);
-  sim.mutable_state() = base.state();
-  sim.set_kicks_enabled(true);
-  sim.reinitialise();
+  std::unique_ptr<Simulation> simp = continued(base, c);
+  Simulation& sim = *simp;
   std::vector<Vec3> f(sim.state().size()), t(sim.state().size());
   for (int k = 0; k < 200; ++k) {
     sim.step_forward();
@@ -423,10 +432,8 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
   c.electrostatics.far_interval_steps = 16;
   c.electrostatics.near_interval_steps = 4;
   std::vector<GrainState> replay;
-  Simulation sim(c);
-  sim.mutable_state() = base.state();
-  sim.set_kicks_enabled(true);
-  sim.reinitialise();
+  std::unique_ptr<Simulation> simp = continued(base, c);
+  Simulation& sim = *simp;
   for (int k = 0; k < 40; ++k) {
     sim.step_forward();
     replay.push_back(sim.state());
@@ -792,10 +799,8 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
     c.electrostatics.adapt_intervals_apart = apart;
     ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
                             base.radius_mean_m(), base.dt_s());
-    Simulation sim(c);
-    sim.mutable_state() = base.state();
-    sim.set_kicks_enabled(true);
-    sim.reinitialise();
+    std::unique_ptr<Simulation> simp = continued(base, c);
+    Simulation& sim = *simp;
     std::vector<Vec3> f(sim.state().size()), t(sim.state().size());
     for (int k = 0; k < 40 && term.error_checks() == 0; ++k) {
       sim.step_forward();
