@@ -930,7 +930,8 @@ struct ElectrostaticsTerm::Impl {
   void follow_dipoles(const Geometry& g, const std::vector<std::pair<std::size_t, Vec3>>& dps);
   void hold_charges(const GrainState& s);
   // near_inner_rel: the inner pairs and the geometry of the near evaluation
-  // just made, and the change of their charge–charge forces since.
+  // just made, and the change of their forces since (charges and held
+  // dipoles, electrostatics.hpp).
   bool inner_on() const { return opt.near_inner_rel > 0 && !st.inner_offset.empty(); }
   void hold_inner(const GrainState& s);
   double add_inner_change(const GrainState& s, std::span<Vec3> f, std::span<Vec3> t) const;
