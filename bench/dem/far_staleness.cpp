@@ -22,7 +22,7 @@
 //                  dipole corrections the term applies between evaluations);
 //   held_inner_X   the same with electrostatics.near_inner_rel = X (D̄).
 // Every variant but as_run, frozen_q and frozen_q_chi0 has far_rate on.
-// `variants` is a comma list of these (default all). Each term refreshes its
+// `variants` is a comma list of these (default the first four). Each term refreshes its
 // far cache at step 0 only (far interval and displacement limit out of
 // reach, no error checks) and evaluates its near zone every step; the error
 // is measured at ages 0 (right after the refresh), 8, 16, ..., steps.

@@ -668,6 +668,20 @@ TEST(Electrostatics, NearFarMeasuresItsErrorWhenTheBedsChargeHasGrownByTheFactor
   EXPECT_EQ(off[40], 1);
 }
 
+namespace {
+// near_far with its far cache (and with near_too its near zone) evaluated at
+// the first step only: no interval, displacement limit or error measurement
+// comes within reach, so later steps see them as aged.
+void hold_after_first_step(ElectrostaticsOptions& e, bool near_too) {
+  e.method = ElectrostaticsMethod::kNearFar;
+  e.far_interval_steps = e.max_far_interval_steps = 1 << 20;
+  e.near_interval_steps = near_too ? 1 << 20 : 1;
+  e.far_max_displacement_rel = 1e9;
+  e.error_check_interval_s = 1e9;
+  e.error_check_charge_factor = 0;
+}
+}  // namespace
+
 TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
   // A charged source grain moving and spinning (v, ω fixed: no forces act in
   // this replay) beyond the near zone of a charged target at rest, in a box
@@ -686,13 +700,8 @@ TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
     c.charging.softening_rel = 0.0;
     c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
     c.grains[1].charges_pC = {1, 0.2, -1, 0.7, 0.3, 0.9};
-    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+    hold_after_first_step(c.electrostatics, false);
     c.electrostatics.far_theta = 0.01;
-    c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 1 << 20;
-    c.electrostatics.near_interval_steps = 1;
-    c.electrostatics.far_max_displacement_rel = 1e9;
-    c.electrostatics.error_check_interval_s = 1e9;
-    c.electrostatics.error_check_charge_factor = 0;
     c.electrostatics.far_rate = rate;
     GrainState s = state_of(c);
     s.velocity_m_s[0] = v;
@@ -742,12 +751,7 @@ TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
     c.charging.chi_e = 0.0;
     c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
     c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
-    c.electrostatics.method = ElectrostaticsMethod::kNearFar;
-    c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 1 << 20;
-    c.electrostatics.near_interval_steps = 1 << 20;
-    c.electrostatics.far_max_displacement_rel = 1e9;
-    c.electrostatics.error_check_interval_s = 1e9;
-    c.electrostatics.error_check_charge_factor = 0;
+    hold_after_first_step(c.electrostatics, true);
     c.electrostatics.near_inner_rel = inner;
     GrainState s = state_of(c);
     s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
