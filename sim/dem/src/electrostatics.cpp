@@ -910,6 +910,15 @@ struct ElectrostaticsTerm::Impl {
   // Forces from the near zone now + the far cache.
   // tau: seconds since the refresh (the far cache applied with its rate, far_rate).
   void evaluate_near_far(const GrainState& s, std::vector<Vec3>& f, std::vector<Vec3>& t, double tau = 0.0);
+  // Far-cache rows [i0, i1) as applied tau after the refresh, cache + rate · τ
+  // (far_rate): into scratch, or st.far itself when there is nothing to add.
+  const double* far_rows_now(double tau, std::size_t i0, std::size_t i1, std::vector<double>& scratch) const {
+    const std::size_t w = stride();
+    if (tau == 0.0 || st.far_rate.size() != st.far.size()) return st.far.data() + w * i0;
+    scratch.assign(st.far.begin() + static_cast<long>(w * i0), st.far.begin() + static_cast<long>(w * i1));
+    for (std::size_t k = 0; k < scratch.size(); ++k) scratch[k] += tau * st.far_rate[w * i0 + k];
+    return scratch.data();
+  }
   double tau_at(std::uint64_t step) const {
     return st.far_rate.empty() || step < st.last_refresh_step ? 0.0
                                                                 : static_cast<double>(step - st.last_refresh_step) * dt;
@@ -1150,13 +1159,9 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
 void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vector<Vec3>& f,
                                                  std::vector<Vec3>& t, double tau) {
   const std::size_t n = s.size(), w = stride();
-  // The far cache as applied now: with its rate, cache + rate · τ.
+  // The far cache as applied now (with its rate).
   std::vector<double> far_now;
-  if (tau != 0.0 && st.far_rate.size() == st.far.size()) {
-    far_now = st.far;
-    for (std::size_t k = 0; k < far_now.size(); ++k) far_now[k] += tau * st.far_rate[k];
-  }
-  const double* F = far_now.empty() ? st.far.data() : far_now.data();
+  const double* F = far_rows_now(tau, 0, n, far_now);
   const int nit = model.dipole_iterations;
   const double lx = model.lx_m, ly = model.ly_m;
   const std::vector<Vec3> u = unwrapped(s);
@@ -1648,7 +1653,6 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, b
     for (int k = 0; k < 6; ++k)
       if (s.charges_C[i][k] != st.held_charges_C[6 * i + static_cast<std::size_t>(k)]) changed[i] = any = true;
   if (!any) return;
-  const std::size_t w = stride();
   const int nit = model.dipole_iterations;
   const double lx = model.lx_m, ly = model.ly_m, eps2 = model.softening_m * model.softening_m;
   const std::vector<Vec3> u = unwrapped(s);
@@ -1736,10 +1740,9 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, b
     }
     if (changed[i] && st.cache_valid) {
       // Far zone on the changed charges Δq (as evaluate_near_far).
-      // Its far row as applied now (with the rate, far_rate).
-      std::vector<double> row(st.far.begin() + static_cast<long>(w * i), st.far.begin() + static_cast<long>(w * (i + 1)));
-      if (tau != 0.0 && st.far_rate.size() == st.far.size())
-        for (std::size_t k = 0; k < w; ++k) row[k] += tau * st.far_rate[w * i + k];
+      // Its far row as applied now (with its rate).
+      std::vector<double> scratch;
+      const double* row = far_rows_now(tau, i, i + 1, scratch);
       const Vec3 ref{row[0], row[1], row[2]};
       const Vec3 dx = u[i] - ref;
       std::array<double, 6> dqi;
