@@ -15,12 +15,18 @@
 //                  cache ages by motion and by the induced dipoles only;
 //   frozen_q_chi0  frozen charges and χe = 0 (no induced dipoles; the direct
 //                  sum with χe = 0 too): the cache ages by motion only;
+//   frozen_q_rate  frozen_q with far_rate;
 //   rate           as_run with electrostatics.far_rate on (the far cache's
 //                  first-order time derivative, electrostatics.hpp);
 //   held           as_run with far_rate, the near zone too evaluated at step 0
 //                  only: the held forces as they age (with the charge and
 //                  dipole corrections the term applies between evaluations);
-//   held_inner_X   the same with electrostatics.near_inner_rel = X (D̄).
+//   held_inner_X   the same with electrostatics.near_inner_rel = X (D̄);
+//   every_N        as_run with far_rate, the near zone evaluated every N steps
+//                  (held in between);
+//   every_N_rate   the same with electrostatics.near_rate (the held forces
+//                  applied with their rate from the configuration predicted
+//                  N/2 steps ahead).
 // Every variant but as_run, frozen_q and frozen_q_chi0 has far_rate on.
 // `variants` is a comma list of these (default the first four). Each term refreshes its
 // far cache at step 0 only (far interval and displacement limit out of
@@ -86,19 +92,24 @@ int main(int argc, char** argv) {
     io::Json res = io::Json::object();
     for (const std::string& v : variants) {
       const bool held = v == "held" || v.rfind("held_inner_", 0) == 0;
-      if (v != "as_run" && v != "frozen_q" && v != "frozen_q_chi0" && v != "rate" && !held)
+      const bool every = v.rfind("every_", 0) == 0;
+      const int every_n = every ? std::atoi(v.c_str() + 6) : 0;
+      if (every && every_n < 2) throw InputError("variant '" + v + "': N must be >= 2");
+      if (v != "as_run" && v != "frozen_q" && v != "frozen_q_chi0" && v != "frozen_q_rate" && v != "frozen_q_chi0_rate" && v != "rate" &&
+          !held && !every)
         throw InputError("unknown variant '" + v + "'");
       DemConfig c = cfg;
       ElectrostaticsOptions& e = c.electrostatics;
       e.method = ElectrostaticsMethod::kNearFar;
       e.far_interval_steps = e.max_far_interval_steps = 1 << 30;
-      e.near_interval_steps = held ? 1 << 30 : 1;
+      e.near_interval_steps = held ? 1 << 30 : (every ? every_n : 1);
+      e.near_rate = every && v.size() > 5 && v.compare(v.size() - 5, 5, "_rate") == 0;
       e.near_inner_rel = v.rfind("held_inner_", 0) == 0 ? std::atof(v.c_str() + 11) : 0.0;
       e.far_max_displacement_rel = 1e9;
       e.error_check_interval_s = 1e9;
       e.error_check_charge_factor = 0;
-      e.far_rate = v == "rate" || held;
-      if (v == "frozen_q_chi0") c.charging.chi_e = 0;
+      e.far_rate = v == "rate" || v == "frozen_q_rate" || v == "frozen_q_chi0_rate" || held || every;
+      if (v == "frozen_q_chi0" || v == "frozen_q_chi0_rate") c.charging.chi_e = 0;
       const ElectrostaticsModel model = make_electrostatics_model(c, states.front(), rbar);
       ElectrostaticsTerm term(c, model, rbar, dt);
       io::Json age = io::Json::array(), err = io::Json::array();
@@ -106,7 +117,7 @@ int main(int argc, char** argv) {
       double term_cpu = 0;
       for (int k = 0; k <= steps; ++k) {
         GrainState s = states[static_cast<std::size_t>(k)];
-        if (v == "frozen_q" || v == "frozen_q_chi0") s.charges_C = states.front().charges_C;
+        if (v == "frozen_q" || v == "frozen_q_chi0" || v == "frozen_q_rate" || v == "frozen_q_chi0_rate") s.charges_C = states.front().charges_C;
         std::vector<Vec3> f(s.size()), t(s.size());
         const double a = cpu_s();
         term.add_forces_at_step(s, step0 + static_cast<std::uint64_t>(k), t0 + k * dt, f, t);

@@ -248,6 +248,9 @@ void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
           {"V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)"});
   w.write(E + "/far_rate", std::span<const double>(e.far_rate), {e.far_rate.size()},
           {"per s", "time derivative of the far cache (far_rate; empty when off)"});
+  w.write(E + "/held_rate", std::span<const double>(e.held_rate), {e.held_rate.size()},
+          {"N, N m per step", "time derivative of the held forces and torques (near_rate; empty when off)"});
+  w.set_attr(E, "held_rate_energy_J", e.held_rate_energy_J);
   w.write(E + "/inner_offset", std::span<const std::int64_t>(e.inner_offset), {e.inner_offset.size()},
           {"1", "inner zone (near_inner_rel): CSR offsets over targets"});
   w.write(E + "/inner_source", std::span<const std::int64_t>(e.inner_source), {e.inner_source.size()},
@@ -307,6 +310,10 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   if (r.exists(E + "/checks")) e.checks = r.read(E + "/checks").data;
   if (r.exists(E + "/near_fields")) e.near_fields = r.read(E + "/near_fields").data;
   if (r.exists(E + "/far_rate")) e.far_rate = r.read(E + "/far_rate").data;
+  if (r.exists(E + "/held_rate")) {
+    e.held_rate = r.read(E + "/held_rate").data;
+    e.held_rate_energy_J = r.attr_double(E, "held_rate_energy_J");
+  }
   if (r.exists(E + "/inner_geometry")) {
     e.inner_offset = to_i64(r.read(E + "/inner_offset").data);
     e.inner_source = to_i64(r.read(E + "/inner_source").data);

@@ -128,6 +128,17 @@ TEST(DemConfig, UnknownKeysAndSectionsAreRefusedByName) {
   EXPECT_NE(ErrorOf("[run]\ngravity_m_s2 = [0, -9.81]\n").find("array of 3"), std::string::npos);
 }
 
+TEST(DemConfig, ElectrostaticsOptionsThatExcludeEachOtherAreRefusedByName) {
+  // near_rate follows the grains' motion between near evaluations, as the
+  // extrapolation and the inner zone each do in part: only one at a time.
+  const std::string a = ErrorOf("[electrostatics]\nnear_rate = true\nnear_extrapolate = true\n");
+  EXPECT_NE(a.find("electrostatics.near_rate and electrostatics.near_extrapolate"), std::string::npos) << a;
+  const std::string b = ErrorOf("[electrostatics]\nnear_rate = true\nnear_inner_rel = 1.25\n");
+  EXPECT_NE(b.find("electrostatics.near_rate needs electrostatics.near_inner_rel = 0"), std::string::npos) << b;
+  EXPECT_NE(ErrorOf("[electrostatics]\nnear_rate = 1\n").find("near_rate"), std::string::npos);
+  EXPECT_EQ(ErrorOf("[electrostatics]\nnear_rate = true\n"), "");
+}
+
 TEST(DemConfig, ExplicitBoxTooSmallForTheGrainsIsRefused) {
   const std::string e = ErrorOf("[box]\nlx_m = 0.003\n[[grain]]\nposition_m = [0.001, 0.001, 0.002]\n");
   EXPECT_NE(e.find("too small"), std::string::npos) << e;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -438,10 +439,12 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
     sim.step_forward();
     replay.push_back(sim.state());
   }
-  // Both with the default near zone and with the inner zone following the
-  // motion between near evaluations (near_inner_rel).
-  for (const double inner : {0.0, 1.25}) {
-    c.electrostatics.near_inner_rel = inner;
+  // With the default near zone, with the inner zone following the motion
+  // between near evaluations (near_inner_rel), and with the held forces'
+  // rate (near_rate, inner zone off).
+  for (const double inner : {0.0, 1.25, -1.0}) {
+    c.electrostatics.near_inner_rel = std::max(inner, 0.0);
+    c.electrostatics.near_rate = inner < 0;
     auto run = [&](int threads) {
       omp_set_num_threads(threads);
       ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
@@ -460,7 +463,7 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
     ASSERT_GE(replay.front().size(), 200u);
     std::size_t differ = 0;
     for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
-    EXPECT_EQ(differ, 0u) << "near_inner_rel = " << inner;
+    EXPECT_EQ(differ, 0u) << "near_inner_rel = " << inner << ", near_rate = " << c.electrostatics.near_rate;
   }
 }
 
@@ -780,6 +783,72 @@ TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
   EXPECT_GT(held, 1e-2);  // the motion matters at this age
   EXPECT_LT(inner, 1e-5 * held);  // what is left: the copies 0.2 m away
   EXPECT_LT(ti, 1e-5 * th);
+}
+
+TEST(Electrostatics, NearFarHeldForcesRateFollowsTheGrainsMotionToSecondOrder) {
+  // A touching pair moving and spinning uniformly (no forces act in this
+  // replay), χe = 1 (induced dipoles included), in a box so large that the
+  // copies hardly matter. The near zone is evaluated at step 0; later steps
+  // apply the held forces. Held, they err by O(τ). With near_rate the rate
+  // comes from a second evaluation half the near interval N ahead (δ = N/2):
+  // linear extrapolation through it errs by O(τ (δ − τ)), so at τ = δ/2 the
+  // error falls as δ² (halving N quarters it), and at τ = δ it is the fresh
+  // evaluation's (the motion is uniform, so the predicted state is the
+  // state). All against the direct sum at the moved state.
+  const double r = 0.00075, L = 0.2, dt = 1e-5;
+  const Vec3 v0{0.2, -0.1, 0.3}, v1{-0.3, 0.2, -0.1}, w0{900.0, -400.0, 200.0}, w1{-300.0, 700.0, 500.0};
+  struct Err {
+    double f, t, u;
+  };
+  auto error = [&](bool rate, int interval, int age) {
+    const Vec3 x0{0.1, 0.1, 0.01}, x1 = x0 + 0.0011 * Vec3{2, 1, 2} * (1.0 / 3.0) * 1.5;
+    DemConfig c = Scene({Grain(x0, v0, r), Grain(x1, v1, r)}, L);
+    c.charging.chi_e = 1.0;
+    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
+    c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
+    hold_after_first_step(c.electrostatics, true);
+    c.electrostatics.near_interval_steps = interval;
+    c.electrostatics.near_rate = rate;
+    GrainState s = state_of(c);
+    const Vec3 v[2] = {v0, v1}, w[2] = {w0, w1};
+    for (std::size_t i = 0; i < 2; ++i) {
+      s.velocity_m_s[i] = v[i];
+      s.angular_velocity_rad_s[i] = w[i];
+    }
+    s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
+    s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
+    const ElectrostaticsModel m = model_for(c, s);
+    ElectrostaticsTerm term(c, m, r, dt);
+    std::vector<Vec3> f(2), t(2);
+    term.add_forces_at_step(s, 0, 0.0, f, t);
+    const double tau = age * dt;
+    for (std::size_t i = 0; i < 2; ++i) {
+      s.position_m[i] = s.position_m[i] + tau * v[i];
+      s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
+    }
+    f.assign(2, Vec3{});
+    t.assign(2, Vec3{});
+    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
+    EXPECT_EQ(term.refreshes(), 1);
+    const ElectrostaticsResult ref = evaluate_direct(s, m);
+    return Err{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm),
+               std::abs(term.energy(s) - ref.energy_J) / std::abs(ref.energy_J)};
+  };
+  const Err h1 = error(false, 40, 5), h2 = error(false, 40, 10);
+  const Err half20 = error(true, 20, 5), half40 = error(true, 40, 10), at40 = error(true, 40, 20);
+  std::printf("touching pair, chi_e = 1: force error held after 5 / 10 steps %.2e / %.2e; with the rate at "
+              "half its step (N = 20 / 40) %.2e / %.2e, at its step (N = 40, 20 steps) %.2e; torque held after "
+              "5 steps %.2e, rate (N = 20) %.2e, at its step %.2e; energy held %.2e, rate at its step %.2e\n",
+              h1.f, h2.f, half20.f, half40.f, at40.f, h1.t, half20.t, at40.t, h2.u, at40.u);
+  EXPECT_GT(h1.f, 1e-2);                  // the motion matters at this age
+  EXPECT_NEAR(h2.f / h1.f, 2.0, 0.3);     // held: O(τ)
+  EXPECT_NEAR(half40.f / half20.f, 4.0, 0.8);  // rate: O(δ²) at τ = δ/2
+  EXPECT_LT(half20.f, 0.1 * h1.f);        // same age, 5 steps (the pair turned ~0.05 rad)
+  EXPECT_LT(half20.t, 0.1 * h1.t);
+  EXPECT_LT(at40.f, 1e-6);                // the predicted state reproduced
+  EXPECT_LT(at40.t, 1e-6);
+  EXPECT_LT(at40.u, 1e-6);
+  EXPECT_GT(h2.u, 1e3 * at40.u);
 }
 
 TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {

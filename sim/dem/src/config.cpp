@@ -216,6 +216,11 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(near_inner_rel) && near_inner_rel >= 0 && near_inner_rel <= near_cutoff_rel))
     return fail(error, "electrostatics.near_inner_rel must be in [0, near_cutoff_rel] (got " + num(near_inner_rel) +
                            ")");
+  if (near_rate && near_extrapolate)
+    return fail(error, "electrostatics.near_rate and electrostatics.near_extrapolate exclude each other");
+  if (near_rate && near_inner_rel > 0)
+    return fail(error, "electrostatics.near_rate needs electrostatics.near_inner_rel = 0 (got " +
+                           num(near_inner_rel) + ")");
   if (!(std::isfinite(dipole_follow_rel) && dipole_follow_rel >= 0))
     return fail(error, "electrostatics.dipole_follow_rel must be >= 0 (got " + num(dipole_follow_rel) + ")");
   if (error_check_refreshes_when_tightened < 1)

@@ -236,6 +236,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("error_check_charge_factor", c.electrostatics.error_check_charge_factor);
     t.integer("error_check_refreshes_when_tightened", c.electrostatics.error_check_refreshes_when_tightened);
     t.boolean("near_extrapolate", c.electrostatics.near_extrapolate);
+    t.boolean("near_rate", c.electrostatics.near_rate);
     t.boolean("near_charge_updates", c.electrostatics.near_charge_updates);
     t.boolean("far_charge_updates", c.electrostatics.far_charge_updates);
     t.number("dipole_follow_rel", c.electrostatics.dipole_follow_rel);

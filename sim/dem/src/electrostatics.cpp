@@ -1243,6 +1243,17 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
 double ElectrostaticsTerm::Impl::applied(std::uint64_t step, std::size_t n, std::span<Vec3> f,
                                         std::span<Vec3> t, bool add) const {
   const double* h = st.held.data();
+  if (!st.held_rate.empty() && step >= st.last_near_step) {
+    const double a = static_cast<double>(step - st.last_near_step);
+    const double* r = st.held_rate.data();
+    double v[6];
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 6; ++k) v[k] = h[6 * i + k] + a * r[6 * i + k];
+      const Vec3 fi{v[0], v[1], v[2]}, ti{v[3], v[4], v[5]};
+      if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
+    }
+    return st.held_energy_J + a * st.held_rate_energy_J;
+  }
   const bool ex = opt.near_extrapolate && st.prev_valid && step > st.last_near_step &&
                   st.last_near_step > st.prev_near_step;
   if (!ex) {
@@ -1453,6 +1464,21 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     // until the next refresh, and shorter near intervals would miss more.
     if (!far_due && m.st.near_valid && m.opt.near_charge_updates) m.correct_for_charge_changes(state, true);
     std::vector<Vec3> f, t;
+    // near_rate: the predicted configuration first (its evaluation leaves
+    // dipoles, energy and near fields behind; the present one overwrites them).
+    std::vector<Vec3> fp, tp;
+    double ep = 0;
+    const std::int64_t rate_steps = m.opt.near_rate ? m.st.near_interval_steps / 2 : 0;
+    if (rate_steps > 0) {
+      const double h = static_cast<double>(rate_steps) * m.dt;
+      GrainState pred = state;
+      for (std::size_t i = 0; i < n; ++i) {
+        pred.position_m[i] += h * state.velocity_m_s[i];
+        pred.orientation[i] = advance(state.orientation[i], state.angular_velocity_rad_s[i], h);
+      }
+      m.evaluate_near_far(pred, fp, tp, m.tau_at(step + static_cast<std::uint64_t>(rate_steps)));
+      ep = m.energy;
+    }
     m.evaluate_near_far(state, f, t, m.tau_at(step));
     // The last evaluation becomes the previous one, usable for the
     // extrapolation only when both saw the same far cache.
@@ -1471,6 +1497,18 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
       std::copy(v, v + 6, m.st.held.begin() + static_cast<long>(6 * i));
     }
     m.st.held_energy_J = m.energy;
+    m.st.held_rate.clear();
+    m.st.held_rate_energy_J = 0;
+    if (rate_steps > 0) {
+      const double inv = 1.0 / static_cast<double>(rate_steps);
+      m.st.held_rate.resize(6 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 df = inv * (fp[i] - f[i]), dtq = inv * (tp[i] - t[i]);
+        const double v[6] = {df.x, df.y, df.z, dtq.x, dtq.y, dtq.z};
+        std::copy(v, v + 6, m.st.held_rate.begin() + static_cast<long>(6 * i));
+      }
+      m.st.held_rate_energy_J = inv * (ep - m.energy);
+    }
     m.st.near_valid = 1;
     m.st.last_near_step = step;
     m.hold_charges(state);
@@ -1989,6 +2027,8 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
   // A rate is rebuilt at the next refresh; until then an absent one means none.
   if (!st.far_rate.empty() && st.far_rate.size() != st.far.size())
     throw InputError("electrostatics checkpoint state: the far-cache rate does not match the far cache");
+  if (!st.held_rate.empty() && st.held_rate.size() != 6 * n)
+    throw InputError("electrostatics checkpoint state: the held forces' rate does not match the grains");
   m.st = st;
   m.st.dipole_Cm.clear();
   m.inner_cache = Impl::InnerCache{};

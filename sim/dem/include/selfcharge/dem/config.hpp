@@ -297,6 +297,16 @@ struct ElectrostaticsOptions {
   // bed, the error just before a refresh reached 1e-1 with it and stayed
   // below 1.4e-2 without (docs/charging.md).
   bool near_extrapolate = false;
+  // The held near forces carry their own first-order time derivative: at
+  // each near evaluation the near zone is evaluated a second time on the
+  // configuration predicted half a near interval ahead (centres moved by v δ,
+  // domains turned by ω δ, the same charges) and the held forces, torques and
+  // energy are applied as held + rate · (steps since the evaluation). Unlike
+  // near_extrapolate, the slope holds no charge change (only the grains'
+  // motion), so a neutralisation between evaluations is not doubled. Costs a
+  // second near evaluation per evaluation. Excludes near_extrapolate and
+  // near_inner_rel (both already follow part of the same motion).
+  bool near_rate = false;
   // Between two near evaluations, domain charges changed by neutralisation
   // are not seen by the held forces; true: the held forces and torques get
   // the exact change of the charge–charge forces (near zone, and the far

@@ -62,8 +62,9 @@
 //    derivative from the far sources' motion at the refresh (far_rate: the
 //    same pass over the charges' moment rates). The near zone every near_interval_steps, the forces and
 //    torques in between extrapolated linearly from the last two near
-//    evaluations when both saw the same far cache (near_extrapolate), held
-//    otherwise; with near_inner_rel, the inner pairs' forces (charges and
+//    evaluations when both saw the same far cache (near_extrapolate), or
+//    with their own rate from a second evaluation on the configuration
+//    predicted half an interval ahead (near_rate), held otherwise; with near_inner_rel, the inner pairs' forces (charges and
 //    the held dipoles) follow the grains' motion at every step in between.
 //    Charges changed by neutralisation between evaluations reach
 //    the held forces at once: exactly in the changed grains' near zones
@@ -145,6 +146,11 @@ struct ElectrostaticsState {
   std::uint64_t prev_near_step = 0;
   std::vector<double> held_prev;           // 6 per grain
   double held_prev_energy_J = 0;
+  // near_rate: the held forces' time derivative per step (6 per grain) and
+  // the energy's, from the evaluation on the predicted configuration (empty
+  // when off or not yet evaluated).
+  std::vector<double> held_rate;
+  double held_rate_energy_J = 0;
   double energy_J = 0;                     // energy() at the export
   // Domain charges the held forces were made with (6 per grain): charges
   // changed since (neutralisation) are corrected for in the held forces.
