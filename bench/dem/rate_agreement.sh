@@ -8,6 +8,8 @@
 # in units of its combined uncertainty. Not a ctest: the reference costs
 # ~10 min of CPU per seed.
 #   bench/dem/rate_agreement.sh BIN OUT_DIR [SEEDS...]
+# NEAR_FAR_OPTIONS="key=value ..." sets further [electrostatics] options of
+# the near_far runs (TOML values, e.g. "near_rate=true").
 set -euo pipefail
 BIN=${1:?selfcharge binary}
 OUT=${2:?output directory}
@@ -23,13 +25,18 @@ for seed in "${SEEDS[@]}"; do
     cfg="$OUT/$method-$seed.toml"
     # The sample config plus the seed and the method (TOML tables may not repeat:
     # [run] and [electrostatics] are rewritten, the rest copied).
-    /usr/bin/python3 - "$HERE/sample_data/dem_charging_small.toml" "$cfg" "$seed" "$method" <<'PY'
+    /usr/bin/python3 - "$HERE/sample_data/dem_charging_small.toml" "$cfg" "$seed" "$method" \
+      "${NEAR_FAR_OPTIONS:-}" <<'PY'
 import sys, tomllib
-src, dst, seed, method = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+src, dst, seed, method, extra = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4], sys.argv[5]
 with open(src, "rb") as f:
     c = tomllib.load(f)
 c.setdefault("run", {})["seed"] = seed
 c.setdefault("electrostatics", {})["method"] = method
+if method == "near_far":
+    for kv in extra.split():
+        k, v = kv.split("=", 1)
+        c["electrostatics"][k] = tomllib.loads(f"v = {v}")["v"]
 def val(v):
     if isinstance(v, bool): return "true" if v else "false"
     if isinstance(v, str): return '"' + v + '"'

@@ -488,7 +488,9 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   // charges) than held as they were, and the energy follows the change;
   // with far_charge_updates as well the far targets follow too, and the
   // applied forces are as close as a fresh evaluation's. χe = 0, so that the
-  // update is exact.
+  // update is exact. The replay keeps the grains where they are (their
+  // velocities are not zero), so the held forces' rate is off: it would
+  // apply a motion that did not happen.
   Simulation& base = agitated_snapshot();
   GrainState s = base.state();
   DemConfig c = base.config();
@@ -497,6 +499,7 @@ TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations
   c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 64;
   c.electrostatics.near_interval_steps = 16;
   c.electrostatics.error_check_interval_s = 1e9;
+  c.electrostatics.near_rate = false;
   const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
   // Two neighbouring grains: the pair with the smallest centre distance.
   const auto [a, b] = closest_pair(s, c);
@@ -566,6 +569,7 @@ TEST(Electrostatics, NearFarInducedDipolesFollowChargesChangedBetweenNearEvaluat
   c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 64;
   c.electrostatics.near_interval_steps = 16;
   c.electrostatics.near_extrapolate = false;
+  c.electrostatics.near_rate = false;  // a replay in place, as above
   c.electrostatics.error_check_interval_s = 1e9;
   const ElectrostaticsModel m = make_electrostatics_model(c, s, base.radius_mean_m());
   const auto [a, b] = closest_pair(s, c);
@@ -756,6 +760,7 @@ TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
     c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
     hold_after_first_step(c.electrostatics, true);
     c.electrostatics.near_inner_rel = inner;
+    c.electrostatics.near_rate = false;
     GrainState s = state_of(c);
     s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
     s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
@@ -853,9 +858,10 @@ TEST(Electrostatics, NearFarHeldForcesRateFollowsTheGrainsMotionToSecondOrder) {
 
 TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
   // The agitated snapshot replayed with the far cache carrying its rate and
-  // the near zone held for 32 steps: at the first measurement the held
-  // forces err far more than the near zone evaluated fresh over the far
-  // cache (h > 2 f). With a tolerance between them the rule of
+  // the near zone held for 32 steps (without its rate, near_rate = false):
+  // at the first measurement the held forces err far more than the near
+  // zone evaluated fresh over the far cache (h > 2 f; with the rate they
+  // err hardly more, 1.19e-2 against 1.15e-2). With a tolerance between them the rule of
   // adapt_intervals_apart moves only the interval at fault: over the
   // tolerance (2 f < tol < h) the near interval halves and the far one
   // stays; within it (h < tol, f < tol / 4) the far interval doubles and
@@ -870,6 +876,7 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
     c.electrostatics.error_check_interval_s = 32 * base.dt_s();
     c.electrostatics.error_check_charge_factor = 0;
     c.electrostatics.adapt_intervals_apart = apart;
+    c.electrostatics.near_rate = false;
     ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
                             base.radius_mean_m(), base.dt_s());
     std::unique_ptr<Simulation> simp = continued(base, c);

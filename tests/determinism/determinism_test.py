@@ -2,11 +2,11 @@
 (h5compare.py: every group, dataset and attribute of every .h5 file the run
 leaves, wall-clock fields excepted):
 
-  dem direct|near_far|near_far_inner|near_far_rate
+  dem direct|near_far|near_far_inner|near_far_held
                         a charging bed (130 grains: the electrostatics' team
                         threshold is 128 targets; near_far_inner: near_far
-                        with electrostatics.near_inner_rel = 1.25; near_far_rate:
-                        with electrostatics.near_rate) with the threaded loops forced
+                        with electrostatics.near_inner_rel = 1.25; near_far_held:
+                        near_far with electrostatics.near_rate = false) with the threaded loops forced
                         ([execution] parallel_min_grains = 0), run with
                         OMP_NUM_THREADS=1 and =2; and a run stopped part-way
                         (--max-steps, then SIGINT) and resumed (--resume) with the
@@ -68,14 +68,15 @@ def dem(method, d):
     cfg = os.path.join(d, "bed.toml")
     # near_far_inner: near_far with the inner zone following the motion
     # between near evaluations (its state is in the checkpoint too).
-    # near_far_rate: the held forces applied with their rate (near_rate).
-    extra = {"near_far_inner": "near_inner_rel = 1.25\n", "near_far_rate": "near_rate = true\n"}.get(method, "")
+    # near_far_held: the held forces without their rate (near_rate = false).
+    extra = {"near_far_inner": "near_inner_rel = 1.25\nnear_rate = false\n",
+             "near_far_held": "near_rate = false\n"}.get(method, "")
     with open(cfg, "w") as f:
         # 1.5 ms: about 800 steps, the bed's first floor contacts charge it.
         f.write("[box]\nlx_m = 0.012\nly_m = 0.012\n[bed]\ngrains = 130\n"
                 "[run]\nsettle_max_s = 0.001\nt_end_s = 0.0015\n"
                 "[charging]\nchi_e = 1.0\neta = 1.0\n"
-                f"[electrostatics]\nmethod = \"{method.replace('_inner', '').replace('_rate', '')}\"\n{extra}"
+                f"[electrostatics]\nmethod = \"{method.replace('_inner', '').replace('_held', '')}\"\n{extra}"
                 "[execution]\nparallel_min_grains = 0\n"
                 "[output]\nsnapshot_interval_s = 0.0005\ncheckpoint_interval_s = 0.0005\n")
     one, two = os.path.join(d, "t1"), os.path.join(d, "t2")

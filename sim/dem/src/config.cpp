@@ -217,10 +217,11 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
     return fail(error, "electrostatics.near_inner_rel must be in [0, near_cutoff_rel] (got " + num(near_inner_rel) +
                            ")");
   if (near_rate && near_extrapolate)
-    return fail(error, "electrostatics.near_rate and electrostatics.near_extrapolate exclude each other");
+    return fail(error, "electrostatics.near_rate and electrostatics.near_extrapolate exclude each other "
+                       "(set near_rate = false to extrapolate)");
   if (near_rate && near_inner_rel > 0)
     return fail(error, "electrostatics.near_rate needs electrostatics.near_inner_rel = 0 (got " +
-                           num(near_inner_rel) + ")");
+                           num(near_inner_rel) + "; set near_rate = false to use the inner zone)");
   if (!(std::isfinite(dipole_follow_rel) && dipole_follow_rel >= 0))
     return fail(error, "electrostatics.dipole_follow_rel must be >= 0 (got " + num(dipole_follow_rel) + ")");
   if (error_check_refreshes_when_tightened < 1)

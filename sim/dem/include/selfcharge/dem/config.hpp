@@ -305,8 +305,14 @@ struct ElectrostaticsOptions {
   // near_extrapolate, the slope holds no charge change (only the grains'
   // motion), so a neutralisation between evaluations is not doubled. Costs a
   // second near evaluation per evaluation. Excludes near_extrapolate and
-  // near_inner_rel (both already follow part of the same motion).
-  bool near_rate = false;
+  // near_inner_rel (both already follow part of the same motion). Measured
+  // (docs/charging.md, "The held near forces' own rate"): on the saturated
+  // charging bed the held error 8 steps after an evaluation 1.3e-3 against
+  // 8.1e-3 held, the adaptive run at 128 / 16 instead of 128 / 4 and 1.13×
+  // faster; on the 80-grain charging bed over four seeds 3× fewer far
+  // refreshes, every run within its tolerance, and the rate of log10 q̄ 0.10
+  // combined standard errors from the direct sum's (0.18 held).
+  bool near_rate = true;
   // Between two near evaluations, domain charges changed by neutralisation
   // are not seen by the held forces; true: the held forces and torques get
   // the exact change of the charge–charge forces (near zone, and the far
