@@ -10,7 +10,8 @@ gnuplot:
 
 RMS relative force error against the direct sum over the age of the cache
 (steps since the far refresh, and for the held variants since the near
-evaluation too), log scale, one line per variant, with the default
+evaluation too), log scale (the age linear when a variant re-evaluates its
+near zone every N steps), one line per variant, with the default
 tolerance and the 1e-3 a fresh evaluation must meet.
 """
 import json
@@ -24,7 +25,21 @@ LABEL = {
     "frozen_q_chi0": "far cache held, charges frozen, chi_e = 0",
     "rate": "far cache with its rate (far_rate)",
     "held": "far cache with its rate, near zone held too",
+    "frozen_q_rate": "far cache with its rate, charges frozen",
+    "frozen_q_chi0_rate": "far cache with its rate, charges frozen, chi_e = 0",
 }
+
+
+def label_of(name: str) -> str:
+    if name in LABEL:
+        return LABEL[name]
+    if name.startswith("held_inner_"):
+        return "far cache with its rate, near zone held, inner zone " + name[len("held_inner_"):] + " D"
+    if name.startswith("every_"):
+        n = name[len("every_"):].split("_")[0]
+        how = "with its rate (near_rate)" if name.endswith("_rate") else "held"
+        return f"near zone every {n} steps, {how} in between"
+    return name
 
 
 def main() -> int:
@@ -49,17 +64,22 @@ def main() -> int:
             for a, e in zip(v["age_steps"], v["rms_rel_force_error"]):
                 if a > 0:
                     o.write(f"{a} {e:.9g}\n")
-        label = LABEL.get(name, name.replace("held_inner_", "far cache with its rate, near zone held, inner zone ") + (" D" if name.startswith("held_inner_") else ""))
+        label = label_of(name)
         plots.append(f"'{os.path.basename(dat)}' u 1:2 w lp pt 7 ps 0.6 t \"{label}\"")
+    # Near zones re-evaluated every N steps make a sawtooth: a linear age
+    # axis shows its teeth; otherwise the ages span decades.
+    periodic = any(n.startswith("every_") for n in variants)
+    axes = ("set logscale y\nset xrange [0:{:g}]".format(max(max(v["age_steps"]) for v in variants.values()) + 4)
+            if periodic else "set logscale xy\nset xrange [6:320]")
+    key = "left top" if periodic else "right bottom"
     gp = base + ".gp"
     with open(gp, "w") as o:
         o.write(f"""set terminal pngcairo size 900,600 font ",10"
 set output '{os.path.basename(png)}'
-set logscale xy
+{axes}
 set format y "10^{{%L}}"
 set grid
-set key right bottom noenhanced
-set xrange [6:320]
+set key {key} noenhanced
 set xlabel "age (steps of 2.0 us since the refresh)"
 set ylabel "RMS relative force error against the direct sum"
 plot {", ".join(plots)}, \\
