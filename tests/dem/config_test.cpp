@@ -128,7 +128,7 @@ TEST(DemConfig, UnknownKeysAndSectionsAreRefusedByName) {
   EXPECT_NE(ErrorOf("[run]\ngravity_m_s2 = [0, -9.81]\n").find("array of 3"), std::string::npos);
 }
 
-TEST(DemConfig, ElectrostaticsOptionsThatExcludeEachOtherAreRefusedByName) {
+TEST(DemConfig, ElectrostaticsOptionsOutOfRangeOrExcludingEachOtherAreRefusedByName) {
   // near_rate follows the grains' motion between near evaluations, as the
   // extrapolation and the inner zone each do in part: only one at a time.
   const std::string a = ErrorOf("[electrostatics]\nnear_rate = true\nnear_extrapolate = true\n");
@@ -137,6 +137,11 @@ TEST(DemConfig, ElectrostaticsOptionsThatExcludeEachOtherAreRefusedByName) {
   EXPECT_NE(b.find("electrostatics.near_rate needs electrostatics.near_inner_rel = 0"), std::string::npos) << b;
   EXPECT_NE(ErrorOf("[electrostatics]\nnear_rate = 1\n").find("near_rate"), std::string::npos);
   EXPECT_EQ(ErrorOf("[electrostatics]\nnear_rate = true\n"), "");
+  for (const char* bad : {"0", "-0.5", "1.5"}) {
+    const std::string e = ErrorOf(std::string("[electrostatics]\nfar_widen_rel = ") + bad + "\n");
+    EXPECT_NE(e.find("electrostatics.far_widen_rel must be in (0, 1]"), std::string::npos) << bad << ": " << e;
+  }
+  EXPECT_NE(ErrorOf("[electrostatics]\nfar_widen_rel = nan\n").find("far_widen_rel must be finite"), std::string::npos);
 }
 
 TEST(DemConfig, ExplicitBoxTooSmallForTheGrainsIsRefused) {

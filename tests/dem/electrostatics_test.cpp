@@ -865,9 +865,9 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
   // adapt_intervals_apart moves only the interval at fault: over the
   // tolerance (2 f < tol < h) the near interval halves and the far one
   // stays; within it (h < tol, f < tol / 4) the far interval doubles and
-  // the near one stays. The joint rule halves both in the first case.
+  // the near one stays, unless far_widen_rel puts the threshold below f. The joint rule halves both in the first case.
   Simulation& base = agitated_snapshot();
-  auto first_check = [&](double tol, bool apart) {
+  auto first_check = [&](double tol, bool apart, double widen = 0.25) {
     DemConfig c = base.config();
     c.electrostatics.method = ElectrostaticsMethod::kNearFar;
     c.electrostatics.tolerance = tol;
@@ -877,6 +877,7 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
     c.electrostatics.error_check_charge_factor = 0;
     c.electrostatics.adapt_intervals_apart = apart;
     c.electrostatics.near_rate = false;
+    c.electrostatics.far_widen_rel = widen;
     ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
                             base.radius_mean_m(), base.dt_s());
     std::unique_ptr<Simulation> simp = continued(base, c);
@@ -908,4 +909,9 @@ TEST(Electrostatics, NearFarAdaptsEachIntervalByItsOwnMeasuredError) {
   const auto b = first_check(within, true);
   EXPECT_EQ(b[2], 64.0);
   EXPECT_EQ(b[3], 32.0);
+  // far_widen_rel sets that threshold: below f / tol the far interval stays.
+  const auto w = first_check(within, true, 0.9 * fr / within);
+  EXPECT_EQ(w[0], fr);
+  EXPECT_EQ(w[2], 32.0);
+  EXPECT_EQ(w[3], 32.0);
 }

@@ -216,6 +216,8 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(near_inner_rel) && near_inner_rel >= 0 && near_inner_rel <= near_cutoff_rel))
     return fail(error, "electrostatics.near_inner_rel must be in [0, near_cutoff_rel] (got " + num(near_inner_rel) +
                            ")");
+  if (!(std::isfinite(far_widen_rel) && far_widen_rel > 0 && far_widen_rel <= 1))
+    return fail(error, "electrostatics.far_widen_rel must be in (0, 1] (got " + num(far_widen_rel) + ")");
   if (near_rate && near_extrapolate)
     return fail(error, "electrostatics.near_rate and electrostatics.near_extrapolate exclude each other "
                        "(set near_rate = false to extrapolate)");

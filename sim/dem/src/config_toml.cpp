@@ -244,6 +244,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.boolean("far_dipole_updates", c.electrostatics.far_dipole_updates);
     t.boolean("far_rate", c.electrostatics.far_rate);
     t.boolean("adapt_intervals_apart", c.electrostatics.adapt_intervals_apart);
+    t.number("far_widen_rel", c.electrostatics.far_widen_rel);
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);

@@ -1354,15 +1354,15 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     // error carries it halves (the far interval when the stale far cache
     // alone is over half the tolerance: the held forces carry it too);
     // within it, the far interval doubles when its cache errs by less than
-    // a quarter of the tolerance, the near one when the held forces err by
-    // less than half.
+    // far_widen_rel of the tolerance, the near one when the held forces err
+    // by less than half.
     const std::int64_t near_cap =
         std::min<std::int64_t>(opt.max_far_interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps));
     if (before > tol) {
       if (before_fresh_near > 0.5 * tol) st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
       if (before_held > tol) st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
     } else {
-      if (before_fresh_near < 0.25 * tol && after < 0.5 * tol)
+      if (before_fresh_near < opt.far_widen_rel * tol && after < 0.5 * tol)
         st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
       if (before_held < 0.5 * tol && after < 0.5 * tol)
         st.near_interval_steps = std::min(near_cap, 2 * st.near_interval_steps);

@@ -363,6 +363,12 @@ struct ElectrostaticsOptions {
   // errors are below half of it (measured: the far interval then stays at
   // the near one's pace, 32 instead of 128 steps on the saturated bed).
   bool adapt_intervals_apart = true;
+  // With adapt_intervals_apart, the far interval doubles when the stale far
+  // cache errs by less than far_widen_rel · tolerance (and "before" is within
+  // the tolerance). 0.25: measured with the held near forces, 0.5 let the far
+  // interval swing through the growth with 5 of 14 measurements over the
+  // tolerance (docs/charging.md, "The stale far cache").
+  double far_widen_rel = 0.25;
   // Inner zone: near pairs whose centres are closer than this many D̄ at a
   // near evaluation have the change of their forces since that evaluation
   // added at every step in between — on the charges from the neighbours'
