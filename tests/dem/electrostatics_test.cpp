@@ -742,105 +742,93 @@ TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
   EXPECT_LT(fresh, 0.2 * r1);        // the expansion itself is not what is measured
 }
 
-TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
-  // Two charged grains 1.1 D̄ apart (an inner pair at near_inner_rel 1.25),
-  // moving apart and spinning, χe = 0 (no induced dipoles), in a box so
-  // large that the copies hardly change. The near zone is evaluated at step
-  // 0 only. Held, the forces err by the pair's motion; with the inner zone
-  // the pair's charge–charge forces (all there is here) are those of the
-  // moved grains, so the error falls to the copies' (far, unchanged) share:
-  // against the direct sum at the moved state.
+namespace {
+// Two charged grains 1.1 D̄ apart (an inner pair at near_inner_rel 1.25),
+// moving and spinning uniformly (no forces act in this replay), in a box so
+// large that the copies hardly matter. The near zone is evaluated at step 0
+// only (hold_after_first_step; `setup` may give it an interval), then the
+// term is applied `age` steps later at the moved state: RMS relative errors
+// of force and torque, and the energy's relative error, against the direct
+// sum there.
+struct PairErrors {
+  double f, t, u;
+};
+template <class Setup>
+PairErrors moving_pair_errors(double chi_e, int age, Setup&& setup) {
   const double r = 0.00075, L = 0.2, dt = 1e-5;
-  const Vec3 v0{0.2, -0.1, 0.3}, v1{-0.3, 0.2, -0.1}, w0{900.0, -400.0, 200.0}, w1{-300.0, 700.0, 500.0};
-  auto error = [&](double inner, int age, double* torque_error) {
-    const Vec3 x0{0.1, 0.1, 0.01}, x1 = x0 + 0.0011 * Vec3{2, 1, 2} * (1.0 / 3.0) * 1.5;
-    DemConfig c = Scene({Grain(x0, v0, r), Grain(x1, v1, r)}, L);
-    c.charging.chi_e = 0.0;
-    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
-    c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
-    hold_after_first_step(c.electrostatics, true);
-    c.electrostatics.near_inner_rel = inner;
-    c.electrostatics.near_rate = false;
-    GrainState s = state_of(c);
-    s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
-    s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
-    const ElectrostaticsModel m = model_for(c, s);
-    ElectrostaticsTerm term(c, m, r, dt);
-    std::vector<Vec3> f(2), t(2);
-    term.add_forces_at_step(s, 0, 0.0, f, t);
-    const double tau = age * dt;
-    const Vec3 v[2] = {v0, v1}, w[2] = {w0, w1};
-    for (std::size_t i = 0; i < 2; ++i) {
-      s.position_m[i] = s.position_m[i] + tau * v[i];
-      s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
-    }
-    f.assign(2, Vec3{});
-    t.assign(2, Vec3{});
-    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
-    const ElectrostaticsResult ref = evaluate_direct(s, m);
-    if (torque_error) *torque_error = rms_relative_error(t, ref.torque_Nm);
-    return rms_relative_error(f, ref.force_N);
+  const Vec3 v[2] = {{0.2, -0.1, 0.3}, {-0.3, 0.2, -0.1}}, w[2] = {{900.0, -400.0, 200.0}, {-300.0, 700.0, 500.0}};
+  const Vec3 x0{0.1, 0.1, 0.01}, x1 = x0 + 0.0011 * Vec3{2, 1, 2} * (1.0 / 3.0) * 1.5;
+  DemConfig c = Scene({Grain(x0, v[0], r), Grain(x1, v[1], r)}, L);
+  c.charging.chi_e = chi_e;
+  c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
+  c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
+  hold_after_first_step(c.electrostatics, true);
+  setup(c.electrostatics);
+  GrainState s = state_of(c);
+  for (std::size_t i = 0; i < 2; ++i) {
+    s.velocity_m_s[i] = v[i];
+    s.angular_velocity_rad_s[i] = w[i];
+  }
+  s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
+  s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
+  const ElectrostaticsModel m = model_for(c, s);
+  ElectrostaticsTerm term(c, m, r, dt);
+  std::vector<Vec3> f(2), t(2);
+  term.add_forces_at_step(s, 0, 0.0, f, t);
+  const double tau = age * dt;
+  for (std::size_t i = 0; i < 2; ++i) {
+    s.position_m[i] = s.position_m[i] + tau * v[i];
+    s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
+  }
+  f.assign(2, Vec3{});
+  t.assign(2, Vec3{});
+  term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
+  EXPECT_EQ(term.refreshes(), 1);
+  const ElectrostaticsResult ref = evaluate_direct(s, m);
+  return PairErrors{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm),
+                    std::abs(term.energy(s) - ref.energy_J) / std::abs(ref.energy_J)};
+}
+}  // namespace
+
+TEST(Electrostatics, NearFarInnerZoneFollowsTheMotionOfTouchingGrains) {
+  // The moving pair with χe = 0 (no induced dipoles). Held, the forces err
+  // by the pair's motion; with the inner zone the pair's charge–charge
+  // forces (all there is here) are those of the moved grains, so the error
+  // falls to the copies' (far, unchanged) share.
+  auto inner_zone = [](double inner) {
+    return [inner](ElectrostaticsOptions& e) {
+      e.near_inner_rel = inner;
+      e.near_rate = false;
+    };
   };
-  double th = 0, ti = 0;
-  const double held = error(0.0, 20, &th), inner = error(1.25, 20, &ti);
+  const PairErrors held = moving_pair_errors(0.0, 20, inner_zone(0.0)),
+                   inner = moving_pair_errors(0.0, 20, inner_zone(1.25));
   std::printf("touching pair after 0.2 ms (moved ~0.07 mm, turned ~0.2 rad): force error held %.2e, "
-              "with the inner zone %.2e; torque error %.2e / %.2e\n", held, inner, th, ti);
-  EXPECT_GT(held, 1e-2);  // the motion matters at this age
-  EXPECT_LT(inner, 1e-5 * held);  // what is left: the copies 0.2 m away
-  EXPECT_LT(ti, 1e-5 * th);
+              "with the inner zone %.2e; torque error %.2e / %.2e\n", held.f, inner.f, held.t, inner.t);
+  EXPECT_GT(held.f, 1e-2);  // the motion matters at this age
+  EXPECT_LT(inner.f, 1e-5 * held.f);  // what is left: the copies 0.2 m away
+  EXPECT_LT(inner.t, 1e-5 * held.t);
 }
 
 TEST(Electrostatics, NearFarHeldForcesRateFollowsTheGrainsMotionToSecondOrder) {
-  // A touching pair moving and spinning uniformly (no forces act in this
-  // replay), χe = 1 (induced dipoles included), in a box so large that the
-  // copies hardly matter. The near zone is evaluated at step 0; later steps
-  // apply the held forces. Held, they err by O(τ). With near_rate the rate
-  // comes from a second evaluation half the near interval N ahead (δ = N/2):
-  // linear extrapolation through it errs by O(τ (δ − τ)), so at τ = δ/2 the
-  // error falls as δ² (halving N quarters it), and at τ = δ it is the fresh
+  // The moving pair with χe = 1 (induced dipoles included). Held, the
+  // forces err by O(τ). With near_rate the rate comes from a second
+  // evaluation half the near interval N ahead (δ = N/2): linear
+  // extrapolation through it errs by O(τ (δ − τ)), so at τ = δ/2 the error
+  // falls as δ² (halving N quarters it), and at τ = δ it is the fresh
   // evaluation's (the motion is uniform, so the predicted state is the
-  // state). All against the direct sum at the moved state.
-  const double r = 0.00075, L = 0.2, dt = 1e-5;
-  const Vec3 v0{0.2, -0.1, 0.3}, v1{-0.3, 0.2, -0.1}, w0{900.0, -400.0, 200.0}, w1{-300.0, 700.0, 500.0};
-  struct Err {
-    double f, t, u;
+  // state).
+  auto held_rate = [](bool rate, int interval) {
+    return [rate, interval](ElectrostaticsOptions& e) {
+      e.near_interval_steps = interval;
+      e.near_rate = rate;
+    };
   };
-  auto error = [&](bool rate, int interval, int age) {
-    const Vec3 x0{0.1, 0.1, 0.01}, x1 = x0 + 0.0011 * Vec3{2, 1, 2} * (1.0 / 3.0) * 1.5;
-    DemConfig c = Scene({Grain(x0, v0, r), Grain(x1, v1, r)}, L);
-    c.charging.chi_e = 1.0;
-    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
-    c.grains[1].charges_pC = {-1, 0.2, -1, 0.7, 0.3, -0.9};
-    hold_after_first_step(c.electrostatics, true);
-    c.electrostatics.near_interval_steps = interval;
-    c.electrostatics.near_rate = rate;
-    GrainState s = state_of(c);
-    const Vec3 v[2] = {v0, v1}, w[2] = {w0, w1};
-    for (std::size_t i = 0; i < 2; ++i) {
-      s.velocity_m_s[i] = v[i];
-      s.angular_velocity_rad_s[i] = w[i];
-    }
-    s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
-    s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
-    const ElectrostaticsModel m = model_for(c, s);
-    ElectrostaticsTerm term(c, m, r, dt);
-    std::vector<Vec3> f(2), t(2);
-    term.add_forces_at_step(s, 0, 0.0, f, t);
-    const double tau = age * dt;
-    for (std::size_t i = 0; i < 2; ++i) {
-      s.position_m[i] = s.position_m[i] + tau * v[i];
-      s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
-    }
-    f.assign(2, Vec3{});
-    t.assign(2, Vec3{});
-    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
-    EXPECT_EQ(term.refreshes(), 1);
-    const ElectrostaticsResult ref = evaluate_direct(s, m);
-    return Err{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm),
-               std::abs(term.energy(s) - ref.energy_J) / std::abs(ref.energy_J)};
-  };
-  const Err h1 = error(false, 40, 5), h2 = error(false, 40, 10);
-  const Err half20 = error(true, 20, 5), half40 = error(true, 40, 10), at40 = error(true, 40, 20);
+  const PairErrors h1 = moving_pair_errors(1.0, 5, held_rate(false, 40)),
+                   h2 = moving_pair_errors(1.0, 10, held_rate(false, 40));
+  const PairErrors half20 = moving_pair_errors(1.0, 5, held_rate(true, 20)),
+                   half40 = moving_pair_errors(1.0, 10, held_rate(true, 40)),
+                   at40 = moving_pair_errors(1.0, 20, held_rate(true, 40));
   std::printf("touching pair, chi_e = 1: force error held after 5 / 10 steps %.2e / %.2e; with the rate at "
               "half its step (N = 20 / 40) %.2e / %.2e, at its step (N = 40, 20 steps) %.2e; torque held after "
               "5 steps %.2e, rate (N = 20) %.2e, at its step %.2e; energy held %.2e, rate at its step %.2e\n",
