@@ -308,8 +308,8 @@ struct ElectrostaticsOptions {
   // near_inner_rel (both already follow part of the same motion). Measured
   // (docs/charging.md, "The held near forces' own rate"): on the saturated
   // charging bed the held error 8 steps after an evaluation 1.3e-3 against
-  // 8.1e-3 held, the adaptive run at 128 / 16 instead of 128 / 4 and 1.13×
-  // faster; on the 80-grain charging bed over four seeds 3× fewer far
+  // 8.1e-3 held, the adaptive run at 128 / 16 instead of 128 / 4 and 1.19×
+  // faster (same checkpoint, same hour); on the 80-grain charging bed over four seeds 3× fewer far
   // refreshes, every run within its tolerance, and the rate of log10 q̄ 0.10
   // combined standard errors from the direct sum's (0.18 held).
   bool near_rate = true;
@@ -365,9 +365,10 @@ struct ElectrostaticsOptions {
   bool adapt_intervals_apart = true;
   // With adapt_intervals_apart, the far interval doubles when the stale far
   // cache errs by less than far_widen_rel · tolerance (and "before" is within
-  // the tolerance). 0.25: measured with the held near forces, 0.5 let the far
-  // interval swing through the growth with 5 of 14 measurements over the
-  // tolerance (docs/charging.md, "The stale far cache").
+  // the tolerance). 0.25: at 0.5 the far interval swings through the growth,
+  // with 5 of 14 measurements over the tolerance with the held near forces
+  // and 3 of 11 with their rate, for 8–13% less time (docs/charging.md, "The
+  // held near forces' own rate").
   double far_widen_rel = 0.25;
   // Inner zone: near pairs whose centres are closer than this many D̄ at a
   // near evaluation have the change of their forces since that evaluation

@@ -60,12 +60,14 @@
 //    earlier when a grain has moved far_max_displacement_rel · R̄ since the
 //    last refresh; in between it is applied with its first-order time
 //    derivative from the far sources' motion at the refresh (far_rate: the
-//    same pass over the charges' moment rates). The near zone every near_interval_steps, the forces and
-//    torques in between extrapolated linearly from the last two near
-//    evaluations when both saw the same far cache (near_extrapolate), or
-//    with their own rate from a second evaluation on the configuration
-//    predicted half an interval ahead (near_rate), held otherwise; with near_inner_rel, the inner pairs' forces (charges and
-//    the held dipoles) follow the grains' motion at every step in between.
+//    same pass over the charges' moment rates). The near zone every
+//    near_interval_steps, the forces and torques in between applied with
+//    their own rate from a second evaluation on the configuration predicted
+//    half an interval ahead (near_rate), or extrapolated linearly from the
+//    last two near evaluations when both saw the same far cache
+//    (near_extrapolate), held otherwise; with near_inner_rel, the inner
+//    pairs' forces (charges and the held dipoles) follow the grains' motion
+//    at every step in between.
 //    Charges changed by neutralisation between evaluations reach
 //    the held forces at once: exactly in the changed grains' near zones
 //    (near_charge_updates) and through the changed grains' Δq multipoles in
