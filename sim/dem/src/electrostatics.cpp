@@ -116,7 +116,10 @@ Geometry make_geometry(const GrainState& s, const ElectrostaticsModel& m,
   g.kq.resize(g.n);
   g.ksum_dip.resize(g.n);
   g.kQ.resize(g.n);
-  for (std::size_t i = 0; i < g.n; ++i) {
+  const long n = static_cast<long>(g.n);
+#pragma omp parallel for schedule(static) if (g.n >= kParallelTargets)
+  for (long li = 0; li < n; ++li) {
+    const auto i = static_cast<std::size_t>(li);
     Vec3 d{};
     double q = 0;
     for (int k = 0; k < 6; ++k) {
@@ -1914,71 +1917,91 @@ void ElectrostaticsTerm::Impl::add_far_sources(const std::vector<Vec3>& u, const
   const std::size_t n = g.n, w = stride();
   const double lx = model.lx_m, ly = model.ly_m;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(model.dipole_iterations);
-  kernels::TargetBatch tb;
-  std::vector<double> acc;
-  std::vector<std::int64_t> near_first(n + 1);
-  for (const auto& [j, m] : src) {
-    // j's near list, read backwards: target i sees j at u_j − w L (the lists
-    // are symmetric), grouped by target.
+  if (src.empty()) return;
+  // Each source's near list, read backwards: target i sees j at u_j − w L
+  // (the lists are symmetric), grouped by target.
+  struct SourceNear {
     std::vector<std::pair<std::uint32_t, Vec3>> nl;
+    std::vector<std::int64_t> first;
+  };
+  std::vector<SourceNear> sn(src.size());
+  for (std::size_t a = 0; a < src.size(); ++a) {
+    const std::size_t j = src[a].first;
+    auto& nl = sn[a].nl;
     for (auto e = st.near_offset[j]; e < st.near_offset[j + 1]; ++e) {
       const std::int64_t code = st.near_source[static_cast<std::size_t>(e)];
       const auto i = static_cast<std::uint32_t>(code / 25);
       const int wx = static_cast<int>((code % 25) / 5) - 2, wy = static_cast<int>(code % 5) - 2;
       nl.emplace_back(i, u[j] - Vec3{wx * lx, wy * ly, 0.0});
     }
-    std::sort(nl.begin(), nl.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::fill(near_first.begin(), near_first.end(), 0);
-    for (const auto& e : nl) ++near_first[e.first + 1];
-    for (std::size_t i = 0; i < n; ++i) near_first[i + 1] += near_first[i];
-    for (int sx = -1; sx <= 1; ++sx)
-      for (int sy = -1; sy <= 1; ++sy) {
-        tb.clear();
-        for (std::size_t i = 0; i < n; ++i) {
-          const Vec3 xi{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
-          const Vec3 d = min_image(u[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
-          bool far = !(i == j && sx == 0 && sy == 0);
-          for (auto k = near_first[i]; far && k < near_first[i + 1]; ++k) {
-            const Vec3 gap = nl[static_cast<std::size_t>(k)].second - (xi + d);
-            far = std::abs(gap.x) > 0.5 * lx || std::abs(gap.y) > 0.5 * ly;
-          }
-          // A slot left out keeps a harmless offset (one box length).
-          if (far) tb.push(-d.x, -d.y, -d.z, 1.0);
-          else tb.push(lx, 0.0, 0.0, 0.0);
-        }
-        if (acc.size() != 20 * tb.cap) acc.assign(20 * tb.cap, 0.0);
-        kernels::add_multipole_at_targets(m.data(), tb, acc.data());
-      }
+    std::sort(nl.begin(), nl.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    auto& first = sn[a].first;
+    first.assign(n + 1, 0);
+    for (const auto& e : nl) ++first[e.first + 1];
+    for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
   }
-  if (acc.empty()) return;
-  const std::size_t c = tb.cap;
-  for (std::size_t i = 0; i < n; ++i) {
-    double row[20];
-    for (std::size_t k = 0; k < 20; ++k) row[k] = acc[k * c + i];
-    double* f = &st.far[w * i];
-    // Charges: E⁰ and ∇E⁰ far (3..11, induction) and the totals with φ⁰;
-    // dipoles: the first induction stage's far field (12..20) and the
-    // totals without φ⁰ (the charge–charge potential of the energy).
-    const std::size_t part = permanent ? 3 : 12;
-    for (std::size_t k = 0; k < 3; ++k) {
-      f[part + k] += row[k];
-      f[o + k] += row[k];
+  // Targets in fixed blocks of kBlock, the blocks shared among the threads:
+  // a target's lane in its block, and so its sums, do not depend on the
+  // thread count.
+  constexpr std::size_t kBlock = 128;
+  const long nblocks = static_cast<long>((n + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static) if (n >= kParallelTargets)
+  for (long bl = 0; bl < nblocks; ++bl) {
+    const std::size_t i0 = static_cast<std::size_t>(bl) * kBlock, i1 = std::min(n, i0 + kBlock);
+    kernels::TargetBatch tb;
+    std::vector<double> acc;
+    for (std::size_t a = 0; a < src.size(); ++a) {
+      const std::size_t j = src[a].first;
+      const auto& nl = sn[a].nl;
+      const auto& first = sn[a].first;
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = -1; sy <= 1; ++sy) {
+          tb.clear();
+          for (std::size_t i = i0; i < i1; ++i) {
+            const Vec3 xi{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
+            const Vec3 d = min_image(u[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
+            bool far = !(i == j && sx == 0 && sy == 0);
+            for (auto k = first[i]; far && k < first[i + 1]; ++k) {
+              const Vec3 gap = nl[static_cast<std::size_t>(k)].second - (xi + d);
+              far = std::abs(gap.x) > 0.5 * lx || std::abs(gap.y) > 0.5 * ly;
+            }
+            // A slot left out keeps a harmless offset (one box length).
+            if (far) tb.push(-d.x, -d.y, -d.z, 1.0);
+            else tb.push(lx, 0.0, 0.0, 0.0);
+          }
+          if (acc.size() != 20 * tb.cap) acc.assign(20 * tb.cap, 0.0);
+          kernels::add_multipole_at_targets(src[a].second.data(), tb, acc.data());
+        }
     }
-    for (std::size_t k = 0; k < 6; ++k) {
-      f[part + 3 + k] += row[3 + k];
-      f[o + 3 + k] += row[3 + k];
-    }
-    if (permanent) f[o + 9] += row[9];
-    else row[9] = 0.0;
-    for (std::size_t k = 0; k < 10; ++k) f[o + 10 + k] += row[10 + k];
-    std::array<double, 6> qi;
-    for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;
-    const Vec3 dx = u[i] - Vec3{f[0], f[1], f[2]};
-    const FarOnCharges fc = far_on_charges(row, qi, g.off[i], dx, opt.far_target_quadrupole);
-    const double v[6] = {fc.f.x, fc.f.y, fc.f.z, fc.t.x, fc.t.y, fc.t.z};
-    for (std::size_t k = 0; k < 6; ++k) {
-      st.held[6 * i + k] += v[k];
-      if (st.prev_valid) st.held_prev[6 * i + k] += v[k];
+    const std::size_t c = tb.cap;
+    for (std::size_t i = i0; i < i1; ++i) {
+      double row[20];
+      for (std::size_t k = 0; k < 20; ++k) row[k] = acc[k * c + (i - i0)];
+      double* f = &st.far[w * i];
+      // Charges: E⁰ and ∇E⁰ far (3..11, induction) and the totals with φ⁰;
+      // dipoles: the first induction stage's far field (12..20) and the
+      // totals without φ⁰ (the charge–charge potential of the energy).
+      const std::size_t part = permanent ? 3 : 12;
+      for (std::size_t k = 0; k < 3; ++k) {
+        f[part + k] += row[k];
+        f[o + k] += row[k];
+      }
+      for (std::size_t k = 0; k < 6; ++k) {
+        f[part + 3 + k] += row[3 + k];
+        f[o + 3 + k] += row[3 + k];
+      }
+      if (permanent) f[o + 9] += row[9];
+      else row[9] = 0.0;
+      for (std::size_t k = 0; k < 10; ++k) f[o + 10 + k] += row[10 + k];
+      std::array<double, 6> qi;
+      for (int k = 0; k < 6; ++k) qi[k] = g.kq[i][k] / kE;
+      const Vec3 dx = u[i] - Vec3{f[0], f[1], f[2]};
+      const FarOnCharges fc = far_on_charges(row, qi, g.off[i], dx, opt.far_target_quadrupole);
+      const double v[6] = {fc.f.x, fc.f.y, fc.f.z, fc.t.x, fc.t.y, fc.t.z};
+      for (std::size_t k = 0; k < 6; ++k) {
+        st.held[6 * i + k] += v[k];
+        if (st.prev_valid) st.held_prev[6 * i + k] += v[k];
+      }
     }
   }
 }
