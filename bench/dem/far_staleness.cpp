@@ -15,7 +15,8 @@
 //                  cache ages by motion and by the induced dipoles only;
 //   frozen_q_chi0  frozen charges and χe = 0 (no induced dipoles; the direct
 //                  sum with χe = 0 too): the cache ages by motion only;
-//   frozen_q_rate  frozen_q with far_rate;
+//   frozen_q_rate, frozen_q_chi0_rate
+//                  frozen_q, frozen_q_chi0 with far_rate;
 //   rate           as_run with electrostatics.far_rate on (the far cache's
 //                  first-order time derivative, electrostatics.hpp);
 //   held           as_run with far_rate, the near zone too evaluated at step 0
@@ -28,9 +29,10 @@
 //                  applied with their rate from the configuration predicted
 //                  N/2 steps ahead).
 // Every variant but as_run, frozen_q and frozen_q_chi0 has far_rate on.
-// `variants` is a comma list of these (default the first four). Each term refreshes its
-// far cache at step 0 only (far interval and displacement limit out of
-// reach, no error checks) and evaluates its near zone every step; the error
+// `variants` is a comma list of these (default as_run, frozen_q,
+// frozen_q_chi0, rate). Each term refreshes its far cache at step 0 only (far
+// interval and displacement limit out of reach, no error checks) and
+// evaluates its near zone every step (held and every_N: as named); the error
 // is measured at ages 0 (right after the refresh), 8, 16, ..., steps.
 // Not a ctest: a direct sum per measurement (~0.7 s).
 #include <cmath>
@@ -95,8 +97,14 @@ int main(int argc, char** argv) {
       const bool every = v.rfind("every_", 0) == 0;
       const int every_n = every ? std::atoi(v.c_str() + 6) : 0;
       if (every && every_n < 2) throw InputError("variant '" + v + "': N must be >= 2");
-      if (v != "as_run" && v != "frozen_q" && v != "frozen_q_chi0" && v != "frozen_q_rate" && v != "frozen_q_chi0_rate" && v != "rate" &&
-          !held && !every)
+      // frozen_q[_chi0][_rate]
+      const bool frozen = v.rfind("frozen_q", 0) == 0;
+      const std::string fsuffix = frozen ? v.substr(8) : "";
+      const bool chi0 = fsuffix.rfind("_chi0", 0) == 0;
+      const bool frozen_rate = fsuffix == "_rate" || fsuffix == "_chi0_rate";
+      if (frozen && !(fsuffix.empty() || fsuffix == "_chi0" || frozen_rate))
+        throw InputError("unknown variant '" + v + "'");
+      if (v != "as_run" && v != "rate" && !frozen && !held && !every)
         throw InputError("unknown variant '" + v + "'");
       DemConfig c = cfg;
       ElectrostaticsOptions& e = c.electrostatics;
@@ -108,8 +116,8 @@ int main(int argc, char** argv) {
       e.far_max_displacement_rel = 1e9;
       e.error_check_interval_s = 1e9;
       e.error_check_charge_factor = 0;
-      e.far_rate = v == "rate" || v == "frozen_q_rate" || v == "frozen_q_chi0_rate" || held || every;
-      if (v == "frozen_q_chi0" || v == "frozen_q_chi0_rate") c.charging.chi_e = 0;
+      e.far_rate = v == "rate" || frozen_rate || held || every;
+      if (chi0) c.charging.chi_e = 0;
       const ElectrostaticsModel model = make_electrostatics_model(c, states.front(), rbar);
       ElectrostaticsTerm term(c, model, rbar, dt);
       io::Json age = io::Json::array(), err = io::Json::array();
@@ -117,7 +125,7 @@ int main(int argc, char** argv) {
       double term_cpu = 0;
       for (int k = 0; k <= steps; ++k) {
         GrainState s = states[static_cast<std::size_t>(k)];
-        if (v == "frozen_q" || v == "frozen_q_chi0" || v == "frozen_q_rate" || v == "frozen_q_chi0_rate") s.charges_C = states.front().charges_C;
+        if (frozen) s.charges_C = states.front().charges_C;
         std::vector<Vec3> f(s.size()), t(s.size());
         const double a = cpu_s();
         term.add_forces_at_step(s, step0 + static_cast<std::uint64_t>(k), t0 + k * dt, f, t);

@@ -679,6 +679,31 @@ namespace {
 // near_far with its far cache (and with near_too its near zone) evaluated at
 // the first step only: no interval, displacement limit or error measurement
 // comes within reach, so later steps see them as aged.
+// Grain i moved on uniformly for tau: centre by v tau, turned by w tau.
+void move_uniformly(GrainState& s, std::size_t i, const Vec3& v, const Vec3& w, double tau) {
+  s.position_m[i] = s.position_m[i] + tau * v;
+  s.orientation[i] = axis_angle(w * (1.0 / norm(w)), norm(w) * tau) * s.orientation[i];
+}
+// A term evaluated at step 0 on s, then `age` steps (of dt) later on s as
+// `move(s, tau)` leaves it: the forces and torques applied there (s is left
+// moved).
+struct Replayed {
+  std::unique_ptr<ElectrostaticsTerm> term;
+  std::vector<Vec3> f, t;
+};
+template <class Move>
+Replayed evaluate_then_replay(const DemConfig& c, const ElectrostaticsModel& m, double r, double dt, GrainState& s,
+                              int age, Move&& move) {
+  Replayed out{std::make_unique<ElectrostaticsTerm>(c, m, r, dt), std::vector<Vec3>(s.size()),
+               std::vector<Vec3>(s.size())};
+  out.term->add_forces_at_step(s, 0, 0.0, out.f, out.t);
+  const double tau = age * dt;
+  move(s, tau);
+  out.f.assign(s.size(), Vec3{});
+  out.t.assign(s.size(), Vec3{});
+  out.term->add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, out.f, out.t);
+  return out;
+}
 void hold_after_first_step(ElectrostaticsOptions& e, bool near_too) {
   e.method = ElectrostaticsMethod::kNearFar;
   e.far_interval_steps = e.max_far_interval_steps = 1 << 20;
@@ -716,19 +741,11 @@ TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
     s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
     s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
     const ElectrostaticsModel m = model_for(c, s);
-    ElectrostaticsTerm term(c, m, r, dt);
-    std::vector<Vec3> f(2), t(2);
-    term.add_forces_at_step(s, 0, 0.0, f, t);
-    const Quat q0 = s.orientation[0];
-    const double tau = age * dt;
-    s.position_m[0] = s.position_m[0] + tau * v;
-    s.orientation[0] = axis_angle(omega * (1.0 / norm(omega)), norm(omega) * tau) * q0;
-    f.assign(2, Vec3{});
-    t.assign(2, Vec3{});
-    term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
-    EXPECT_EQ(term.refreshes(), 1);
+    const Replayed rp =
+        evaluate_then_replay(c, m, r, dt, s, age, [&](GrainState& st, double tau) { move_uniformly(st, 0, v, omega, tau); });
+    EXPECT_EQ(rp.term->refreshes(), 1);
     const ElectrostaticsResult ref = evaluate_direct(s, m);
-    return norm(f[1] - ref.force_N[1]) / norm(ref.force_N[1]);
+    return norm(rp.f[1] - ref.force_N[1]) / norm(ref.force_N[1]);
   };
   const double h1 = error(false, 20), h2 = error(false, 40), r1 = error(true, 20), r2 = error(true, 40);
   const double fresh = error(true, 0);
@@ -772,21 +789,13 @@ PairErrors moving_pair_errors(double chi_e, int age, Setup&& setup) {
   s.orientation[0] = axis_angle(Vec3{1, 2, -2} * (1.0 / 3.0), 0.4);
   s.orientation[1] = axis_angle(Vec3{2, -1, 2} * (1.0 / 3.0), 1.1);
   const ElectrostaticsModel m = model_for(c, s);
-  ElectrostaticsTerm term(c, m, r, dt);
-  std::vector<Vec3> f(2), t(2);
-  term.add_forces_at_step(s, 0, 0.0, f, t);
-  const double tau = age * dt;
-  for (std::size_t i = 0; i < 2; ++i) {
-    s.position_m[i] = s.position_m[i] + tau * v[i];
-    s.orientation[i] = axis_angle(w[i] * (1.0 / norm(w[i])), norm(w[i]) * tau) * s.orientation[i];
-  }
-  f.assign(2, Vec3{});
-  t.assign(2, Vec3{});
-  term.add_forces_at_step(s, static_cast<std::uint64_t>(age), tau, f, t);
-  EXPECT_EQ(term.refreshes(), 1);
+  const Replayed rp = evaluate_then_replay(c, m, r, dt, s, age, [&](GrainState& st, double tau) {
+    for (std::size_t i = 0; i < 2; ++i) move_uniformly(st, i, v[i], w[i], tau);
+  });
+  EXPECT_EQ(rp.term->refreshes(), 1);
   const ElectrostaticsResult ref = evaluate_direct(s, m);
-  return PairErrors{rms_relative_error(f, ref.force_N), rms_relative_error(t, ref.torque_Nm),
-                    std::abs(term.energy(s) - ref.energy_J) / std::abs(ref.energy_J)};
+  return PairErrors{rms_relative_error(rp.f, ref.force_N), rms_relative_error(rp.t, ref.torque_Nm),
+                    std::abs(rp.term->energy(s) - ref.energy_J) / std::abs(ref.energy_J)};
 }
 }  // namespace
 

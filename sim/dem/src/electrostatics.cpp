@@ -1246,35 +1246,30 @@ void ElectrostaticsTerm::Impl::evaluate_near_far(const GrainState& s, std::vecto
 double ElectrostaticsTerm::Impl::applied(std::uint64_t step, std::size_t n, std::span<Vec3> f,
                                         std::span<Vec3> t, bool add) const {
   const double* h = st.held.data();
-  if (!st.held_rate.empty() && step >= st.last_near_step) {
-    const double a = static_cast<double>(step - st.last_near_step);
-    const double* r = st.held_rate.data();
+  // held + a · slope per grain (the held forces' rate, or the difference of
+  // the last two evaluations), or the held forces alone (slope null).
+  auto apply = [&](double a, auto&& slope, bool sloped) {
     double v[6];
     for (std::size_t i = 0; i < n; ++i) {
-      for (int k = 0; k < 6; ++k) v[k] = h[6 * i + k] + a * r[6 * i + k];
+      for (std::size_t k = 0; k < 6; ++k) v[k] = sloped ? h[6 * i + k] + a * slope(6 * i + k) : h[6 * i + k];
       const Vec3 fi{v[0], v[1], v[2]}, ti{v[3], v[4], v[5]};
       if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
     }
+  };
+  if (!st.held_rate.empty() && step >= st.last_near_step) {
+    const double a = static_cast<double>(step - st.last_near_step);
+    apply(a, [&](std::size_t c) { return st.held_rate[c]; }, true);
     return st.held_energy_J + a * st.held_rate_energy_J;
   }
   const bool ex = opt.near_extrapolate && st.prev_valid && step > st.last_near_step &&
                   st.last_near_step > st.prev_near_step;
   if (!ex) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3 fi{h[6 * i], h[6 * i + 1], h[6 * i + 2]}, ti{h[6 * i + 3], h[6 * i + 4], h[6 * i + 5]};
-      if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
-    }
+    apply(0.0, [](std::size_t) { return 0.0; }, false);
     return st.held_energy_J;
   }
-  const double* hp = st.held_prev.data();
   const double a = static_cast<double>(step - st.last_near_step) /
                    static_cast<double>(st.last_near_step - st.prev_near_step);
-  double v[6];
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 6; ++k) v[k] = h[6 * i + k] + a * (h[6 * i + k] - hp[6 * i + k]);
-    const Vec3 fi{v[0], v[1], v[2]}, ti{v[3], v[4], v[5]};
-    if (add) { f[i] += fi; t[i] += ti; } else { f[i] = fi; t[i] = ti; }
-  }
+  apply(a, [&](std::size_t c) { return st.held[c] - st.held_prev[c]; }, true);
   return st.held_energy_J + a * (st.held_energy_J - st.held_prev_energy_J);
 }
 
@@ -1483,9 +1478,10 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
       ep = m.energy;
     }
     m.evaluate_near_far(state, f, t, m.tau_at(step));
-    // The last evaluation becomes the previous one, usable for the
-    // extrapolation only when both saw the same far cache.
-    m.st.prev_valid = m.st.near_valid && !far_due && step > m.st.last_near_step &&
+    // The last evaluation becomes the previous one, kept for the
+    // extrapolation (near_extrapolate) only, and only when both saw the same
+    // far cache.
+    m.st.prev_valid = m.opt.near_extrapolate && m.st.near_valid && !far_due && step > m.st.last_near_step &&
                       m.st.last_near_step >= m.st.last_refresh_step;
     if (m.st.prev_valid) {
       m.st.held_prev = m.st.held;

@@ -142,8 +142,9 @@ struct ElectrostaticsState {
   std::uint64_t last_near_step = 0;
   std::vector<double> held;                // 6 per grain: force (3), torque (3) of the last near evaluation
   double held_energy_J = 0;
-  // The near evaluation before it (for the linear extrapolation of the held
-  // forces; valid only when no far refresh came between the two).
+  // The near evaluation before it (near_extrapolate: the linear
+  // extrapolation of the held forces; kept only with that option, and only
+  // when no far refresh came between the two).
   std::int64_t prev_valid = 0;
   std::uint64_t prev_near_step = 0;
   std::vector<double> held_prev;           // 6 per grain
