@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <string>
 
 namespace selfcharge {
 
@@ -19,6 +21,20 @@ Progress::Progress(std::string label, std::uint64_t total, std::string unit, boo
 
 Progress::~Progress() {
   if (!finished_ && tty_ && !quiet_ && done_ > 0) std::fputc('\n', stderr);
+}
+
+void Progress::resume_from(std::uint64_t done) {
+  base_ = done;
+  done_ = done;
+}
+
+Progress::Pace Progress::pace(std::uint64_t base, std::uint64_t done, std::uint64_t total,
+                              double elapsed_s) {
+  Pace p;
+  const std::uint64_t here = done > base ? done - base : 0;
+  if (elapsed_s > 0) p.rate = static_cast<double>(here) / elapsed_s;
+  if (p.rate > 0 && total > done) p.eta_s = static_cast<double>(total - done) / p.rate;
+  return p;
 }
 
 void Progress::update(std::uint64_t done) {
@@ -40,13 +56,17 @@ void Progress::finish() {
 
 void Progress::print(bool final_line) {
   double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  double rate = el > 0 ? static_cast<double>(done_) / el : 0.0;
+  const Pace pc = pace(base_, done_, total_, el);
+  const double rate = pc.rate;
   char buf[256];
   if (final_line) {
-    std::snprintf(buf, sizeof buf, "%s: %llu %s in %.2f s (%.3g %s/s)", label_.c_str(),
-                  static_cast<unsigned long long>(done_), unit_.c_str(), el, rate, unit_.c_str());
+    // A resumed run counts what this process did, from where it started.
+    std::snprintf(buf, sizeof buf, "%s: %llu %s%s in %.2f s (%.3g %s/s)", label_.c_str(),
+                  static_cast<unsigned long long>(done_ - std::min(base_, done_)), unit_.c_str(),
+                  base_ > 0 ? (" from " + std::to_string(base_)).c_str() : "", el, rate,
+                  unit_.c_str());
   } else if (total_ > 0) {
-    double eta = rate > 0 ? static_cast<double>(total_ - std::min(done_, total_)) / rate : 0.0;
+    const double eta = pc.eta_s;
     std::snprintf(buf, sizeof buf, "%s: %llu/%llu %s (%.0f%%), %.3g %s/s, ETA %.0f s",
                   label_.c_str(), static_cast<unsigned long long>(done_),
                   static_cast<unsigned long long>(total_), unit_.c_str(),

@@ -82,6 +82,7 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   if (!ctx.quiet) log_start(*run, cfg);
 
   Progress progress("dem", run->total_steps(), "steps", ctx.quiet);
+  progress.resume_from(run->sim().step());
   // SIGINT/SIGTERM (core/interrupt.hpp): stop between steps at a checkpoint.
   run->set_stop_check([] { return interrupt_signal() != 0; });
   bool done = false;

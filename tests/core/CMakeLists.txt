@@ -1,1 +1,1 @@
-selfcharge_gtest(core_tests SOURCES atomic_file_test.cpp LIBS selfcharge_core)
+selfcharge_gtest(core_tests SOURCES atomic_file_test.cpp progress_test.cpp LIBS selfcharge_core)

@@ -17,15 +17,24 @@ class Progress {
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 
+  // A resumed run starts at `done` > 0: rate and ETA count only the work of this process.
+  void resume_from(std::uint64_t done);
   void update(std::uint64_t done);  // cheap when nothing is printed
   void finish();                    // prints the final line (count, wall time)
 
   static bool& global_quiet();  // set once by the CLI's --quiet
 
+  struct Pace {
+    double rate = 0;  // units per second of this process
+    double eta_s = 0;
+  };
+  // The rate of the work done since `base` over `elapsed_s`, and the time left at it.
+  static Pace pace(std::uint64_t base, std::uint64_t done, std::uint64_t total, double elapsed_s);
+
  private:
   void print(bool final_line);
   std::string label_, unit_;
-  std::uint64_t total_, done_ = 0;
+  std::uint64_t total_, done_ = 0, base_ = 0;
   bool quiet_, tty_, finished_ = false;
   double interval_s_;
   std::chrono::steady_clock::time_point start_, last_;
