@@ -341,7 +341,10 @@ void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
     for (double v : a.fit_log10) fq.push_back(std::pow(10.0, v) * 1e12);
     gp << io::datablock("f", {ft, fq});
     const auto& sj = a.summary;
-    gp << "set logscale y\nset xlabel 't (s)'\nset ylabel 'q-bar (pC)'\nset grid\n"
+    // The key sits in the box's emptiest corner (below the saturated curve,
+    // right of the growth), opaque over the grid.
+    gp << "set logscale y\nset format y '10^{%L}'\nset xlabel 't (s)'\nset ylabel 'q-bar (pC)'\nset grid\n"
+       << "set key bottom right box opaque\n"
        << "set arrow from " << settle << ", graph 0 to " << settle << ", graph 1 nohead dt 2 lc rgb 'gray'\n"
        << "set title 'DEM: mean grain charge (chi_e = " << run.sim().config().charging.chi_e
        << ", eta = " << run.sim().config().charging.eta << ")'\n"
@@ -403,7 +406,7 @@ void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
     std::ostringstream gp;
     gp << io::datablock("r", {t, qf, rb, rl})
        << "set multiplot layout 2,1 title 'DEM: mean charge and Coulomb/gravity ratio R_{cg} per frame'\n"
-       << "set logscale y\nset grid\nset xlabel 't (s)'\n"
+       << "set logscale y\nset format y '10^{%L}'\nset grid\nset xlabel 't (s)'\nset key bottom right box opaque\n"
        << "set arrow 1 from " << settle << ", graph 0 to " << settle << ", graph 1 nohead dt 2 lc rgb 'gray'\n"
        << "set ylabel 'q-bar (pC)'\nplot $r using 1:2 with linespoints pt 7 ps 0.5 title 'q-bar (whole bed)'\n"
        << "set ylabel 'R_{cg} = k_e q-bar^2 / (r^2 m g)'\n"
