@@ -31,3 +31,9 @@ if(TARGET selfcharge)
   set_tests_properties(DemCli.FailedRunKeepsItsCheckpointAndResumesWithAWiderGuard PROPERTIES
     ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
 endif()
+
+# scripts/plot_breathing.py: q̄ and Δz over a window, on synthetic runs with known phases.
+add_test(NAME DemScripts.BreathingPlotReportsTheCorrelationOfKnownSeries
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/breathing_plot_test.py)
+set_tests_properties(DemScripts.BreathingPlotReportsTheCorrelationOfKnownSeries PROPERTIES
+  ENVIRONMENT "BREATHING_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_breathing.py" TIMEOUT 120)
