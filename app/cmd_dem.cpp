@@ -27,7 +27,7 @@ const RegisterCommand reg{"dem", 60, [](CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "dem",
       "DEM of the agitated bed (paper Methods): settle, then kick from the bottom wall; writes "
-      "summary.json, dem.h5 (time series + H5MD), dem.xdmf (ParaView), plots, checkpoint.h5");
+      "summary.json, dem.h5 (time series + H5MD), dem.xdmf (ParaView Xdmf3 readers), dem_xdmf2.xmf (legacy XDMF reader), plots, checkpoint.h5");
   sub->add_option("--config", a->config, "TOML config (docs/dem.md lists every key)")->required();
   add_out_options(sub, a->out);
   sub->add_flag("--resume", a->o.resume,

@@ -138,15 +138,22 @@ std::vector<double> frame_values(const dem::DemRun& run, std::size_t field) {
   }
 }
 
-// XDMF 3 (plain XML) for ParaView: one temporal collection of Polyvertex
+// XDMF (plain XML) for ParaView: one temporal collection of Polyvertex
 // grids, one per H5MD frame. Each frame selects its slice of the 3-D H5MD
-// datasets with the HDF path subset syntax of ParaView's Xdmf3 reader,
-// "file.h5:/path|start:stride:count:dims" (each a list over the dimensions):
-// ParaView 5.11 reads that, while it shows no points for a HyperSlab
-// DataItem over the same data (checked with pvbatch). Open dem.xdmf with the
-// "Xdmf3 Reader", then a Glyph filter: Sphere, Scale Array = radius_m, Scale
-// Factor 2 (ParaView's sphere glyph has radius 0.5). See docs/dem.md.
-std::string xdmf_text(const std::string& h5name, const std::vector<double>& frame_t_s, std::size_t n) {
+// datasets. ParaView 5.11's two reader families each read only one way of
+// saying so (checked with pvbatch on the same data; the other shows no
+// points):
+// - `Xdmf3Syntax`: the HDF path subset syntax of the Xdmf3 readers,
+//   "file.h5:/path|start:stride:count:dims" (each a list over the
+//   dimensions) -> dem.xdmf, for "Xdmf3 Reader S/T";
+// - `HyperSlab`: a HyperSlab DataItem (XDMF 2: a 3 × rank XML item of
+//   start, stride, count, then the whole HDF dataset) -> dem_xdmf2.xmf, for
+//   the legacy "XDMF Reader" (and VisIt's).
+// Then a Glyph filter: Sphere, Scale Array = radius_m, Scale Factor 2
+// (ParaView's sphere glyph has radius 0.5). See docs/dem.md.
+enum class XdmfSlices { Xdmf3Syntax, HyperSlab };
+std::string xdmf_text(const std::string& h5name, const std::vector<double>& frame_t_s, std::size_t n,
+                      XdmfSlices form) {
   const std::size_t nf = frame_t_s.size();
   const std::string nn = std::to_string(n), nfs = std::to_string(nf);
   std::string x =
@@ -156,6 +163,17 @@ std::string xdmf_text(const std::string& h5name, const std::vector<double>& fram
   // Frame k of a [frames][n][comps] dataset (comps = 0: [frames][n]).
   auto slice = [&](std::size_t k, std::size_t comps, const std::string& ds) {
     const std::string ks = std::to_string(k);
+    if (form == XdmfSlices::HyperSlab) {
+      const std::string cc = std::to_string(comps);
+      const std::string one = comps == 0 ? nn : nn + " " + cc;  // the slice's dimensions
+      const std::string rank = comps == 0 ? "2" : "3";
+      const std::string sel = comps == 0 ? ks + " 0 1 1 1 " + nn : ks + " 0 0 1 1 1 1 " + nn + " " + cc;
+      return "      <DataItem ItemType=\"HyperSlab\" Dimensions=\"" + one + "\" Type=\"HyperSlab\">\n" +
+             "        <DataItem Dimensions=\"3 " + rank + "\" Format=\"XML\">" + sel + "</DataItem>\n" +
+             "        <DataItem Dimensions=\"" + nfs + " " + one +
+             "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name + ":" + ds + "</DataItem>\n" +
+             "      </DataItem>\n";
+    }
     if (comps == 0)
       return "      <DataItem Dimensions=\"" + nn + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
              h5name + ":" + ds + "|" + ks + " 0:1 1:1 " + nn + ":" + nfs + " " + nn + "</DataItem>\n";
@@ -754,7 +772,8 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
     if (run.charging_on()) write_error_checks(w, run.charging().electrostatics->check_history());
     w.close();
   }
-  write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n));
+  write_text_atomic(dir / "dem.xdmf", xdmf_text("dem.h5", frame_t_s_, n, XdmfSlices::Xdmf3Syntax));
+  write_text_atomic(dir / "dem_xdmf2.xmf", xdmf_text("dem.h5", frame_t_s_, n, XdmfSlices::HyperSlab));
   std::error_code ec;
   std::filesystem::remove(dir / kStreamName, ec);  // closed and renamed: nothing left
   io::write_json(dir / "summary.json", summary);

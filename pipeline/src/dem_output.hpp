@@ -33,7 +33,7 @@ class DemOutput : public dem::RunObserver {
   void on_frame(const dem::DemRun& run) override;
   void on_checkpoint(const dem::DemRun& run) override;
 
-  // Completes dem.h5, writes dem.xdmf, the plots and summary.json.
+  // Completes dem.h5, writes dem.xdmf and dem_xdmf2.xmf, the plots and summary.json.
   io::Json finish(const dem::DemRun& run, const JobContext& ctx);
 
   const std::vector<dem::Sample>& samples() const { return samples_; }
