@@ -119,6 +119,8 @@ def main():
     head = "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n" % (w, h)
     out = os.path.abspath(a.out)
     base = os.path.splitext(out)[0]
+    if not os.path.isdir(os.path.dirname(out)):
+        fail("--out: the directory %s does not exist" % os.path.dirname(out))
     with open(base + ".gp", "w") as f:
         f.write(head + "set output '%s'\n" % os.path.basename(out) + body)
     # Written under a temporary name, renamed when complete.

@@ -98,6 +98,8 @@ def main():
     runs = [load(d) for d in run_dirs(a.dirs)]
     out = os.path.abspath(a.out)
     base = os.path.splitext(out)[0]
+    if not os.path.isdir(os.path.dirname(out)):
+        fail("--out: the directory %s does not exist" % os.path.dirname(out))
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
     blocks, plots = [], []
     for k, r in enumerate(runs):

@@ -82,7 +82,8 @@ try:
     check(r.returncode == 0 and "no breathing detected" in gp, "a run without breathing says so in the title")
     for args, what in (([os.path.join(d, "missing"), "--out", os.path.join(d, "x.png")], "a missing run"),
                        ([anti, "--out", os.path.join(d, "x.png"), "--window", "5", "6"], "a window outside the run"),
-                       ([anti, "--out", os.path.join(d, "x.png"), "--window", "2", "1"], "a reversed window")):
+                       ([anti, "--out", os.path.join(d, "x.png"), "--window", "2", "1"], "a reversed window"),
+                       ([anti, "--out", os.path.join(d, "no", "x.png")], "an output directory that does not exist")):
         r = run(*args)
         check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr,
               f"{what}: exit 2, one line ({r.returncode}: {r.stderr.strip()})")

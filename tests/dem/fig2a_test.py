@@ -100,6 +100,10 @@ try:
                        capture_output=True, text=True)
     check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr,
           f"a directory that is not a run: exit 2, one line ({r.returncode}: {r.stderr.strip()})")
+    r = subprocess.run(["/usr/bin/python3", SCRIPT, *runs, "--out", os.path.join(d, "no", "x.png")],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "does not exist" in r.stderr,
+          f"an output directory that does not exist: exit 2, one line ({r.returncode}: {r.stderr.strip()})")
 finally:
     shutil.rmtree(d, ignore_errors=True)
 
