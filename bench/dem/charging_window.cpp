@@ -8,7 +8,8 @@
 // the config's t_end_s). keys: the [electrostatics] options far_rate (0/1),
 // far_interval_steps, near_interval_steps, max_far_interval_steps,
 // far_max_displacement_rel, tolerance, error_check_interval_s,
-// adapt_intervals_apart (0/1), far_widen_rel, near_inner_rel, near_extrapolate (0/1),
+// adapt_intervals_apart (0/1), far_widen_rel, far_rate_theta_rel,
+// far_dipole_theta_rel, near_inner_rel, near_extrapolate (0/1),
 // near_rate (0/1), near_cutoff_rel (from the next
 // refresh on); reset_intervals=1 (start from the options' intervals instead of the
 // checkpoint's adapted ones) and no_checks=1 (no error measurements in the
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
       else if (k == "error_check_interval_s") e.error_check_interval_s = v;
       else if (k == "adapt_intervals_apart") e.adapt_intervals_apart = v != 0;
       else if (k == "far_widen_rel") e.far_widen_rel = v;
+      else if (k == "far_rate_theta_rel") e.far_rate_theta_rel = v;
+      else if (k == "far_dipole_theta_rel") e.far_dipole_theta_rel = v;
       else if (k == "near_inner_rel") e.near_inner_rel = v;
       else if (k == "near_extrapolate") e.near_extrapolate = v != 0;
       else if (k == "near_rate") e.near_rate = v != 0;

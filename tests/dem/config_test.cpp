@@ -142,6 +142,14 @@ TEST(DemConfig, ElectrostaticsOptionsOutOfRangeOrExcludingEachOtherAreRefusedByN
     EXPECT_NE(e.find("electrostatics.far_widen_rel must be in (0, 1]"), std::string::npos) << bad << ": " << e;
   }
   EXPECT_NE(ErrorOf("[electrostatics]\nfar_widen_rel = nan\n").find("far_widen_rel must be finite"), std::string::npos);
+  for (const char* key : {"far_rate_theta_rel", "far_dipole_theta_rel"}) {
+    for (const char* bad : {"0", "-1", "10.5"}) {
+      const std::string e = ErrorOf(std::string("[electrostatics]\n") + key + " = " + bad + "\n");
+      EXPECT_NE(e.find(std::string("electrostatics.") + key + " must be in (0, 10]"), std::string::npos)
+          << key << " = " << bad << ": " << e;
+    }
+    EXPECT_EQ(ErrorOf(std::string("[electrostatics]\n") + key + " = 1.0\n"), "") << key;
+  }
 }
 
 TEST(DemConfig, ExplicitBoxTooSmallForTheGrainsIsRefused) {

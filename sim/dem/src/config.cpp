@@ -235,6 +235,11 @@ bool ElectrostaticsOptions::IsValid(std::string* error) const {
     return fail(error, "electrostatics.far_cell_rel must be > 0 (got " + num(far_cell_rel) + ")");
   if (!(std::isfinite(far_theta) && far_theta > 0 && far_theta <= 1))
     return fail(error, "electrostatics.far_theta must be in (0, 1] (got " + num(far_theta) + ")");
+  if (!(std::isfinite(far_rate_theta_rel) && far_rate_theta_rel > 0 && far_rate_theta_rel <= 10))
+    return fail(error, "electrostatics.far_rate_theta_rel must be in (0, 10] (got " + num(far_rate_theta_rel) + ")");
+  if (!(std::isfinite(far_dipole_theta_rel) && far_dipole_theta_rel > 0 && far_dipole_theta_rel <= 10))
+    return fail(error,
+                "electrostatics.far_dipole_theta_rel must be in (0, 10] (got " + num(far_dipole_theta_rel) + ")");
   return true;
 }
 

@@ -248,6 +248,8 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("far_max_displacement_rel", c.electrostatics.far_max_displacement_rel);
     t.number("far_cell_rel", c.electrostatics.far_cell_rel);
     t.number("far_theta", c.electrostatics.far_theta);
+    t.number("far_rate_theta_rel", c.electrostatics.far_rate_theta_rel);
+    t.number("far_dipole_theta_rel", c.electrostatics.far_dipole_theta_rel);
     t.boolean("far_target_quadrupole", c.electrostatics.far_target_quadrupole);
     t.finish();
   }

@@ -1102,8 +1102,9 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
       {
         std::vector<Multipole> dp(n);
         for (std::size_t i = 0; i < n; ++i) dp[i].d = kE * inc[i];
-        // The secondary increments are smaller (αT ~ 0.1–0.3): a wider opening.
-        const double th = b == 0 ? theta : std::min(1.0, 2.0 * theta);
+        // The secondary increments are smaller (αT ~ 0.1–0.3): a wider opening;
+        // the primary dipoles' opening is an option (far_dipole_theta_rel).
+        const double th = std::min(1.0, (b == 0 ? opt.far_dipole_theta_rel : 2.0) * theta);
         far_pass_cells(levels, g.x, dp, true, lx, ly, cut, th, ef, gf, nullptr, hf);
       }
       for (std::size_t i = 0; i < n; ++i) {
@@ -1142,7 +1143,8 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
     std::vector<Sym3> gr;
     std::vector<double> phr;
     std::vector<Hess> hr;
-    far_pass_cells(levels, g.x, mr, false, lx, ly, cut, theta, er, gr, &phr, hr);
+    far_pass_cells(levels, g.x, mr, false, lx, ly, cut, std::min(1.0, opt.far_rate_theta_rel * theta), er, gr,
+                   &phr, hr);
     st.far_rate.assign(w * n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       double* r = &st.far_rate[w * i];

@@ -392,6 +392,16 @@ struct ElectrostaticsOptions {
   // levels, each cell 2×2×2 of the next finer; far_cell_rel is the finest).
   double far_cell_rel = 2.0;
   double far_theta = 0.2;
+  // The opening angle of two of the refresh's far passes, as a multiple of
+  // far_theta (capped at 1): the one over the charges' moment rates (the
+  // far cache's rate, applied times the cache's age) and the one over the
+  // primary induced dipoles. The secondary dipoles' passes open at 2 ×
+  // far_theta. Measured on the saturated 1000-grain bed (docs/charging.md):
+  // the rate at 2 × changes no error in its third digit; the primary
+  // dipoles at 2 × raise the error right after a refresh from 4.2e-4 to
+  // 5.0e-4.
+  double far_rate_theta_rel = 2.0;
+  double far_dipole_theta_rel = 2.0;
   // The far field acts on a target's six charges through its monopole and
   // dipole (false) or also its quadrupole, with the field Hessian at the
   // centre, which also carries the Taylor step of the field and gradient to
