@@ -24,12 +24,12 @@ stderr.
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 
 import h5py
 import numpy as np
+
+import gnuplot_png  # scripts/gnuplot_png.py, beside this script
 
 
 def fail(msg, code=2):
@@ -79,11 +79,7 @@ def main():
                     help="time window in s (default: the second after the first second of agitation)")
     ap.add_argument("--size", default="1000,600", help="width,height in pixels (default 1000,600)")
     a = ap.parse_args()
-    try:
-        w, h = (int(v) for v in a.size.split(","))
-        assert w > 0 and h > 0
-    except (ValueError, AssertionError):
-        fail("--size must be WIDTH,HEIGHT in pixels (got %r)" % a.size)
+    size = gnuplot_png.parse_size(a.size, fail)
     s, t, q, dz = load(a.run)
     if len(t) < 8:
         fail(a.run + ": fewer than 8 agitated samples")
@@ -116,28 +112,7 @@ def main():
             "set xlabel 't (s)'\nset ylabel '{/Symbol D}z = <|z_c - z_i|> (mm)'\n"
             "plot $b using 1:3 with lines lw 1.5 lc rgb '#d62728'\n"
             "unset multiplot\n")
-    head = "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n" % (w, h)
-    out = os.path.abspath(a.out)
-    base = os.path.splitext(out)[0]
-    if not os.path.isdir(os.path.dirname(out)):
-        fail("--out: the directory %s does not exist" % os.path.dirname(out))
-    with open(base + ".gp", "w") as f:
-        f.write(head + "set output '%s'\n" % os.path.basename(out) + body)
-    # Written under a temporary name, renamed when complete.
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=os.path.dirname(out))
-    os.close(fd)
-    try:
-        p = subprocess.run(["gnuplot"], input=head + "set output '%s'\n" % tmp + body + "unset output\n",
-                           text=True, capture_output=True)
-        if p.returncode != 0 or os.path.getsize(tmp) == 0:
-            fail("gnuplot failed: " + (p.stderr.strip().splitlines() or ["no output"])[-1], 1)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    out = gnuplot_png.write(body, a.out, size, fail)
     print("plot_breathing: window %.6g-%.6g s, %d samples, correlation(q_bar, delta_z) at zero lag %.4f; %s -> %s"
           % (tw[0], tw[-1], len(tw), r, what, out))
 

@@ -20,12 +20,12 @@ one line on stderr.
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 
 import h5py
 import numpy as np
+
+import gnuplot_png  # scripts/gnuplot_png.py, beside this script
 
 
 def fail(msg, code=2):
@@ -90,16 +90,8 @@ def main():
     ap.add_argument("--size", default="900,600", help="width,height in pixels (default 900,600)")
     ap.add_argument("--title", default="DEM: log10 q-bar(t) and fitted growth (paper Fig. 2a)")
     a = ap.parse_args()
-    try:
-        w, h = (int(v) for v in a.size.split(","))
-        assert w > 0 and h > 0
-    except (ValueError, AssertionError):
-        fail("--size must be WIDTH,HEIGHT in pixels (got %r)" % a.size)
+    size = gnuplot_png.parse_size(a.size, fail)
     runs = [load(d) for d in run_dirs(a.dirs)]
-    out = os.path.abspath(a.out)
-    base = os.path.splitext(out)[0]
-    if not os.path.isdir(os.path.dirname(out)):
-        fail("--out: the directory %s does not exist" % os.path.dirname(out))
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
     blocks, plots = [], []
     for k, r in enumerate(runs):
@@ -114,24 +106,7 @@ def main():
             "set xlabel 't after settling (s)'\nset ylabel 'log10 q-bar (C)'\nset grid\n"
             "set key left top\nset title '%s' noenhanced\n" % a.title.replace("'", "") +
             "plot " + ", \\\n     ".join(plots) + "\n")
-    head = "set terminal pngcairo size %d,%d enhanced font 'DejaVu Sans,11'\n" % (w, h)
-    with open(base + ".gp", "w") as f:
-        f.write(head + "set output '%s'\n" % os.path.basename(out) + body)
-    # Written under a temporary name, renamed when complete.
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=os.path.dirname(out))
-    os.close(fd)
-    try:
-        p = subprocess.run(["gnuplot"], input=head + "set output '%s'\n" % tmp + body + "unset output\n",
-                           text=True, capture_output=True)
-        if p.returncode != 0 or os.path.getsize(tmp) == 0:
-            fail("gnuplot failed: " + (p.stderr.strip().splitlines() or ["no output"])[-1], 1)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    out = gnuplot_png.write(body, a.out, size, fail)
     print("plot_fig2a: %d runs -> %s" % (len(runs), out))
 
 

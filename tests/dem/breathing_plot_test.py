@@ -8,20 +8,14 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 
 import h5py
 import numpy as np
 
+from script_checks import check, finish, refused  # tests/dem/script_checks.py
+
 SCRIPT = os.environ["BREATHING_SCRIPT"]
-failures = []
-
-
-def check(cond, msg):
-    print(("ok   " if cond else "FAIL ") + msg)
-    if not cond:
-        failures.append(msg)
 
 
 def fake_run(d, phase_shift, detected=True):
@@ -84,13 +78,7 @@ try:
                        ([anti, "--out", os.path.join(d, "x.png"), "--window", "5", "6"], "a window outside the run"),
                        ([anti, "--out", os.path.join(d, "x.png"), "--window", "2", "1"], "a reversed window"),
                        ([anti, "--out", os.path.join(d, "no", "x.png")], "an output directory that does not exist")):
-        r = run(*args)
-        check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr,
-              f"{what}: exit 2, one line ({r.returncode}: {r.stderr.strip()})")
+        refused(run(*args), what)
 finally:
     shutil.rmtree(d, ignore_errors=True)
-
-if failures:
-    print(f"{len(failures)} failure(s)")
-    sys.exit(1)
-print("all ok")
+finish()

@@ -7,19 +7,13 @@ import os
 import shutil
 import struct
 import subprocess
-import sys
 import tempfile
 import zlib
 
+from script_checks import check, finish, refused  # tests/dem/script_checks.py
+
 BIN = os.environ["SELFCHARGE_BIN"]
 SCRIPT = os.environ["FIG2A_SCRIPT"]
-failures = []
-
-
-def check(cond, msg):
-    print(("ok   " if cond else "FAIL ") + msg)
-    if not cond:
-        failures.append(msg)
 
 
 def png_pixels(path):
@@ -98,16 +92,10 @@ try:
     check(not [f for f in os.listdir(d) if f.startswith("tmp") and f.endswith(".png")], "no temporary PNG left")
     r = subprocess.run(["/usr/bin/python3", SCRIPT, d, "--out", os.path.join(d, "x.png")],
                        capture_output=True, text=True)
-    check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr,
-          f"a directory that is not a run: exit 2, one line ({r.returncode}: {r.stderr.strip()})")
+    refused(r, "a directory that is not a run")
     r = subprocess.run(["/usr/bin/python3", SCRIPT, *runs, "--out", os.path.join(d, "no", "x.png")],
                        capture_output=True, text=True)
-    check(r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "does not exist" in r.stderr,
-          f"an output directory that does not exist: exit 2, one line ({r.returncode}: {r.stderr.strip()})")
+    refused(r, "an output directory that does not exist", "does not exist")
 finally:
     shutil.rmtree(d, ignore_errors=True)
-
-if failures:
-    print(f"{len(failures)} failure(s)")
-    sys.exit(1)
-print("all ok")
+finish()
