@@ -70,8 +70,10 @@ void BM_Direct(benchmark::State& state) {
 BENCHMARK(BM_Direct)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // range(0): threads, range(1): near cutoff in units of 0.5 D̄, range(2): far
-// interval, range(3): near interval (steps), range(4): extrapolate the held
-// near forces (1) or hold them (0), range(5): forced far refresh after a
+// interval, range(3): near interval (steps), range(4): the held near forces
+// held (0), extrapolated from the last two evaluations (1, near_extrapolate)
+// or applied with their own rate (2, near_rate: the default; the two exclude
+// each other), range(5): forced far refresh after a
 // displacement of range(5)/10 R̄, range(6): far_theta · 100, range(7): far_cell_rel · 10 (0: defaults),
 // range(8): the far field on the target's quadrupole (1) or its dipole only (0).
 void BM_NearFar(benchmark::State& state) {
@@ -83,7 +85,8 @@ void BM_NearFar(benchmark::State& state) {
   c.electrostatics.far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.max_far_interval_steps = static_cast<int>(state.range(2));
   c.electrostatics.near_interval_steps = static_cast<int>(state.range(3));
-  c.electrostatics.near_extrapolate = state.range(4) != 0;
+  c.electrostatics.near_extrapolate = state.range(4) == 1;
+  c.electrostatics.near_rate = state.range(4) == 2;
   c.electrostatics.far_max_displacement_rel = 0.1 * static_cast<double>(state.range(5));
   if (state.range(6) > 0) c.electrostatics.far_theta = 0.01 * static_cast<double>(state.range(6));
   if (state.range(7) > 0) c.electrostatics.far_cell_rel = 0.1 * static_cast<double>(state.range(7));
@@ -142,20 +145,21 @@ void BM_NearFar(benchmark::State& state) {
 }
 BENCHMARK(BM_NearFar)
     ->Args({1, 6, 256, 8, 0, 2, 1, 20, 1})    // grain multipoles only (θ → 0), old intervals
-    ->Args({1, 6, 256, 32, 1, 2, 20, 20, 1})  // the defaults
-    ->Args({2, 6, 256, 32, 1, 2, 20, 20, 1})  // the defaults, 2 threads
-    ->Args({1, 6, 256, 32, 1, 2, 20, 20, 0})  // the target's dipole only
-    ->Args({1, 6, 256, 32, 1, 2, 30, 20, 0})  // the previous default: θ = 0.3, target's dipole only
-    ->Args({1, 6, 256, 32, 1, 2, 30, 20, 1})  // θ = 0.3
-    ->Args({1, 6, 256, 32, 1, 2, 15, 20, 1})  // θ = 0.15
-    ->Args({1, 6, 256, 32, 1, 2, 40, 20, 1})  // θ = 0.4
-    ->Args({1, 6, 256, 32, 1, 2, 60, 20, 1})  // θ = 0.6
-    ->Args({1, 6, 256, 32, 0, 2, 20, 20, 1})  // no extrapolation
-    ->Args({1, 6, 256, 64, 1, 2, 20, 20, 1})  // near interval 64
-    ->Args({1, 6, 256, 16, 1, 2, 20, 20, 1})  // near interval 16
-    ->Args({1, 6, 256, 32, 1, 4, 20, 20, 1})  // forced far refresh at 0.4 R̄
-    ->Args({1, 8, 256, 32, 1, 2, 20, 20, 1})  // near zone 4 D̄
-    ->Args({1, 6, 256, 32, 1, 2, 20, 12, 1})  // finest cells 1.25 D̄
+    ->Args({1, 6, 256, 32, 2, 2, 20, 20, 1})  // the defaults
+    ->Args({2, 6, 256, 32, 2, 2, 20, 20, 1})  // the defaults, 2 threads
+    ->Args({1, 6, 256, 32, 2, 2, 20, 20, 0})  // the target's dipole only
+    ->Args({1, 6, 256, 32, 2, 2, 30, 20, 0})  // the previous default: θ = 0.3, target's dipole only
+    ->Args({1, 6, 256, 32, 2, 2, 30, 20, 1})  // θ = 0.3
+    ->Args({1, 6, 256, 32, 2, 2, 15, 20, 1})  // θ = 0.15
+    ->Args({1, 6, 256, 32, 2, 2, 40, 20, 1})  // θ = 0.4
+    ->Args({1, 6, 256, 32, 2, 2, 60, 20, 1})  // θ = 0.6
+    ->Args({1, 6, 256, 32, 0, 2, 20, 20, 1})  // near forces held
+    ->Args({1, 6, 256, 32, 1, 2, 20, 20, 1})  // near forces extrapolated
+    ->Args({1, 6, 256, 64, 2, 2, 20, 20, 1})  // near interval 64
+    ->Args({1, 6, 256, 16, 2, 2, 20, 20, 1})  // near interval 16
+    ->Args({1, 6, 256, 32, 2, 4, 20, 20, 1})  // forced far refresh at 0.4 R̄
+    ->Args({1, 8, 256, 32, 2, 2, 20, 20, 1})  // near zone 4 D̄
+    ->Args({1, 6, 256, 32, 2, 2, 20, 12, 1})  // finest cells 1.25 D̄
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
