@@ -97,6 +97,7 @@ int main(int argc, char** argv) {
     const double q0 = run->current_sample().q_bar_C;
     const double c0 = cpu_s(), w0 = wall_s();
     const std::int64_t r0 = run->charging().electrostatics->refreshes();
+    const auto tm0 = run->charging().electrostatics->timings();
     run->advance(static_cast<std::uint64_t>(steps), nullptr, nullptr);
     const double cpu = cpu_s() - c0, wall = wall_s() - w0;
     const ElectrostaticsTerm& term = *run->charging().electrostatics;
@@ -110,6 +111,14 @@ int main(int argc, char** argv) {
     out["wall_s"] = wall;
     out["wall_ms_per_step"] = 1e3 * wall / static_cast<double>(steps);
     out["refreshes"] = term.refreshes() - r0;
+    {
+      const auto& tm = term.timings();
+      out["time_s"] = {{"refresh", tm.refresh_s - tm0.refresh_s}, {"check", tm.check_s - tm0.check_s},
+                       {"near", tm.near_s - tm0.near_s}, {"charge_updates", tm.charge_updates_s - tm0.charge_updates_s},
+                       {"apply", tm.apply_s - tm0.apply_s}};
+      out["near_evaluations"] = tm.near_evaluations - tm0.near_evaluations;
+      out["charge_update_calls"] = tm.charge_update_calls - tm0.charge_update_calls;
+    }
     out["q_bar_start_pC"] = 1e12 * q0;
     out["q_bar_end_pC"] = 1e12 * run->current_sample().q_bar_C;
     out["max_overlap_rel_end"] = run->current_sample().max_overlap_rel;

@@ -222,6 +222,16 @@ ChargingAnalysis analyse_charging(const dem::DemRun& run, std::span<const dem::S
                          {"far_refreshes", es->refreshes()},
                          {"far_interval_steps", es->interval_steps()},
                          {"near_cutoff_m", es->near_cutoff_m()}};
+  {
+    // Where the electrostatics' time went, in this process (a resumed run:
+    // since the resume; the run's wall_s counts every segment).
+    const auto& tm = es->timings();
+    j["electrostatics"]["wall_s_this_segment"] = {{"far_refreshes", tm.refresh_s},
+                                                  {"far_refreshes_with_error_check", tm.check_s},
+                                                  {"near_evaluations", tm.near_s},
+                                                  {"charge_updates", tm.charge_updates_s},
+                                                  {"applying_held_forces", tm.apply_s}};
+  }
   const auto* nh = run.charging().neutralisation;
   j["first_touches"] = nh->first_touches();
   j["retouches"] = nh->retouches();

@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -480,6 +481,42 @@ std::pair<std::size_t, std::size_t> closest_pair(const GrainState& s, const DemC
   return {a, b};
 }
 }  // namespace
+
+TEST(Electrostatics, NearFarAccountsItsTimeByPartAtTheConfiguredIntervals) {
+  // 128 steps, far interval 64, near 8: a plain refresh at step 0, the
+  // term's first error measurement with the refresh at 64 (it may adapt the
+  // near interval for the second half), a near evaluation every near
+  // interval, and the charge-update check at every other step and before
+  // each near evaluation that follows no refresh; every part's wall time is
+  // counted, and they add up to no more than the wall time of the calls.
+  Simulation& base = agitated_snapshot();
+  DemConfig c = base.config();
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_interval_steps = c.electrostatics.max_far_interval_steps = 64;
+  c.electrostatics.near_interval_steps = 8;
+  c.electrostatics.error_check_interval_s = 1e9;
+  c.electrostatics.far_max_displacement_rel = 1e9;
+  const GrainState& s = base.state();
+  ElectrostaticsTerm term(c, make_electrostatics_model(c, s, base.radius_mean_m()), base.radius_mean_m(),
+                          base.dt_s());
+  std::vector<Vec3> f(s.size()), t(s.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint64_t k = 0; k < 128; ++k) term.add_forces_at_step(s, k, 0.0, f, t);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const ElectrostaticsTerm::Timings& tm = term.timings();
+  const std::int64_t near_after = term.export_state().near_interval_steps;
+  ASSERT_GE(near_after, 1);
+  const std::int64_t near_evals = 64 / 8 + 64 / near_after;
+  EXPECT_EQ(term.refreshes(), 2);
+  EXPECT_EQ(term.error_checks(), 1);
+  EXPECT_EQ(tm.near_evaluations, near_evals);
+  EXPECT_EQ(tm.charge_update_calls, (128 - near_evals) + (near_evals - 2));
+  EXPECT_GT(tm.refresh_s, 0.0);
+  EXPECT_GT(tm.check_s, 0.0);
+  EXPECT_GT(tm.near_s, 0.0);
+  EXPECT_GT(tm.apply_s, 0.0);
+  EXPECT_LE(tm.refresh_s + tm.check_s + tm.near_s + tm.charge_updates_s + tm.apply_s, wall);
+}
 
 TEST(Electrostatics, NearFarHeldForcesFollowChargesChangedBetweenNearEvaluations) {
   // A neutralisation-sized change of two grains' domain charges between two

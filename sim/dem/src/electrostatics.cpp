@@ -884,6 +884,7 @@ struct ElectrostaticsTerm::Impl {
   ElectrostaticsState st;  // the exportable state (far cache, near list, counters)
   std::vector<Vec3> dipoles;
   double energy = 0;
+  ElectrostaticsTerm::Timings timings;
 
   void update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                      const std::vector<char>& changed,
@@ -1451,10 +1452,21 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   const bool far_due = m.refresh_due(state, step);
   const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
                         step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
+  double t0 = omp_get_wtime();
+  auto lap = [&t0](double& acc) {
+    const double t1 = omp_get_wtime();
+    acc += t1 - t0;
+    t0 = t1;
+  };
   if (far_due) {
     const double sq = sum_abs_charge(state);
-    if (m.check_due(step, sq)) m.check_and_adapt(state, step, t_s, sq);
-    else m.refresh(state, step);
+    if (m.check_due(step, sq)) {
+      m.check_and_adapt(state, step, t_s, sq);
+      lap(m.timings.check_s);
+    } else {
+      m.refresh(state, step);
+      lap(m.timings.refresh_s);
+    }
   }
   const std::size_t n = state.size();
   if (near_due) {
@@ -1462,7 +1474,11 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     // evaluation here too (a refresh rebuilds it): otherwise every change
     // that falls just before a near evaluation stays unseen by far targets
     // until the next refresh, and shorter near intervals would miss more.
-    if (!far_due && m.st.near_valid && m.opt.near_charge_updates) m.correct_for_charge_changes(state, true);
+    if (!far_due && m.st.near_valid && m.opt.near_charge_updates) {
+      m.correct_for_charge_changes(state, true);
+      lap(m.timings.charge_updates_s);
+      ++m.timings.charge_update_calls;
+    }
     std::vector<Vec3> f, t;
     // near_rate: the predicted configuration first (its evaluation leaves
     // dipoles, energy and near fields behind; the present one overwrites them).
@@ -1514,12 +1530,19 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
     m.st.last_near_step = step;
     m.hold_charges(state);
     m.hold_inner(state);
+    lap(m.timings.near_s);
+    ++m.timings.near_evaluations;
   } else if (m.opt.near_charge_updates) {
     m.correct_for_charge_changes(state, false, m.tau_at(step));
+    lap(m.timings.charge_updates_s);
+    ++m.timings.charge_update_calls;
   }
   m.energy = m.applied(step, n, force_N, torque_Nm, true);
   if (!near_due) m.energy += m.add_inner_change(state, force_N, torque_Nm);
+  lap(m.timings.apply_s);
 }
+
+const ElectrostaticsTerm::Timings& ElectrostaticsTerm::timings() const { return impl_->timings; }
 
 void ElectrostaticsTerm::Impl::hold_inner(const GrainState& s) {
   inner_cache = InnerCache{};

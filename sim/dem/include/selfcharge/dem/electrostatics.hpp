@@ -230,6 +230,16 @@ class ElectrostaticsTerm : public ForceTerm {
   ElectrostaticsState export_state() const;
   void import_state(const ElectrostaticsState& st);
 
+  // Wall time spent in each part of add_forces_at_step since construction
+  // (omp_get_wtime; not checkpointed): far refreshes with their error
+  // measurements, near evaluations, the corrections for charges changed by
+  // neutralisation, and the per-step application of the held forces.
+  struct Timings {
+    double refresh_s = 0, check_s = 0, near_s = 0, charge_updates_s = 0, apply_s = 0;
+    std::int64_t near_evaluations = 0, charge_update_calls = 0;
+  };
+  const Timings& timings() const;
+
   struct Impl;
 
  private:
