@@ -13,7 +13,10 @@
 // near_rate (0/1), near_cutoff_rel (from the next
 // refresh on); reset_intervals=1 (start from the options' intervals instead of the
 // checkpoint's adapted ones) and no_checks=1 (no error measurements in the
-// window: fixed intervals, for the cost alone). The run's own adaptation and error
+// window: fixed intervals, for the cost alone); zero_charges=1 (every charge
+// set to zero: the mechanics and the charge model's bookkeeping without the
+// electrostatics, the floor under any of its options); parallel_min_grains
+// ([execution]: 0 runs the mechanics' loops on the threads too). The run's own adaptation and error
 // measurements go on as in `selfcharge dem`; reported: CPU and wall time of
 // the window, steps, refreshes, the term's measurements in the window
 // (every row of its check history) and q̄ at both ends. Unlike a resume of
@@ -21,6 +24,7 @@
 // the checkpoint's run: the window is a measurement, not a continuation.
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -50,7 +54,7 @@ int main(int argc, char** argv) {
     if (steps < 1) throw InputError("STEPS must be >= 1");
     DemConfig cfg = base;
     ElectrostaticsOptions& e = cfg.electrostatics;
-    bool reset = false, no_checks = false;
+    bool reset = false, no_checks = false, zero_charges = false;
     io::Json opts = io::Json::object();
     for (int a = 5; a < argc; ++a) {
       const std::string kv = argv[a];
@@ -76,6 +80,8 @@ int main(int argc, char** argv) {
       else if (k == "near_cutoff_rel") e.near_cutoff_rel = v;
       else if (k == "reset_intervals") reset = v != 0;
       else if (k == "no_checks") no_checks = v != 0;
+      else if (k == "zero_charges") zero_charges = v != 0;
+      else if (k == "parallel_min_grains") cfg.execution.parallel_min_grains = static_cast<int>(v);
       else throw InputError("unknown key '" + k + "'");
     }
     std::string why;
@@ -91,6 +97,11 @@ int main(int argc, char** argv) {
       // Fixed intervals, no direct sums in the window: for the cost alone.
       es.next_check_step = ~std::uint64_t{0};
       e.error_check_charge_factor = 0;
+    }
+    if (zero_charges) {  // the mechanics and the charge model's bookkeeping alone (the term skips a chargeless scene)
+      for (auto& q : cp.grains.charges_C) q.fill(0.0);
+      // and no induced dipoles left over to make induced charges at first touches
+      std::fill(es.dipole_Cm.begin(), es.dipole_Cm.end(), 0.0);
     }
     const std::size_t rows0 = es.checks.size() / kCheckColumns;
     auto run = DemRun::from_checkpoint(cfg, cp);

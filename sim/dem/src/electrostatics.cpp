@@ -122,8 +122,13 @@ Geometry make_geometry(const GrainState& s, const ElectrostaticsModel& m,
     const auto i = static_cast<std::size_t>(li);
     Vec3 d{};
     double q = 0;
+    // Domains 2a and 2a + 1 lie on opposite body axes (+x −x +y −y +z −z):
+    // rotate() is linear, so the second is the first negated, bit for bit.
+    for (int a = 0; a < 3; ++a) {
+      g.off[i][2 * a] = m.rd_m[i] * rotate(s.orientation[i], domain_axis_body(2 * a));
+      g.off[i][2 * a + 1] = -g.off[i][2 * a];
+    }
     for (int k = 0; k < 6; ++k) {
-      g.off[i][k] = m.rd_m[i] * rotate(s.orientation[i], domain_axis_body(k));
       g.kq[i][k] = kE * s.charges_C[i][k];
       d += g.kq[i][k] * g.off[i][k];
       q += g.kq[i][k];
@@ -892,8 +897,12 @@ struct ElectrostaticsTerm::Impl {
   // Sources (grain, moments ×k_e about its present centre) added to every
   // far target's cache and held forces; permanent: charges (also E⁰, φ⁰),
   // else induced dipoles (the totals and the first induction stage).
+  // points: per source, its point charges {k_e q, offset from the centre}
+  // to take exactly instead of the moments (the charges changed by a
+  // neutralisation: one or two domains).
   void add_far_sources(const std::vector<Vec3>& u, const Geometry& g,
-                       const std::vector<std::pair<std::size_t, std::array<double, 20>>>& src, bool permanent);
+                       const std::vector<std::pair<std::size_t, std::array<double, 20>>>& src, bool permanent,
+                       const std::vector<std::vector<std::array<double, 4>>>* points = nullptr);
   // Far cache row: x, E⁰ and ∇E⁰ far, per induction stage E and ∇E far, then
   // the totals: E, ∇E, φ⁰ and the Hessian H (far_target_quadrupole).
   std::size_t stride() const { return 32 + 9 * static_cast<std::size_t>(model.dipole_iterations); }
@@ -1861,20 +1870,6 @@ void ElectrostaticsTerm::Impl::correct_for_charge_changes(const GrainState& s, b
   hold_charges(s);
 }
 
-// Field and gradient of a point dipole kp (×k_e) at r = target − dipole:
-//   E = 3 (p·r) r/r⁵ − p/r³,
-//   ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab)/r⁵ − 15 (p·r) r_a r_b/r⁷.
-inline void dipole_field_at(const Vec3& kp, const Vec3& r, Vec3& e, Sym3* grad) {
-  const double r2 = dot(r, r), ir2 = 1.0 / r2, ir3 = ir2 / std::sqrt(r2), ir5 = ir3 * ir2;
-  const double pr = dot(kp, r);
-  e = (3.0 * pr * ir5) * r - ir3 * kp;
-  if (!grad) return;
-  const double a = 3.0 * ir5, b = 15.0 * pr * ir5 * ir2;
-  *grad = Sym3{a * (2 * kp.x * r.x + pr) - b * r.x * r.x, a * (2 * kp.y * r.y + pr) - b * r.y * r.y,
-               a * (2 * kp.z * r.z + pr) - b * r.z * r.z, a * (kp.x * r.y + kp.y * r.x) - b * r.x * r.y,
-               a * (kp.x * r.z + kp.z * r.x) - b * r.x * r.z, a * (kp.y * r.z + kp.z * r.y) - b * r.y * r.z};
-}
-
 // The followed dipoles' Δp act on their near zones at once: on every near
 // source's charges (as they are now, with their torques) and on its dipole
 // (as now, Δp included); the same into the previous evaluation's forces.
@@ -1884,36 +1879,73 @@ void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
                                               const std::vector<std::pair<std::size_t, Vec3>>& dps) {
   const double lx = model.lx_m, ly = model.ly_m;
   for (const auto& [i, dp] : dps) dipoles[i] += dp;
-  for (const auto& [i, dp] : dps) {
-    const Vec3 kdp = kE * dp;
-    for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
-      const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
-      const std::size_t j = src.j;
-      Vec3 fj{}, tj{}, ek;
-      for (int k = 0; k < 6; ++k) {
-        if (g.kq[j][k] == 0.0) continue;
-        dipole_field_at(kdp, src.c + g.off[j][k] - g.x[i], ek, nullptr);
-        const Vec3 fk = (g.kq[j][k] / kE) * ek;
-        fj += fk;
-        tj += cross(g.off[j][k], fk);
+  // Each followed dipole's share on its near sources (force and torque,
+  // gradient at the centre), computed apart — one SIMD pass over the six
+  // charges and the centre of every near source — then added in the order
+  // of dps, so that the sums do not depend on the thread count.
+  struct Share {
+    std::size_t j;
+    double v[6];   // force, torque
+    double gr[6];  // ∇E at the centre (xx yy zz xy xz yz)
+  };
+  std::vector<std::vector<Share>> shares(dps.size());
+  const long nd = static_cast<long>(dps.size());
+#pragma omp parallel if (nd >= 8)
+  {
+    kernels::TargetBatch tb;
+    std::vector<double> out;
+#pragma omp for schedule(dynamic, 1)
+    for (long a = 0; a < nd; ++a) {
+      const std::size_t i = dps[static_cast<std::size_t>(a)].first;
+      const Vec3 kdp = kE * dps[static_cast<std::size_t>(a)].second;
+      const double kp[3] = {kdp.x, kdp.y, kdp.z};
+      tb.clear();
+      for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+        const Source src = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly);
+        const Vec3 c = src.c - g.x[i];
+        for (int k = 0; k < 6; ++k) {
+          const Vec3 r = c + g.off[src.j][k];
+          tb.push(r.x, r.y, r.z, 1.0);
+        }
+        tb.push(c.x, c.y, c.z, 1.0);
       }
-      Sym3 gr;
-      dipole_field_at(kdp, src.c - g.x[i], ek, &gr);
-      fj += mul(gr, dipoles[j]);
-      double* nf = st.near_fields.data() + 9 * j;
-      const double gv[6] = {gr.xx, gr.yy, gr.zz, gr.xy, gr.xz, gr.yz};
-      for (int c = 0; c < 6; ++c) nf[3 + c] += gv[c];
-      const double v[6] = {fj.x, fj.y, fj.z, tj.x, tj.y, tj.z};
-      for (int c = 0; c < 6; ++c) {
-        st.held[6 * j + static_cast<std::size_t>(c)] += v[c];
-        if (st.prev_valid) st.held_prev[6 * j + static_cast<std::size_t>(c)] += v[c];
+      out.resize(9 * tb.cap);
+      kernels::dipole_at_targets(kp, tb, out.data());
+      const std::size_t cs = tb.cap;
+      auto& sh = shares[static_cast<std::size_t>(a)];
+      sh.reserve(static_cast<std::size_t>(st.near_offset[i + 1] - st.near_offset[i]));
+      std::size_t row = 0;
+      for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
+        const std::size_t j = near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly).j;
+        Vec3 fj{}, tj{};
+        for (int k = 0; k < 6; ++k, ++row) {
+          if (g.kq[j][k] == 0.0) continue;
+          const Vec3 fk = (g.kq[j][k] / kE) * Vec3{out[row], out[cs + row], out[2 * cs + row]};
+          fj += fk;
+          tj += cross(g.off[j][k], fk);
+        }
+        const Sym3 gr{out[3 * cs + row], out[4 * cs + row], out[5 * cs + row],
+                      out[6 * cs + row], out[7 * cs + row], out[8 * cs + row]};
+        ++row;
+        fj += mul(gr, dipoles[j]);
+        sh.push_back(Share{j, {fj.x, fj.y, fj.z, tj.x, tj.y, tj.z}, {gr.xx, gr.yy, gr.zz, gr.xy, gr.xz, gr.yz}});
       }
     }
   }
+  for (const auto& sh : shares)
+    for (const Share& e : sh) {
+      double* nf = st.near_fields.data() + 9 * e.j;
+      for (int c = 0; c < 6; ++c) nf[3 + c] += e.gr[c];
+      for (int c = 0; c < 6; ++c) {
+        st.held[6 * e.j + static_cast<std::size_t>(c)] += e.v[c];
+        if (st.prev_valid) st.held_prev[6 * e.j + static_cast<std::size_t>(c)] += e.v[c];
+      }
+    }
 }
 
 // The far zone of every target learns the changed grains' Δq at once: each
-// changed grain's Δq multipole (about its present centre) at every target's
+// changed grain's Δq (its changed domains as exact point charges, at its
+// present centre and orientation) at every target's
 // cached centre, over the nine copies of the 3×3 window that are not in the
 // target's near list, goes into the target's cached E⁰, ∇E⁰, φ⁰ and total
 // E, ∇E, H, and its far-zone force and torque into the held forces (and the
@@ -1926,15 +1958,24 @@ void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
 void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                                              const std::vector<char>& changed,
                                                              const std::vector<std::array<double, 6>>& dkq) {
+  // A neutralisation changes one or two domains of a grain: as point charges
+  // they are exact and cost a fifth of the octupole about the centre.
   std::vector<std::pair<std::size_t, std::array<double, 20>>> src;
-  for (std::size_t j = 0; j < g.n; ++j)
-    if (changed[j]) src.emplace_back(j, moments(multipole_of(dkq[j], g.off[j])));
-  add_far_sources(u, g, src, true);
+  std::vector<std::vector<std::array<double, 4>>> points;
+  for (std::size_t j = 0; j < g.n; ++j) {
+    if (!changed[j]) continue;
+    src.emplace_back(j, std::array<double, 20>{});
+    auto& pj = points.emplace_back();
+    for (int k = 0; k < 6; ++k)
+      if (dkq[j][k] != 0.0) pj.push_back({dkq[j][k], g.off[j][k].x, g.off[j][k].y, g.off[j][k].z});
+  }
+  add_far_sources(u, g, src, true, &points);
 }
 
 void ElectrostaticsTerm::Impl::add_far_sources(const std::vector<Vec3>& u, const Geometry& g,
                                                const std::vector<std::pair<std::size_t, std::array<double, 20>>>& src,
-                                               bool permanent) {
+                                               bool permanent,
+                                               const std::vector<std::vector<std::array<double, 4>>>* points) {
   const std::size_t n = g.n, w = stride();
   const double lx = model.lx_m, ly = model.ly_m;
   const std::size_t o = 12 + 9 * static_cast<std::size_t>(model.dipole_iterations);
@@ -1991,7 +2032,14 @@ void ElectrostaticsTerm::Impl::add_far_sources(const std::vector<Vec3>& u, const
             else tb.push(lx, 0.0, 0.0, 0.0);
           }
           if (acc.size() != 20 * tb.cap) acc.assign(20 * tb.cap, 0.0);
-          kernels::add_multipole_at_targets(src[a].second.data(), tb, acc.data());
+          if (points) {
+            for (const auto& pt : (*points)[a]) {
+              const double off[3] = {pt[1], pt[2], pt[3]};
+              kernels::add_charge_at_targets(pt[0], off, tb, acc.data());
+            }
+          } else {
+            kernels::add_multipole_at_targets(src[a].second.data(), tb, acc.data());
+          }
         }
     }
     const std::size_t c = tb.cap;

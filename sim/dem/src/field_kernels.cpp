@@ -276,4 +276,62 @@ SELFCHARGE_SIMD_CLONES void add_soft_charge_and_dipole_field(const double at[3],
   out[3] += ph;
 }
 
+// One point charge k_e q at offset s from the targets' reference (r − s is
+// target − charge): its field, gradient, potential and Hessian (the header's
+// formula with p = 0: C1 = 15 q/r⁷, C2 = −3 q/r⁵), w times, into out's 20
+// columns of stride t.cap (the layout of add_multipole_at_targets).
+SELFCHARGE_SIMD_CLONES void add_charge_at_targets(double kq, const double s[3], const TargetBatch& t,
+                                                  double* out) {
+  const std::size_t n = t.size(), c = t.cap;
+  const double *RX = t.col(0), *RY = t.col(1), *RZ = t.col(2), *W = t.col(3);
+  const double sx = s[0], sy = s[1], sz = s[2];
+  double* o = out;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const double rx = RX[k] - sx, ry = RY[k] - sy, rz = RZ[k] - sz;
+    const double r2 = rx * rx + ry * ry + rz * rz, inv_r = 1.0 / std::sqrt(r2), u = inv_r * inv_r;
+    const double wq = W[k] * kq, i3 = inv_r * u, i5 = i3 * u, i7 = i5 * u;
+    const double A = wq * i3, B = 3.0 * wq * i5, C1 = 15.0 * wq * i7, C2 = -B;
+    o[k] += A * rx; o[c + k] += A * ry; o[2 * c + k] += A * rz;
+    o[3 * c + k] += A - B * rx * rx; o[4 * c + k] += A - B * ry * ry; o[5 * c + k] += A - B * rz * rz;
+    o[6 * c + k] -= B * rx * ry; o[7 * c + k] -= B * rx * rz; o[8 * c + k] -= B * ry * rz;
+    o[9 * c + k] += wq * inv_r;
+    o[10 * c + k] += C1 * rx * rx * rx + 3.0 * C2 * rx;
+    o[11 * c + k] += C1 * ry * ry * ry + 3.0 * C2 * ry;
+    o[12 * c + k] += C1 * rz * rz * rz + 3.0 * C2 * rz;
+    o[13 * c + k] += C1 * rx * rx * ry + C2 * ry;
+    o[14 * c + k] += C1 * rx * rx * rz + C2 * rz;
+    o[15 * c + k] += C1 * rx * ry * ry + C2 * rx;
+    o[16 * c + k] += C1 * ry * ry * rz + C2 * rz;
+    o[17 * c + k] += C1 * rx * rz * rz + C2 * rx;
+    o[18 * c + k] += C1 * ry * rz * rz + C2 * ry;
+    o[19 * c + k] += C1 * rx * ry * rz;
+  }
+}
+
+// One point dipole k_e p at every target of t (r = target − dipole): its
+// field E = 3 (p·r) r/r⁵ − p/r³ into out's columns 0..2 and its gradient
+// ∂_a E_b = 3 (p_a r_b + p_b r_a + (p·r) δ_ab)/r⁵ − 15 (p·r) r_a r_b/r⁷ into
+// 3..8 (xx yy zz xy xz yz), stride t.cap; overwritten, w ignored.
+SELFCHARGE_SIMD_CLONES void dipole_at_targets(const double kp[3], const TargetBatch& t, double* out) {
+  const std::size_t n = t.size(), c = t.cap;
+  const double *RX = t.col(0), *RY = t.col(1), *RZ = t.col(2);
+  const double px = kp[0], py = kp[1], pz = kp[2];
+  double* o = out;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const double rx = RX[k], ry = RY[k], rz = RZ[k];
+    const double r2 = rx * rx + ry * ry + rz * rz, ir2 = 1.0 / r2, ir3 = ir2 / std::sqrt(r2), ir5 = ir3 * ir2;
+    const double pr = px * rx + py * ry + pz * rz, e = 3.0 * pr * ir5;
+    o[k] = e * rx - ir3 * px; o[c + k] = e * ry - ir3 * py; o[2 * c + k] = e * rz - ir3 * pz;
+    const double a = 3.0 * ir5, b = 15.0 * pr * ir5 * ir2;
+    o[3 * c + k] = a * (2.0 * px * rx + pr) - b * rx * rx;
+    o[4 * c + k] = a * (2.0 * py * ry + pr) - b * ry * ry;
+    o[5 * c + k] = a * (2.0 * pz * rz + pr) - b * rz * rz;
+    o[6 * c + k] = a * (px * ry + py * rx) - b * rx * ry;
+    o[7 * c + k] = a * (px * rz + pz * rx) - b * rx * rz;
+    o[8 * c + k] = a * (py * rz + pz * ry) - b * ry * rz;
+  }
+}
+
 }  // namespace selfcharge::dem::kernels

@@ -107,6 +107,16 @@ struct TargetBatch : Soa<4> {
 // layout of add_multipole_field_grad) into out's 20 columns of stride t.cap.
 void add_multipole_at_targets(const double m[20], const TargetBatch& t, double* out);
 
+// One point charge k_e q at offset s from the targets' reference (each
+// target's r − s is target − charge), exact: adds w times its field,
+// gradient, potential and Hessian into out (the layout above).
+void add_charge_at_targets(double kq, const double s[3], const TargetBatch& t, double* out);
+
+// One point dipole k_e p at every target of t (r = target − dipole): writes
+// its field (columns 0..2) and gradient (3..8: xx yy zz xy xz yz) into out,
+// stride t.cap (w is not used).
+void dipole_at_targets(const double kp[3], const TargetBatch& t, double* out);
+
 // Every grain's multipole at its own centre: the r columns of a
 // MultipoleBatch hold the centres (x, y, z), the rest the moments (×k_e).
 using GrainSources = MultipoleBatch;
