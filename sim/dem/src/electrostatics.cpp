@@ -2012,16 +2012,19 @@ void ElectrostaticsTerm::Impl::add_far_sources(const std::vector<Vec3>& u, const
     const std::size_t i0 = static_cast<std::size_t>(bl) * kBlock, i1 = std::min(n, i0 + kBlock);
     kernels::TargetBatch tb;
     std::vector<double> acc;
+    std::array<Vec3, kBlock> d0;  // the source's nearest image seen from each target of the block
     for (std::size_t a = 0; a < src.size(); ++a) {
       const std::size_t j = src[a].first;
       const auto& nl = sn[a].nl;
       const auto& first = sn[a].first;
+      for (std::size_t i = i0; i < i1; ++i)
+        d0[i - i0] = min_image(u[j] - Vec3{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]}, lx, ly);
       for (int sx = -1; sx <= 1; ++sx)
         for (int sy = -1; sy <= 1; ++sy) {
           tb.clear();
           for (std::size_t i = i0; i < i1; ++i) {
             const Vec3 xi{st.far[w * i], st.far[w * i + 1], st.far[w * i + 2]};
-            const Vec3 d = min_image(u[j] - xi, lx, ly) + Vec3{sx * lx, sy * ly, 0.0};
+            const Vec3 d = d0[i - i0] + Vec3{sx * lx, sy * ly, 0.0};
             bool far = !(i == j && sx == 0 && sy == 0);
             for (auto k = first[i]; far && k < first[i + 1]; ++k) {
               const Vec3 gap = nl[static_cast<std::size_t>(k)].second - (xi + d);
