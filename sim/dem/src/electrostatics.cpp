@@ -1369,7 +1369,20 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     const std::int64_t near_cap =
         std::min<std::int64_t>(opt.max_far_interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps));
     if (before > tol) {
-      if (before_fresh_near > 0.5 * tol) st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
+      // The held forces carry the stale far cache too: their error is read
+      // as far² + near², the near part (linear in the near interval)
+      // halving with it. When halving the near interval alone would bring
+      // them back within 0.9 of the tolerance, the far interval stays:
+      // halving it buys little (with its rate the stale cache's error grows
+      // slower than its age: 2.6e-3 at 64 steps, 3.4e-3 at 128 on the
+      // saturated bed) and, once halved, it did not widen again
+      // (docs/charging.md, "Halving the far interval only when it helps").
+      const double near_part2 = std::max(0.0, before_held * before_held - before_fresh_near * before_fresh_near);
+      const bool near_alone = before_held > tol &&
+                              before_fresh_near * before_fresh_near + 0.25 * near_part2 <= 0.81 * tol * tol &&
+                              before_fresh_near <= 0.9 * tol;
+      if (before_fresh_near > 0.5 * tol && !near_alone)
+        st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
       if (before_held > tol) st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
     } else {
       if (before_fresh_near < opt.far_widen_rel * tol && after < 0.5 * tol)
@@ -1890,7 +1903,7 @@ void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
   };
   std::vector<std::vector<Share>> shares(dps.size());
   const long nd = static_cast<long>(dps.size());
-#pragma omp parallel if (nd >= 8)
+#pragma omp parallel if (nd >= 8 && g.n >= kParallelTargets)
   {
     kernels::TargetBatch tb;
     std::vector<double> out;
