@@ -482,6 +482,49 @@ std::pair<std::size_t, std::size_t> closest_pair(const GrainState& s, const DemC
 }
 }  // namespace
 
+TEST(Electrostatics, IntervalAdaptationHalvesTheFarIntervalOnlyWhenTheNearOneAloneWouldNotDo) {
+  // The measurement of the saturated charging bed that halved the far
+  // interval for good: stale far cache 5.79e-3, held forces 1.16e-2 at
+  // 128 / 32. Their near part sqrt(1.16² − 0.579²)e-2 = 1.0e-2 halves to
+  // 5.0e-3, and sqrt(5.79² + 5.0²)e-3 = 7.7e-3 ≤ 0.9 tol: only the near
+  // interval halves.
+  const Intervals now{128, 32};
+  Intervals n = adapt_intervals_apart(now, 5.79e-3, 1.16e-2, 6.6e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 128);
+  EXPECT_EQ(n.near_steps, 16);
+  // A stale far cache that the near interval cannot hide (the growth:
+  // 1.00e-2 of 1.04e-2): both halve.
+  n = adapt_intervals_apart(now, 1.0e-2, 1.04e-2, 5e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 64);
+  EXPECT_EQ(n.near_steps, 16);
+  // The held forces within the tolerance but the stale cache over half of
+  // it and "before" over the tolerance through the cache alone: the far
+  // interval halves, the near one stays.
+  n = adapt_intervals_apart(now, 1.1e-2, 9e-3, 5e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 64);
+  EXPECT_EQ(n.near_steps, 32);
+  // Near alone would reach 0.95 tol, above 0.9: both halve
+  // (held² = 0.8² + 1.2², halved near part 0.6: 0.8² + 0.6² = 1.0 tol²).
+  n = adapt_intervals_apart(now, 8e-3, std::sqrt(0.8 * 0.8 + 1.2 * 1.2) * 1e-2, 5e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 64);
+  EXPECT_EQ(n.near_steps, 16);
+  // Within the tolerance: the far interval doubles below far_widen_rel tol,
+  // the near one below tol / 2, up to their maxima and never past the far one.
+  n = adapt_intervals_apart(now, 2.0e-3, 4.0e-3, 4e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 256);
+  EXPECT_EQ(n.near_steps, 64);
+  n = adapt_intervals_apart(Intervals{64, 64}, 3.0e-3, 4.0e-3, 4e-4, 1e-2, 0.25, 1024, 128);
+  EXPECT_EQ(n.far_steps, 64);
+  EXPECT_EQ(n.near_steps, 64);
+  n = adapt_intervals_apart(Intervals{1024, 64}, 1.0e-3, 2.0e-3, 4e-4, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 1024);
+  EXPECT_EQ(n.near_steps, 64);
+  // Nothing changes right after a refresh that errs by half the tolerance.
+  n = adapt_intervals_apart(now, 1.0e-3, 2.0e-3, 5e-3, 1e-2, 0.25, 1024, 64);
+  EXPECT_EQ(n.far_steps, 128);
+  EXPECT_EQ(n.near_steps, 32);
+}
+
 TEST(Electrostatics, NearFarAccountsItsTimeByPartAtTheConfiguredIntervals) {
   // 128 steps, far interval 64, near 8: a plain refresh at step 0, the
   // term's first error measurement with the refresh at 64 (it may adapt the

@@ -1318,6 +1318,35 @@ bool ElectrostaticsTerm::Impl::check_due(std::uint64_t step, double sum_abs_q) c
   return r >= 1 + c || r * (1 + c) <= 1;
 }
 
+Intervals adapt_intervals_apart(Intervals now, double before_fresh_near, double before_held, double after,
+                                double tol, double far_widen_rel, std::int64_t max_far_steps,
+                                std::int64_t max_near_steps) {
+  Intervals next = now;
+  if (std::max(before_fresh_near, before_held) > tol) {
+    // The held forces carry the stale far cache too: their error is read
+    // as far² + near², the near part (linear in the near interval)
+    // halving with it. When halving the near interval alone would bring
+    // them back within 0.9 of the tolerance, the far interval stays:
+    // halving it buys little (with its rate the stale cache's error grows
+    // slower than its age: 2.6e-3 at 64 steps, 3.4e-3 at 128 on the
+    // saturated bed) and, once halved, it did not widen again
+    // (docs/charging.md, "Halving the far interval only when it helps").
+    const double near_part2 = std::max(0.0, before_held * before_held - before_fresh_near * before_fresh_near);
+    const bool near_alone = before_held > tol &&
+                            before_fresh_near * before_fresh_near + 0.25 * near_part2 <= 0.81 * tol * tol &&
+                            before_fresh_near <= 0.9 * tol;
+    if (before_fresh_near > 0.5 * tol && !near_alone) next.far_steps = std::max<std::int64_t>(1, now.far_steps / 2);
+    if (before_held > tol) next.near_steps = std::max<std::int64_t>(1, now.near_steps / 2);
+  } else {
+    if (before_fresh_near < far_widen_rel * tol && after < 0.5 * tol)
+      next.far_steps = std::min<std::int64_t>(max_far_steps, 2 * now.far_steps);
+    if (before_held < 0.5 * tol && after < 0.5 * tol)
+      next.near_steps = std::min(max_near_steps, 2 * now.near_steps);
+  }
+  next.near_steps = std::min(next.near_steps, next.far_steps);
+  return next;
+}
+
 void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_t step, double t_s,
                                                double sum_abs_q) {
   // Called at a due refresh: the stale cache gives the worst error of the
@@ -1360,37 +1389,14 @@ void ElectrostaticsTerm::Impl::check_and_adapt(const GrainState& s, std::uint64_
     st.near_cutoff_m *= 1.5;
     refresh(s, step);
   } else if (opt.adapt_intervals_apart) {
-    // Each interval by its own error. Over the tolerance, the one whose
-    // error carries it halves (the far interval when the stale far cache
-    // alone is over half the tolerance: the held forces carry it too);
-    // within it, the far interval doubles when its cache errs by less than
-    // far_widen_rel of the tolerance, the near one when the held forces err
-    // by less than half.
+    // Each interval by its own error (adapt_intervals_apart, electrostatics.hpp).
     const std::int64_t near_cap =
         std::min<std::int64_t>(opt.max_far_interval_steps, 2 * std::max<std::int64_t>(1, opt.near_interval_steps));
-    if (before > tol) {
-      // The held forces carry the stale far cache too: their error is read
-      // as far² + near², the near part (linear in the near interval)
-      // halving with it. When halving the near interval alone would bring
-      // them back within 0.9 of the tolerance, the far interval stays:
-      // halving it buys little (with its rate the stale cache's error grows
-      // slower than its age: 2.6e-3 at 64 steps, 3.4e-3 at 128 on the
-      // saturated bed) and, once halved, it did not widen again
-      // (docs/charging.md, "Halving the far interval only when it helps").
-      const double near_part2 = std::max(0.0, before_held * before_held - before_fresh_near * before_fresh_near);
-      const bool near_alone = before_held > tol &&
-                              before_fresh_near * before_fresh_near + 0.25 * near_part2 <= 0.81 * tol * tol &&
-                              before_fresh_near <= 0.9 * tol;
-      if (before_fresh_near > 0.5 * tol && !near_alone)
-        st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
-      if (before_held > tol) st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);
-    } else {
-      if (before_fresh_near < opt.far_widen_rel * tol && after < 0.5 * tol)
-        st.interval_steps = std::min<std::int64_t>(opt.max_far_interval_steps, 2 * st.interval_steps);
-      if (before_held < 0.5 * tol && after < 0.5 * tol)
-        st.near_interval_steps = std::min(near_cap, 2 * st.near_interval_steps);
-    }
-    st.near_interval_steps = std::min(st.near_interval_steps, st.interval_steps);
+    const Intervals next = adapt_intervals_apart({st.interval_steps, st.near_interval_steps}, before_fresh_near,
+                                                 before_held, after, tol, opt.far_widen_rel,
+                                                 opt.max_far_interval_steps, near_cap);
+    st.interval_steps = next.far_steps;
+    st.near_interval_steps = next.near_steps;
   } else if (before > tol) {
     st.interval_steps = std::max<std::int64_t>(1, st.interval_steps / 2);
     st.near_interval_steps = std::max<std::int64_t>(1, st.near_interval_steps / 2);

@@ -121,6 +121,26 @@ ElectrostaticsResult evaluate_direct(const GrainState& s, const ElectrostaticsMo
 // sqrt(Σ|F − F_ref|² / Σ|F_ref|²) over grains (0 when F_ref is all zero).
 double rms_relative_error(std::span<const Vec3> f, std::span<const Vec3> f_ref);
 
+// How one error measurement adapts the far and near intervals
+// (ElectrostaticsOptions::adapt_intervals_apart). before_fresh_near: the
+// near zone evaluated fresh over the stale far cache; before_held: the held
+// near forces (they carry the stale far cache too); after: right after the
+// refresh. Over the tolerance (the larger "before" above tol) the near
+// interval halves when the held forces exceed tol, and the far one when its
+// stale cache exceeds tol / 2 — unless halving the near interval alone
+// would bring the held forces within 0.9 tol, reading their error as
+// far² + near² with the near part halving (and the stale far part itself
+// ≤ 0.9 tol). Within it, the far interval doubles when its stale cache errs
+// by less than far_widen_rel · tol, the near one when the held forces err by
+// less than tol / 2 (both only with after < tol / 2), up to the maxima;
+// the near interval never exceeds the far one.
+struct Intervals {
+  std::int64_t far_steps = 0, near_steps = 0;
+};
+Intervals adapt_intervals_apart(Intervals now, double before_fresh_near, double before_held, double after,
+                                double tol, double far_widen_rel, std::int64_t max_far_steps,
+                                std::int64_t max_near_steps);
+
 // Everything an exact resume of the term needs, as plain data (the run
 // driver stores it in its checkpoint and gives it back before continuing).
 // Vectors are per grain, flattened in grain order.
