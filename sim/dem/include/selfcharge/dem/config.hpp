@@ -355,7 +355,9 @@ struct ElectrostaticsOptions {
   // How a measurement adapts the two intervals. true: each by its own error —
   // when "before" exceeds the tolerance, the far interval halves if the
   // stale far cache (the near zone evaluated fresh over it) errs by more
-  // than half of it (the held forces carry that error too) and the near
+  // than half of it (the held forces carry that error too) unless halving
+  // the near interval alone would do (adapt_intervals_apart,
+  // electrostatics.hpp), and the near
   // interval if the held forces exceed it; within the tolerance, the far
   // interval doubles when the stale cache errs by less than a quarter of it,
   // the near one when the held forces err by less than half. false: both

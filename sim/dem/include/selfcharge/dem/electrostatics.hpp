@@ -78,8 +78,9 @@
 //    larger of the applied (extrapolated) forces and the old far cache with
 //    an exact near zone, "after" the fresh evaluation. When "after" exceeds
 //    the tolerance the near zone is widened by 1.5; otherwise each interval
-//    follows its own error (adapt_intervals_apart): the far interval halves
-//    when the stale far cache errs by more than half the tolerance and
+//    follows its own error (adapt_intervals_apart below): the far interval
+//    halves when the stale far cache errs by more than half the tolerance
+//    (unless halving the near interval alone would do) and
 //    doubles below a quarter, the near interval halves when the held forces
 //    err by more than the tolerance and doubles below half (up to their
 //    maxima); it throws RuntimeError when the tolerance cannot be met.
