@@ -1977,8 +1977,9 @@ void ElectrostaticsTerm::Impl::follow_dipoles(const Geometry& g,
 void ElectrostaticsTerm::Impl::update_far_for_charge_changes(const Geometry& g, const std::vector<Vec3>& u,
                                                              const std::vector<char>& changed,
                                                              const std::vector<std::array<double, 6>>& dkq) {
-  // A neutralisation changes one or two domains of a grain: as point charges
-  // they are exact and cost a fifth of the octupole about the centre.
+  // A neutralisation changes one or two domains of a grain: taken as point
+  // charges they are exact (their octupole about the centre is not), at
+  // about the same cost (measured: the kernel's stores dominate).
   std::vector<std::pair<std::size_t, std::array<double, 20>>> src;
   std::vector<std::vector<std::array<double, 4>>> points;
   for (std::size_t j = 0; j < g.n; ++j) {
