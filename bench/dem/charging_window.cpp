@@ -15,7 +15,9 @@
 // checkpoint's adapted ones) and no_checks=1 (no error measurements in the
 // window: fixed intervals, for the cost alone); zero_charges=1 (every charge
 // set to zero: the mechanics and the charge model's bookkeeping without the
-// electrostatics, the floor under any of its options); parallel_min_grains
+// electrostatics, the floor under any of its options); check_now=1 (an error
+// measurement at the window's first refresh, then as the run schedules
+// them); parallel_min_grains
 // ([execution]: 0 runs the mechanics' loops on the threads too). The run's own adaptation and error
 // measurements go on as in `selfcharge dem`; reported: CPU and wall time of
 // the window, steps, refreshes, the term's measurements in the window
@@ -54,7 +56,7 @@ int main(int argc, char** argv) {
     if (steps < 1) throw InputError("STEPS must be >= 1");
     DemConfig cfg = base;
     ElectrostaticsOptions& e = cfg.electrostatics;
-    bool reset = false, no_checks = false, zero_charges = false;
+    bool reset = false, no_checks = false, zero_charges = false, check_now = false;
     io::Json opts = io::Json::object();
     for (int a = 5; a < argc; ++a) {
       const std::string kv = argv[a];
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
       else if (k == "reset_intervals") reset = v != 0;
       else if (k == "no_checks") no_checks = v != 0;
       else if (k == "zero_charges") zero_charges = v != 0;
+      else if (k == "check_now") check_now = v != 0;
       else if (k == "parallel_min_grains") cfg.execution.parallel_min_grains = static_cast<int>(v);
       else throw InputError("unknown key '" + k + "'");
     }
@@ -98,6 +101,7 @@ int main(int argc, char** argv) {
       es.next_check_step = ~std::uint64_t{0};
       e.error_check_charge_factor = 0;
     }
+    if (check_now) es.next_check_step = cp.step;  // measure at the window's first refresh
     if (zero_charges) {  // the mechanics and the charge model's bookkeeping alone (the term skips a chargeless scene)
       for (auto& q : cp.grains.charges_C) q.fill(0.0);
       // and no induced dipoles left over to make induced charges at first touches
