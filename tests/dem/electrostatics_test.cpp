@@ -440,6 +440,26 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
     sim.step_forward();
     replay.push_back(sim.state());
   }
+  // Two neutralisation-like exchanges between near evaluations (steps 9 and
+  // 26 on), so that the charge updates run too: the changed grains' Δq into
+  // every far target, and the induced dipoles around them followed (on the
+  // threads when there are enough of them).
+  {
+    GrainState& s9 = replay[9];
+    std::size_t a = 0, b = 1;
+    double best = 1e9;
+    for (std::size_t i = 0; i < s9.size(); ++i)
+      for (std::size_t j = i + 1; j < s9.size(); ++j) {
+        const double d = norm(min_image(s9.position_m[j] - s9.position_m[i], c.box.lx_m, c.box.ly_m));
+        if (d < best) { best = d; a = i; b = j; }
+      }
+    const double m = 0.5 * (s9.charges_C[a][0] + s9.charges_C[b][3]);
+    for (std::size_t k = 9; k < replay.size(); ++k) {
+      replay[k].charges_C[a][0] = 40.0 * m;
+      replay[k].charges_C[b][3] = -38.0 * m;
+    }
+    for (std::size_t k = 26; k < replay.size(); ++k) replay[k].charges_C[a][2] = -25.0 * m;
+  }
   // With the default near zone, with the inner zone following the motion
   // between near evaluations (near_inner_rel), and with the held forces'
   // rate (near_rate, inner zone off).
