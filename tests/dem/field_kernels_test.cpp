@@ -1,11 +1,14 @@
 // The batched field kernels (sim/dem/src/field_kernels.hpp, internal) against
 // central differences of their own lower derivatives: the gradient against
 // the field, the Hessian against the gradient, for charges, dipoles and
-// octupole-order multipoles.
+// octupole-order multipoles; the one-source-many-targets kernels against
+// those and against Coulomb's law.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "field_kernels.hpp"
 
@@ -109,4 +112,54 @@ TEST(FieldKernels, MultipoleGradientIsTheDerivativeOfItsFieldToOctupoleOrder) {
   const auto [g_err, h_err] = difference_errors([&](const double* x) { return multipole_at(x, 0.5, d, s, o); }, r);
   (void)h_err;  // the Hessian leaves the quadrupole and octupole out by design
   EXPECT_LT(g_err, 1e-7);
+}
+
+TEST(FieldKernels, OnePointChargeOrDipoleAtManyTargetsMatchesTheBatchedKernels) {
+  // add_charge_at_targets (a point charge at an offset s from the targets'
+  // reference, weighted) and dipole_at_targets against the per-target
+  // kernels of the same source (a monopole, a dipole), which the tests above
+  // check against their own derivatives; and the charge against Coulomb's
+  // field and potential directly. Targets at 1–20 source radii in all
+  // directions, a zero weight leaving its slot untouched.
+  const double kq = 3.7e-2, s[3] = {2.5e-4, -1.0e-4, 4.0e-4}, kp[3] = {1.3e-6, -2.2e-6, 0.7e-6};
+  TargetBatch t;
+  std::vector<std::array<double, 3>> rs;
+  for (int k = 0; k < 40; ++k) {
+    const double a = 0.7 * k, b = 1.3 * k + 0.4, len = 5e-4 * (1.0 + 0.5 * k);
+    rs.push_back({len * std::cos(a) * std::sin(b), len * std::sin(a) * std::sin(b), len * std::cos(b)});
+    t.push(rs.back()[0], rs.back()[1], rs.back()[2], k == 7 ? 0.0 : 1.0);
+  }
+  std::vector<double> acc(20 * t.cap, 0.0), dip(9 * t.cap, -1.0);
+  add_charge_at_targets(kq, s, t, acc.data());
+  dipole_at_targets(kp, t, dip.data());
+  const double zero_d[3] = {0, 0, 0}, zero_s[6] = {0, 0, 0, 0, 0, 0}, zero_o[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (std::size_t k = 0; k < rs.size(); ++k) {
+    const double rc[3] = {rs[k][0] - s[0], rs[k][1] - s[1], rs[k][2] - s[2]};
+    const std::array<double, 20> q = multipole_at(rc, kq, zero_d, zero_s, zero_o);
+    const std::array<double, 20> p = dipole_at(rs[k].data(), kp);
+    const double w = k == 7 ? 0.0 : 1.0;
+    // Each block (field, gradient, potential, Hessian) to 1e-12 of its own
+    // size: a component that cancels to ~0 is compared at its block's scale.
+    auto scale = [](const std::array<double, 20>& v, int c) {
+      const int lo = c < 3 ? 0 : c < 9 ? 3 : c < 10 ? 9 : 10, hi = c < 3 ? 3 : c < 9 ? 9 : c < 10 ? 10 : 20;
+      double m = 0;
+      for (int i = lo; i < hi; ++i) m = std::max(m, std::abs(v[static_cast<std::size_t>(i)]));
+      return m;
+    };
+    for (int c = 0; c < 20; ++c) {
+      const double got = acc[static_cast<std::size_t>(c) * t.cap + k];
+      EXPECT_NEAR(got, w * q[static_cast<std::size_t>(c)], 1e-12 * scale(q, c))
+          << "charge, target " << k << ", column " << c;
+    }
+    for (int c = 0; c < 9; ++c) {
+      const double got = dip[static_cast<std::size_t>(c) * t.cap + k];
+      EXPECT_NEAR(got, p[static_cast<std::size_t>(c)], 1e-12 * scale(p, c))
+          << "dipole, target " << k << ", column " << c;
+    }
+    // Coulomb: E = kq r / r³, φ = kq / r.
+    const double r2 = rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2], r = std::sqrt(r2);
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(acc[static_cast<std::size_t>(c) * t.cap + k], w * kq * rc[c] / (r2 * r), 1e-12 * kq / r2);
+    EXPECT_NEAR(acc[9 * t.cap + k], w * kq / r, 1e-12 * kq / r);
+  }
 }
