@@ -38,5 +38,21 @@ TEST(Progress, ResumedRunsLinesShowTheTotalsPositionAndItsOwnCount) {
   EXPECT_NE(err.find("dem: 50 steps from 900 in "), std::string::npos) << err;
 }
 
+TEST(Progress, LinesFollowATotalLearnedOnTheWay) {
+  // A settling budget of 1000 steps that ends at 100, then 400 steps of
+  // agitation: the lines after it show 500 as the total.
+  testing::internal::CaptureStderr();
+  {
+    Progress p("dem", 1400, "steps", false, 0.0);
+    p.update(50);
+    p.set_total(500);
+    p.update(200);
+    p.finish();
+  }
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("dem: 50/1400 steps (4%)"), std::string::npos) << err;
+  EXPECT_NE(err.find("dem: 200/500 steps (40%)"), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace selfcharge

@@ -213,7 +213,10 @@ bool DemRun::advance(std::uint64_t max_steps, RunObserver* observer, Progress* p
       if (st % checkpoint_every_ == 0 && !done) observer->on_checkpoint(*this);
     }
     if ((st & 63u) == 0) {
-      if (progress) progress->update(st);
+      if (progress) {
+        progress->set_total(total_steps());  // shorter once settling has ended
+        progress->update(st);
+      }
       if (stop_ && stop_()) break;
     }
   }

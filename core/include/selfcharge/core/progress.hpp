@@ -19,6 +19,9 @@ class Progress {
 
   // A resumed run starts at `done` > 0: rate and ETA count only the work of this process.
   void resume_from(std::uint64_t done);
+  // The total as it is now known (a DEM run learns its length when its
+  // settling phase ends, usually long before the settling budget).
+  void set_total(std::uint64_t total) { total_ = total; }
   void update(std::uint64_t done);  // cheap when nothing is printed
   void finish();                    // prints the final line (count, wall time)
 
