@@ -155,7 +155,7 @@ struct ElectrostaticsState {
   double error_after_refresh = 0, error_before_refresh = 0, error_max = 0;
   std::int64_t error_checks = 0, refreshes = 0;
   std::vector<double> dipole_Cm;           // 3 per grain: p of the last evaluation
-  std::vector<double> far;                 // far cache (kFarStride(n) per grain)
+  std::vector<double> far;                 // far cache, one row per grain (src/electrostatics/far_cache.hpp)
   std::vector<std::int64_t> near_offset;   // CSR over targets (n + 1)
   std::vector<std::int64_t> near_source;   // j * 25 + (tx + 2) * 5 + (ty + 2)
   std::int64_t near_interval_steps = 1;    // current near-zone interval
