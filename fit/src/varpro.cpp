@@ -238,25 +238,30 @@ struct Workspace {
     for (int i = 0; i < n; ++i) resid[i] = weight(i) * (y[i] - c[0] - c[1] * e[i]);
   }
 
+  // Σω, ȳ and Σω(y − ȳ)² of the data (squared-loss weights), computed once:
+  // they do not depend on θ, and both fast paths of the search use them.
+  void data_sums() {
+    if (sums_ready) return;
+    so0 = 0;
+    double sy = 0;
+    for (int i = 0; i < n; ++i) {
+      const double o = omega(i, false);
+      so0 += o;
+      sy += o * y[i];
+    }
+    my0 = sy / so0;
+    syy0 = 0;
+    for (int i = 0; i < n; ++i) syy0 += omega(i, false) * (y[i] - my0) * (y[i] - my0);
+    sums_ready = true;
+  }
+
   // The search's fast path (squared loss, φ = {1, φ_1}): RSS = S_yy − S_ey²/S_ee
   // from centred sums, without forming residuals; S_yy and ȳ are fixed for
   // the data and computed once. The subtraction costs digits only where the
   // fit is extremely good (RSS/S_yy = 1 − r²), ~1e-12 relative at r² = 0.9999,
   // ample for bracketing and Brent; the polish evaluates residuals directly.
   double intercept_rss() {
-    if (!sums_ready) {
-      so0 = 0;
-      double sy = 0;
-      for (int i = 0; i < n; ++i) {
-        const double o = omega(i, false);
-        so0 += o;
-        sy += o * y[i];
-      }
-      my0 = sy / so0;
-      syy0 = 0;
-      for (int i = 0; i < n; ++i) syy0 += omega(i, false) * (y[i] - my0) * (y[i] - my0);
-      sums_ready = true;
-    }
+    data_sums();
     const double* e = &phi[std::size_t(n)];
     double se = 0, see0 = 0;
     if (w.empty()) {
@@ -290,21 +295,6 @@ struct Workspace {
     c[1] = dependent ? 0.0 : sey / see;
     c[0] = my0 - c[1] * me;
     return std::max(0.0, syy0 - (dependent ? 0.0 : c[1] * sey));
-  }
-
-  void data_sums() {
-    if (sums_ready) return;
-    so0 = 0;
-    double sy = 0;
-    for (int i = 0; i < n; ++i) {
-      const double o = omega(i, false);
-      so0 += o;
-      sy += o * y[i];
-    }
-    my0 = sy / so0;
-    syy0 = 0;
-    for (int i = 0; i < n; ++i) syy0 += omega(i, false) * (y[i] - my0) * (y[i] - my0);
-    sums_ready = true;
   }
 
   // intercept_rss() for ExpDecayBasis on uniform x in one pass without

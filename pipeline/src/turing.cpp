@@ -207,71 +207,63 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
 io::Json summary_json(const TuringOptions& o, const Computed& c) {
   const Parameters& p = o.parameters;
   const Grid& g = o.grid;
-  const bool euler = c.euler;
-  const turing::RunResult& r = c.r;
-  const fit::GrowthRate& fit = c.fit;
-  const turing::Dispersion& disp = c.disp;
-  const io::Json& euler_err = c.ec.json;
-  const turing::TransientResult& tr = c.tr;
-  const turing::RateMapOptions& mo = c.mo;
-  const double cons_drift = c.cons_drift, dt_limit = c.dt_limit;
   // CONTRACT.md keys first.
   io::Json s;
-  s["rate_log10"] = fit.found ? fit.rate_log10 : std::nan("");
-  s["rate_dispersion"] = disp.rate;
-  s["onset"] = disp.onset_paper;
-  s["solver"] = r.solver;
-  if (euler) {
-    s["euler_stable"] = r.euler_stable;
-    s["dt_limit"] = r.dt_limit;
-    s["dt"] = r.dt;
-    s["steps"] = r.steps;
-    s["diverged"] = r.diverged;
-    s["euler_vs_exact"] = euler_err;
+  s["rate_log10"] = c.fit.found ? c.fit.rate_log10 : std::nan("");
+  s["rate_dispersion"] = c.disp.rate;
+  s["onset"] = c.disp.onset_paper;
+  s["solver"] = c.r.solver;
+  if (c.euler) {
+    s["euler_stable"] = c.r.euler_stable;
+    s["dt_limit"] = c.r.dt_limit;
+    s["dt"] = c.r.dt;
+    s["steps"] = c.r.steps;
+    s["diverged"] = c.r.diverged;
+    s["euler_vs_exact"] = c.ec.json;
   } else {
-    s["dt_limit"] = dt_limit;  // what Euler would need for these parameters
+    s["dt_limit"] = c.dt_limit;  // what Euler would need for these parameters
   }
-  s["rate_ln"] = fit.found ? fit.rate_ln : std::nan("");
-  s["rate_dispersion_log10"] = disp.rate / constants::ln10;
-  s["fit"] = series_stats(fit);
-  s["fit_window"] = {fit.t_begin, fit.t_end};
-  s["dispersion"] = {{"rate_ln", disp.rate},
-                     {"rate_nontrivial_ln", disp.rate_nontrivial},
-                     {"rate_next_ln", disp.rate_next},
-                     {"fastest_mode", {disp.mx, disp.my, disp.mz}},
-                     {"fastest_kappa2", disp.kappa2},
-                     {"fastest_wavelength", disp.kappa2 > 0 ? 2 * constants::pi / std::sqrt(disp.kappa2) : std::nan("")},
-                     {"oscillatory", disp.oscillatory},
-                     {"onset_paper", disp.onset_paper},
-                     {"onset_discrete", disp.onset_discrete}};
-  s["onset_discrete"] = disp.onset_discrete;
+  s["rate_ln"] = c.fit.found ? c.fit.rate_ln : std::nan("");
+  s["rate_dispersion_log10"] = c.disp.rate / constants::ln10;
+  s["fit"] = series_stats(c.fit);
+  s["fit_window"] = {c.fit.t_begin, c.fit.t_end};
+  s["dispersion"] = {{"rate_ln", c.disp.rate},
+                     {"rate_nontrivial_ln", c.disp.rate_nontrivial},
+                     {"rate_next_ln", c.disp.rate_next},
+                     {"fastest_mode", {c.disp.mx, c.disp.my, c.disp.mz}},
+                     {"fastest_kappa2", c.disp.kappa2},
+                     {"fastest_wavelength", c.disp.kappa2 > 0 ? 2 * constants::pi / std::sqrt(c.disp.kappa2) : std::nan("")},
+                     {"oscillatory", c.disp.oscillatory},
+                     {"onset_paper", c.disp.onset_paper},
+                     {"onset_discrete", c.disp.onset_discrete}};
+  s["onset_discrete"] = c.disp.onset_discrete;
   s["parameters"] = {{"A", p.A}, {"B", p.B}, {"A_minus_B", p.A - p.B}, {"Dp", p.Dp}, {"Dc", p.Dc}};
   s["grid"] = {{"nx", g.nx}, {"ny", g.ny}, {"nz", g.nz}, {"dx", g.dx},
                {"z_boundary", turing::to_string(g.z_boundary)}};
-  s["t_end"] = r.series.t.empty() ? 0.0 : r.series.t.back();
+  s["t_end"] = c.r.series.t.empty() ? 0.0 : c.r.series.t.back();
   s["n_out"] = o.run.n_out;
   s["seed"] = o.seed;
   s["initial_amplitude"] = o.amplitude;
-  s["conserved_max_drift"] = cons_drift;
-  s["mean_abs_C_initial"] = r.series.mean_abs_C.front();
-  s["mean_abs_C_final"] = r.series.mean_abs_C.back();
+  s["conserved_max_drift"] = c.cons_drift;
+  s["mean_abs_C_initial"] = c.r.series.mean_abs_C.front();
+  s["mean_abs_C_final"] = c.r.series.mean_abs_C.back();
   s["transient"] = {{"A", o.transient.A},
                     {"B", o.transient.B},
                     {"points", o.transient.points_per_axis * o.transient.points_per_axis},
-                    {"t_min", tr.t_min},
-                    {"min_ratio", tr.min_ratio},
-                    {"plateau_ratio", tr.sum_norm.back() / tr.sum_norm.front()},
-                    {"plateau_predicted", tr.plateau_predicted},
-                    {"eigenvalues", {tr.lambda1, tr.lambda2}},
-                    {"numerical_abscissa", tr.numerical_abscissa},
-                    {"kreiss_constant", tr.kreiss_constant},
-                    {"kreiss_z", {tr.kreiss_re, tr.kreiss_im}},
-                    {"max_norm_expm", tr.max_norm_expm}};
+                    {"t_min", c.tr.t_min},
+                    {"min_ratio", c.tr.min_ratio},
+                    {"plateau_ratio", c.tr.sum_norm.back() / c.tr.sum_norm.front()},
+                    {"plateau_predicted", c.tr.plateau_predicted},
+                    {"eigenvalues", {c.tr.lambda1, c.tr.lambda2}},
+                    {"numerical_abscissa", c.tr.numerical_abscissa},
+                    {"kreiss_constant", c.tr.kreiss_constant},
+                    {"kreiss_z", {c.tr.kreiss_re, c.tr.kreiss_im}},
+                    {"max_norm_expm", c.tr.max_norm_expm}};
   if (o.map)
     s["rate_map"] = {{"file", "rate_map.h5"},
-                     {"A", {mo.A_min, mo.A_max, mo.n_A}},
-                     {"A_minus_B", {mo.AmB_min, mo.AmB_max, mo.n_AmB}},
-                     {"fit_runs", mo.fit_runs}};
+                     {"A", {c.mo.A_min, c.mo.A_max, c.mo.n_A}},
+                     {"A_minus_B", {c.mo.AmB_min, c.mo.AmB_max, c.mo.n_AmB}},
+                     {"fit_runs", c.mo.fit_runs}};
   s["conventions"] = {
       {"time", "model time units (the paper gives none)"},
       {"rate_log10", "slope of log10 mean|C| over its longest linear region, decades per time unit (paper Fig. 6c)"},
@@ -279,7 +271,7 @@ io::Json summary_json(const TuringOptions& o, const Computed& c) {
       {"rate_dispersion", "largest real part of the eigenvalues of the discretised operator, natural log, per time unit; >= 0 because B*P + A*C is conserved"},
       {"onset", "A*Dc - B*Dp > 0 or A > B (continuum predicate); onset_discrete: some grid mode grows"},
       {"z_boundary", "cell: ghost cell mirrors the boundary cell (DCT-II); node: mirror across the boundary node (DCT-I)"}};
-  s["wall_s"] = r.wall_s;
+  s["wall_s"] = c.r.wall_s;
   s["version"] = version_text();
 
   return s;
@@ -289,19 +281,13 @@ void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, 
                      const io::Json& s, const JobContext& ctx) {
   const Parameters& p = o.parameters;
   const Grid& g = o.grid;
-  const bool euler = c.euler;
-  const turing::RunResult& r = c.r;
-  const fit::GrowthRate& fit = c.fit;
-  const turing::Dispersion& disp = c.disp;
-  const turing::RunResult& ex = c.ec.exact;
-  const turing::TransientResult& tr = c.tr;
   {
     io::H5Writer w(path);
-    write_series(w, "", r.series);
-    if (euler) write_series(w, "exact/", ex.series);
+    write_series(w, "", c.r.series);
+    if (c.euler) write_series(w, "exact/", c.ec.exact.series);
     std::vector<double> st;
     std::vector<double> sp, sc;
-    for (const auto& sn : r.snapshots) {
+    for (const auto& sn : c.r.snapshots) {
       st.push_back(sn.t);
       sp.insert(sp.end(), sn.fields.P.begin(), sn.fields.P.end());
       sc.insert(sc.end(), sn.fields.C.begin(), sn.fields.C.end());
@@ -339,29 +325,29 @@ void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, 
       w.attach_scale(d, 2, "snapshots/y");
       w.attach_scale(d, 3, "snapshots/z");
     }
-    w.write("transient/time", std::span<const double>(tr.t), {tr.t.size()}, {"model time unit", "time"});
-    w.write("transient/sum_norm", std::span<const double>(tr.sum_norm), {tr.t.size()},
+    w.write("transient/time", std::span<const double>(c.tr.t), {c.tr.t.size()}, {"model time unit", "time"});
+    w.write("transient/sum_norm", std::span<const double>(c.tr.sum_norm), {c.tr.t.size()},
             {"arb.", "sum over the points of sqrt(P^2 + C^2), diffusion-free Eq. 4 (Fig. 5a)"});
-    w.write("transient/sum_abs_P", std::span<const double>(tr.sum_abs_P), {tr.t.size()}, {"arb.", "sum |P|"});
-    w.write("transient/sum_abs_C", std::span<const double>(tr.sum_abs_C), {tr.t.size()}, {"arb.", "sum |C|"});
+    w.write("transient/sum_abs_P", std::span<const double>(c.tr.sum_abs_P), {c.tr.t.size()}, {"arb.", "sum |P|"});
+    w.write("transient/sum_abs_C", std::span<const double>(c.tr.sum_abs_C), {c.tr.t.size()}, {"arb.", "sum |C|"});
     for (const char* d : {"transient/sum_norm", "transient/sum_abs_P", "transient/sum_abs_C"})
       w.attach_scale(d, 0, "transient/time");
     w.set_attr("transient", "A", o.transient.A);
     w.set_attr("transient", "B", o.transient.B);
-    w.set_attr("transient", "numerical_abscissa", tr.numerical_abscissa);
-    w.set_attr("transient", "kreiss_constant", tr.kreiss_constant);
-    w.set_attr("/", "solver", r.solver);
+    w.set_attr("transient", "numerical_abscissa", c.tr.numerical_abscissa);
+    w.set_attr("transient", "kreiss_constant", c.tr.kreiss_constant);
+    w.set_attr("/", "solver", c.r.solver);
     w.set_attr("/", "A", p.A);
     w.set_attr("/", "B", p.B);
     w.set_attr("/", "Dp", p.Dp);
     w.set_attr("/", "Dc", p.Dc);
     w.set_attr("/", "dx", g.dx);
     w.set_attr("/", "z_boundary", std::string(turing::to_string(g.z_boundary)));
-    w.set_attr("/", "dt", r.dt);
+    w.set_attr("/", "dt", c.r.dt);
     w.set_attr("/", "seed", static_cast<std::int64_t>(o.seed));
-    w.set_attr("/", "rate_log10", fit.found ? fit.rate_log10 : std::nan(""));
-    w.set_attr("/", "rate_dispersion", disp.rate);
-    w.set_attr("/", "fit_window", std::vector<double>{fit.t_begin, fit.t_end});
+    w.set_attr("/", "rate_log10", c.fit.found ? c.fit.rate_log10 : std::nan(""));
+    w.set_attr("/", "rate_dispersion", c.disp.rate);
+    w.set_attr("/", "fit_window", std::vector<double>{c.fit.t_begin, c.fit.t_end});
     w.set_attr("/", "summary", s.dump());
     w.set_attr("/", "command_line", ctx.command_line);
     w.close();
@@ -371,29 +357,23 @@ void write_turing_h5(const std::filesystem::path& path, const TuringOptions& o, 
 void write_figures(const OutputDir& out, const TuringOptions& o, const Computed& c) {
   const Parameters& p = o.parameters;
   const Grid& g = o.grid;
-  const bool euler = c.euler;
-  const turing::RunResult& r = c.r;
-  const fit::GrowthRate& fit = c.fit;
-  const turing::Dispersion& disp = c.disp;
-  const turing::RunResult& ex = c.ec.exact;
-  const turing::TransientResult& tr = c.tr;
-  const turing::RateMap& map = c.map;
   std::ostringstream title;
-  title << r.solver << (euler ? " (dt = " + std::to_string(r.dt).substr(0, 6) + ")" : "") << ": A = " << p.A
+  title << c.r.solver << (c.euler ? " (dt = " + std::to_string(c.r.dt).substr(0, 6) + ")" : "") << ": A = " << p.A
         << ", A - B = " << p.A - p.B << ", Dp = " << p.Dp << ", Dc = " << p.Dc << ", " << g.nx << "x"
         << g.ny << "x" << g.nz;
-  plot_turing_growth(out.file("mean_abs_C.png"), r, fit, disp.rate, euler ? &ex.series : nullptr, title.str());
-  if (!r.snapshots.empty()) {
+  plot_turing_growth(out.file("mean_abs_C.png"), c.r, c.fit, c.disp.rate,
+                     c.euler ? &c.ec.exact.series : nullptr, title.str());
+  if (!c.r.snapshots.empty()) {
     std::ostringstream pt;
-    pt << "Charge pattern at t = " << r.snapshots.back().t << " (" << title.str() << ")";
-    plot_turing_pattern(out.file("pattern.png"), g, r.snapshots.back(), pt.str());
+    pt << "Charge pattern at t = " << c.r.snapshots.back().t << " (" << title.str() << ")";
+    plot_turing_pattern(out.file("pattern.png"), g, c.r.snapshots.back(), pt.str());
   }
-  plot_turing_transient(out.file("transient.png"), tr, o.transient);
+  plot_turing_transient(out.file("transient.png"), c.tr, o.transient);
   if (o.map) {
     std::ostringstream mt;
     mt << "Rate map over (A, A - B): Dp = " << p.Dp << ", Dc = " << p.Dc << ", " << g.nx << "x" << g.ny
        << "x" << g.nz;
-    plot_turing_rate_map(out.file("rate_map.png"), map, mt.str());
+    plot_turing_rate_map(out.file("rate_map.png"), c.map, mt.str());
   }
 }
 

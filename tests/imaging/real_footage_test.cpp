@@ -3,7 +3,6 @@
 // frames, orientation and 12-bit data in 16-bit files. The truth of each case
 // is how the file was made (which slots were coded, which pixels were set).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -13,18 +12,14 @@
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "video_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace selfcharge;
 using namespace selfcharge::imaging;
+using namespace selfcharge::imaging::testing;
 
 namespace {
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("selfcharge_rf_" + name + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 bool have_ffmpeg() { return std::system("ffmpeg -hide_banner -loglevel error -version >/dev/null 2>&1") == 0; }
 void ffmpeg(const std::string& args) {
   const std::string cmd = "ffmpeg -hide_banner -loglevel error -y " + args;
@@ -35,19 +30,11 @@ void ffmpeg(const std::string& args) {
 // others with null chunks (as drop-frame capture software does) while MKV
 // simply has a gap.
 const char* kSource = "-f lavfi -i testsrc=size=64x48:rate=25:duration=4 ";
-std::string expect_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST(RealFootage, DropFrameAviWithNullChunksIsNotTruncated) {
   if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg not installed";
-  auto d = scratch("drop");
+  auto d = scratch_dir("rf_drop");
   const auto v = (d / "drop.avi").string();
   // Every 6th slot coded (17 of 97 index entries), like the 68-of-444 Cinepak
   // file of the drop tower; the rest are null chunks.
@@ -75,7 +62,7 @@ TEST(RealFootage, DropFrameAviWithNullChunksIsNotTruncated) {
 
 TEST(RealFootage, GapInTimestampsIsCountedNotTruncation) {
   if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg not installed";
-  auto d = scratch("gap");
+  auto d = scratch_dir("rf_gap");
   const auto v = (d / "gap.mkv").string();
   // Slots 40..59 missing: one 0.84 s gap, 20 frames.
   ffmpeg(std::string(kSource) + "-vf \"select='not(between(n,40,59))'\" -fps_mode passthrough -c:v mjpeg " + v);
@@ -93,19 +80,18 @@ TEST(RealFootage, GapInTimestampsIsCountedNotTruncation) {
 
 TEST(RealFootage, TruncatedFileIsJudgedFromItsLastTimestamp) {
   if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg not installed";
-  auto d = scratch("trunc");
+  auto d = scratch_dir("rf_trunc");
   const auto v = (d / "full.avi").string(), cut = (d / "cut.avi").string();
   ffmpeg(std::string(kSource) + "-c:v mjpeg " + v);
   {
-    std::ifstream in(v, std::ios::binary);
-    std::string data((std::istreambuf_iterator<char>(in)), {});
+    const std::string data = file_bytes(v);
     std::ofstream(cut, std::ios::binary) << data.substr(0, data.size() / 2);
   }
   SuperpositionOptions o;
   const auto full = superpose(v, o);
   EXPECT_FALSE(full.truncated);
   EXPECT_EQ(full.frames_missing, 0);
-  const std::string msg = expect_message([&] { superpose(cut, o); });
+  const std::string msg = input_error([&] { superpose(cut, o); });
   EXPECT_NE(msg.find("truncated"), std::string::npos) << msg;
   EXPECT_NE(msg.find("SuperpositionOptions.allow_truncated"), std::string::npos) << msg;
   o.allow_truncated = true;
@@ -118,7 +104,7 @@ TEST(RealFootage, TruncatedFileIsJudgedFromItsLastTimestamp) {
 TEST(RealFootage, RepeatedFramesAreCountedAndLeftOutOfTheWindows) {
   // Frames 0..43 at 110 fps, each value i; frames 5, 6 and 30 are exact
   // copies of their predecessor (a capture program repeating a frame).
-  auto d = scratch("rep");
+  auto d = scratch_dir("rf_rep");
   for (int i = 0; i < 44; ++i) {
     const int v = (i == 5 || i == 6) ? 4 : (i == 30 ? 29 : i);
     cv::Mat m(8, 6, CV_8U, cv::Scalar(v));
@@ -144,7 +130,7 @@ TEST(RealFootage, RepeatedFramesAreCountedAndLeftOutOfTheWindows) {
 
 TEST(Orientation, RotationsAndFlipsMoveAKnownPixel) {
   // A 6 x 4 (w x h) frame, all 0 except one pixel (x = 1, y = 0) = 200.
-  auto d = scratch("rot");
+  auto d = scratch_dir("rf_rot");
   cv::Mat m(4, 6, CV_8U, cv::Scalar(0));
   m.at<unsigned char>(0, 1) = 200;
   for (int i = 0; i < 2; ++i) cv::imwrite((d / cv::format("f_%d.png", i)).string(), m);
@@ -174,7 +160,7 @@ TEST(Orientation, RotationsAndFlipsMoveAKnownPixel) {
   SuperpositionOptions bad;
   bad.fps = 10;
   bad.rotate_deg = 45;
-  const std::string msg = expect_message([&] { superpose(d.string(), bad); });
+  const std::string msg = input_error([&] { superpose(d.string(), bad); });
   EXPECT_NE(msg.find("SuperpositionOptions.rotate_deg"), std::string::npos) << msg;
   EXPECT_EQ(parse_flip("v"), Flip::Vertical);
   EXPECT_THROW(parse_flip("diagonal"), InputError);
@@ -184,7 +170,7 @@ TEST(Orientation, RotationsAndFlipsMoveAKnownPixel) {
 TEST(BitDepth, TwelveBitDataInSixteenBitFilesIsDetected) {
   // Low-aligned (values 0..4095) and high-aligned (the same << 4) 12-bit data.
   for (bool high : {false, true}) {
-    auto d = scratch(high ? "b12h" : "b12l");
+    auto d = scratch_dir(high ? "rf_b12h" : "rf_b12l");
     for (int i = 0; i < 4; ++i) {
       cv::Mat m(8, 8, CV_16U);
       for (int y = 0; y < 8; ++y)
@@ -207,7 +193,7 @@ TEST(BitDepth, TwelveBitDataInSixteenBitFilesIsDetected) {
     fs::remove_all(d);
   }
   // Full 16-bit data stays 16.
-  auto d = scratch("b16");
+  auto d = scratch_dir("rf_b16");
   for (int i = 0; i < 2; ++i) {
     cv::Mat m(4, 4, CV_16U, cv::Scalar(1));
     m.at<std::uint16_t>(0, 0) = 65535;
@@ -220,15 +206,15 @@ TEST(BitDepth, TwelveBitDataInSixteenBitFilesIsDetected) {
 }
 
 TEST(Superposition, ErrorMessagesNameOptionFieldsNotFlags) {
-  auto d = scratch("msg");
+  auto d = scratch_dir("rf_msg");
   cv::imwrite((d / "f_0.png").string(), cv::Mat(4, 4, CV_8U, cv::Scalar(1)));
   SuperpositionOptions o;  // no fps for an image sequence
-  std::string msg = expect_message([&] { superpose(d.string(), o); });
+  std::string msg = input_error([&] { superpose(d.string(), o); });
   EXPECT_NE(msg.find("SuperpositionOptions.fps must be > 0 for an image sequence"), std::string::npos) << msg;
   EXPECT_EQ(msg.find("--"), std::string::npos) << msg;
   o.fps = 10;
   o.window_s = -1;
-  msg = expect_message([&] { superpose(d.string(), o); });
+  msg = input_error([&] { superpose(d.string(), o); });
   EXPECT_NE(msg.find("SuperpositionOptions.window_s"), std::string::npos) << msg;
   fs::remove_all(d);
 }

@@ -11,6 +11,7 @@
 #include "png_writer.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
+#include "video_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace selfcharge;
@@ -18,9 +19,7 @@ using namespace selfcharge::imaging;
 
 namespace {
 fs::path frames_dir(const std::string& name, int n, bool sixteen) {
-  fs::path d = fs::temp_directory_path() / ("selfcharge_sp_" + name + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const fs::path d = selfcharge::imaging::testing::scratch_dir("sp_" + name);
   for (int i = 0; i < n; ++i) {
     cv::Mat m(8, 6, sixteen ? CV_16U : CV_8U, cv::Scalar(sixteen ? i * 1000 : i));
     cv::imwrite((d / cv::format("f_%04d.png", i)).string(), m);

@@ -4,30 +4,24 @@
 // and corrupt input. One-frame windows make each "superposition" one decoded
 // frame, so frames are compared through the public API.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/imaging/imaging.hpp"
 #include "selfcharge/imaging/synth.hpp"
+#include "video_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace selfcharge;
 using namespace selfcharge::imaging;
+using namespace selfcharge::imaging::testing;
 
 namespace {
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("selfcharge_vr_" + name + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 std::string make_video(const fs::path& dir, const std::string& format, double seconds = 1.0) {
   SynthOptions o;
@@ -94,13 +88,27 @@ void expect_same_accounting(const SuperpositionSet& a, const SuperpositionSet& b
   for (std::size_t k = 0; k < a.t_mid_s.size(); ++k) EXPECT_NEAR(a.t_mid_s[k], b.t_mid_s[k], t_tol_s) << k;
 }
 
-std::string input_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+// A 2 s MJPEG video in `dir` with the bytes from `from_percent` to
+// `to_percent` of its length replaced by seeded noise: bad.avi.
+std::string damaged_mjpg(const fs::path& dir, std::size_t from_percent, std::size_t to_percent, unsigned seed) {
+  const auto bad = (dir / "bad.avi").string();
+  copy_with_noise(make_video(dir, "mjpg", 2.0), bad, from_percent, to_percent, seed);
+  return bad;
+}
+
+// The InputError message of each reader for `file`, libav's first (empty:
+// that reader read the file).
+struct ReaderErrors {
+  std::string libav, opencv;
+};
+ReaderErrors reader_errors(const std::string& file) {
+  SuperpositionOptions o;
+  ReaderErrors e;
+  o.video_reader = VideoReader::Libav;
+  e.libav = input_error([&] { superpose(file, o); });
+  o.video_reader = VideoReader::OpenCV;
+  e.opencv = input_error([&] { superpose(file, o); });
+  return e;
 }
 }  // namespace
 
@@ -109,7 +117,7 @@ std::string input_error(const std::function<void()>& f) {
 // returns it up to its rounding. The synthetic scene is gray (Cb = Cr = 128),
 // so any difference is rounding, bounded by 2 levels; on average it cancels.
 TEST(VideoReader, LibavLumaMatchesOpenCVGrayOnMjpg) {
-  auto d = scratch("mjpg");
+  auto d = scratch_dir("vr_mjpg");
   const auto v = make_video(d, "mjpg");
   const auto a = frames_of(v, VideoReader::Libav), b = frames_of(v, VideoReader::OpenCV);
   EXPECT_EQ(a.video_reader, "libav");
@@ -132,7 +140,7 @@ TEST(VideoReader, LibavLumaMatchesOpenCVGrayOnMjpg) {
 // OpenCV's gray is lower by about half a level on average (measured 0.52).
 // The coded values relate to the expanded ones by (Y - 16) * 255/219.
 TEST(VideoReader, LimitedRangeLumaIsExpandedAsOpenCVDoes) {
-  auto d = scratch("h264");
+  auto d = scratch_dir("vr_h264");
   const auto v = make_video(d, "h264");
   const auto a = frames_of(v, VideoReader::Libav), b = frames_of(v, VideoReader::OpenCV);
   expect_same_accounting(a, b, 1.5e-3);
@@ -162,7 +170,7 @@ TEST(VideoReader, LimitedRangeLumaIsExpandedAsOpenCVDoes) {
 }
 
 TEST(VideoReader, DecodedPlanesDoNotDependOnTheThreadCount) {
-  auto d = scratch("threads");
+  auto d = scratch_dir("vr_threads");
   for (const char* fmt : {"mjpg", "h264"}) {
     const auto v = make_video(d, fmt);
     const auto one = frames_of(v, VideoReader::Libav, 1);
@@ -180,29 +188,19 @@ TEST(VideoReader, DecodedPlanesDoNotDependOnTheThreadCount) {
 // The libav reader refuses the file (bad input); cv::VideoCapture skips them (it retries up to 512 packets) and the
 // clock shows the gap.
 TEST(VideoReader, CorruptMiddleIsRefusedByLibavAndAGapForOpenCV) {
-  auto d = scratch("corrupt");
-  const auto v = make_video(d, "mjpg", 2.0);
-  const auto bad = (d / "bad.avi").string();
-  {
-    std::ifstream in(v, std::ios::binary);
-    std::string data((std::istreambuf_iterator<char>(in)), {});
-    std::mt19937 rng(7);
-    for (std::size_t i = data.size() * 45 / 100; i < data.size() * 50 / 100; ++i)
-      data[i] = static_cast<char>(rng() & 0xFF);
-    std::ofstream(bad, std::ios::binary) << data;
-  }
-  SuperpositionOptions o;
-  o.video_reader = VideoReader::Libav;
+  auto d = scratch_dir("vr_corrupt");
+  const auto bad = damaged_mjpg(d, 45, 50, 7);
+  const ReaderErrors e = reader_errors(bad);
   // Refused either as packets that do not decode or, when the decoder
   // resynchronises only later, as a stream that stops early: exit 2 both.
-  const std::string ea = input_error([&] { superpose(bad, o); });
-  EXPECT_TRUE(ea.find("do not decode") != std::string::npos || ea.find("truncated") != std::string::npos) << ea;
-  EXPECT_NE(ea.find("bad.avi"), std::string::npos) << ea;
-  o.video_reader = VideoReader::OpenCV;
-  const std::string eb = input_error([&] { superpose(bad, o); });
-  if (eb.empty()) {
-    const auto b = superpose(bad, o);
-    EXPECT_LT(b.frames_read, 220);  // the skipped packets are missing
+  EXPECT_TRUE(e.libav.find("do not decode") != std::string::npos ||
+              e.libav.find("truncated") != std::string::npos)
+      << e.libav;
+  EXPECT_NE(e.libav.find("bad.avi"), std::string::npos) << e.libav;
+  if (e.opencv.empty()) {
+    SuperpositionOptions o;
+    o.video_reader = VideoReader::OpenCV;
+    EXPECT_LT(superpose(bad, o).frames_read, 220);  // the skipped packets are missing
   }
   fs::remove_all(d);
 }
@@ -210,28 +208,15 @@ TEST(VideoReader, CorruptMiddleIsRefusedByLibavAndAGapForOpenCV) {
 // The second half garbage: the stream ends early for both readers, and the
 // accounting calls it truncation, the same InputError (exit 2) as before.
 TEST(VideoReader, GarbageToTheEndIsTruncationForBothReaders) {
-  auto d = scratch("garbage");
-  const auto v = make_video(d, "mjpg", 2.0);
-  const auto bad = (d / "bad.avi").string();
-  {
-    std::ifstream in(v, std::ios::binary);
-    std::string data((std::istreambuf_iterator<char>(in)), {});
-    std::mt19937 rng(3);
-    for (std::size_t i = data.size() / 2; i < data.size(); ++i) data[i] = static_cast<char>(rng() & 0xFF);
-    std::ofstream(bad, std::ios::binary) << data;
-  }
-  SuperpositionOptions o;
-  o.video_reader = VideoReader::Libav;
-  const std::string ea = input_error([&] { superpose(bad, o); });
-  o.video_reader = VideoReader::OpenCV;
-  const std::string eb = input_error([&] { superpose(bad, o); });
-  EXPECT_NE(ea.find("truncated"), std::string::npos) << ea;
-  EXPECT_EQ(ea, eb);
+  auto d = scratch_dir("vr_garbage");
+  const ReaderErrors e = reader_errors(damaged_mjpg(d, 50, 100, 3));
+  EXPECT_NE(e.libav.find("truncated"), std::string::npos) << e.libav;
+  EXPECT_EQ(e.libav, e.opencv);
   fs::remove_all(d);
 }
 
 TEST(VideoReader, UnreadableInputIsOneInputError) {
-  auto d = scratch("text");
+  auto d = scratch_dir("vr_text");
   const auto txt = (d / "text.avi").string();
   {
     std::ofstream f(txt);
@@ -250,7 +235,7 @@ TEST(VideoReader, UnreadableInputIsOneInputError) {
 // An RGB codec (Cinepak decodes to rgb24) has no luma plane: Auto falls back
 // to OpenCV, Libav refuses with the pixel format named.
 TEST(VideoReader, RgbCodecFallsBackToOpenCV) {
-  auto d = scratch("rgb");
+  auto d = scratch_dir("vr_rgb");
   const auto v = (d / "cinepak.avi").string();
   const std::string cmd = "ffmpeg -hide_banner -loglevel error -y -f lavfi -i "
                           "testsrc=size=64x48:rate=25:duration=1 -c:v cinepak -pix_fmt rgb24 " + v;
@@ -274,13 +259,12 @@ TEST(VideoReader, RgbCodecFallsBackToOpenCV) {
 // missing DHT and decodes the stream again on one instance, so the planes
 // equal the single-threaded decode's.
 TEST(VideoReader, MjpegFramesInheritingTablesDecodeAsOnOneThread) {
-  auto d = scratch("dht");
+  auto d = scratch_dir("vr_dht");
   const auto v = (d / "opt.avi").string(), doctored = (d / "inherit.avi").string();
   const std::string cmd = "ffmpeg -hide_banner -loglevel error -y -f lavfi -i "
                           "testsrc=size=64x48:rate=110:duration=1 -c:v mjpeg -huffman optimal " + v;
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  std::ifstream in(v, std::ios::binary);
-  std::string data((std::istreambuf_iterator<char>(in)), {});
+  std::string data = file_bytes(v);
   int frame = -1, changed = 0;
   for (std::size_t i = 0; i + 1 < data.size(); ++i) {
     const auto b0 = static_cast<unsigned char>(data[i]), b1 = static_cast<unsigned char>(data[i + 1]);

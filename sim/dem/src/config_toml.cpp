@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <initializer_list>
 #include <set>
 #include <sstream>
 
@@ -27,6 +28,26 @@ class Table : public TomlTable {
     std::array<double, 3> a{out.x, out.y, out.z};
     numbers(key, a);
     out = {a[0], a[1], a[2]};
+  }
+  // A string naming one of `choices` by its to_string name. Every enum key of
+  // the config reads the same way, and the message lists the accepted names
+  // in the order given: must be "a", "b" or "c" (got "x").
+  template <class E>
+  void choice(const std::string& key, E& out, std::initializer_list<E> choices) {
+    std::string v;
+    if (!string(key, v)) return;
+    std::string accepted;
+    std::size_t i = 0;
+    for (const E e : choices) {
+      if (v == to_string(e)) {
+        out = e;
+        return;
+      }
+      accepted += i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ";
+      accepted += std::string("\"") + to_string(e) + "\"";
+      ++i;
+    }
+    bad(key, "must be " + accepted + " (got \"" + v + "\")");
   }
 };
 
@@ -155,17 +176,11 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("settle_speed_ratio", c.run.settle_speed_ratio);
     t.number("settle_check_interval_s", c.run.settle_check_interval_s);
     t.number("settle_damping_per_s", c.run.settle_damping_per_s);
-    std::string mode;
-    if (t.string("kick_mode", mode)) {
-      if (!kick_mode_from_string(mode, c.run.kick_mode))
-        t.bad("kick_mode", "must be \"set_on_touch\", \"max_on_release\", \"additive\", "
-                           "\"quadrature\" or \"quadrature_lasting\" (got \"" + mode + "\")");
-    }
-    if (t.string("kick_restitution", mode)) {
-      if (mode == "contact") c.run.kick_restitution = KickRestitution::kContact;
-      else if (mode == "walton_braun") c.run.kick_restitution = KickRestitution::kWaltonBraun;
-      else t.bad("kick_restitution", "must be \"contact\" or \"walton_braun\" (got \"" + mode + "\")");
-    }
+    t.choice("kick_mode", c.run.kick_mode,
+             {KickMode::kSetOnTouch, KickMode::kMaxOnRelease, KickMode::kAdditive, KickMode::kQuadrature,
+              KickMode::kQuadratureLasting});
+    t.choice("kick_restitution", c.run.kick_restitution,
+             {KickRestitution::kContact, KickRestitution::kWaltonBraun});
     t.boolean("kick_resting_at_start", c.run.kick_resting_at_start);
     t.number("kick_factor", c.run.kick_factor);
     t.number("kick_speed_m_s", c.run.kick_speed_m_s);
@@ -198,34 +213,21 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("chi_e", c.charging.chi_e);
     t.number("eta", c.charging.eta);
     t.number("initial_charge_pC", c.charging.initial_charge_pC);
-    std::string v;
-    if (t.string("domain_radius", v)) {
-      if (v == "mean_truncated") c.charging.domain_radius = DomainRadius::kMeanTruncated;
-      else if (v == "scaled_per_grain") c.charging.domain_radius = DomainRadius::kScaledPerGrain;
-      else t.bad("domain_radius", "must be \"mean_truncated\" or \"scaled_per_grain\" (got \"" + v + "\")");
-    }
+    t.choice("domain_radius", c.charging.domain_radius,
+             {DomainRadius::kMeanTruncated, DomainRadius::kScaledPerGrain});
     t.number("domain_radius_rel", c.charging.domain_radius_rel);
     t.number("radius_min_rel", c.charging.radius_min_rel);
     t.number("softening_rel", c.charging.softening_rel);
     t.integer("dipole_iterations", c.charging.dipole_iterations);
-    if (t.string("first_touch", v)) {
-      if (v == "gap") c.charging.first_touch = FirstTouchRule::kGap;
-      else if (v == "time_apart") c.charging.first_touch = FirstTouchRule::kTimeApart;
-      else t.bad("first_touch", "must be \"gap\" or \"time_apart\" (got \"" + v + "\")");
-    }
+    t.choice("first_touch", c.charging.first_touch, {FirstTouchRule::kGap, FirstTouchRule::kTimeApart});
     t.number("separation_gap_rel", c.charging.separation_gap_rel);
     t.number("separation_time_s", c.charging.separation_time_s);
     t.finish();
   }
   {
     Table t = section("electrostatics");
-    std::string v;
-    if (t.string("method", v)) {
-      if (v == "auto") c.electrostatics.method = ElectrostaticsMethod::kAuto;
-      else if (v == "direct") c.electrostatics.method = ElectrostaticsMethod::kDirect;
-      else if (v == "near_far") c.electrostatics.method = ElectrostaticsMethod::kNearFar;
-      else t.bad("method", "must be \"auto\", \"direct\" or \"near_far\" (got \"" + v + "\")");
-    }
+    t.choice("method", c.electrostatics.method,
+             {ElectrostaticsMethod::kAuto, ElectrostaticsMethod::kDirect, ElectrostaticsMethod::kNearFar});
     t.integer("direct_max_grains", c.electrostatics.direct_max_grains);
     t.number("tolerance", c.electrostatics.tolerance);
     t.number("near_cutoff_rel", c.electrostatics.near_cutoff_rel);
