@@ -15,9 +15,15 @@ bool& Progress::global_quiet() {
 
 Progress::Progress(std::string label, std::uint64_t total, std::string unit, bool quiet,
                    double interval_s)
+    : Progress(std::move(label), total, std::move(unit), quiet, interval_s, Clock()) {}
+
+Progress::Progress(std::string label, std::uint64_t total, std::string unit, bool quiet,
+                   double interval_s, Clock clock)
     : label_(std::move(label)), unit_(std::move(unit)), total_(total),
       quiet_(quiet || global_quiet()), tty_(isatty(STDERR_FILENO) == 1), interval_s_(interval_s),
-      start_(std::chrono::steady_clock::now()), last_(start_) {}
+      clock_(std::move(clock)), start_(now()), last_(start_) {
+  mark(start_, 0);
+}
 
 Progress::~Progress() {
   if (!finished_ && tty_ && !quiet_ && done_ > 0) std::fputc('\n', stderr);
@@ -26,6 +32,28 @@ Progress::~Progress() {
 void Progress::resume_from(std::uint64_t done) {
   base_ = done;
   done_ = done;
+  marks_n_ = 0;  // the work before `done` is not this process's pace
+  mark(start_, done);
+}
+
+void Progress::mark(TimePoint t, std::uint64_t done) {
+  if (marks_n_ > 0 && std::chrono::duration<double>(t - marks_[newest_].t).count() <
+                          kWindowS / static_cast<double>(kMarksPerWindow))
+    return;
+  newest_ = marks_n_ == 0 ? 0 : (newest_ + 1) % marks_.size();
+  marks_[newest_] = {t, done};
+  marks_n_ = std::min(marks_n_ + 1, marks_.size());
+}
+
+// The newest mark at least kWindowS before `t`; before the run has lasted
+// that long, the first mark (the start), so a short run's rate is its
+// average since the start.
+const Progress::Mark& Progress::recent_base(TimePoint t) const {
+  for (std::size_t k = 0; k + 1 < marks_n_; ++k) {
+    const Mark& m = marks_[(newest_ + marks_.size() - k) % marks_.size()];
+    if (std::chrono::duration<double>(t - m.t).count() >= kWindowS) return m;
+  }
+  return marks_[(newest_ + marks_.size() - (marks_n_ - 1)) % marks_.size()];
 }
 
 Progress::Pace Progress::pace(std::uint64_t base, std::uint64_t done, std::uint64_t total,
@@ -40,23 +68,27 @@ Progress::Pace Progress::pace(std::uint64_t base, std::uint64_t done, std::uint6
 void Progress::update(std::uint64_t done) {
   done_ = done;
   if (quiet_) return;
-  auto now = std::chrono::steady_clock::now();
-  double since = std::chrono::duration<double>(now - last_).count();
+  const TimePoint t = now();
+  mark(t, done);
+  double since = std::chrono::duration<double>(t - last_).count();
   if (since < (tty_ ? 0.2 : interval_s_)) return;
-  last_ = now;
-  print(false);
+  last_ = t;
+  print(false, t);
 }
 
 void Progress::finish() {
   if (finished_) return;
   finished_ = true;
   if (quiet_) return;
-  print(true);
+  print(true, now());
 }
 
-void Progress::print(bool final_line) {
-  double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  const Pace pc = pace(base_, done_, total_, el);
+void Progress::print(bool final_line, TimePoint t) {
+  double el = std::chrono::duration<double>(t - start_).count();
+  // The final line: this process's whole run; a running line: the recent pace.
+  const Mark& b = recent_base(t);
+  const Pace pc = final_line ? pace(base_, done_, total_, el)
+                             : pace(b.done, done_, total_, std::chrono::duration<double>(t - b.t).count());
   const double rate = pc.rate;
   char buf[256];
   if (final_line) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdint>
 #include <string>
 
 namespace selfcharge {
@@ -52,6 +54,54 @@ TEST(Progress, LinesFollowATotalLearnedOnTheWay) {
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_NE(err.find("dem: 50/1400 steps (4%)"), std::string::npos) << err;
   EXPECT_NE(err.find("dem: 200/500 steps (40%)"), std::string::npos) << err;
+}
+
+// A run driven by a scripted clock: `steps` phases of (seconds, steps per
+// second), updated every 0.1 s, lines every 5 s (not a terminal here). The
+// ETA of the last running line.
+struct Phase {
+  double seconds, rate;
+};
+double last_eta(std::uint64_t total, std::initializer_list<Phase> phases) {
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point now{};
+  testing::internal::CaptureStderr();
+  {
+    Progress p("dem", total, "steps", false, 5.0, [&] { return now; });
+    double done = 0;
+    for (const Phase& ph : phases)
+      for (int i = 0; i < static_cast<int>(ph.seconds * 10 + 0.5); ++i) {
+        now += std::chrono::milliseconds(100);
+        done += ph.rate * 0.1;
+        p.update(static_cast<std::uint64_t>(done + 0.5));
+      }
+  }
+  const std::string err = testing::internal::GetCapturedStderr();
+  const std::size_t at = err.rfind("ETA ");
+  EXPECT_NE(at, std::string::npos) << err;
+  return at == std::string::npos ? -1.0 : std::stod(err.substr(at + 4));
+}
+
+TEST(Progress, EtaFollowsTheRecentPaceAfterAPhaseChange) {
+  // 10 s of settling at 1000 steps/s, then charging at 10 steps/s: 60 s into
+  // it, 3600 of its 4200 steps are left, 360 s at its pace. The average since
+  // the start (151 steps/s) would say 24 s.
+  const double eta = last_eta(10000 + 4200, {{10, 1000}, {60, 10}});
+  EXPECT_NEAR(eta, 360.0, 0.2 * 360.0);
+}
+
+TEST(Progress, EtaOfASteadyRunIsItsAverageSinceTheStart) {
+  // 100 steps/s for 20 s (less than the window) and for 120 s (more): 1000
+  // steps left are 10 s at either length.
+  EXPECT_NEAR(last_eta(2000 + 1000, {{20, 100}}), 10.0, 0.5);
+  EXPECT_NEAR(last_eta(12000 + 1000, {{120, 100}}), 10.0, 0.5);
+}
+
+TEST(Progress, EtaOfAShortRunAfterAPhaseChangeStillCountsFromTheStart) {
+  // Within the first window the rate is the average since the start, as the
+  // final line's: 5 s at 1000/s then 5 s at 10/s is 505 steps/s.
+  const double eta = last_eta(5050 + 5050, {{5, 1000}, {5, 10}});
+  EXPECT_NEAR(eta, 10.0, 0.5);
 }
 
 }  // namespace

@@ -2,8 +2,17 @@
 // Progress on stderr for long work (CONTRACT.md): on a terminal a single
 // self-overwriting line with rate and ETA; otherwise a plain line every
 // `interval_s` seconds; nothing when quiet.
+//
+// The rate and ETA of the running lines are those of the last ~30 s of wall
+// time (kWindowS), not the average since the start: a run whose pace changes
+// (the DEM's fast settling, then its slower charging) would otherwise show
+// the early pace's ETA long after it stopped applying. The final line gives
+// the average over the whole run.
+#include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace selfcharge {
@@ -13,6 +22,10 @@ class Progress {
   // `total` may be 0 when unknown (no ETA then). `unit` names what is counted ("frames", "steps").
   Progress(std::string label, std::uint64_t total, std::string unit, bool quiet,
            double interval_s = 5.0);
+  // The same with `clock` in place of steady_clock::now (tests script the time).
+  using Clock = std::function<std::chrono::steady_clock::time_point()>;
+  Progress(std::string label, std::uint64_t total, std::string unit, bool quiet, double interval_s,
+           Clock clock);
   ~Progress();
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
@@ -34,13 +47,33 @@ class Progress {
   // The rate of the work done since `base` over `elapsed_s`, and the time left at it.
   static Pace pace(std::uint64_t base, std::uint64_t done, std::uint64_t total, double elapsed_s);
 
+  // How far back the running lines' rate looks, in seconds of wall time.
+  static constexpr double kWindowS = 30.0;
+
  private:
-  void print(bool final_line);
+  using TimePoint = std::chrono::steady_clock::time_point;
+  // The count at a moment: the rate between two marks is the pace then.
+  struct Mark {
+    TimePoint t;
+    std::uint64_t done = 0;
+  };
+  // One mark per kWindowS / kMarksPerWindow at most, so the ring (one more
+  // than that) always reaches at least kWindowS back once it is full.
+  static constexpr std::size_t kMarksPerWindow = 16;
+
+  TimePoint now() const { return clock_ ? clock_() : std::chrono::steady_clock::now(); }
+  void mark(TimePoint t, std::uint64_t done);
+  const Mark& recent_base(TimePoint t) const;
+  void print(bool final_line, TimePoint t);
+
   std::string label_, unit_;
   std::uint64_t total_, done_ = 0, base_ = 0;
   bool quiet_, tty_, finished_ = false;
   double interval_s_;
-  std::chrono::steady_clock::time_point start_, last_;
+  Clock clock_;
+  TimePoint start_, last_;
+  std::array<Mark, kMarksPerWindow + 1> marks_{};
+  std::size_t marks_n_ = 0, newest_ = 0;  // marks held; index of the newest
 };
 
 }  // namespace selfcharge
