@@ -55,7 +55,7 @@ endif()
 
 # Modules, bottom-up. Each is one static library with a narrow public header
 # in <module>/include/selfcharge/<module>/ and its dependencies PRIVATE.
-foreach(module core io imaging fit sim/turing sim/dem pipeline compare app)
+foreach(module core io imaging fit sim/turing sim/dem analysis compare pipeline app)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

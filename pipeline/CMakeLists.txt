@@ -6,12 +6,13 @@ add_library(selfcharge_pipeline STATIC
   src/version.cpp src/fit_json.cpp
   src/analyze.cpp src/analyze_plots.cpp
   src/turing.cpp src/turing_plots.cpp
-  src/dem.cpp src/dem_output.cpp src/dem_observables.cpp src/dem_charging.cpp
+  src/dem/job.cpp src/dem/stream.cpp src/dem/checkpoint_io.cpp src/dem/finish.cpp src/dem/summary.cpp
+  src/dem/plots.cpp src/dem/xdmf.cpp
   src/compare.cpp src/compare_report.cpp)
 target_include_directories(selfcharge_pipeline PUBLIC include)
 target_link_libraries(selfcharge_pipeline
   PUBLIC selfcharge_core selfcharge_io selfcharge_imaging selfcharge_fit selfcharge_turing
-         selfcharge_dem selfcharge_compare
+         selfcharge_dem selfcharge_analysis selfcharge_compare
   PRIVATE selfcharge_warnings)
 
 # selfcharge_sweep: the sweep job (parameter grids over the turing and dem

@@ -1,16 +1,14 @@
 #pragma once
-// Height-resolved bed and charging observables of each DEM frame (paper
-// Figs. 3–4 and the bed-state table of docs/dem.md), and their analysis at
-// the end of a run: the growth rate of log10 q̄ with its uncertainty, the
-// most-charged and fastest-charging layers, R_cg, spectra, breathing.
-#include <span>
-#include <string>
+// Height-resolved bed and charging observables of one DEM frame (paper
+// Figs. 3–4 and the bed-state table of docs/dem.md), computed from what the
+// run hands out; the simulation never sees them.
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "selfcharge/dem/run.hpp"
-#include "selfcharge/io/json.hpp"
 
-namespace selfcharge::pipeline {
+namespace selfcharge::analysis {
 
 // One frame's observables. Slices are one mean diameter D̄ thick from the
 // floor (slice k covers [k D̄, (k+1) D̄); the top slice also holds every grain
@@ -38,18 +36,9 @@ FrameObservables frame_observables(const dem::DemRun& run, std::size_t slices);
 // charge model is on), 3 per grain, for the H5MD frames and the XDMF.
 std::vector<double> grain_polarisation_Cm(const dem::DemRun& run);
 
-// The charging part of summary.json (CONTRACT.md keys) and the figures.
-struct ChargingAnalysis {
-  io::Json summary;         // merged into summary.json
-  io::Json bed_state;       // "bed_state" (generated beds)
-  std::vector<double> fit_t, fit_log10;  // fitted line for q_bar.png
-};
-ChargingAnalysis analyse_charging(const dem::DemRun& run, std::span<const dem::Sample> samples,
-                                  std::span<const FrameObservables> frames);
+// R_cg of the slices [lo, hi] of a frame, from their sums (grains, Σ|q|,
+// mass, nearest-neighbour distances) at gravity g; NaN without grains or
+// gravity.
+double layers_coulomb_gravity_ratio(const FrameObservables& f, std::size_t lo, std::size_t hi, double g_m_s2);
 
-// q_bar.png, charge_by_height.png, spectra.png, snapshot.png in `dir`.
-void plot_charging(const std::filesystem::path& dir, const dem::DemRun& run,
-                   std::span<const dem::Sample> samples, std::span<const FrameObservables> frames,
-                   const ChargingAnalysis& a);
-
-}  // namespace selfcharge::pipeline
+}  // namespace selfcharge::analysis

@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-#include "dem_output.hpp"
+#include "output.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"

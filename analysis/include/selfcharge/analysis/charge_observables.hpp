@@ -1,6 +1,6 @@
 #pragma once
-// Charging observables of a DEM state (paper Eq. 3, Figs. 3–4), computed by
-// the writers from what the run hands out; the simulation never sees them.
+// Charging observables of a DEM state (paper Eq. 3, Figs. 3–4), computed from
+// what the run hands out; the simulation never sees them.
 //  - q̄ = (1/N) Σ_i |Σ_k q_ik|                                    (Eq. 3)
 //  - Σ|q| per one-mean-diameter height slice (Fig. 3a, c: "the sum of the
 //    absolute values of charges in each slice"), read as the grains' net
@@ -18,7 +18,7 @@
 
 #include "selfcharge/dem/simulation.hpp"
 
-namespace selfcharge::pipeline {
+namespace selfcharge::analysis {
 
 double net_charge_C(const std::array<double, 6>& q);
 double mean_abs_charge_C(const dem::GrainState& s);  // q̄
@@ -32,6 +32,9 @@ std::vector<double> nearest_distances_m(const dem::GrainState& s, double lx_m, d
 // (empty: all), neighbours searched among all grains; periodic in x, y.
 double mean_nearest_distance_m(const dem::GrainState& s, double lx_m, double ly_m,
                                std::span<const std::size_t> select = {});
+// R_cg = k_e q̄² / (r̄² m̄ g) from the means over a set of grains: the one
+// formula every R_cg of the product goes through.
+double coulomb_gravity_ratio(double q_mean_C, double r_mean_m, double m_mean_kg, double g_m_s2);
 // R_cg of the grains in `select` (empty: all) at gravity g (> 0).
 double coulomb_gravity_ratio(const dem::GrainState& s, double lx_m, double ly_m, double g_m_s2,
                              std::span<const std::size_t> select = {});
@@ -41,27 +44,4 @@ dem::Vec3 permanent_polarisation_Cm(const dem::GrainState& s, std::span<const do
 std::vector<std::size_t> grains_in_slices(const dem::GrainState& s, double slice_m, std::size_t k0,
                                           std::size_t k1);
 
-// One-sided power spectrum of a uniformly sampled series (mean removed,
-// Hann window, |DFT|² normalised so Σ P = variance): frequencies k/(n dt),
-// k = 0..n/2. A plain O(n²) DFT: series are a few thousand points.
-struct Spectrum {
-  std::vector<double> frequency_Hz, power;
-  double peak_frequency_Hz = 0;  // largest power above the lowest two bins
-  double peak_fraction = 0;      // that bin's share of the total power
-};
-Spectrum power_spectrum(std::span<const double> y, double dt_s);
-
-// Breathing (paper Fig. 4: the charge and the bed's expansion oscillate
-// together): both series detrended by a least-squares line (a growing or
-// saturating q̄ would otherwise put its trend into the lowest bins), then
-// one frequency with at least three periods in the window (bin k >= 3), a
-// local maximum of the spectrum, holds >= 10% of the power of both, the same
-// bin (±1). relative_amplitude:
-// the q̄ oscillation's amplitude √(2P) over the mean of q̄.
-struct Breathing {
-  bool detected = false;
-  double period_s = 0, relative_amplitude = 0;
-};
-Breathing detect_breathing(std::span<const double> q_bar, std::span<const double> delta_z, double dt_s);
-
-}  // namespace selfcharge::pipeline
+}  // namespace selfcharge::analysis

@@ -4,10 +4,11 @@
 
 #include <cmath>
 
-#include "dem_observables.hpp"
+#include "selfcharge/analysis/charge_observables.hpp"
+#include "selfcharge/analysis/spectrum.hpp"
 #include "selfcharge/core/constants.hpp"
 
-namespace selfcharge::pipeline {
+namespace selfcharge::analysis {
 namespace {
 
 using dem::GrainState;
@@ -121,4 +122,4 @@ TEST(DemObservables, BreathingIsACommonOscillationNotATrend) {
 }
 
 }  // namespace
-}  // namespace selfcharge::pipeline
+}  // namespace selfcharge::analysis

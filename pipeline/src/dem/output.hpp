@@ -11,7 +11,7 @@
 
 #include "selfcharge/dem/run.hpp"
 #include "selfcharge/io/json.hpp"
-#include "dem_charging.hpp"
+#include "selfcharge/analysis/bed_frame.hpp"
 #include "selfcharge/pipeline/dem.hpp"
 #include "selfcharge/pipeline/job.hpp"
 
@@ -49,9 +49,8 @@ class DemOutput : public dem::RunObserver {
   std::size_t samples_written_ = 0;
   std::vector<double> frame_t_s_;     // frame times, for the XDMF index
   std::size_t slices_ = 0;
-  std::vector<FrameObservables> frame_obs_;  // per-frame observables (small: per slice, not per grain)
+  std::vector<analysis::FrameObservables> frame_obs_;  // per-frame observables (small: per slice, not per grain)
 };
 
-io::Json dem_summary(const dem::DemRun& run);
 
 }  // namespace selfcharge::pipeline

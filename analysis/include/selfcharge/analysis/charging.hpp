@@ -1,0 +1,59 @@
+#pragma once
+// The analysis of a charging DEM run at its end, as typed results: the
+// growth rate of log10 q̄ with its uncertainty, the spectra of q̄ and Δz and
+// the breathing (paper Fig. 4), the bed by height over the charging window
+// (the most-charged and fastest-charging layers), and R_cg per frame for the
+// whole bed and the fastest-charging layers (Figs. 3b, d). No files, no
+// JSON: the dem job writes these (pipeline/src/dem/).
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "selfcharge/analysis/bed_frame.hpp"
+#include "selfcharge/analysis/spectrum.hpp"
+#include "selfcharge/dem/run.hpp"
+#include "selfcharge/fit/growth_rate.hpp"
+
+namespace selfcharge::analysis {
+
+// The growth rate of log10 q̄ over the charging window (agitation). `rule`
+// says which window was fitted; `fallback` when no linear region passed the
+// linearity and minimum-change rules and the whole window was fitted.
+struct ChargeGrowth {
+  fit::GrowthRate rate;
+  std::string rule;
+  bool fallback = false;
+  std::vector<double> line_t, line_log10;  // the fitted line's end points (empty when not found)
+};
+
+// Averages over the frames of the charging window, per one-diameter slice.
+struct BedByHeight {
+  double slice_m = 0;
+  double dense_top_m = 0, p99_height_m = 0;
+  std::size_t most_charged_slice = 0;
+  std::size_t fastest_slice = 0;
+  bool fastest_found = false;             // some slice's charge has a finite growth rate
+  std::vector<double> abs_charge_C, grains, solid_fraction, granular_temperature_m2_s2, contacts;
+  std::vector<double> charge_growth_log10_per_s;  // NaN where a slice had < 1 grain on average
+};
+
+struct ChargingAnalysis {
+  ChargeGrowth growth;
+  Spectrum q_bar_spectrum, delta_z_spectrum;
+  double spectrum_resolution_Hz = 0;
+  Breathing breathing;
+  // From the frames (false when the run has no frame in its charging window).
+  bool has_bed = false;
+  BedByHeight bed;
+  std::size_t layers_lo = 0, layers_hi = 0;  // the fastest-charging layers: three slices about the fastest
+  std::vector<double> r_cg_bed, r_cg_layers;  // per frame (every frame, settling included)
+};
+
+// samples: the run's time series; frames: its frame observables (phase set);
+// sample_interval_s: the series' spacing; gravity_m_s2: |g|; slice_m: the
+// frames' slice thickness (one mean diameter).
+ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::span<const FrameObservables> frames,
+                                  double sample_interval_s, double gravity_m_s2, double slice_m);
+
+}  // namespace selfcharge::analysis
