@@ -69,6 +69,7 @@ add_subdirectory(fuzz)  # harnesses and their regression test always; fuzzers wi
 if(SELFCHARGE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+  add_subdirectory(studies)
 endif()
 
 # ---------------------------------------------------------------- install

@@ -5,7 +5,7 @@ Reads a run's dem.h5 (group /electrostatics_checks: one row per measurement
 against the direct sum), writes a data file and a gnuplot script beside the
 PNG and runs gnuplot:
 
-  bench/dem/plot_error_checks.py out/dem_charging/dem.h5 docs/figures/growth_force_error.png [TOLERANCE]
+  studies/charging_window/plot_error_checks.py out/dem_charging/dem.h5 docs/figures/growth_force_error.png [TOLERANCE]
 
 Top: RMS relative force error just before a far refresh (the larger of the
 near zone evaluated now over the stale far cache and the held near forces)

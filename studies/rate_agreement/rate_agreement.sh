@@ -7,7 +7,7 @@
 # the spread (standard deviation / √seeds) and the difference of the means
 # in units of its combined uncertainty. Not a ctest: the reference costs
 # ~10 min of CPU per seed.
-#   bench/dem/rate_agreement.sh BIN OUT_DIR [SEEDS...]
+#   studies/rate_agreement/rate_agreement.sh BIN OUT_DIR [SEEDS...]
 # NEAR_FAR_OPTIONS="key=value ..." sets further [electrostatics] options of
 # the near_far runs (TOML values, e.g. "near_rate=true").
 set -euo pipefail

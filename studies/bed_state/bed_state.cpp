@@ -48,6 +48,7 @@
 #include <string>
 #include <vector>
 
+#include "selfcharge/analysis/bed_frame.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/run.hpp"
 #include "selfcharge/io/json.hpp"
@@ -58,7 +59,6 @@ using namespace selfcharge::dem;
 namespace {
 
 constexpr std::size_t kSlices = 40;
-constexpr double kDense = 0.3;      // "dense": solid fraction >= 0.3, as the summary's bed_state
 constexpr double kTransient = 0.1;  // s of agitation left out of the averages
 constexpr double kFrame = 0.005;    // s between measured frames
 
@@ -98,42 +98,24 @@ double p99_top(const GrainState& s) {
   return tops[std::min(tops.size() - 1, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(tops.size()))) - 1)];
 }
 
-void add_frame(const Simulation& sim, Profile& p) {
+// One frame's slices, dense top and p99 top as the dem job's frame
+// observables compute them (analysis::frame_observables).
+void add_frame(const DemRun& run, Profile& p) {
+  const Simulation& sim = run.sim();
   const GrainState& s = sim.state();
-  const DemConfig& c = sim.config();
-  const double D = 2 * sim.radius_mean_m();
-  std::vector<double> n(kSlices, 0), v2(kSlices, 0);
-  std::vector<Vec3> vs(kSlices);
+  const analysis::FrameObservables f = analysis::frame_observables(run, kSlices);
   double top = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const auto k = std::min(kSlices - 1, static_cast<std::size_t>(std::max(0.0, s.position_m[i].z) / D));
-    n[k] += 1;
-    vs[k] += s.velocity_m_s[i];
-    v2[k] += dot(s.velocity_m_s[i], s.velocity_m_s[i]);
-    top = std::max(top, s.position_m[i].z + s.radius_m[i]);
-  }
-  std::size_t dense = 0;
-  bool contiguous = true;
+  for (std::size_t i = 0; i < s.size(); ++i) top = std::max(top, s.position_m[i].z + s.radius_m[i]);
   for (std::size_t k = 0; k < kSlices; ++k) {
-    p.grains[k] += n[k];
-    if (n[k] > 0) {
-      const Vec3 m = vs[k] * (1.0 / n[k]);
-      p.temp[k] += std::max(0.0, (v2[k] / n[k] - dot(m, m)) / 3.0);
-    }
-    const double phi = packing_fraction(s, c.box.lx_m, c.box.ly_m, static_cast<double>(k) * D,
-                                        static_cast<double>(k + 1) * D);
-    p.phi[k] += phi;
-    if (contiguous && phi >= kDense) dense = k + 1;
-    else contiguous = false;
+    p.grains[k] += f.grains[k];
+    p.temp[k] += f.temperature_m2_s2[k];
+    p.phi[k] += f.solid_fraction[k];
+    p.contacts[k] += f.contacts[k];
   }
-  for (const auto& pc : sim.contacts())
-    if (pc.j != kWall)
-      p.contacts[std::min(kSlices - 1, static_cast<std::size_t>(
-                                           std::max(0.0, 0.5 * (s.position_m[pc.i].z + s.position_m[pc.j].z)) / D))] += 1;
-  p.dense += static_cast<double>(dense) * D;
-  p.p99_m.push_back(p99_top(s));
+  p.dense += f.dense_top_m;
+  p.p99_m.push_back(f.p99_top_m);
   p.ke_J.push_back((sim.kinetic_energy() + sim.rotational_energy()) / static_cast<double>(s.size()));
-  p.p99 += p99_top(s);
+  p.p99 += f.p99_top_m;
   p.max_top = std::max(p.max_top, top);
   ++p.frames;
 }
@@ -259,7 +241,7 @@ io::Json run_reading(const DemConfig& base, const RunCheckpoint& settled, double
           col_window0 = sim.total_contacts();
           wall_window0 = sim.total_wall_contacts();
         }
-        add_frame(sim, p);
+        add_frame(*run, p);
         p.t_s.push_back(sim.time_s() - t0);
       }
     }

@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "bench_clock.hpp"
+#include "../study_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/charge.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -36,7 +36,7 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
-using selfcharge::bench::cpu_s;
+using selfcharge::studies::cpu_s;
 
 namespace {
 

@@ -1,8 +1,8 @@
 #pragma once
-// Clocks of the DEM bench tools: process CPU time (all threads) and wall time.
+// Clocks of the study programs: process CPU time (all threads) and wall time.
 #include <ctime>
 
-namespace selfcharge::bench {
+namespace selfcharge::studies {
 
 inline double cpu_s() {
   timespec ts{};
@@ -16,4 +16,4 @@ inline double wall_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-}  // namespace selfcharge::bench
+}  // namespace selfcharge::studies

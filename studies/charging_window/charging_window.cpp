@@ -32,7 +32,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "bench_clock.hpp"
+#include "../study_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -41,8 +41,8 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
-using selfcharge::bench::cpu_s;
-using selfcharge::bench::wall_s;
+using selfcharge::studies::cpu_s;
+using selfcharge::studies::wall_s;
 
 int main(int argc, char** argv) {
   if (argc < 5) {

@@ -1,12 +1,12 @@
 #!/usr/bin/python3
 """How the near_far caches age on the saturated charging bed.
 
-Reads one or more bench/dem/far_staleness JSON outputs (their variants are
+Reads one or more studies/far_staleness JSON outputs (their variants are
 merged; a later file's variant of the same name replaces an earlier one),
 writes a data file per variant and a gnuplot script beside the PNG and runs
 gnuplot:
 
-  bench/dem/plot_far_staleness.py OUT.png STALENESS.json [MORE.json ...]
+  studies/far_staleness/plot_far_staleness.py OUT.png STALENESS.json [MORE.json ...]
 
 RMS relative force error against the direct sum over the age of the cache
 (steps since the far refresh, and for the held variants since the near

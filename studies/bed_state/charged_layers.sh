@@ -4,7 +4,7 @@
 # damped settling) kicked for a short charging window with each kick reading
 # in each box reading, then a table of summary.json's bed_state per run.
 # A run stopped by the overlap guard is reported as such (exit 1 of the run).
-#   bench/dem/charged_layers.sh BIN OUT_DIR [WINDOW_S=0.25]
+#   studies/bed_state/charged_layers.sh BIN OUT_DIR [WINDOW_S=0.25]
 # Finished runs are kept (a rerun only runs what is missing; a stopped run
 # resumes from its checkpoint). ~5–7 min of CPU per run on a free core.
 set -uo pipefail

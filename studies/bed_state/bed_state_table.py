@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The docs/dem.md bed-state table rows from bed_state's JSON output(s).
 
-    /usr/bin/python3 bench/dem/bed_state_table.py OUT.json [OUT2.json ...]
+    /usr/bin/python3 studies/bed_state/bed_state_table.py OUT.json [OUT2.json ...]
 
 One markdown row per variant: reading, kick factor, k_l/k_u, settled p99,
 dense top, p99 top, highest grain (all in D̄), granular temperature and

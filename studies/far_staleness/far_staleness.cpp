@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include "bench_clock.hpp"
+#include "../study_clock.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/dem/run.hpp"
@@ -51,7 +51,7 @@
 
 using namespace selfcharge;
 using namespace selfcharge::dem;
-using selfcharge::bench::cpu_s;
+using selfcharge::studies::cpu_s;
 
 namespace {
 
