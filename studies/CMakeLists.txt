@@ -16,3 +16,8 @@ target_link_libraries(far_staleness PRIVATE selfcharge_dem selfcharge_io selfcha
 # electrostatics options, cost and measured error side by side.
 add_executable(charging_window charging_window/charging_window.cpp)
 target_link_libraries(charging_window PRIVATE selfcharge_dem selfcharge_io selfcharge_pipeline selfcharge_warnings)
+# imaging_codec_study: is the H.264 slow-decay bias the codec's or the method's?
+# (shells out to ffmpeg; results in studies/h264_bias/results.txt).
+add_executable(imaging_codec_study h264_bias/codec_study.cpp)
+target_include_directories(imaging_codec_study PRIVATE ${CMAKE_SOURCE_DIR}/tests/imaging)
+target_link_libraries(imaging_codec_study PRIVATE selfcharge_imaging selfcharge_fit selfcharge_warnings)
