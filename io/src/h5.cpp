@@ -449,6 +449,10 @@ double H5Reader::attr_double(const std::string& obj, const std::string& key) con
   return v;
 }
 
+bool H5Reader::has_attr(const std::string& obj, const std::string& key) const {
+  return exists(obj) && H5Aexists_by_name(file_, obj.c_str(), key.c_str(), H5P_DEFAULT) > 0;
+}
+
 std::string hdf5_version() {
   unsigned maj = 0, min = 0, rel = 0;
   H5get_libversion(&maj, &min, &rel);

@@ -3,9 +3,12 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include "h5_layout.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/io/h5.hpp"
 #include "selfcharge/pipeline/dem.hpp"
 
@@ -28,59 +31,73 @@ std::vector<std::int64_t> to_i64(const std::vector<double>& v) {
   return o;
 }
 
+// The electrostatics' state, field by field from its table
+// (dem::electrostatics_state_fields): scalars as attributes of `group`,
+// vectors as datasets in it.
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+void write_electrostatics_state(io::H5Writer& w, const std::string& group, const dem::ElectrostaticsState& e) {
+  for (const auto& f : dem::electrostatics_state_fields()) {
+    const std::string path = group + "/" + f.name;
+    std::visit(Overloaded{
+                   [&](std::int64_t dem::ElectrostaticsState::*m) { w.set_attr(group, f.name, e.*m); },
+                   [&](std::uint64_t dem::ElectrostaticsState::*m) {
+                     w.set_attr(group, f.name, static_cast<std::int64_t>(e.*m));
+                   },
+                   [&](double dem::ElectrostaticsState::*m) { w.set_attr(group, f.name, e.*m); },
+                   [&](std::vector<double> dem::ElectrostaticsState::*m) {
+                     const auto& v = e.*m;
+                     const std::vector<std::size_t> dims =
+                         f.columns ? std::vector<std::size_t>{v.size() / f.columns, f.columns}
+                                   : std::vector<std::size_t>{v.size()};
+                     w.write(path, std::span<const double>(v), dims, {f.units, f.long_name});
+                   },
+                   [&](std::vector<std::int64_t> dem::ElectrostaticsState::*m) {
+                     const auto& v = e.*m;
+                     w.write(path, std::span<const std::int64_t>(v), {v.size()}, {f.units, f.long_name});
+                   }},
+               f.member);
+  }
+}
+
+void read_electrostatics_state(const io::H5Reader& r, const std::string& group, dem::ElectrostaticsState& e) {
+  for (const auto& f : dem::electrostatics_state_fields()) {
+    const std::string path = group + "/" + f.name;
+    auto i64 = [&] { return static_cast<std::int64_t>(r.attr_double(group, f.name)); };
+    std::visit(Overloaded{
+                   [&](std::int64_t dem::ElectrostaticsState::*m) {
+                     if (!f.optional || r.has_attr(group, f.name)) e.*m = i64();
+                   },
+                   [&](std::uint64_t dem::ElectrostaticsState::*m) {
+                     if (!f.optional || r.has_attr(group, f.name)) e.*m = static_cast<std::uint64_t>(i64());
+                   },
+                   [&](double dem::ElectrostaticsState::*m) {
+                     if (!f.optional || r.has_attr(group, f.name)) e.*m = r.attr_double(group, f.name);
+                   },
+                   [&](std::vector<double> dem::ElectrostaticsState::*m) {
+                     if (!f.optional || r.exists(path)) e.*m = r.read(path).data;
+                   },
+                   [&](std::vector<std::int64_t> dem::ElectrostaticsState::*m) {
+                     if (!f.optional || r.exists(path)) e.*m = to_i64(r.read(path).data);
+                   }},
+               f.member);
+  }
+}
+
 // The charge model's continuation state (charge.hpp ChargingCheckpoint).
 void write_charge_state(io::H5Writer& w, const dem::RunCheckpoint& cp) {
   w.create_group("/charging");
   w.set_attr("/charging", "enabled", static_cast<std::int64_t>(cp.charging));
   w.set_attr("/charging", "initial_total_charge_C", cp.initial_total_charge_C);
   if (!cp.charging) return;
-  const dem::ElectrostaticsState& e = cp.charge_state.electrostatics;
   const std::string E = "/charging/electrostatics";
   w.create_group(E);
-  w.set_attr(E, "method", e.method);
-  w.set_attr(E, "cache_valid", e.cache_valid);
-  w.set_attr(E, "last_refresh_step", static_cast<std::int64_t>(e.last_refresh_step));
-  w.set_attr(E, "interval_steps", e.interval_steps);
-  w.set_attr(E, "near_cutoff_m", e.near_cutoff_m);
-  w.set_attr(E, "next_check_step", static_cast<std::int64_t>(e.next_check_step));
-  w.set_attr(E, "error_after_refresh", e.error_after_refresh);
-  w.set_attr(E, "error_before_refresh", e.error_before_refresh);
-  w.set_attr(E, "error_max", e.error_max);
-  w.set_attr(E, "error_checks", e.error_checks);
-  w.set_attr(E, "refreshes", e.refreshes);
-  w.write(E + "/dipole_Cm", std::span<const double>(e.dipole_Cm), {e.dipole_Cm.size()}, {"C m", "induced dipoles"});
-  w.write(E + "/far", std::span<const double>(e.far), {e.far.size()}, {"1", "far-zone cache"});
-  w.write(E + "/near_offset", std::span<const std::int64_t>(e.near_offset), {e.near_offset.size()}, {"1", "near-zone CSR offsets"});
-  w.write(E + "/near_source", std::span<const std::int64_t>(e.near_source), {e.near_source.size()}, {"1", "near-zone sources"});
-  w.set_attr(E, "near_interval_steps", e.near_interval_steps);
-  w.set_attr(E, "near_valid", e.near_valid);
-  w.set_attr(E, "last_near_step", static_cast<std::int64_t>(e.last_near_step));
-  w.set_attr(E, "held_energy_J", e.held_energy_J);
-  w.set_attr(E, "prev_valid", e.prev_valid);
-  w.set_attr(E, "prev_near_step", static_cast<std::int64_t>(e.prev_near_step));
-  w.set_attr(E, "held_prev_energy_J", e.held_prev_energy_J);
-  w.set_attr(E, "energy_J", e.energy_J);
-  w.write(E + "/held", std::span<const double>(e.held), {e.held.size()}, {"N, N m", "held near-zone forces and torques"});
-  w.write(E + "/held_prev", std::span<const double>(e.held_prev), {e.held_prev.size()},
-          {"N, N m", "the near evaluation before (extrapolation)"});
-  w.write(E + "/held_charges_C", std::span<const double>(e.held_charges_C), {e.held_charges_C.size()},
-          {"C", "domain charges of the held forces"});
-  w.write(E + "/checks", std::span<const double>(e.checks), {e.checks.size() / dem::kCheckColumns, dem::kCheckColumns},
-          {"1", "error measurements: step, time_s, before, after, before (fresh near), before (held), far and "
-                "near interval (steps), near cutoff (m), sum |q| (C)"});
-  w.write(E + "/near_fields", std::span<const double>(e.near_fields), {e.near_fields.size()},
-          {"V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)"});
-  w.write(E + "/far_rate", std::span<const double>(e.far_rate), {e.far_rate.size()},
-          {"per s", "time derivative of the far cache (far_rate; empty when off)"});
-  w.write(E + "/held_rate", std::span<const double>(e.held_rate), {e.held_rate.size()},
-          {"N, N m per step", "time derivative of the held forces and torques (near_rate; empty when off)"});
-  w.set_attr(E, "held_rate_energy_J", e.held_rate_energy_J);
-  w.write(E + "/inner_offset", std::span<const std::int64_t>(e.inner_offset), {e.inner_offset.size()},
-          {"1", "inner zone (near_inner_rel): CSR offsets over targets"});
-  w.write(E + "/inner_source", std::span<const std::int64_t>(e.inner_source), {e.inner_source.size()},
-          {"1", "inner zone: source grain * 25 + image code"});
-  w.write(E + "/inner_geometry", std::span<const double>(e.inner_geometry), {e.inner_geometry.size()},
-          {"m", "inner zone: centres and domain offsets at the last near evaluation (21 per grain)"});
+  write_electrostatics_state(w, E, cp.charge_state.electrostatics);
   const dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   w.create_group(N);
@@ -97,52 +114,10 @@ void read_charge_state(const io::H5Reader& r, dem::RunCheckpoint& cp) {
   cp.charging = r.attr_double("/charging", "enabled") != 0.0;
   cp.initial_total_charge_C = r.attr_double("/charging", "initial_total_charge_C");
   if (!cp.charging) return;
-  dem::ElectrostaticsState& e = cp.charge_state.electrostatics;
-  const std::string E = "/charging/electrostatics";
+  read_electrostatics_state(r, "/charging/electrostatics", cp.charge_state.electrostatics);
   auto i64 = [&](const std::string& o, const char* k) {
     return static_cast<std::int64_t>(r.attr_double(o, k));
   };
-  e.method = i64(E, "method");
-  e.cache_valid = i64(E, "cache_valid");
-  e.last_refresh_step = static_cast<std::uint64_t>(i64(E, "last_refresh_step"));
-  e.interval_steps = i64(E, "interval_steps");
-  e.near_cutoff_m = r.attr_double(E, "near_cutoff_m");
-  e.next_check_step = static_cast<std::uint64_t>(i64(E, "next_check_step"));
-  e.error_after_refresh = r.attr_double(E, "error_after_refresh");
-  e.error_before_refresh = r.attr_double(E, "error_before_refresh");
-  e.error_max = r.attr_double(E, "error_max");
-  e.error_checks = i64(E, "error_checks");
-  e.refreshes = i64(E, "refreshes");
-  e.dipole_Cm = r.read(E + "/dipole_Cm").data;
-  e.far = r.read(E + "/far").data;
-  e.near_offset = to_i64(r.read(E + "/near_offset").data);
-  e.near_source = to_i64(r.read(E + "/near_source").data);
-  e.near_interval_steps = i64(E, "near_interval_steps");
-  e.near_valid = i64(E, "near_valid");
-  e.last_near_step = static_cast<std::uint64_t>(i64(E, "last_near_step"));
-  e.held_energy_J = r.attr_double(E, "held_energy_J");
-  e.prev_valid = i64(E, "prev_valid");
-  e.prev_near_step = static_cast<std::uint64_t>(i64(E, "prev_near_step"));
-  e.held_prev_energy_J = r.attr_double(E, "held_prev_energy_J");
-  e.energy_J = r.attr_double(E, "energy_J");
-  e.held = r.read(E + "/held").data;
-  e.held_prev = r.read(E + "/held_prev").data;
-  // Absent in checkpoints written before the held forces followed charge
-  // changes: the first near evaluation after the resume fills it.
-  if (r.exists(E + "/held_charges_C")) e.held_charges_C = r.read(E + "/held_charges_C").data;
-  // Absent before the measurements were kept: the history starts at the resume.
-  if (r.exists(E + "/checks")) e.checks = r.read(E + "/checks").data;
-  if (r.exists(E + "/near_fields")) e.near_fields = r.read(E + "/near_fields").data;
-  if (r.exists(E + "/far_rate")) e.far_rate = r.read(E + "/far_rate").data;
-  if (r.exists(E + "/held_rate")) {
-    e.held_rate = r.read(E + "/held_rate").data;
-    e.held_rate_energy_J = r.attr_double(E, "held_rate_energy_J");
-  }
-  if (r.exists(E + "/inner_geometry")) {
-    e.inner_offset = to_i64(r.read(E + "/inner_offset").data);
-    e.inner_source = to_i64(r.read(E + "/inner_source").data);
-    e.inner_geometry = r.read(E + "/inner_geometry").data;
-  }
   dem::NeutralisationState& nt = cp.charge_state.neutralisation;
   const std::string N = "/charging/neutralisation";
   nt.first_touches = i64(N, "first_touches");

@@ -133,6 +133,7 @@ class H5Reader {
   Dataset read(const std::string& path) const;
   std::string attr_string(const std::string& obj_path, const std::string& key) const;
   double attr_double(const std::string& obj_path, const std::string& key) const;
+  bool has_attr(const std::string& obj_path, const std::string& key) const;
 
  private:
   std::int64_t file_;

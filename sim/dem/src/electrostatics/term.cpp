@@ -239,4 +239,50 @@ void ElectrostaticsTerm::import_state(const ElectrostaticsState& st) {
     m.dipoles[i] = {st.dipole_Cm[3 * i], st.dipole_Cm[3 * i + 1], st.dipole_Cm[3 * i + 2]};
 }
 
+std::span<const ElectrostaticsStateField> electrostatics_state_fields() {
+  using S = ElectrostaticsState;
+  static const ElectrostaticsStateField kFields[] = {
+      {"method", &S::method, "1", "resolved method: 0 direct, 1 near_far"},
+      {"cache_valid", &S::cache_valid, "1", "the far cache holds a refresh"},
+      {"last_refresh_step", &S::last_refresh_step, "1", "step of the last far refresh"},
+      {"interval_steps", &S::interval_steps, "1", "current far-refresh interval"},
+      {"near_cutoff_m", &S::near_cutoff_m, "m", "current near-zone radius"},
+      {"next_check_step", &S::next_check_step, "1", "first step of the next error measurement"},
+      {"error_after_refresh", &S::error_after_refresh, "1", "last measured error right after a refresh"},
+      {"error_before_refresh", &S::error_before_refresh, "1", "last measured error just before a refresh"},
+      {"error_max", &S::error_max, "1", "largest measured error"},
+      {"error_checks", &S::error_checks, "1", "error measurements so far"},
+      {"refreshes", &S::refreshes, "1", "far refreshes so far"},
+      {"dipole_Cm", &S::dipole_Cm, "C m", "induced dipoles"},
+      {"far", &S::far, "1", "far-zone cache"},
+      {"near_offset", &S::near_offset, "1", "near-zone CSR offsets"},
+      {"near_source", &S::near_source, "1", "near-zone sources"},
+      {"near_interval_steps", &S::near_interval_steps, "1", "current near-zone interval"},
+      {"near_valid", &S::near_valid, "1", "held holds a near evaluation"},
+      {"last_near_step", &S::last_near_step, "1", "step of the last near evaluation"},
+      {"held_energy_J", &S::held_energy_J, "J", "energy of the held near evaluation"},
+      {"prev_valid", &S::prev_valid, "1", "held_prev holds the evaluation before"},
+      {"prev_near_step", &S::prev_near_step, "1", "step of the evaluation before"},
+      {"held_prev_energy_J", &S::held_prev_energy_J, "J", "its energy"},
+      {"energy_J", &S::energy_J, "J", "energy() at the export"},
+      {"held", &S::held, "N, N m", "held near-zone forces and torques"},
+      {"held_prev", &S::held_prev, "N, N m", "the near evaluation before (extrapolation)"},
+      {"held_charges_C", &S::held_charges_C, "C", "domain charges of the held forces", true},
+      {"checks", &S::checks, "1",
+       "error measurements: step, time_s, before, after, before (fresh near), before (held), far and "
+       "near interval (steps), near cutoff (m), sum |q| (C)",
+       true, kCheckColumns},
+      {"near_fields", &S::near_fields, "V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)", true},
+      {"far_rate", &S::far_rate, "per s", "time derivative of the far cache (far_rate; empty when off)", true},
+      {"held_rate", &S::held_rate, "N, N m per step",
+       "time derivative of the held forces and torques (near_rate; empty when off)", true},
+      {"held_rate_energy_J", &S::held_rate_energy_J, "J per step", "time derivative of the held energy", true},
+      {"inner_offset", &S::inner_offset, "1", "inner zone (near_inner_rel): CSR offsets over targets", true},
+      {"inner_source", &S::inner_source, "1", "inner zone: source grain * 25 + image code", true},
+      {"inner_geometry", &S::inner_geometry, "m",
+       "inner zone: centres and domain offsets at the last near evaluation (21 per grain)", true},
+  };
+  return kFields;
+}
+
 }  // namespace selfcharge::dem

@@ -89,6 +89,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <variant>
 #include <vector>
 
 #include "selfcharge/dem/config.hpp"
@@ -200,6 +201,26 @@ struct ElectrostaticsState {
   std::vector<double> inner_geometry;
 };
 inline constexpr std::size_t kCheckColumns = 10;
+
+// The fields of ElectrostaticsState for the checkpoint writer and reader,
+// in writing order: adding a piece of state is one line here (and one
+// member above). Scalars are written as attributes of the state's group,
+// vectors as datasets with units and long_name. `optional`: absent from
+// checkpoints written before the field was kept; a reader leaves it at its
+// default (the term rebuilds it). `columns` > 0: a 2-D dataset of rows of
+// that many columns.
+struct ElectrostaticsStateField {
+  using Member = std::variant<std::int64_t ElectrostaticsState::*, std::uint64_t ElectrostaticsState::*,
+                              double ElectrostaticsState::*, std::vector<double> ElectrostaticsState::*,
+                              std::vector<std::int64_t> ElectrostaticsState::*>;
+  const char* name;
+  Member member;
+  const char* units;
+  const char* long_name;
+  bool optional = false;
+  std::size_t columns = 0;
+};
+std::span<const ElectrostaticsStateField> electrostatics_state_fields();
 // The columns of a row of ElectrostaticsState::checks.
 enum CheckColumn : std::size_t {
   kCheckStep = 0,
