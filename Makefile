@@ -1,4 +1,4 @@
-# selfcharge — the two commands of CONTRACT.md.
+# selfcharge — the two commands of docs/contract.md.
 #   make demo   install missing Debian packages, build, run the chain on sample_data/ -> out/demo/
 #   make test   install missing Debian packages, build, run the whole ctest suite
 BUILD ?= build

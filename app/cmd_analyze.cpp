@@ -1,4 +1,4 @@
-// `selfcharge analyze INPUT --out DIR` (CONTRACT.md): flags -> AnalyzeOptions
+// `selfcharge analyze INPUT --out DIR` (docs/contract.md): flags -> AnalyzeOptions
 // -> pipeline::run_analyze.
 #include <cmath>
 #include <optional>

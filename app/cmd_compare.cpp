@@ -1,5 +1,5 @@
 // `selfcharge compare --measured DIR_OR_JSON --sim MAP.h5 [--sim ...] --out DIR`
-// (CONTRACT.md): flags -> CompareOptions -> pipeline::run_compare.
+// (docs/contract.md): flags -> CompareOptions -> pipeline::run_compare.
 #include "cli_util.hpp"
 #include "command.hpp"
 #include "selfcharge/pipeline/compare.hpp"

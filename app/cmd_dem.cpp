@@ -1,4 +1,4 @@
-// `selfcharge dem --config FILE --out DIR [--resume]` (CONTRACT.md): flags ->
+// `selfcharge dem --config FILE --out DIR [--resume]` (docs/contract.md): flags ->
 // DemOptions -> pipeline::run_dem.
 #include "cli_util.hpp"
 #include "command.hpp"

@@ -1,5 +1,5 @@
 // selfcharge fit CSV [--json]: h(t) = h0 + h1 exp(-a t) from a CSV table
-// (CONTRACT.md "selfcharge fit"), printed as a table or the JSON fit object.
+// (docs/contract.md "selfcharge fit"), printed as a table or the JSON fit object.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-// `selfcharge sweep turing|dem --config FILE --out DIR` (CONTRACT.md): flags ->
+// `selfcharge sweep turing|dem --config FILE --out DIR` (docs/contract.md): flags ->
 // SweepOptions -> pipeline::run_sweep. Under `mpirun -n N` the ranks share the
 // points; --shard i/n runs one share of a job array.
 #include <sstream>

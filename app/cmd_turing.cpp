@@ -1,4 +1,4 @@
-// `selfcharge turing --out DIR` (CONTRACT.md): flags -> TuringOptions ->
+// `selfcharge turing --out DIR` (docs/contract.md): flags -> TuringOptions ->
 // pipeline::run_turing.
 #include <sstream>
 

@@ -3,7 +3,7 @@
 //   static const selfcharge::app::RegisterCommand reg{"name", order, [](CLI::App& app){...}};
 // and main() adds them all, sorted by `order`. Subcommand callbacks throw
 // InputError (exit 2) or RuntimeError (exit 1); main() turns them into the
-// one-line "selfcharge: error: ..." of CONTRACT.md.
+// one-line "selfcharge: error: ..." of docs/contract.md.
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>

@@ -1,5 +1,5 @@
 // selfcharge CLI entry point: subcommands come from the registry (command.hpp);
-// exit codes and the one-line error format are CONTRACT.md's.
+// exit codes and the one-line error format are docs/contract.md's.
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
       "compared with DEM and Turing-model charging rates (Yoshimatsu et al., Sci. Rep. 2017)."};
   app.require_subcommand(1);
   app.set_version_flag("--version", [] { return pipeline::version_text(); });
-  // -q/--quiet before or after the subcommand (CONTRACT.md): the flag is on
+  // -q/--quiet before or after the subcommand (docs/contract.md): the flag is on
   // the main app and on every subcommand, bound to the same variable.
   auto set_quiet = [] {
     Progress::global_quiet() = true;

@@ -1,5 +1,5 @@
 # selfcharge_compare: measured decay rates against simulated rate maps
-# (DESIGN.md §7): the measurement readers (analyze directory, fit JSON), the
+# (docs/design.md §7): the measurement readers (analyze directory, fit JSON), the
 # rate-map reader (sweep and turing --map files), the unit conventions, the
 # consistent region and the iso-lines of the report. It computes; the compare
 # job in pipeline/ writes the report.

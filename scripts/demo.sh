@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole chain on sample_data/ with small defaults (CONTRACT.md `make demo`):
+# The whole chain on sample_data/ with small defaults (docs/contract.md `make demo`):
 #   1. analyze the sample drop-tower video -> h(t), the fit of a        (out/demo/analyze)
 #   2. a small Turing rate map over (A, A - B), 6 x 6 exact runs        (out/demo/sweep_turing)
 #   3. a small DEM sweep over (chi_e, eta) on 2 MPI ranks               (out/demo/sweep_dem)

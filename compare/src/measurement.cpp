@@ -1,4 +1,4 @@
-// Measurements: an analyze directory or a fit JSON (CONTRACT.md keys), and
+// Measurements: an analyze directory or a fit JSON (docs/contract.md keys), and
 // the conventions that turn a height rate into a charge rate.
 #include <cmath>
 #include <filesystem>
@@ -54,7 +54,7 @@ std::vector<double> numbers(const io::Json& j, const char* key) {
   return v;
 }
 
-// The fit object of CONTRACT.md into m; false when it is not one.
+// The fit object of docs/contract.md into m; false when it is not one.
 bool read_fit(const io::Json& f, Measurement& m) {
   if (!f.is_object() || !f.contains("a_per_s")) return false;
   m.a_per_s = number(f, "a_per_s");
@@ -129,7 +129,7 @@ Measurement read_measurement(const std::filesystem::path& path, const std::strin
   }
   if (!std::isfinite(m.a_per_s))
     throw InputError("{measured} " + file.string() + " holds no finite a_per_s (the fit failed?)");
-  // a is a rate in 1/s (CONTRACT.md); a foreign JSON that says otherwise is
+  // a is a rate in 1/s (docs/contract.md); a foreign JSON that says otherwise is
   // refused rather than read off by a factor of 1000.
   const io::Json& fit_obj = m.kind == "analyze" ? j["fit"] : j;
   for (const char* key : {"a_unit", "a_units"})

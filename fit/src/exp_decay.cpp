@@ -1,5 +1,5 @@
 // h(t) = h0 + h1 e^{-a t}: input checks, the VarPro/Ceres fit (varpro.cpp) and
-// the statistics of the fit object (CONTRACT.md), DESIGN.md §4.
+// the statistics of the fit object (docs/contract.md), docs/design.md §4.
 #include "selfcharge/fit/exp_decay.hpp"
 
 #include <ceres/version.h>
@@ -473,11 +473,11 @@ void block_bootstrap(const Prepared& d, const ExpDecayOptions& options, const Se
   }
 }
 
-// Stage 7: warnings (DESIGN.md §4 hard cases).
+// Stage 7: warnings (docs/design.md §4 hard cases).
 void add_warnings(const Prepared& d, const SeparableFitResult& fr, ExpDecayResult& r) {
   const std::size_t n = d.n;
   const double t_min = d.t_min, span = d.span;
-  // Warnings (DESIGN.md §4 hard cases).
+  // Warnings (docs/design.md §4 hard cases).
   if (!r.converged) r.warnings.push_back("fit did not converge: " + fr.message);
   const double aT = r.a_per_s * span;
   // a = 0+ (a straight line, h0 and h1 collinear) inside the profile

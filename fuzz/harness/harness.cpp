@@ -39,7 +39,7 @@ std::string g_last_rejection;
 const std::string& last_rejection() { return g_last_rejection; }
 
 Outcome rejected(const InputError& e) {
-  // CONTRACT.md: bad input is one line on stderr. A message that spans lines
+  // docs/contract.md: bad input is one line on stderr. A message that spans lines
   // breaks that contract and counts as a finding.
   const std::string m = e.what();
   if (m.find('\n') != std::string::npos || m.find('\r') != std::string::npos) {

@@ -206,7 +206,7 @@ class FrameReader {
         if (!fs::exists(path)) return {};
       }
       ++index_;
-      // IMREAD_UNCHANGED keeps 16-bit depth (DESIGN.md §3).
+      // IMREAD_UNCHANGED keeps 16-bit depth (docs/design.md §3).
       raw = cvio_->imread(path, detail::kImreadUnchanged);
       if (raw.empty()) throw InputError("cannot decode frame " + path + " (corrupt image?)");
     }

@@ -1,5 +1,5 @@
 // Row profiles, plate detection, crossing heights and the automatic gray
-// level (DESIGN.md §3). Plain C++: no OpenCV needed past decoding.
+// level (docs/design.md §3). Plain C++: no OpenCV needed past decoding.
 #include <algorithm>
 #include <cmath>
 #include <numeric>

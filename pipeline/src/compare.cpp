@@ -301,7 +301,7 @@ io::Json map_json(const CompareResult& res, std::size_t k, const compare::Conven
   return mj;
 }
 
-// Stage 3: summary.json (CONTRACT.md keys first).
+// Stage 3: summary.json (docs/contract.md keys first).
 io::Json summary_json(const CompareOptions& o, const CompareResult& res, const JobContext& ctx, ReportData& rd) {
   const compare::Conventions& c = o.conventions;
   io::Json s;

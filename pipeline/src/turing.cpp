@@ -207,7 +207,7 @@ Computed compute(const TuringOptions& o, const JobContext& ctx) {
 io::Json summary_json(const TuringOptions& o, const Computed& c) {
   const Parameters& p = o.parameters;
   const Grid& g = o.grid;
-  // CONTRACT.md keys first.
+  // docs/contract.md keys first.
   io::Json s;
   s["rate_log10"] = c.fit.found ? c.fit.rate_log10 : std::nan("");
   s["rate_dispersion"] = c.disp.rate;

@@ -1,5 +1,5 @@
 """End-to-end checks of `selfcharge synth` / `analyze` / `fit` against the
-contract (../shared/CONTRACT.md): recovery of a known decay rate, output
+contract (docs/contract.md): recovery of a known decay rate, output
 files and keys, exit codes and one-line errors, nothing left behind."""
 import json
 import os

@@ -17,7 +17,7 @@ namespace pl = selfcharge::pipeline;
 
 TEST(Conventions, MeasuredRateIsDividedByTwoLnTen) {
   cmp::Conventions c;  // n = 2
-  // DESIGN.md §7: 1.31 1/s is 0.284 decades/s of charge with n = 2.
+  // docs/design.md §7: 1.31 1/s is 0.284 decades/s of charge with n = 2.
   EXPECT_NEAR(cmp::height_rate_to_charge_log10(1.31, c), 1.31 / (2 * std::log(10.0)), 1e-15);
   EXPECT_NEAR(cmp::height_rate_to_charge_log10(1.31, c), 0.2845, 5e-4);
   c.exponent_n = 1;

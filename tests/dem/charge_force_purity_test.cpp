@@ -1,4 +1,4 @@
-// Force evaluation is pure (DESIGN.md §6): re-evaluating forces does not
+// Force evaluation is pure (docs/design.md §6): re-evaluating forces does not
 // advance tangential springs or drop first touches, so reinitialise(),
 // add_force_term() and restore() mid-run continue bit-identically.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Config parsing: CONTRACT.md keys accepted exactly, both box readings, and
+// Config parsing: docs/contract.md keys accepted exactly, both box readings, and
 // bad input (negative radius, restitution > 1, dt too large, unknown keys)
 // refused with one clear InputError line.
 #include <gtest/gtest.h>

@@ -376,7 +376,7 @@ TEST(Electrostatics, NearFarCellFarZoneCostsLittleAgainstTheDirectSum) {
   std::printf("right after a refresh: %.3e with cells (theta %.2f), %.3e grain by grain, %.3e with the "
               "target's dipole only\n",
               err_cells, base.config().electrostatics.far_theta, err_grains, err_dipole);
-  // The bound DESIGN.md asks of a fresh evaluation.
+  // The bound on a fresh evaluation (docs/charging.md, Tests).
   EXPECT_LT(err_grains, 1e-3);
   EXPECT_LT(err_cells, 1e-3);
   EXPECT_LT(err_cells, err_grains + 5e-4);

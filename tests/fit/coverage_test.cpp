@@ -1,4 +1,4 @@
-// Monte Carlo coverage of the 95% intervals for a (DESIGN.md §4): the truth
+// Monte Carlo coverage of the 95% intervals for a (docs/design.md §4): the truth
 // is known, so the fraction of intervals that contain it is checked directly.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The fit object (CONTRACT.md): exactly the contract keys first, in order,
+// The fit object (docs/contract.md): exactly the contract keys first, in order,
 // with the values of the result; extra keys after them.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// DESIGN.md §4 hard cases: a → 0, a huge, N = 4–6, outliers with a robust
+// docs/design.md §4 hard cases: a → 0, a huge, N = 4–6, outliers with a robust
 // loss, a large offset h0 with a small h1, t starting at 1e4 s. Truths are
 // the generating parameters or the independent reference (reference_fit.hpp).
 #include <gtest/gtest.h>

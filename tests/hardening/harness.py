@@ -2,7 +2,7 @@
 check the answer to a bad input (exit code, one line on stderr, nothing
 half-written on disk), make small inputs.
 
-Every check is judged against the outside contract (../shared/CONTRACT.md),
+Every check is judged against the outside contract (docs/contract.md),
 not against what the code happens to print: exit 2 for bad input, 1 for a
 runtime fault, one line `selfcharge: error: ...`, and the directory listing
 before and after the run.

@@ -7,7 +7,7 @@ selfcharge_gtest(turing_tests
   LIBS selfcharge_turing selfcharge_pipeline Eigen3::Eigen)
 
 # The CLI's contract: exit 2 with one line for bad input, and the summary.json
-# keys of CONTRACT.md. Registered only where the selfcharge target exists.
+# keys of docs/contract.md. Registered only where the selfcharge target exists.
 if(TARGET selfcharge)
   set(_tdir ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
   add_test(NAME TuringCli.NegativeDiffusivityExitsWithCode2

@@ -1,5 +1,5 @@
 """Checks one `selfcharge turing --solver euler --map` output directory:
-the summary.json keys of CONTRACT.md and the HDF5 datasets docs/turing.md
+the summary.json keys of docs/contract.md and the HDF5 datasets docs/turing.md
 promises (with units and long_name), read back with h5py."""
 import json
 import math

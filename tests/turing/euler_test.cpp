@@ -91,7 +91,7 @@ TEST(TuringEulerStability, LimitMatchesEigenvaluesOfTheDenseOperator) {
 
 TEST(TuringEulerStability, PaperTransientParametersSitAtTheEdgeForDtHalf) {
   // Diffusion-free: eigenvalues 0 and A − B = −4, limit 2 / (B − A) = 0.5
-  // (DESIGN.md §5), i.e. exactly the paper's dt.
+  // (docs/design.md §5), i.e. exactly the paper's dt.
   const Parameters p{2.25, 6.25, 0.0, 0.0};
   EXPECT_DOUBLE_EQ(euler_dt_limit(p, Grid{}), 0.5);
 }

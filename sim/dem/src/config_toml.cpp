@@ -153,7 +153,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
       c.box.ly_m = c.box.lx_m;
       t.number("ly_m", c.box.ly_m);
     } else {
-      // DESIGN.md §6: "10 R̄ × 10 R̄" read as 10 D̄ × 10 D̄ by default.
+      // docs/design.md §6: "10 R̄ × 10 R̄" read as 10 D̄ × 10 D̄ by default.
       if (!has_reading || reading == "diameters") c.box.reading = BoxReading::kDiameters;
       else if (reading == "radii_literal") c.box.reading = BoxReading::kRadiiLiteral;
       else t.bad("reading", "must be \"diameters\" or \"radii_literal\" (got \"" + reading + "\")");

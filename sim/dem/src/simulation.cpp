@@ -508,7 +508,7 @@ void Simulation::reinitialise() {
 // ---------------------------------------------------------------- forces
 // Force evaluation is a pure function of (state, committed contact history):
 // evaluating twice, or after reinitialise()/restore(), gives the same bits and
-// leaves the history unchanged (DESIGN.md §6, "Force evaluation must be pure").
+// leaves the history unchanged (docs/design.md §6, "Pure force evaluation").
 // History (Walton–Braun δ_max, Cundall–Strack ξ, touching flags) is advanced
 // once per step, by the commit stage of step_forward(), and the force of a
 // contact is always computed from the history *after* that advance by the

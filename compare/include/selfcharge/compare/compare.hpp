@@ -1,6 +1,6 @@
 #pragma once
 // Measured bed-height decay rates against simulated charging-rate maps
-// (DESIGN.md §7). Everything here computes; the compare job
+// (docs/design.md §7). Everything here computes; the compare job
 // (pipeline/compare.hpp) writes the report.
 //
 // Conventions, stated once (and printed in every report):
@@ -49,7 +49,7 @@ struct LevelSensitivity {
 };
 
 // One measurement: an analyze directory (summary.json with "fit" and
-// "heights") or a fit JSON (the fit object of CONTRACT.md).
+// "heights") or a fit JSON (the fit object of docs/contract.md).
 struct Measurement {
   std::string label;                 // "bare plate", or the file name
   std::filesystem::path source;      // what was read

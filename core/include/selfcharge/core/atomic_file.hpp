@@ -1,5 +1,5 @@
 #pragma once
-// Outputs never appear half-written under their final name (CONTRACT.md):
+// Outputs never appear half-written under their final name (docs/contract.md):
 // writers write to a hidden temporary beside the target and commit() renames
 // it into place; a destroyed, uncommitted AtomicFile removes its temporary.
 #include <filesystem>

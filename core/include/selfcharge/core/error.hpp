@@ -1,5 +1,5 @@
 #pragma once
-// Error types that map onto the CLI exit codes of CONTRACT.md.
+// Error types that map onto the CLI exit codes of docs/contract.md.
 //   InputError   -> exit 2: bad usage or bad input (missing file, NaN, unphysical parameter)
 //   RuntimeError -> exit 1: a failure while running (disk full, solver blew up)
 // Messages are one line: what, where, what to do. The CLI prefixes "selfcharge: error: ".

@@ -8,6 +8,6 @@ namespace selfcharge {
 std::string format_number(double v);
 // `text` with its control characters written as escapes (\n, \r, \t, \xNN),
 // for messages that quote the input (a CSV cell, a TOML parser's "saw '\n'"):
-// an error stays one line (CONTRACT.md).
+// an error stays one line (docs/contract.md).
 std::string one_line(std::string_view text);
 }  // namespace selfcharge

@@ -1,5 +1,5 @@
 #pragma once
-// Progress on stderr for long work (CONTRACT.md): on a terminal a single
+// Progress on stderr for long work (docs/contract.md): on a terminal a single
 // self-overwriting line with rate and ETA; otherwise a plain line every
 // `interval_s` seconds; nothing when quiet.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Fit of h(t) = h0 + h1 * exp(-a t), a >= 0 in 1/s (natural log), DESIGN.md §4.
+// Fit of h(t) = h0 + h1 * exp(-a t), a >= 0 in 1/s (natural log), docs/design.md §4.
 // Ceres and Eigen stay private to this module.
 //
 // Method (varpro.hpp): variable projection eliminates h0, h1; a log-spaced

@@ -1,5 +1,5 @@
 #pragma once
-// Drop-tower frames in, bed heights out (DESIGN.md §3, paper Fig. 7a–c).
+// Drop-tower frames in, bed heights out (docs/design.md §3, paper Fig. 7a–c).
 // Pixels exist only in this module; OpenCV is private to it. Heights leave in
 // px above the plate; the caller converts to mm with a calibration.
 #include <array>
@@ -236,7 +236,7 @@ CrossingHeight crossing_height(std::span<const double> height_px, std::span<cons
                                const CrossingOptions& options = {});
 std::size_t bed_peak_index(std::span<const double> profile);
 
-// Automatic gray level (DESIGN.md §3 reading of "just beyond the noisy
+// Automatic gray level (docs/design.md §3 reading of "just beyond the noisy
 // region... little noise but the largest height discrimination"):
 //  - background b and noise sigma from the top 15% of rows of all profiles
 //    (median and MAD of first differences / sqrt 2);

@@ -1,7 +1,7 @@
 #pragma once
-// The analyze job (DESIGN.md §1 items 1–4, paper Fig. 7): frames →
+// The analyze job (docs/design.md §1 items 1–4, paper Fig. 7): frames →
 // superpositions → row profiles → plate row and gray level → crossing
-// heights h(t) → fit of h0 + h1·exp(−a·t). Writes summary.json (CONTRACT.md
+// heights h(t) → fit of h0 + h1·exp(−a·t). Writes summary.json (docs/contract.md
 // keys), analysis.h5, heights.csv and the figures into the output directory.
 #include <cmath>
 #include <optional>
@@ -29,7 +29,7 @@ struct AnalyzeOptions {
   double plate_row = std::nan("");
   // Calibration (px per mm); heights in mm when > 0, in px otherwise.
   double px_per_mm = 0;
-  // Gray level of the height; unset: chosen automatically (DESIGN.md §3).
+  // Gray level of the height; unset: chosen automatically (docs/design.md §3).
   std::optional<double> level;
   imaging::LevelOptions level_options;
   // Find where the bed's decay starts (imaging::find_decay_start) and fit

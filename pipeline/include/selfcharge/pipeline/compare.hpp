@@ -1,5 +1,5 @@
 #pragma once
-// The compare job (DESIGN.md §7, CONTRACT.md `selfcharge compare`): measured
+// The compare job (docs/design.md §7, docs/contract.md `selfcharge compare`): measured
 // decay rates (analyze directories or fit JSONs) against simulated rate maps
 // (sweep or turing --map rate_map.h5), with the conventions stated and
 // applied (compare/compare.hpp). Writes DIR/report.html (self-contained:

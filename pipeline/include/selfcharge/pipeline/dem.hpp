@@ -1,10 +1,10 @@
 #pragma once
-// The dem job (DESIGN.md §6, paper Methods): one DEM run from a TOML config.
+// The dem job (docs/design.md §6, paper Methods): one DEM run from a TOML config.
 // The run streams its time series and particle frames into DIR/dem.h5 (an
 // H5MD particle group) while it runs, so memory does not grow with the
 // number of frames; checkpoint.h5 holds what a continuation needs. At the
 // end: dem.h5 renamed into place, dem.xdmf (ParaView), plots, summary.json
-// (CONTRACT.md keys).
+// (docs/contract.md keys).
 #include <cstdint>
 #include <filesystem>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The fit object of CONTRACT.md ("fit" in analyze's summary.json and the
+// The fit object of docs/contract.md ("fit" in analyze's summary.json and the
 // output of `selfcharge fit --json`), from a fit::ExpDecayResult.
 #include "selfcharge/fit/exp_decay.hpp"
 #include "selfcharge/io/json.hpp"

@@ -7,7 +7,7 @@
 namespace selfcharge::pipeline {
 
 // The output directory of one run (summary.json, HDF5 file, plots). An
-// existing summary.json is refused unless `force` (CONTRACT.md).
+// existing summary.json is refused unless `force` (docs/contract.md).
 struct OutputOptions {
   std::filesystem::path out_dir;
   bool force = false;

@@ -1,5 +1,5 @@
 #pragma once
-// The sweep job (DESIGN.md §8, paper Figs. 2c and 6c): a grid of parameters,
+// The sweep job (docs/design.md §8, paper Figs. 2c and 6c): a grid of parameters,
 // one simulator run per point, and the merged rate map.
 //
 //  - DEM: (χe, η) in [0, 1]²; each point is a normal `selfcharge dem` run of

@@ -1,9 +1,9 @@
 #pragma once
-// The turing job (DESIGN.md §5, paper Eq. 4, Figs. 5–6): one run of the
+// The turing job (docs/design.md §5, paper Eq. 4, Figs. 5–6): one run of the
 // linear reaction–diffusion model (exact spectral solver or the paper's
 // Euler scheme), its growth rate and dispersion relation, the non-normal
 // transient and, optionally, the rate map over (A, A − B). Writes
-// summary.json (CONTRACT.md keys), turing.h5, rate_map.h5 and the figures.
+// summary.json (docs/contract.md keys), turing.h5, rate_map.h5 and the figures.
 #include <cstdint>
 #include <string>
 

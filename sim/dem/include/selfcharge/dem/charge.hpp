@@ -1,6 +1,6 @@
 #pragma once
 // The charge model around the mechanics (paper Eq. 1–2 and Methods;
-// DESIGN.md §6): charge domains, the initial charges after settling, and
+// docs/design.md §6): charge domains, the initial charges after settling, and
 // neutralisation at first touch. The fields and forces are electrostatics.hpp.
 //
 // How a run driver uses it:
@@ -49,7 +49,7 @@ void assign_initial_charges(GrainState& s, const ChargingOptions& o, std::uint64
 // the forces see the charges. What the run driver calls when settling ends.
 void assign_initial_charges(Simulation& sim);
 
-// One neutralisation (DESIGN.md §6, paper Eq. 2 with induced charges): domain
+// One neutralisation (docs/design.md §6, paper Eq. 2 with induced charges): domain
 // k of grain i touches domain l of grain j. With δ = p·a/(2R_d) the induced
 // charges and Q = q + δ,
 //   Δ = (η/2)(Q_l − Q_k);  q_k += Δ;  q_l −= Δ;

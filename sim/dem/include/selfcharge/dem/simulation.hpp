@@ -13,7 +13,7 @@
 // history, the force terms' committed caches) only. Contact history advances
 // once per step, in step_forward()'s commit stage; reinitialise(),
 // add_force_term() and restore() re-evaluate without advancing anything, so a
-// run continues bit-identically after any of them (DESIGN.md §6).
+// run continues bit-identically after any of them (docs/design.md §6).
 //
 // Order inside step_forward(): half kick, drift, neighbour update, contact
 // forces (committing history and collecting first touches), ContactHook with

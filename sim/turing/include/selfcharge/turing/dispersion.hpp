@@ -5,7 +5,7 @@
 //
 //   d/dt (P̂, Ĉ) = J(κ²) (P̂, Ĉ),   J(κ²) = [[A − Dp κ², A], [−B, −B − Dc κ²]]
 //
-// (DESIGN.md §5). det J = κ² (B Dp − A Dc + Dp Dc κ²), so det J(0) = 0: the
+// (docs/design.md §5). det J = κ² (B Dp − A Dc + Dp Dc κ²), so det J(0) = 0: the
 // k = 0 mode holds the conserved B·P + A·C (eigenvalue 0) and the
 // homogeneous mode A − B. A small κ² > 0 has det J < 0, hence a positive
 // real eigenvalue, exactly when A·Dc − B·Dp > 0: the Turing onset quoted in
@@ -38,7 +38,7 @@ struct Eigen2 {
 // Stable formulas: the root without cancellation first, the other as det/root.
 Eigen2 eigenvalues(const Mat2& m);
 
-// e^{tM}, t ≥ 0, in the overflow-safe form of DESIGN.md §5:
+// e^{tM}, t ≥ 0, in the overflow-safe form of docs/design.md §5:
 //   real λ1 ≥ λ2:   e^{λ1 t} [I + t φ1((λ2 − λ1) t) (M − λ1 I)],  φ1(z) = (e^z − 1)/z
 //   complex μ ± iβ: e^{μ t} [cos(βt) I + (sin(βt)/β) (M − μ I)]
 // (Putzer's two-term formula, Putzer 1966, Amer. Math. Monthly 73, 2). The
@@ -62,7 +62,7 @@ bool onset_predicate(const Parameters& p);
 
 struct Dispersion {
   // Largest real part of all eigenvalues of all grid modes (natural log, per
-  // time unit), CONTRACT.md "rate_dispersion". It is ≥ 0 always: the k = 0
+  // time unit), docs/contract.md "rate_dispersion". It is ≥ 0 always: the k = 0
   // mode carries the conserved eigenvalue 0.
   double rate = 0;
   // Largest real part over everything except that neutral eigenvalue (the
@@ -98,7 +98,7 @@ std::vector<ModeRate> dispersion_modes(const Parameters& p, const Grid& g);
 // the discrete operator (Re λ < 0, reaction and diffusion together) keeps
 // |1 + dt λ| ≤ 1, i.e. dt ≤ −2 Re λ / |λ|². Returns the minimum of those
 // bounds over all grid modes; +infinity when no eigenvalue decays.
-// Diffusion-free k = 0 mode alone: 2 / (B − A) (DESIGN.md §5).
+// Diffusion-free k = 0 mode alone: 2 / (B − A) (docs/design.md §5).
 double euler_dt_limit(const Parameters& p, const Grid& g);
 
 }  // namespace selfcharge::turing

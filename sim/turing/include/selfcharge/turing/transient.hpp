@@ -6,7 +6,7 @@
 // eigenvalues 0 and A − B, so for B > A the exact S(t) dips (the points turn
 // towards the slow eigendirection (1, −1)) and then levels off at the
 // projection onto it, S(∞) = Σ_i √2 |B P_i + A C_i| / (B − A); it does not
-// grow exponentially (DESIGN.md §5: report what the mathematics gives).
+// grow exponentially (docs/design.md §5: report what the mathematics gives).
 //
 // Non-normality measures of J (Trefethen & Embree, "Spectra and
 // Pseudospectra", 2005, ch. 14–15):
