@@ -1,5 +1,5 @@
 #pragma once
-// Configuration of a DEM run (the paper's Methods; CONTRACT.md `selfcharge dem`).
+// Configuration of a DEM run (the paper's Methods; docs/contract.md `selfcharge dem`).
 // Options are aggregates with in-class defaults that are the paper's values,
 // each with `bool IsValid(std::string* error) const` (Ceres style). SI units
 // throughout; the unit is in every name. The TOML reader is config_toml.cpp
@@ -16,7 +16,7 @@
 
 namespace selfcharge::dem {
 
-// How the paper's "area 10 R̄ × 10 R̄" is read (DESIGN.md §6). Taken literally
+// How the paper's "area 10 R̄ × 10 R̄" is read (docs/design.md §6). Taken literally
 // a 1000-grain bed is a 35-diameter column, while the experiment's bed is
 // "about 9 diameters" deep and the 4000-grain pattern runs use 20 × 20
 // diameters (~9 deep): so the default reads R̄ as a typo for the diameter.
@@ -49,9 +49,9 @@ struct BedOptions {
 
 // Contact law (Walton & Braun 1986 normal; Cundall & Strack 1979 tangential).
 struct ContactOptions {
-  // DESIGN.md §6: the paper's k_l = 0.07, k_u = 0.08 read as N/mm. In N/m
-  // grains would sag 0.8 R under their own weight; in N/mm the overlap stays
-  // ≲ 8% R at the kick speed and a collision lasts 0.5–0.75 ms.
+  // The paper's k_l = 0.07, k_u = 0.08 read as N/mm (70, 80 N/m): read as N/m
+  // the grains would sag under their own weight (docs/design.md §6; docs/dem.md,
+  // "The model and the readings taken", Units reading).
   double k_load_N_m = 70.0;    // Walton–Braun loading stiffness k_l
   double k_unload_N_m = 80.0;  // Walton–Braun unloading stiffness k_u; e = sqrt(k_l/k_u)
   double friction = 0.4;       // paper: kinetic friction coefficient (Coulomb cap)
@@ -70,30 +70,28 @@ struct ContactOptions {
 // When a grain touching the bottom gets the kick velocity V, and how much
 // (paper: "Any grain that hits the bottom acquires additional upward energy
 // defined by a kick velocity V = 2.7 sqrt(2 g R̄) ẑ ... which maintains the
-// granular bed in a collisional state"). DESIGN.md §6; docs/dem.md, Kick rule.
+// granular bed in a collisional state"). docs/design.md §6; docs/dem.md, Kick rule.
 enum class KickMode {
   // After each step, every grain that overlaps the bottom wall and has
   // v_z < V gets v_z = V (v_x, v_y and spin are kept). The floor acts like a
   // plate moving up at V: a grain leaves with at least V however it arrived,
   // and grains resting on the floor (after settling) are kicked too.
-  // Measured: it does not fluidise the 1000-grain bed (docs/dem.md).
+  // It does not fluidise the 1000-grain bed (docs/dem.md, the bed-state table).
   kSetOnTouch,
   // When a wall collision ends (the Walton–Braun force returns to zero),
   // v_z <- max(u, V), u the outgoing speed (KickRestitution).
   kMaxOnRelease,
   // At release v_z <- u + V: the kick adds V to the rebound the contact
-  // gives, u = e·|v_in| (the paper's "additional" read as added speed). It
-  // agitates the 10 D̄ bed most (bed-state table, docs/dem.md), but its
-  // energy per kick grows with the impact (a lone grain's fixed point is
-  // V/(1 − e) = 5.1 m/s): the paper's 1000-grain charging bed hit the 25%
-  // overlap guard 0.12 s into kicking, so it is not the default.
+  // gives, u = e·|v_in| (the paper's "additional" read as added speed). Not
+  // the default: its energy per kick grows with the impact (a lone grain's
+  // fixed point is V/(1 − e)), and the paper's charging bed reached the
+  // overlap guard with it (docs/dem.md, the bed-state table).
   kAdditive,
   // Default. At release v_z <- sqrt(u² + V²): every kick adds exactly
   // ½ m V² of energy (the paper's "additional upward energy" read
-  // literally). Chosen by the bed-state table: no reading reaches the
-  // paper's collisional bed; this one is the literal text, its bed is within
-  // the spread of the other bounded readings, and its energy input is
-  // bounded (largest overlap in the table 11%).
+  // literally). Default because no reading reaches the paper's collisional
+  // bed, and this one is the literal text with a bounded energy input
+  // (docs/dem.md, the bed-state table).
   kQuadrature,
   // quadrature, and a floor contact that lasts is one hit per collision
   // duration t_c = π/(2ω_l) + π/(2ω_u) (ω = sqrt(k/m_i), the duration of that
@@ -148,11 +146,12 @@ struct RunOptions {
   double settle_speed_ratio = 1e-3;
   double settle_check_interval_s = 0.01;
   // Settling with a global viscous damping at this rate (1/s): after every
-  // settling step v and ω are multiplied by exp(−rate·dt). Without it the
-  // settle_speed_ratio criterion is never met with the paper's contact law
-  // (Walton–Braun reloading below δ_max is elastic and the tangential spring
-  // undamped: a resting bed rings at ~V/300) and settle_max_s ends settling;
-  // 0 turns it off. Kicks and the agitated phase never see it.
+  // settling step v and ω are multiplied by exp(−rate·dt); 0 turns it off.
+  // Kicks and the agitated phase never see it. 50 by default: without it the
+  // paper's contact law (elastic Walton–Braun reloading, undamped tangential
+  // spring) keeps a resting bed ringing, settle_speed_ratio is never met and
+  // settle_max_s ends settling (docs/dem.md, "The model and the readings
+  // taken", Settling).
   double settle_damping_per_s = 50.0;
   KickMode kick_mode = KickMode::kQuadrature;  // docs/dem.md, the bed-state table
   KickRestitution kick_restitution = KickRestitution::kContact;
@@ -161,14 +160,15 @@ struct RunOptions {
   // kicks start gets one kick from u = max(v_z, 0), which sets the settled bed
   // in motion; afterwards every release counts. false: no such kick.
   bool kick_resting_at_start = true;
-  // V = kick_factor · sqrt(2 g R̄). At the paper's 2.7 no reading and no
-  // stiffness tried lifts the 1000-grain bed; 20 with k × 30 does
-  // (docs/dem.md, The collisional bed; sample_data/dem_collisional.toml).
+  // V = kick_factor · sqrt(2 g R̄); 2.7 is the paper's. Which factor makes the
+  // bed collisional: docs/dem.md, "The collisional bed (summary)"
+  // (sample_data/dem_collisional.toml).
   double kick_factor = 2.7;
   double kick_speed_m_s = 0.0; // > 0 overrides the formula (e.g. in microgravity)
   // Overlap guard: the run stops with a RuntimeError when any overlap exceeds
   // this fraction of the smaller radius of the contact (the linear contact
-  // law and the dt choice assume small overlaps; 8% is typical at V).
+  // law and the dt choice assume small overlaps; the overlaps seen: docs/dem.md,
+  // "The model and the readings taken", Overlap guard).
   double overlap_guard_rel = 0.25;
   bool IsValid(std::string* error) const;
 };
@@ -190,17 +190,16 @@ struct OutputOptions {
 // How the run is executed; never changes results (they are bit-identical for
 // any thread count, see simulation.cpp).
 struct ExecutionOptions {
-  // Loops run on OpenMP threads only for at least this many grains. Measured
-  // on the project's shared 2-core box, 2 threads gave no consistent gain at
-  // 1000 or 4000 grains (0.8× to 1.3× of one thread, depending on the load:
-  // a barrier on a busy machine can wait a whole time slice), so by default
-  // the paper's beds run on one thread; sweeps parallelise over runs instead
-  // (DESIGN.md §8). `selfcharge dem --threads N` with N > 1 sets this to 0.
+  // Loops run on OpenMP threads only for at least this many grains. 5000: the
+  // paper's 1000- and 4000-grain beds run on one thread, where 2 threads gave
+  // no consistent gain (docs/dem.md, "Benchmark: selfcharge vs LAMMPS"); sweeps
+  // parallelise over runs instead (docs/design.md §8). `selfcharge dem
+  // --threads N` with N > 1 sets this to 0.
   int parallel_min_grains = 5000;
   bool IsValid(std::string* error) const;
 };
 
-// Where each grain's six charge domains sit (DESIGN.md §6). The paper puts
+// Where each grain's six charge domains sit (docs/design.md §6). The paper puts
 // them at R_d = 2/3 R̄ for every grain; with a 10% Gaussian radius a
 // 1000-grain bed then holds a grain with R < R_d about one time in three, its
 // domains outside its surface, and two touching domains can nearly coincide.
@@ -230,7 +229,7 @@ enum class FirstTouchRule {
 };
 const char* to_string(FirstTouchRule r);
 
-// The charge model (paper Eq. 1–2 and Methods; DESIGN.md §6). Errors name the
+// The charge model (paper Eq. 1–2 and Methods; docs/design.md §6). Errors name the
 // field as `charging.<name>`.
 struct ChargingOptions {
   // Polarizability χe of Eq. 1, p = χe R_d³ E / k_e; in [0, 1] (paper).
@@ -271,17 +270,15 @@ struct ElectrostaticsOptions {
   ElectrostaticsMethod method = ElectrostaticsMethod::kAuto;
   int direct_max_grains = 64;
   // Bound on the RMS relative force error of near_far against the direct sum,
-  // measured during the run (electrostatics.hpp). 1e-2 by default: the
-  // direct 3×3 sum itself jumps by ~1e-3 whenever a pair's nearest image
-  // flips (every step in a 1000-grain bed, docs/charging.md), and the far
-  // zone's expansion costs ~4e-3 at the default near zone.
+  // measured during the run (electrostatics.hpp). 1e-2 by default: above the
+  // direct sum's own jumps when a pair's nearest image flips and the far
+  // zone's expansion error (docs/charging.md, "Options and their measurements").
   double tolerance = 1e-2;
   // Near zone: grain pairs (and periodic images) whose centres are closer
   // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
   double near_cutoff_rel = 3.0;
-  // Initial far-refresh interval (steps). 256 with near_interval_steps = 32
-  // measured 4.4e-3 right after a refresh and 7.0e-3 at the stalest step on
-  // a 1000-grain agitated bed (docs/charging.md).
+  // Initial far-refresh interval (steps); the run adapts it, up to
+  // max_far_interval_steps (docs/charging.md, "Options and their measurements").
   int far_interval_steps = 256;
   int max_far_interval_steps = 1024;
   // The near zone too may be evaluated every near_interval_steps only, its
@@ -293,9 +290,7 @@ struct ElectrostaticsOptions {
   // between them); false: held constant. Off by default: in a charging bed
   // the charges change between any two evaluations, and the part of that
   // change the held forces do not follow (secondary dipoles, far dipole
-  // fields) becomes a slope; measured in the growth of the paper's charging
-  // bed, the error just before a refresh reached 1e-1 with it and stayed
-  // below 1.4e-2 without (docs/charging.md).
+  // fields) becomes a slope (docs/charging.md, "near_far: what it does").
   bool near_extrapolate = false;
   // The held near forces carry their own first-order time derivative: at
   // each near evaluation the near zone is evaluated a second time on the
@@ -305,52 +300,43 @@ struct ElectrostaticsOptions {
   // near_extrapolate, the slope holds no charge change (only the grains'
   // motion), so a neutralisation between evaluations is not doubled. Costs a
   // second near evaluation per evaluation. Excludes near_extrapolate and
-  // near_inner_rel (both already follow part of the same motion). Measured
-  // (docs/charging.md, "The held near forces' own rate"): on the saturated
-  // charging bed the held error 8 steps after an evaluation 1.3e-3 against
-  // 8.1e-3 held, the adaptive run at 128 / 16 instead of 128 / 4 and 1.19×
-  // faster (same checkpoint, same hour); on the 80-grain charging bed over four seeds 3× fewer far
-  // refreshes, every run within its tolerance, and the rate of log10 q̄ 0.10
-  // combined standard errors from the direct sum's (0.18 held).
+  // near_inner_rel (both already follow part of the same motion). On by
+  // default: the held forces stay nearer the direct sum at wider intervals
+  // (docs/charging.md, "Options and their measurements").
   bool near_rate = true;
   // Between two near evaluations, domain charges changed by neutralisation
   // are not seen by the held forces; true: the held forces and torques get
   // the exact change of the charge–charge forces (near zone, and the far
   // zone through the target's monopole and dipole) at the step the charges
   // change; the induced dipoles follow at the next near evaluation. false:
-  // held as evaluated (measured: 18% RMS force error at the first check of
-  // the small charging bed, docs/charging.md).
+  // held as evaluated (docs/charging.md, "Options and their measurements").
   bool near_charge_updates = true;
   // ... and the far zone: true: every target's cached far field (and its
   // held far-zone force) gets the changed grains' Δq at the step the charges
   // change (one multipole per changed grain at every target, nine copies);
-  // false: far targets see a change at the next far refresh (measured: the
-  // error just before a refresh of the paper's charging bed 1.5e-2 instead
-  // of 4.7e-3 without neutralisation, docs/charging.md).
+  // false: far targets see a change at the next far refresh
+  // (docs/charging.md, "Options and their measurements").
   bool far_charge_updates = true;
   // ... and the induced dipoles: grains within this many D̄ (centre to
   // centre) of a grain whose charges changed get Δp = α ΔE⁰ at once, with
   // the forces it makes on their near zone, and every near grain's dipole
   // feels the field gradient of the changed charges (first order: the
   // secondary dipoles of Δp follow at the next near evaluation). 0: the
-  // dipoles follow at the next near evaluation only (measured in the growth
-  // of the paper's charging bed: the held forces then err by 1–4e-2,
-  // docs/charging.md). Needs near_charge_updates.
+  // dipoles follow at the next near evaluation only (docs/charging.md,
+  // "Options and their measurements"). Needs near_charge_updates.
   double dipole_follow_rel = 1.5;
   // ... and their Δp reach every far target's cached field too (one dipole
-  // per followed grain at every target, nine copies). Off: measured in the
-  // growth of the charging bed, the stale far error 4.6e-3 instead of
-  // 5.8e-3, intervals no wider, at 1.3× the CPU (docs/charging.md).
+  // per followed grain at every target, nine copies). Off by default: it does
+  // not widen the intervals and costs CPU (docs/charging.md, "Not done").
   bool far_dipole_updates = false;
   // The far cache also carries its first-order time derivative, from the
   // far sources' motion at the refresh: each grain's charges moving with
   // v + ω × s give moment rates (ḋ = Σ q u, Ṡ and Ȯ likewise, to octupole),
   // summed by the same far pass; between refreshes the cache is applied as
   // cache + rate · (t − t_refresh). The induced dipoles' far fields are held
-  // (their rate is not computed). Measured on the saturated charging bed
-  // (docs/charging.md, "The stale far cache"): the cache's error after 128
-  // steps 3.3e-3 with it, 1.8e-2 without (motion of the sources is nearly
-  // all of it), for one more far pass per refresh.
+  // (their rate is not computed). Costs one more far pass per refresh; on by
+  // default because the sources' motion is most of a stale cache's error
+  // (docs/charging.md, "Options and their measurements").
   bool far_rate = true;
   // How a measurement adapts the two intervals. true: each by its own error —
   // when "before" exceeds the tolerance, the far interval halves if the
@@ -362,15 +348,14 @@ struct ElectrostaticsOptions {
   // interval doubles when the stale cache errs by less than a quarter of it,
   // the near one when the held forces err by less than half. false: both
   // halve when the larger "before" exceeds the tolerance and double when both
-  // errors are below half of it (measured: the far interval then stays at
-  // the near one's pace, 32 instead of 128 steps on the saturated bed).
+  // errors are below half of it, so the far interval follows the near one's
+  // pace (docs/charging.md, "Options and their measurements").
   bool adapt_intervals_apart = true;
   // With adapt_intervals_apart, the far interval doubles when the stale far
   // cache errs by less than far_widen_rel · tolerance (and "before" is within
-  // the tolerance). 0.25: at 0.5 the far interval swings through the growth,
-  // with 5 of 14 measurements over the tolerance with the held near forces
-  // and 3 of 11 with their rate, for 8–13% less time (docs/charging.md, "The
-  // held near forces' own rate").
+  // the tolerance). 0.25: at 0.5 the far interval swings through the growth
+  // and more measurements exceed the tolerance, for little time saved
+  // (docs/charging.md, "Options and their measurements").
   double far_widen_rel = 0.25;
   // Inner zone: near pairs whose centres are closer than this many D̄ at a
   // near evaluation have the change of their forces since that evaluation
@@ -379,10 +364,9 @@ struct ElectrostaticsOptions {
   // neighbours' charges — at the present positions and orientations against
   // those of the evaluation, with the present charges; the rest of the near
   // zone stays held. Touching grains' facing domains are 0.2–0.5 mm apart
-  // and turn with the grains: their forces age fastest. Measured on the
-  // saturated charging bed at 1.25: the held forces' error divided by ~3,
-  // for ~1 ms per step on one thread; the adaptive run 5% faster but nearer
-  // its tolerance (docs/charging.md, "The stale far cache"). 0: off.
+  // and turn with the grains: their forces age fastest. 0 (default): off; its
+  // small gain spends most of the margin to the tolerance (docs/charging.md,
+  // "Options and their measurements").
   double near_inner_rel = 0.0;
   // A far refresh is also forced when a grain has moved this many R̄ since
   // the last one.
@@ -398,10 +382,8 @@ struct ElectrostaticsOptions {
   // far_theta (capped at 1): the one over the charges' moment rates (the
   // far cache's rate, applied times the cache's age) and the one over the
   // primary induced dipoles. The secondary dipoles' passes open at 2 ×
-  // far_theta. Measured on the saturated 1000-grain bed (docs/charging.md):
-  // the rate at 2 × changes no error in its third digit; the primary
-  // dipoles at 2 × raise the error right after a refresh from 4.2e-4 to
-  // 5.0e-4.
+  // far_theta. 2 (default): cheaper passes for a small error (docs/charging.md,
+  // "Options and their measurements").
   double far_rate_theta_rel = 2.0;
   double far_dipole_theta_rel = 2.0;
   // The far field acts on a target's six charges through its monopole and
@@ -412,13 +394,14 @@ struct ElectrostaticsOptions {
   bool far_target_quadrupole = true;
   // Simulated time between two error measurements against the direct sum
   // (one right after a far refresh, one just before the next). Each costs a
-  // direct sum (0.7 s at 1000 grains on one core): 0.5 s gives 20 in a 10 s run.
+  // direct sum: 0.5 s gives 20 in a 10 s run (its cost: docs/charging.md,
+  // "Config keys (defaults)").
   double error_check_interval_s = 0.5;
   // A measurement is also due at the next far refresh once the bed's total
   // domain charge Σ|q| has grown or shrunk by this factor since the last
-  // one (1: a factor 2). The growth of a charging bed takes ~0.1 s, which a
-  // time spacing alone passes unmeasured; at 55 decades/s this gives ~10
-  // checks over it. 0: off.
+  // one (1: a factor 2), so that the fast growth of a charging bed, which a
+  // time spacing alone passes unmeasured, is measured too (docs/charging.md,
+  // "near_far: what it does"). 0: off.
   double error_check_charge_factor = 1.0;
   // While the intervals are below their initial values (tightened by a
   // measurement over the tolerance), the next measurement comes this many
@@ -431,11 +414,11 @@ struct ElectrostaticsOptions {
   bool IsValid(std::string* error) const;
 };
 
-// One grain of an explicit scene (CONTRACT.md [[grain]]).
+// One grain of an explicit scene (docs/contract.md [[grain]]).
 struct GrainSpec {
   Vec3 position_m;
   Vec3 velocity_m_s;
-  Vec3 angular_velocity_rad_s;       // optional key (not in CONTRACT.md)
+  Vec3 angular_velocity_rad_s;       // optional key (not in docs/contract.md)
   double radius_m = 0.00075;
   std::array<double, 6> charges_pC{}; // +x -x +y -y +z -z body-frame domains
 };
