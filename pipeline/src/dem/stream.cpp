@@ -70,7 +70,7 @@ const FrameField kFrames[] = {
     {"polarisation", 3, "C m", "grain dipole: permanent domain charges sum_k q_k R_d a_k plus the induced dipole"},
 };
 
-// Per-frame observables (dem_charging.hpp): scalars over frames, per-slice
+// Per-frame observables (analysis/bed_frame.hpp): scalars over frames, per-slice
 // profiles over frames x slices, in /observables.
 struct ObsScalar {
   const char* name;

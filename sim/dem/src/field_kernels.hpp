@@ -45,7 +45,7 @@ struct Soa {
   }
 };
 
-// Octupole-order multipoles (electrostatics.cpp's Multipole, flattened):
+// Octupole-order multipoles (electrostatics/multipole.hpp's Multipole, flattened):
 // r = target − centre, q, d, traceless s (xx yy zz xy xz yz), traceless o
 // (xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz), all already multiplied by k_e.
 struct MultipoleBatch : Soa<23> {
@@ -86,7 +86,7 @@ struct ChargeBatch : Soa<4> {
 // differences of the gradient in tests/dem/electrostatics_test.cpp).
 
 // Adds to out[0..2] the field, out[3..8] its gradient (xx yy zz xy xz yz),
-// out[9] the potential of every multipole of b at its r (electrostatics.cpp's
+// out[9] the potential of every multipole of b at its r (electrostatics/far_tree.cpp's
 // formulas, to octupole) and out[10..19] the Hessian of its monopole and
 // dipole (the quadrupole's share is (R/r)² smaller: it enters the target's
 // quadrupole coupling, itself (R_d/r)² of the far force).

@@ -1,5 +1,5 @@
 #pragma once
-// Electrostatics of the charge model (paper Eq. 1 and Methods; DESIGN.md §6).
+// Electrostatics of the charge model (paper Eq. 1 and Methods; docs/design.md §6).
 //
 // Sources: six permanent point charges q_ik per grain at r_ik = x_i + R_d,i a_ik
 // (a_ik the space-frame domain axes, +x −x +y −y +z −z in the body frame) and
