@@ -69,8 +69,30 @@ ChargeGrowth fit_charge_growth(const std::vector<double>& t, const std::vector<d
 
 }  // namespace
 
+TouchDecomposition touch_decomposition(std::span<const dem::Sample> samples, double t_begin, double t_end,
+                                       double rate_log10_per_s, std::size_t grains) {
+  TouchDecomposition d;
+  const dem::Sample* first = nullptr;
+  const dem::Sample* last = nullptr;
+  for (const auto& r : samples)
+    if (r.phase == 1 && r.t_s >= t_begin && r.t_s <= t_end) {
+      if (!first) first = &r;
+      last = &r;
+    }
+  if (!first || last == first || grains == 0) return d;
+  const double dt = last->t_s - first->t_s;
+  const auto ft = static_cast<double>(last->first_touches - first->first_touches);
+  const auto rt = static_cast<double>(last->retouches - first->retouches);
+  d.found = dt > 0;
+  if (!d.found) return d;
+  d.touches_per_grain_per_s = 2.0 * ft / (static_cast<double>(grains) * dt);
+  d.retouch_fraction = ft + rt > 0 ? rt / (ft + rt) : nan();
+  d.log10_gain_per_touch = d.touches_per_grain_per_s > 0 ? rate_log10_per_s / d.touches_per_grain_per_s : nan();
+  return d;
+}
+
 ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::span<const FrameObservables> frames,
-                                  double sample_interval_s, double gravity_m_s2, double slice_m) {
+                                  double sample_interval_s, double gravity_m_s2, double slice_m, std::size_t grains) {
   ChargingAnalysis a;
   // ---- the growth rate of log10 q̄ over the charging window (agitation)
   std::vector<double> t, ly, dz, qb;
@@ -84,6 +106,9 @@ ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::spa
       }
     }
   a.growth = fit_charge_growth(t, ly);
+  if (a.growth.rate.found)
+    a.touches = touch_decomposition(samples, a.growth.rate.t_begin, a.growth.rate.t_end, a.growth.rate.rate_log10,
+                                    grains);
   // ---- spectra of q̄ and Δz, breathing (paper Fig. 4)
   std::size_t block = 1;
   const auto qs = block_mean(qb, 2048, &block);

@@ -1,7 +1,7 @@
 selfcharge_gtest(dem_tests
   SOURCES contact_test.cpp bed_test.cpp config_test.cpp charge_force_purity_test.cpp
     electrostatics_test.cpp charge_model_test.cpp kick_test.cpp kick_lasting_test.cpp
-    field_kernels_test.cpp
+    field_kernels_test.cpp energy_series_test.cpp first_touch_rule_test.cpp
   LIBS selfcharge_dem selfcharge_io selfcharge_core)
 # field_kernels_test.cpp tests the module's internal SIMD kernels directly.
 target_include_directories(dem_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/dem/src)

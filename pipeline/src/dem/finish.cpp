@@ -79,7 +79,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
   analysis::ChargingAnalysis charging;
   if (run.charging_on()) {
     charging = analysis::analyse_charging(samples_, frame_obs_, c.output.sample_interval_s,
-                                          std::fabs(c.run.gravity_m_s2.z), 2 * s.radius_mean_m());
+                                          std::fabs(c.run.gravity_m_s2.z), 2 * s.radius_mean_m(), n);
     const ChargingSummary cs = charging_summary(run, charging);
     for (auto it = cs.summary.begin(); it != cs.summary.end(); ++it) summary[it.key()] = it.value();
     if (cfg_.grains.empty() && !cs.bed_state.is_null()) summary["bed_state"] = cs.bed_state;
@@ -127,7 +127,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
       const std::vector<double>& rb = charging.r_cg_bed;
       const std::vector<double>& rl = charging.r_cg_layers;
       w.write("/observables/r_cg_bed", std::span<const double>(rb), {rb.size()},
-              {"1", "R_cg = k_e q_bar^2/(r_min^2 m g) over the whole bed (Fig. 3b, d)"});
+              {"1", "R_cg = k_e q_bar^2/(r_nn^2 m g), r_nn the mean nearest-neighbour distance, over the whole bed (Fig. 3b, d)"});
       w.write("/observables/r_cg_fastest_layers", std::span<const double>(rl), {rl.size()},
               {"1", "R_cg over the three fastest-charging slices"});
       w.attach_scale("/observables/r_cg_bed", 0, "/observables/time_s");

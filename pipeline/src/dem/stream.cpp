@@ -52,6 +52,15 @@ const SeriesField kSeries[] = {
     {"q_bar_C", &Sample::q_bar_C, nullptr, "C", "mean grain charge (1/N) sum_i |sum_k q_ik| (paper Eq. 3)"},
     {"total_charge_C", &Sample::total_charge_C, nullptr, "C", "total charge sum_ik q_ik (conserved)"},
     {"first_touches", nullptr, &Sample::first_touches, "1", "cumulative neutralisation events"},
+    {"retouches", nullptr, &Sample::retouches, "1",
+     "cumulative touches of pairs not yet re-armed by the first-touch rule (no neutralisation)"},
+    {"gravitational_energy_J", &Sample::gravitational_J, nullptr, "J", "gravitational energy -sum_i m_i g.x_i"},
+    {"elastic_energy_J", &Sample::elastic_J, nullptr, "J",
+     "elastic energy recoverable from the contacts (normal and tangential springs)"},
+    {"electrostatic_energy_J", &Sample::electrostatic_J, nullptr, "J",
+     "electrostatic energy of the forces applied at the step (0 without the charge model)"},
+    {"total_energy_J", &Sample::total_J, nullptr, "J",
+     "kinetic + rotational + gravitational + elastic + electrostatic energy"},
 };
 
 // The H5MD time-dependent elements (/particles/all/<name>/{step,time,value}).
@@ -143,7 +152,14 @@ DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg
     // dropped (the continuation writes them again, bit-identical).
     io::H5Reader r(tmp);
     std::vector<std::vector<double>> cols;
-    for (const auto& f : kSeries) cols.push_back(r.read(std::string("/timeseries/") + f.name).data);
+    for (const auto& f : kSeries) {
+      const std::string path = std::string("/timeseries/") + f.name;
+      if (!r.exists(path))
+        throw InputError("the partial output " + tmp.string() + " has no " + path +
+                         " (written by an older selfcharge); finish the run with that version, or start it "
+                         "again without {resume}");
+      cols.push_back(r.read(path).data);
+    }
     const auto ft = r.read("/particles/all/position/time").data;
     if (cols[0].size() < resume->samples || ft.size() < resume->frames)
       throw InputError("the partial output " + tmp.string() +

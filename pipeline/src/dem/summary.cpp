@@ -148,6 +148,18 @@ ChargingSummary charging_summary(const dem::DemRun& run, const analysis::Chargin
   j["first_touches"] = nh->first_touches();
   j["retouches"] = nh->retouches();
   j["wall_touches"] = nh->wall_touches();
+  // The rate as collision frequency × gain per collision, over the fit window.
+  const analysis::TouchDecomposition& td = a.touches;
+  auto finite = [&](double v) { return td.found && std::isfinite(v) ? J(v) : J(nullptr); };
+  j["touches_per_grain_per_s"] = finite(td.touches_per_grain_per_s);
+  j["retouch_fraction"] = finite(td.retouch_fraction);
+  j["log10_gain_per_touch"] = finite(td.log10_gain_per_touch);
+  j["touch_decomposition"] = {
+      {"definition",
+       "over fit_window_s: touches_per_grain_per_s = 2 * (first touches) / (N * window), the first touches a grain "
+       "takes part in per second; retouch_fraction = re-touches / (first touches + re-touches); "
+       "log10_gain_per_touch = rate_log10_per_s / touches_per_grain_per_s (decades of q_bar per grain-touch)"},
+      {"first_touch_rule", dem::to_string(run.sim().config().charging.first_touch)}};
   // ---- spectra of q̄ and Δz, breathing (paper Fig. 4)
   const bool breathing = a.breathing.detected;
   j["spectra"] = {{"q_bar", spectrum_json(a.q_bar_spectrum)},
@@ -163,7 +175,9 @@ ChargingSummary charging_summary(const dem::DemRun& run, const analysis::Chargin
   if (!a.has_bed) return out;
   const analysis::BedByHeight& b = a.bed;
   const std::size_t ns = b.abs_charge_C.size();
-  j["r_cg"] = {{"definition", "k_e q_bar^2 / (r_min^2 m g): the paper's cgs q^2/(r^2 m g) in SI"},
+  j["r_cg"] = {{"definition",
+                "k_e q_bar^2 / (r_nn^2 m g), r_nn the mean nearest-neighbour centre distance (periodic in x, y), "
+                "m the mean grain mass: the paper's cgs q^2/(r^2 m g) in SI"},
                {"bed_final", a.r_cg_bed.back()},
                {"fastest_layers_final", a.r_cg_layers.back()},
                {"fastest_layers_D", {static_cast<double>(a.layers_lo) + 0.5, static_cast<double>(a.layers_hi) + 0.5}}};

@@ -81,8 +81,9 @@ double neutralise(GrainState& s, const DomainTouch& t, double eta) {
 
 // ---------------------------------------------------------------- hook
 NeutralisationHook::NeutralisationHook(const DemConfig& cfg, std::vector<double> rd_m, double dt_s,
-                                       const ElectrostaticsTerm* induced)
+                                       const ElectrostaticsTerm* induced, double mean_diameter_m)
     : opt_(cfg.charging),
+      mean_diameter_m_(mean_diameter_m),
       lx_(cfg.box.lx_m),
       ly_(cfg.box.ly_m),
       dt_(dt_s),
@@ -103,8 +104,9 @@ bool NeutralisationHook::disarmed(std::uint32_t i, std::uint32_t j, std::size_t&
 }
 
 void NeutralisationHook::rearm(const GrainState& s, std::uint64_t step) {
-  // Keep a pair disarmed while it touches or is still close (kGap) / was
-  // apart for less than separation_time_s (kTimeApart).
+  // Keep a pair disarmed while it touches or is still close (kGap), was
+  // apart for less than separation_time_s (kTimeApart), or is still a
+  // neighbour (kEncounter).
   const auto time_steps = static_cast<std::uint64_t>(std::ceil(opt_.separation_time_s / dt_));
   std::size_t w = 0;
   for (std::size_t e = 0; e < st_.pair_i.size(); ++e) {
@@ -112,9 +114,12 @@ void NeutralisationHook::rearm(const GrainState& s, std::uint64_t step) {
     const double ri = s.radius_m[i], rj = s.radius_m[j];
     const double gap = norm(min_image(s.position_m[j] - s.position_m[i], lx_, ly_)) - ri - rj;
     if (gap < 0.0) st_.last_touch_step[e] = step;
-    const bool keep = opt_.first_touch == FirstTouchRule::kGap
-                          ? gap <= opt_.separation_gap_rel * std::min(ri, rj)
-                          : step - st_.last_touch_step[e] < time_steps;
+    bool keep = false;
+    switch (opt_.first_touch) {
+      case FirstTouchRule::kGap: keep = gap <= opt_.separation_gap_rel * std::min(ri, rj); break;
+      case FirstTouchRule::kTimeApart: keep = step - st_.last_touch_step[e] < time_steps; break;
+      case FirstTouchRule::kEncounter: keep = gap <= opt_.encounter_gap_D * mean_diameter_m_; break;
+    }
     if (!keep) continue;
     st_.pair_i[w] = st_.pair_i[e];
     st_.pair_j[w] = st_.pair_j[e];
@@ -188,7 +193,8 @@ Charging install_charging(Simulation& sim) {
   auto term = std::make_unique<ElectrostaticsTerm>(cfg, std::move(model), sim.radius_mean_m(), sim.dt_s());
   Charging c;
   c.electrostatics = term.get();
-  auto hook = std::make_unique<NeutralisationHook>(cfg, std::move(rd), sim.dt_s(), c.electrostatics);
+  auto hook = std::make_unique<NeutralisationHook>(cfg, std::move(rd), sim.dt_s(), c.electrostatics,
+                                                   2 * sim.radius_mean_m());
   c.neutralisation = hook.get();
   sim.set_contact_hook(std::move(hook));
   sim.add_force_term(std::move(term));

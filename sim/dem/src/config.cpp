@@ -158,6 +158,7 @@ const char* to_string(FirstTouchRule r) {
   switch (r) {
     case FirstTouchRule::kGap: return "gap";
     case FirstTouchRule::kTimeApart: return "time_apart";
+    case FirstTouchRule::kEncounter: return "encounter";
   }
   return "?";
 }
@@ -193,6 +194,8 @@ bool ChargingOptions::IsValid(std::string* error) const {
     return fail(error, "charging.separation_gap_rel must be >= 0 (got " + num(separation_gap_rel) + ")");
   if (!(std::isfinite(separation_time_s) && separation_time_s >= 0))
     return fail(error, "charging.separation_time_s must be >= 0 (got " + num(separation_time_s) + ")");
+  if (!(std::isfinite(encounter_gap_D) && encounter_gap_D > 0))
+    return fail(error, "charging.encounter_gap_D must be > 0 (got " + num(encounter_gap_D) + ")");
   return true;
 }
 

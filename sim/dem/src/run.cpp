@@ -166,11 +166,16 @@ Sample DemRun::current_sample() const {
   r.wall_contacts = s.stats().wall_contacts;
   r.collisions = s.total_contacts();
   r.wall_collisions = s.total_wall_contacts();
+  r.gravitational_J = s.gravitational_energy();
+  r.elastic_J = s.contact_energy();
   if (charging_on()) {
     r.q_bar_C = mean_abs_grain_charge_C(g);
     r.total_charge_C = total_charge_C(g);
     r.first_touches = charging_.neutralisation->first_touches();
+    r.retouches = charging_.neutralisation->retouches();
+    r.electrostatic_J = s.extra_energy();
   }
+  r.total_J = r.kinetic_J + r.rotational_J + r.gravitational_J + r.elastic_J + r.electrostatic_J;
   return r;
 }
 

@@ -38,8 +38,24 @@ struct BedByHeight {
   std::vector<double> charge_growth_log10_per_s;  // NaN where a slice had < 1 grain on average
 };
 
+// The growth rate read as collision frequency × gain per collision, over the
+// fit window of the growth rate (found: a window was fitted and holds >= 2
+// samples).
+struct TouchDecomposition {
+  bool found = false;
+  // First touches a grain takes part in, per second: 2 Δ(first touches) / (N Δt)
+  // (each first touch is one pair, two grains).
+  double touches_per_grain_per_s = 0;
+  // Share of the contact starts that were re-touches (no neutralisation):
+  // Δ re-touches / (Δ first touches + Δ re-touches); NaN without any.
+  double retouch_fraction = 0;
+  // Decades of q̄ per grain-touch: rate_log10 / touches_per_grain_per_s.
+  double log10_gain_per_touch = 0;
+};
+
 struct ChargingAnalysis {
   ChargeGrowth growth;
+  TouchDecomposition touches;
   Spectrum q_bar_spectrum, delta_z_spectrum;
   double spectrum_resolution_Hz = 0;
   Breathing breathing;
@@ -53,7 +69,12 @@ struct ChargingAnalysis {
 // samples: the run's time series; frames: its frame observables (phase set);
 // sample_interval_s: the series' spacing; gravity_m_s2: |g|; slice_m: the
 // frames' slice thickness (one mean diameter).
+// grains: N.
 ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::span<const FrameObservables> frames,
-                                  double sample_interval_s, double gravity_m_s2, double slice_m);
+                                  double sample_interval_s, double gravity_m_s2, double slice_m, std::size_t grains);
+
+// The decomposition over [t_begin, t_end] of the samples (agitation only).
+TouchDecomposition touch_decomposition(std::span<const dem::Sample> samples, double t_begin, double t_end,
+                                       double rate_log10_per_s, std::size_t grains);
 
 }  // namespace selfcharge::analysis

@@ -89,8 +89,9 @@ struct NeutralisationState {
 // evaluation (the previous step's positions: one step, ~3 µs, stale).
 class NeutralisationHook : public ContactHook {
  public:
+  // mean_diameter_m: D̄, the unit of the kEncounter rule's gap.
   NeutralisationHook(const DemConfig& cfg, std::vector<double> rd_m, double dt_s,
-                     const ElectrostaticsTerm* induced);
+                     const ElectrostaticsTerm* induced, double mean_diameter_m);
   void on_first_touch(std::span<const ContactEvent> events, GrainState& state,
                       std::uint64_t step) override;
   std::int64_t first_touches() const { return st_.first_touches; }
@@ -103,6 +104,7 @@ class NeutralisationHook : public ContactHook {
   void rearm(const GrainState& s, std::uint64_t step);
   bool disarmed(std::uint32_t i, std::uint32_t j, std::size_t& at) const;
   ChargingOptions opt_;
+  double mean_diameter_m_;
   double lx_, ly_, dt_;
   std::uint64_t seed_;
   std::vector<double> rd_m_;

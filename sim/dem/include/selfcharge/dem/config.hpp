@@ -226,6 +226,11 @@ enum class FirstTouchRule {
   kGap,
   // A pair is armed again once it has been apart for separation_time_s.
   kTimeApart,
+  // Once per encounter: a pair is armed again only after it has left each
+  // other's neighbourhood, its surface gap beyond encounter_gap_D mean
+  // diameters (a pair that stays neighbours in the dense bed neutralises
+  // once; docs/dem.md, "What a first touch is").
+  kEncounter,
 };
 const char* to_string(FirstTouchRule r);
 
@@ -253,6 +258,7 @@ struct ChargingOptions {
   FirstTouchRule first_touch = FirstTouchRule::kGap;
   double separation_gap_rel = 0.05;  // kGap: gap / min(R_i, R_j)
   double separation_time_s = 1e-4;   // kTimeApart
+  double encounter_gap_D = 1.5;      // kEncounter: surface gap / mean diameter D̄
   bool IsValid(std::string* error) const;
   // True when the model can change anything: χe > 0 or η > 0.
   bool active() const { return chi_e > 0.0 || eta > 0.0; }

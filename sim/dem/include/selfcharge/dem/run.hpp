@@ -50,6 +50,12 @@ struct Sample {
   double q_bar_C = 0;          // (1/N) Σ_i |Σ_k q_ik|, paper Eq. 3
   double total_charge_C = 0;   // Σ_ik q_ik (conserved)
   std::int64_t first_touches = 0;  // cumulative neutralisation events
+  std::int64_t retouches = 0;      // cumulative touches of pairs not yet re-armed (no neutralisation)
+  // Energies (J), the accounting a LAMMPS user reads from `thermo`:
+  // gravitational −Σ m g·x, elastic energy recoverable from the contacts,
+  // electrostatic energy of the forces the step applied (zero without the
+  // charge model), and their sum with the kinetic and rotational energies.
+  double gravitational_J = 0, elastic_J = 0, electrostatic_J = 0, total_J = 0;
 };
 
 // How the settling phase ended (summary.json "settle").
