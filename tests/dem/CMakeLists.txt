@@ -37,3 +37,9 @@ add_test(NAME DemScripts.BreathingPlotReportsTheCorrelationOfKnownSeries
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/breathing_plot_test.py)
 set_tests_properties(DemScripts.BreathingPlotReportsTheCorrelationOfKnownSeries PROPERTIES
   ENVIRONMENT "BREATHING_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_breathing.py" TIMEOUT 120)
+
+# scripts/paper_reference.py: the paper's statements beside runs with known answers.
+add_test(NAME DemScripts.PaperReferenceMeasuresKnownRunsAndSaysWhatIsNotMeasured
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_reference_test.py)
+set_tests_properties(DemScripts.PaperReferenceMeasuresKnownRunsAndSaysWhatIsNotMeasured PROPERTIES
+  ENVIRONMENT "PAPER_REFERENCE_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/paper_reference.py" TIMEOUT 120)
