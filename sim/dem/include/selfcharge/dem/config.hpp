@@ -229,7 +229,7 @@ enum class FirstTouchRule {
   // Once per encounter: a pair is armed again only after it has left each
   // other's neighbourhood, its surface gap beyond encounter_gap_D mean
   // diameters (a pair that stays neighbours in the dense bed neutralises
-  // once; docs/dem.md, "What a first touch is").
+  // once; docs/charging.md, "First touch"; docs/studies/time_scale.md).
   kEncounter,
 };
 const char* to_string(FirstTouchRule r);
