@@ -14,6 +14,12 @@ option(SELFCHARGE_WERROR "Treat warnings as errors" OFF)
 option(SELFCHARGE_SANITIZE "Build with ASan+UBSan" OFF)
 option(SELFCHARGE_BUILD_BENCH "Build Google Benchmark executables" ON)
 option(SELFCHARGE_FUZZ "Build the libFuzzer targets in fuzz/ (clang; ASan+UBSan)" OFF)
+option(SELFCHARGE_PYTHON "Build the Python module (python/, pybind11)" ON)
+# The Python module links the static libraries into a shared object, which
+# needs position-independent code in every one of them.
+if(SELFCHARGE_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -61,6 +67,10 @@ foreach(module core io imaging fit sim/turing sim/dem analysis compare pipeline 
   endif()
 endforeach()
 
+if(SELFCHARGE_PYTHON)
+  add_subdirectory(python)  # `import selfcharge` (docs/python.md)
+endif()
+
 enable_testing()
 find_package(GTest REQUIRED)
 include(GoogleTest)
@@ -97,5 +107,6 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "gnuplot-nox | gnuplot, ffmpeg")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-numpy, python3-xarray")  # the Python module
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 include(CPack)

@@ -19,6 +19,9 @@ void install_interrupt_handlers() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
+void raise_interrupt(int sig) { g_signal = sig; }
+void clear_interrupt() { g_signal = 0; }
+
 int interrupt_signal() { return static_cast<int>(g_signal); }
 
 std::string interrupt_signal_name() {

@@ -13,6 +13,11 @@ bool& Progress::global_quiet() {
   return q;
 }
 
+const Progress::Hook*& Progress::thread_hook() {
+  static thread_local const Hook* h = nullptr;
+  return h;
+}
+
 Progress::Progress(std::string label, std::uint64_t total, std::string unit, bool quiet,
                    double interval_s)
     : Progress(std::move(label), total, std::move(unit), quiet, interval_s, Clock()) {}
@@ -67,6 +72,7 @@ Progress::Pace Progress::pace(std::uint64_t base, std::uint64_t done, std::uint6
 
 void Progress::update(std::uint64_t done) {
   done_ = done;
+  if (const Hook* h = thread_hook()) (*h)(label_, done_, total_, unit_);
   if (quiet_) return;
   const TimePoint t = now();
   mark(t, done);
@@ -79,6 +85,7 @@ void Progress::update(std::uint64_t done) {
 void Progress::finish() {
   if (finished_) return;
   finished_ = true;
+  if (const Hook* h = thread_hook()) (*h)(label_, done_, total_, unit_);
   if (quiet_) return;
   print(true, now());
 }

@@ -531,6 +531,9 @@ AnalyzeResult run_analyze(const AnalyzeOptions& o, const JobContext& ctx) {
   r.h = s.h;
   r.h_stderr = s.herr;
   r.unit = s.unit;
+  r.profile_height = s.profiles.height_px;
+  for (auto& v : r.profile_height) v *= s.to_unit;
+  r.profiles = std::move(s.profiles.profile);
   r.fit = s.fit;
   r.fit_from = s.fit_from;
   r.notes = s.set.notes;

@@ -15,4 +15,9 @@ std::string interrupt_signal_name();
 // received; a no-op otherwise. `during` says where and what is kept, e.g.
 // "while reading frame 120 of v.avi; nothing was written".
 void throw_if_interrupted(const std::string& during);
+// Records `sig` as the handlers above do (async-signal-safe): a host that
+// catches the signal itself (the Python module, python/) stops a job this way.
+void raise_interrupt(int sig);
+// Forgets the signal received, so a host can run another job in the same process.
+void clear_interrupt();
 }  // namespace selfcharge

@@ -40,6 +40,13 @@ class Progress {
 
   static bool& global_quiet();  // set once by the CLI's --quiet
 
+  // A host's view of the progress (the Python module's callback, python/):
+  // while set, update() and finish() of every Progress on this thread call
+  // it, quiet or not, with the label, count, total (0: unknown) and unit.
+  using Hook = std::function<void(const std::string& label, std::uint64_t done, std::uint64_t total,
+                                  const std::string& unit)>;
+  static const Hook*& thread_hook();
+
   struct Pace {
     double rate = 0;  // units per second of this process
     double eta_s = 0;

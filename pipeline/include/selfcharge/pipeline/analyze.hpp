@@ -66,6 +66,10 @@ struct AnalyzeResult {
   std::vector<double> t_s, h, h_stderr;
   std::size_t fit_from = 0;  // first height in the fit (t0_auto)
   std::string unit;  // "px" or "mm"
+  // The row profiles (analysis.h5 profiles/gray, profiles/height):
+  // profiles[k][j] is superposition k's gray value at profile_height[j] (unit).
+  std::vector<std::vector<double>> profiles;
+  std::vector<double> profile_height;
   fit::ExpDecayResult fit;
   std::vector<std::string> notes;  // about the input (dropped windows, …)
   io::Json summary;                // what summary.json holds
