@@ -17,6 +17,8 @@ struct TuringArgs {
   std::string map_A = "0:0.001:11";
   std::string map_AmB = "-0.001:0:11";
   double map_t_end = 0;  // 0: --t-end
+  std::string dx = "auto";
+  std::string scan_A = "auto";
 };
 
 const FlagNames kFlags = {
@@ -26,7 +28,9 @@ const FlagNames kFlags = {
     {"amplitude", "--amplitude"}, {"seed", "--seed"}, {"tolerance_log10", "--fit-tol"},
     {"min_change_log10", "--fit-min-change"}, {"transient.A", "--transient-A"},
     {"transient.B", "--transient-B"}, {"transient.t_end", "--transient-t-end"}, {"map_A", "--map-A"},
-    {"map_AmB", "--map-AmB"}, {"map_fit", "--map-fit"}};
+    {"map_AmB", "--map-AmB"}, {"map_fit", "--map-fit"},
+    {"cells_per_wavelength", "--cells-per-wavelength"}, {"transient_energy_ratio", "--transient-ratio"},
+    {"agreement_z", "--agreement-z"}, {"scan_A", "--scan-A"}};
 
 // "lo:hi:n" -> (lo, hi, n).
 void parse_range(const std::string& name, const std::string& s, double* lo, double* hi, int* n) {
@@ -41,6 +45,21 @@ void run(TuringArgs& a) {
   o.output = {a.out.out, a.out.force};
   o.grid.z_boundary = turing::z_boundary_from_string(a.z_boundary);
   o.solver = pipeline::turing_solver_from_string(a.solver);
+  if (a.dx == "auto") {
+    o.grid.dx = 0;  // resolved from the parameters (TuringOptions::grid)
+  } else {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(a.dx, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != a.dx.size() || !(v > 0)) throw InputError("{dx} must be 'auto' or a number > 0 (got '" + a.dx + "')");
+    o.grid.dx = v;
+  }
+  if (a.scan_A == "off") o.scan_n = 0;
+  else if (a.scan_A != "auto") parse_range("scan_A", a.scan_A, &o.scan_A_min, &o.scan_A_max, &o.scan_n);
   if (o.map) {
     auto& mo = o.map_options;
     parse_range("map_A", a.map_A, &mo.A_min, &mo.A_max, &mo.n_A);
@@ -68,7 +87,18 @@ const RegisterCommand reg{"turing", 40, [](CLI::App& app) {
   sub->add_option("--nx", o.grid.nx, "cells in x (periodic)")->capture_default_str();
   sub->add_option("--ny", o.grid.ny, "cells in y (periodic)")->capture_default_str();
   sub->add_option("--nz", o.grid.nz, "cells in z (no-flux bottom and top)")->capture_default_str();
-  sub->add_option("--dx", o.grid.dx, "grid spacing [length] (the paper gives none)")->capture_default_str();
+  sub->add_option("--dx", a->dx,
+                  "grid spacing [length] or 'auto': --cells-per-wavelength cells across the fastest-growing "
+                  "wavelength (the paper gives none)")->capture_default_str();
+  sub->add_option("--cells-per-wavelength", o.cells_per_wavelength, "cells per fastest wavelength with --dx auto")
+      ->capture_default_str();
+  sub->add_option("--transient-ratio", o.transient_energy_ratio,
+                  "the rate fit starts when the decaying modes hold at most this share of mean|C|^2")->capture_default_str();
+  sub->add_option("--agreement-z", o.agreement_z,
+                  "fitted and dispersion rates agree within this many standard errors")->capture_default_str();
+  sub->add_option("--scan-A", a->scan_A,
+                  "wavelength against A (wavelength.png): LO:HI:N, 'auto' (0.4 A to 2 A, 7 runs) or 'off'")
+      ->capture_default_str();
   sub->add_option("--z-boundary", a->z_boundary,
                   "reading of the paper's 'free' top/bottom: cell (ghost cell mirrors the boundary cell) "
                   "or node (mirror across the boundary node)")->capture_default_str();

@@ -5,7 +5,7 @@
 add_library(selfcharge_pipeline STATIC
   src/version.cpp src/fit_json.cpp
   src/analyze.cpp src/analyze_plots.cpp
-  src/turing.cpp src/turing_plots.cpp
+  src/turing.cpp src/turing_plots.cpp src/turing_rate.cpp
   src/dem/job.cpp src/dem/stream.cpp src/dem/checkpoint_io.cpp src/dem/finish.cpp src/dem/summary.cpp
   src/dem/plots.cpp src/dem/xdmf.cpp
   src/compare.cpp src/compare_report.cpp)

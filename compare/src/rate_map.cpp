@@ -106,28 +106,22 @@ RateMap read_rate_map(const std::filesystem::path& path) {
     if (r.exists("rate_log10_stderr_per_s")) m.rate_log10_stderr = read_2d(r, path, "rate_log10_stderr_per_s", ny, nx);
   } else {
     m.time_unit = "model time unit";
-    if (r.exists("rate_log10")) {
-      m.rate_source = "rate_log10";
-      m.rate_log10 = read_2d(r, path, "rate_log10", ny, nx);
-      if (r.exists("rate_log10_stderr")) m.rate_log10_stderr = read_2d(r, path, "rate_log10_stderr", ny, nx);
+    // The model's prediction is the dispersion rate (exact, independent of
+    // how long a run was); a map without it (written by hand) may give the
+    // fitted rates with their errors.
+    if (r.exists("rate_dispersion_log10_per_unit")) {
+      m.rate_source = "rate_dispersion_log10_per_unit";
+      m.rate_log10 = read_2d(r, path, m.rate_source, ny, nx);
+      m.notes.push_back("rates are the dispersion relation's (the model's prediction); the map's fitted rates, when "
+                        "present, are its check");
+    } else if (r.exists("rate_fit_log10_per_unit")) {
+      m.rate_source = "rate_fit_log10_per_unit";
+      m.rate_log10 = read_2d(r, path, m.rate_source, ny, nx);
+      if (r.exists("rate_fit_log10_stderr_per_unit"))
+        m.rate_log10_stderr = read_2d(r, path, "rate_fit_log10_stderr_per_unit", ny, nx);
     } else {
-      // A `turing --map` file: fitted rates when the map ran the solver, the
-      // exact dispersion rate otherwise.
-      if (r.exists("rate_fit_log10")) {
-        auto f = read_2d(r, path, "rate_fit_log10", ny, nx);
-        if (std::any_of(f.begin(), f.end(), [](double v) { return std::isfinite(v); })) {
-          m.rate_source = "rate_fit_log10";
-          m.rate_log10 = std::move(f);
-        }
-      }
-      if (m.rate_source.empty()) {
-        if (!r.exists("rate_dispersion_log10"))
-          throw InputError("{sim} " + path.string() +
-                           ": a Turing map needs /rate_log10, /rate_fit_log10 or /rate_dispersion_log10");
-        m.rate_source = "rate_dispersion_log10";
-        m.rate_log10 = read_2d(r, path, "rate_dispersion_log10", ny, nx);
-        m.notes.push_back("rates are the exact dispersion rates (no fitted runs in this map)");
-      }
+      throw InputError("{sim} " + path.string() +
+                       ": a Turing map needs /rate_dispersion_log10_per_unit or /rate_fit_log10_per_unit");
     }
     if (r.exists("onset")) {
       auto o = read_2d(r, path, "onset", ny, nx);

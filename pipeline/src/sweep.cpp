@@ -109,10 +109,15 @@ std::string sweep_bed_text(const SweepConfig& c) {
   char b[512];
   if (c.simulator == SweepSimulator::kTuring) {
     std::snprintf(b, sizeof b,
-                  "linear reaction-diffusion model (paper Eq. 4), Dp = %g, Dc = %g, grid %dx%dx%d, dx = %g, "
+                  "linear reaction-diffusion model (paper Eq. 4), Dp = %g, Dc = %g, grid %dx%dx%d, dx = %s, "
                   "exact solver, t_end = %g model time units",
                   c.turing.parameters.Dp, c.turing.parameters.Dc, c.turing.grid.nx, c.turing.grid.ny,
-                  c.turing.grid.nz, c.turing.grid.dx, c.turing.run.t_end);
+                  c.turing.grid.nz,
+                  c.turing.grid.dx == 0
+                      ? ("resolved (" + format_number(c.turing.cells_per_wavelength) +
+                         " cells per fastest wavelength at every point)").c_str()
+                      : format_number(c.turing.grid.dx).c_str(),
+                  c.turing.run.t_end);
     return b;
   }
   const auto& d = c.dem;
@@ -145,6 +150,7 @@ void run_turing_point(const SweepConfig& c, std::size_t i, std::size_t ix, std::
   o.seed = point_seed(c, i);
   o.output = {pdir, true};
   o.map = false;
+  o.scan_n = 0;  // no wavelength scan per point
   o.solver = TuringSolver::kExact;
   if (o.parameters.B < 0) {
     // Outside the model (B is a rate >= 0): a finished point without a rate,
@@ -153,8 +159,8 @@ void run_turing_point(const SweepConfig& c, std::size_t i, std::size_t ix, std::
     io::write_json(pdir / "summary.json",
                    io::Json{{"status", "outside the model: B = A - (A - B) < 0"},
                             {"parameters", {{"A", o.parameters.A}, {"B", o.parameters.B}}},
-                            {"rate_log10", nullptr},
-                            {"rate_dispersion", nullptr},
+                            {"rate_fit_log10_per_unit", nullptr},
+                            {"rate_dispersion_ln_per_unit", nullptr},
                             {"onset", nullptr}});
     return;
   }

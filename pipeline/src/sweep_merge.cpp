@@ -28,17 +28,6 @@ struct Merged {
   std::size_t with_rate = 0, done_count = 0;
 };
 
-// Standard error of a least-squares slope from the RMS residual of n
-// equally spaced points over [t0, t1]: rms / sqrt(Σ(t − t̄)²),
-// Σ(t − t̄)² = n (n² − 1) Δ² / 12 (the Turing fit reports rms and window).
-double slope_stderr(double rms, double t0, double t1, double t_end, int n_out) {
-  const double delta = t_end / n_out;
-  const double n = std::floor((t1 - t0) / delta + 0.5) + 1;
-  if (!(n > 2) || !(delta > 0) || !std::isfinite(rms)) return std::nan("");
-  return rms / std::sqrt(n * (n * n - 1) * delta * delta / 12.0);
-}
-
-
 }  // namespace
 
 io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext& ctx) {
@@ -65,16 +54,12 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
       m.rate[i] = num(j, "rate_log10_per_s");
       m.stderr_[i] = num(j, "rate_log10_stderr_per_s");
     } else {
-      m.rate[i] = num(j, "rate_log10");
-      m.disp_ln[i] = num(j, "rate_dispersion");
+      // The run's fitted rate (after the transient, run-length independent)
+      // and its standard error; the dispersion rate is the prediction.
+      m.rate[i] = num(j, "rate_fit_log10_per_unit");
+      m.stderr_[i] = num(j, "rate_fit_log10_stderr_per_unit");
+      m.disp_ln[i] = num(j, "rate_dispersion_ln_per_unit");
       m.onset[i] = j.contains("onset") && j["onset"].is_boolean() && j["onset"].get<bool>();
-      if (j.contains("fit") && j["fit"].is_object() && std::isfinite(m.rate[i])) {
-        const io::Json& f = j["fit"];
-        const auto w = f.contains("window") ? f["window"] : io::Json::array();
-        if (w.is_array() && w.size() == 2 && w[0].is_number() && w[1].is_number())
-          m.stderr_[i] = slope_stderr(num(f, "rms_log10"), w[0].get<double>(), w[1].get<double>(),
-                                      c.turing.run.t_end, c.turing.run.n_out);
-      }
     }
     if (std::isfinite(m.rate[i])) ++m.with_rate;
   }
@@ -105,13 +90,15 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
     } else {
       std::vector<double> disp_log10(n);
       for (std::size_t i = 0; i < n; ++i) disp_log10[i] = m.disp_ln[i] / constants::ln10;
-      put("rate_log10", m.rate, "decades/model time unit",
-          "fitted slope of log10 mean|C| over its longest linear region (NaN: none or B < 0)");
-      put("rate_log10_stderr", m.stderr_, "decades/model time unit",
-          "standard error of rate_log10 (from the fit's RMS residual and window)");
-      put("rate_ln", rate_ln, "1/model time unit", "rate_log10 * ln 10");
-      put("rate_dispersion_ln", m.disp_ln, "1/model time unit", "largest Re eigenvalue of the discrete operator");
-      put("rate_dispersion_log10", disp_log10, "decades/model time unit", "rate_dispersion_ln / ln 10");
+      put("rate_fit_log10_per_unit", m.rate, "decades/model time unit",
+          "asymptotic rate of log10 mean|C| fitted after the transient (NaN: run too short or B < 0)");
+      put("rate_fit_log10_stderr_per_unit", m.stderr_, "decades/model time unit",
+          "standard error of rate_fit_log10_per_unit");
+      put("rate_fit_ln_per_unit", rate_ln, "1/model time unit", "rate_fit_log10_per_unit * ln 10");
+      put("rate_dispersion_ln_per_unit", m.disp_ln, "1/model time unit",
+          "largest Re eigenvalue of the discrete operator");
+      put("rate_dispersion_log10_per_unit", disp_log10, "decades/model time unit",
+          "rate_dispersion_ln_per_unit / ln 10: the model's prediction (compare uses it)");
       w.write("onset", std::span<const std::uint8_t>(m.onset), {m.ny, m.nx},
               {"1", "paper's onset predicate A*Dc - B*Dp > 0 or A > B (0 = violet no-growth region)"});
       names.push_back("onset");
@@ -129,6 +116,7 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
     w.set_attr("/", "x_axis", xs);
     w.set_attr("/", "y_axis", ys);
     w.set_attr("/", "time_unit", tu);
+    if (!dem) w.set_attr("/", "prediction", std::string("rate_dispersion_log10_per_unit"));
     w.set_attr("/", "bed", bed);
     w.set_attr("/", "layout", std::string("2-D datasets are [") + ys + "][" + xs + "], " + xs + " fastest");
     w.set_attr("/", "points", static_cast<std::int64_t>(n));
@@ -148,7 +136,11 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
   p.cb_label = dem ? "rate [decades of q-bar per s]" : "rate [decades of mean|C| per model time unit]";
   p.x = c.x.values;
   p.y = c.y.values;
-  p.values = m.rate;
+  // Turing: the prediction (dispersion rate); DEM: the fitted rate.
+  std::vector<double> shown = m.rate;
+  if (!dem)
+    for (std::size_t i = 0; i < n; ++i) shown[i] = m.disp_ln[i] / constants::ln10;
+  p.values = shown;
   p.no_data.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) p.no_data[i] = !m.done[i];
   if (!dem) {

@@ -20,27 +20,54 @@ std::string fmt(double v) {
 }
 }  // namespace
 
-void plot_turing_growth(const std::filesystem::path& png, const turing::RunResult& r,
-                        const fit::GrowthRate& fit, double rate_dispersion_ln,
-                        const turing::Series* exact, const std::string& title) {
+void plot_turing_growth(const std::filesystem::path& png, const turing::RunResult& r, const AsymptoticRate& fit,
+                        const fit::GrowthRate& lin, double rate_dispersion_ln, const turing::Series* exact,
+                        const std::string& title) {
   const turing::Series& s = r.series;
   std::ostringstream gp;
   gp << io::datablock("d", {s.t, s.mean_abs_C, s.mean_abs_P});
   if (exact) gp << io::datablock("x", {exact->t, exact->mean_abs_C});
   gp << "set title \"" << title << "\"\n"
      << "set xlabel 'time [model time units]'\nset ylabel 'mean |C|, mean |P|  [arb.]'\n"
-     << "set logscale y\nset format y '10^{%L}'\nset grid\nset key bottom right box opaque\n"
+     << "set logscale y\nset format y '10^{%L}'\nset grid\nset key top left box opaque\n"
      << "set samples 800\n";
+  if (fit.t_transient > 0)
+    gp << "set arrow 1 from " << fit.t_transient << ", graph 0 to " << fit.t_transient
+       << ", graph 1 nohead dt 2 lc rgb '#555555'\nset label 1 'transient over' at " << fit.t_transient
+       << ", graph 0.95 offset 0.5,0\n";
   gp << "plot $d using 1:2 with lines lw 2.5 lc rgb '#b2182b' title '" << r.solver << ": mean |C|'"
      << ", $d using 1:3 with lines lw 1.5 dt 3 lc rgb '#7f7f7f' title 'mean |P|'";
   if (exact) gp << ", $x using 1:2 with lines lw 1.5 dt 2 lc rgb 'black' title 'exact: mean |C|'";
   if (fit.found) {
-    gp << ", (x >= " << fit.t_begin << " && x <= " << fit.t_end << ") ? 10**(" << fit.intercept_log10
-       << " + " << fit.rate_log10 << "*x) : 1/0 with lines lw 6 lc rgb '#1b9e77' title sprintf('fit of the linear region: %.4g decades/time (ln: %.4g), dispersion %.4g', "
-       << fit.rate_log10 << "," << fit.rate_ln << "," << rate_dispersion_ln << ")";
+    gp << ", (x >= " << fit.t_begin << " && x <= " << fit.t_end << ") ? 10**(" << fit.intercept_log10 << " + "
+       << fit.rate_log10 << "*x - " << fit.nu << "*log10(x)) : 1/0 with lines lw 6 lc rgb '#1b9e77' title "
+       << "sprintf('fit a + r t - nu log10 t after the transient: r = %.4g +- %.2g decades/time, dispersion %.4g', "
+       << fit.rate_log10 << "," << fit.rate_log10_stderr << "," << rate_dispersion_ln / 2.302585092994046 << ")";
   }
+  if (lin.found)
+    gp << ", (x >= " << lin.t_begin << " && x <= " << lin.t_end << ") ? 10**(" << lin.intercept_log10 << " + "
+       << lin.rate_log10 << "*x) : 1/0 with lines lw 1.5 dt 4 lc rgb '#7570b3' title "
+       << "sprintf('longest straight part (paper Fig. 6c rule): %.4g decades/time', " << lin.rate_log10 << ")";
   gp << "\n";
   io::render_png(gp.str(), png);
+}
+
+void plot_turing_wavelength(const std::filesystem::path& png, const std::vector<double>& A,
+                            const std::vector<double>& measured, const std::vector<double>& predicted_grid,
+                            const std::vector<double>& predicted_continuum, double dx, double A_run,
+                            const std::string& title) {
+  std::ostringstream gp;
+  gp << io::datablock("w", {A, measured, predicted_grid, predicted_continuum});
+  gp << "set title \"" << title << "\" noenhanced\n"
+     << "set xlabel 'A [1/model time unit]'\nset ylabel 'wavelength [length]'\nset grid\n"
+     << "set key top right box opaque\nset format x '%g'\n"
+     << "set arrow 1 from " << A_run << ", graph 0 to " << A_run << ", graph 1 nohead dt 3 lc rgb '#999999'\n"
+     << "set label 1 'this run' at " << A_run << ", graph 0.05 offset 0.5,0\n"
+     << "plot $w using 1:4 with lines lw 2 lc rgb 'black' title 'dispersion: continuum fastest 2 pi/kappa*'"
+     << ", $w using 1:3 with linespoints lw 1.5 dt 2 pt 6 lc rgb '#2166ac' title 'dispersion: fastest grid mode'"
+     << ", $w using 1:2 with points pt 7 ps 1.6 lc rgb '#b2182b' title 'measured on the pattern (power-weighted kappa)'"
+     << ", " << 4 * dx << " with lines dt 4 lc rgb '#555555' title 'resolution limit: 4 cells'\n";
+  io::render_png(gp.str(), png, io::PlotSize{950, 650});
 }
 
 void plot_turing_pattern(const std::filesystem::path& png, const turing::Grid& g,

@@ -4,7 +4,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 add_library(selfcharge_turing STATIC
-  src/model.cpp src/dispersion.cpp src/solvers.cpp src/transient.cpp src/rate_map.cpp)
+  src/model.cpp src/dispersion.cpp src/solvers.cpp src/transient.cpp src/rate_map.cpp
+  src/pattern.cpp)
 target_include_directories(selfcharge_turing PUBLIC include)
 target_link_libraries(selfcharge_turing PUBLIC selfcharge_core
                                         PRIVATE PkgConfig::FFTW3 selfcharge_warnings)

@@ -40,9 +40,9 @@ check(float(t.mean_abs_C.sel(time=0.0)) == float(t.mean_abs_C.values[0]), "mean_
 sn = opened(os.path.join(tu, "turing.h5"), "snapshots")
 check(sn.C.dims == ("time", "x", "y", "z"), f"snapshots/C dims {sn.C.dims}")
 m = opened(os.path.join(tu, "rate_map.h5"))
-check(m.rate_dispersion_ln.dims == ("A_minus_B", "A"), f"rate map dims {m.rate_dispersion_ln.dims}")
-v = m.rate_dispersion_ln.sel(A=m.A.values[-1], A_minus_B=m.A_minus_B.values[0])
-check(float(v) == float(m.rate_dispersion_ln.values[0, -1]), "rate_map.sel(A=..., A_minus_B=...)")
+check(m.rate_dispersion_ln_per_unit.dims == ("A_minus_B", "A"), f"rate map dims {m.rate_dispersion_ln_per_unit.dims}")
+v = m.rate_dispersion_ln_per_unit.sel(A=m.A.values[-1], A_minus_B=m.A_minus_B.values[0])
+check(float(v) == float(m.rate_dispersion_ln_per_unit.values[0, -1]), "rate_map.sel(A=..., A_minus_B=...)")
 
 d = opened(os.path.join(de, "dem.h5"), "timeseries")
 check(d.kinetic_energy_J.dims == ("time_s",), f"dem timeseries dims {d.kinetic_energy_J.dims}")

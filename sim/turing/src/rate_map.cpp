@@ -8,6 +8,7 @@
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/progress.hpp"
 #include "selfcharge/turing/dispersion.hpp"
+#include "selfcharge/turing/pattern.hpp"
 
 namespace selfcharge::turing {
 
@@ -24,6 +25,8 @@ bool RateMapOptions::IsValid(std::string* error) const {
     return fail("{map_A} and {map_AmB} need 1..1000 points per axis");
   if (n_A == 1 && A_min != A_max) return fail("{map_A}: 1 point needs LO == HI");
   if (n_AmB == 1 && AmB_min != AmB_max) return fail("{map_AmB}: 1 point needs LO == HI");
+  if (!std::isfinite(cells_per_wavelength) || cells_per_wavelength < 0)
+    return fail("{cells_per_wavelength} must be >= 0 (0: the grid's dx at every point)");
   std::string e;
   if (fit_runs && !run.IsValid(&e)) return fail(e);
   return true;
@@ -53,6 +56,10 @@ RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
   m.onset.assign(n, 0);
   m.onset_discrete.assign(n, 0);
   m.rate_fit_log10.assign(n, nan);
+  m.rate_fit_log10_stderr.assign(n, nan);
+  m.dx.assign(n, nan);
+  // The initial field is per cell, so it does not depend on dx: every point
+  // starts from the same P, C.
   Fields init;
   if (o.fit_runs) init = random_initial_fields(g, o.seed);
   Progress prog("turing rate map", n, "points", o.run.quiet);
@@ -63,7 +70,10 @@ RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
       p.A = m.A[i];
       p.B = m.A[i] - m.AmB[j];
       if (p.B < 0) continue;  // outside the model's parameter range
-      const Dispersion d = dispersion(p, g);
+      Grid gp = g;
+      if (o.cells_per_wavelength > 0) gp.dx = resolved_dx(p, o.cells_per_wavelength, g.dx);
+      m.dx[k] = gp.dx;
+      const Dispersion d = dispersion(p, gp);
       m.rate_dispersion_ln[k] = d.rate;
       m.rate_nontrivial_ln[k] = d.rate_nontrivial;
       m.rate_dispersion_log10[k] = d.rate / constants::ln10;
@@ -73,8 +83,10 @@ RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
         RunOptions ro = o.run;
         ro.quiet = true;
         ro.snapshot_times = {ro.t_end};
-        const RunResult r = run_exact(p, g, init, ro);
-        m.rate_fit_log10[k] = series_rate(r.series);
+        const RunResult r = run_exact(p, gp, init, ro);
+        const SeriesRateValue v = series_rate(p, gp, r.series);
+        m.rate_fit_log10[k] = v.rate_log10;
+        m.rate_fit_log10_stderr[k] = v.rate_log10_stderr;
       }
       prog.update(k + 1);
     }

@@ -30,6 +30,10 @@ struct RateMapOptions {
   bool fit_runs = false;
   RunOptions run;  // t_end, n_out of those runs
   std::uint64_t seed = 1;
+  // Grid spacing per point: > 0 puts this many cells across each point's
+  // continuum fastest wavelength (resolved_dx, pattern.hpp; the grid's dx
+  // where there is none); 0 keeps the grid's dx at every point.
+  double cells_per_wavelength = 0;
   bool IsValid(std::string* error) const;
 };
 
@@ -41,13 +45,19 @@ struct RateMap {
   std::vector<double> rate_dispersion_log10;
   std::vector<std::uint8_t> onset;          // onset_predicate (1 grows, 0 the violet region)
   std::vector<std::uint8_t> onset_discrete;
-  std::vector<double> rate_fit_log10;       // NaN unless fit_runs and a linear region was found
+  std::vector<double> rate_fit_log10;       // NaN unless fit_runs and the run gave a rate
+  std::vector<double> rate_fit_log10_stderr;
+  std::vector<double> dx;                   // grid spacing used at each point
 };
 
-// The growth rate of a run's series in decades per time unit (NaN: none
-// found). The simulator does not fit: the caller passes the fit (the turing
-// pipeline passes fit::fit_growth_rate of log10 C̄).
-using SeriesRate = std::function<double(const Series&)>;
+// The growth rate of a run's series in decades per time unit and its
+// standard error (NaN: none). The simulator does not fit: the caller passes
+// the fit (the turing pipeline passes its run-length-independent fit of
+// log10 C̄), given the point's parameters and grid.
+struct SeriesRateValue {
+  double rate_log10 = 0, rate_log10_stderr = 0;
+};
+using SeriesRate = std::function<SeriesRateValue(const Parameters&, const Grid&, const Series&)>;
 
 // Throws InputError when o.fit_runs is set and `series_rate` is empty.
 RateMap rate_map(const Parameters& base, const Grid& g, const RateMapOptions& o,
