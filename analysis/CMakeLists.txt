@@ -4,7 +4,7 @@
 # files, no JSON: pipeline/ writes them; bench/, studies/ and tests/ use the
 # same public headers.
 add_library(selfcharge_analysis STATIC
-  src/charge_observables.cpp src/spectrum.cpp src/bed_frame.cpp src/charging.cpp)
+  src/charge_observables.cpp src/spectrum.cpp src/bed_frame.cpp src/charging.cpp src/stop_rule.cpp)
 target_include_directories(selfcharge_analysis PUBLIC include)
 target_link_libraries(selfcharge_analysis
   PUBLIC selfcharge_core selfcharge_dem selfcharge_fit

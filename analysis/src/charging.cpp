@@ -35,6 +35,8 @@ double log_slope(std::span<const double> t, std::span<const double> y) {
   return stt > 0 ? sty / stt : nan();
 }
 
+}  // namespace
+
 // The linear region that changes log10 q̄ most, not the longest: a bed that
 // charges up does so in a short steep phase, then drifts slowly and
 // straight (measured on the paper's bed, docs/dem.md: the longest rule took
@@ -66,8 +68,6 @@ ChargeGrowth fit_charge_growth(const std::vector<double>& t, const std::vector<d
   }
   return cg;
 }
-
-}  // namespace
 
 TouchDecomposition touch_decomposition(std::span<const dem::Sample> samples, double t_begin, double t_end,
                                        double rate_log10_per_s, std::size_t grains) {

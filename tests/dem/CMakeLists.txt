@@ -43,3 +43,11 @@ add_test(NAME DemScripts.PaperReferenceMeasuresKnownRunsAndSaysWhatIsNotMeasured
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/paper_reference_test.py)
 set_tests_properties(DemScripts.PaperReferenceMeasuresKnownRunsAndSaysWhatIsNotMeasured PROPERTIES
   ENVIRONMENT "PAPER_REFERENCE_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/paper_reference.py" TIMEOUT 120)
+
+# [run] stop_when = "rate_known": a real run ends itself, says why, and resumes to the same stop.
+if(TARGET selfcharge)
+  add_test(NAME DemCli.RateKnownRunStopsItselfAndResumesToTheSameStop
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/stop_rule_cli_test.py)
+  set_tests_properties(DemCli.RateKnownRunStopsItselfAndResumesToTheSameStop PROPERTIES
+    ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
+endif()

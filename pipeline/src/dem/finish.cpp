@@ -74,6 +74,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
   const std::filesystem::path& dir = dir_;
   flush_samples();
   io::Json summary = dem_summary(run);
+  summary["stopped_because"] = stopped_because_;
   // Frame phases from the settling end (frames reloaded on resume carry no phase).
   for (auto& f : frame_obs_) f.phase = f.t_s > run.settle().end_s ? 1 : 0;
   analysis::ChargingAnalysis charging;

@@ -5,6 +5,9 @@
 #include <cstdio>
 
 #include "output.hpp"
+#include <cmath>
+
+#include "selfcharge/analysis/stop_rule.hpp"
 #include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/core/format.hpp"
@@ -84,10 +87,37 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   Progress progress("dem", run->total_steps(), "steps", ctx.quiet);
   progress.resume_from(run->sim().step());
   // SIGINT/SIGTERM (core/interrupt.hpp): stop between steps at a checkpoint.
-  run->set_stop_check([] { return interrupt_signal() != 0; });
+  // stop_when = rate_known: the rule is judged at every stop_check_interval_s
+  // of agitation (at the first check after each boundary: the same step in a
+  // resumed run as in an uninterrupted one, on the same samples).
+  const bool rule_on = cfg.run.stop_when == dem::StopWhen::kRateKnown && run->charging_on();
+  analysis::RateKnownRule rule;
+  rule.rate_rel = cfg.run.stop_rate_rel;
+  rule.flat_s = cfg.run.stop_flat_s;
+  rule.flat_decades = cfg.run.stop_flat_decades;
+  rule.decay_decades = cfg.run.stop_decay_decades;
+  std::string stopped_because;
+  std::int64_t last_check = -1;
+  run->set_stop_check([&] {
+    if (interrupt_signal() != 0) return true;
+    if (!rule_on || run->phase() != dem::Phase::kAgitation) return false;
+    const double ta = run->sim().time_s() - run->settle().end_s;
+    const auto k = static_cast<std::int64_t>(std::floor(ta / cfg.run.stop_check_interval_s));
+    if (k <= last_check) return false;
+    last_check = k;
+    if (k < 1) return false;
+    const analysis::StopDecision d = analysis::rate_known(writer->samples(), rule);
+    if (d.stop) stopped_because = "rate_known: " + d.reason;
+    return d.stop;
+  });
   bool done = false;
   try {
     done = run->advance(o.max_steps, writer.get(), &progress);
+    if (!done && !stopped_because.empty() && interrupt_signal() == 0) {
+      run->end_now(writer.get());
+      writer->set_stopped_because(stopped_because);
+      done = true;
+    }
   } catch (const RuntimeError& e) {
     progress.finish();
     // A runtime failure (the overlap guard, a diverging step) keeps the last

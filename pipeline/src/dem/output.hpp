@@ -37,6 +37,8 @@ class DemOutput : public dem::RunObserver {
   io::Json finish(const dem::DemRun& run, const JobContext& ctx);
 
   const std::vector<dem::Sample>& samples() const { return samples_; }
+  // summary.json "stopped_because": why the run ended (default "t_end_s").
+  void set_stopped_because(std::string why) { stopped_because_ = std::move(why); }
 
  private:
   void create_stream();
@@ -49,7 +51,8 @@ class DemOutput : public dem::RunObserver {
   std::size_t samples_written_ = 0;
   std::vector<double> frame_t_s_;     // frame times, for the XDMF index
   std::size_t slices_ = 0;
-  std::vector<analysis::FrameObservables> frame_obs_;  // per-frame observables (small: per slice, not per grain)
+  std::vector<analysis::FrameObservables> frame_obs_;
+  std::string stopped_because_ = "t_end_s";  // per-frame observables (small: per slice, not per grain)
 };
 
 

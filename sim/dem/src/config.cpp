@@ -126,6 +126,16 @@ bool RunOptions::IsValid(std::string* error) const {
     return fail(error, "[run] kick_speed_m_s must be >= 0 (got " + num(kick_speed_m_s) + ")");
   if (!(std::isfinite(overlap_guard_rel) && overlap_guard_rel > 0 && overlap_guard_rel < 1))
     return fail(error, "[run] overlap_guard_rel must be in (0, 1) (got " + num(overlap_guard_rel) + ")");
+  if (!(std::isfinite(stop_rate_rel) && stop_rate_rel > 0))
+    return fail(error, "[run] stop_rate_rel must be > 0 (got " + num(stop_rate_rel) + ")");
+  if (!(std::isfinite(stop_flat_s) && stop_flat_s > 0))
+    return fail(error, "[run] stop_flat_s must be > 0 (got " + num(stop_flat_s) + ")");
+  if (!(std::isfinite(stop_flat_decades) && stop_flat_decades > 0))
+    return fail(error, "[run] stop_flat_decades must be > 0 (got " + num(stop_flat_decades) + ")");
+  if (!(std::isfinite(stop_decay_decades) && stop_decay_decades > 0))
+    return fail(error, "[run] stop_decay_decades must be > 0 (got " + num(stop_decay_decades) + ")");
+  if (!(std::isfinite(stop_check_interval_s) && stop_check_interval_s > 0))
+    return fail(error, "[run] stop_check_interval_s must be > 0 (got " + num(stop_check_interval_s) + ")");
   return true;
 }
 
@@ -150,6 +160,14 @@ const char* to_string(DomainRadius r) {
   switch (r) {
     case DomainRadius::kMeanTruncated: return "mean_truncated";
     case DomainRadius::kScaledPerGrain: return "scaled_per_grain";
+  }
+  return "?";
+}
+
+const char* to_string(StopWhen s) {
+  switch (s) {
+    case StopWhen::kEnd: return "t_end";
+    case StopWhen::kRateKnown: return "rate_known";
   }
   return "?";
 }

@@ -185,6 +185,12 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("kick_factor", c.run.kick_factor);
     t.number("kick_speed_m_s", c.run.kick_speed_m_s);
     t.number("overlap_guard_rel", c.run.overlap_guard_rel);
+    t.choice("stop_when", c.run.stop_when, {StopWhen::kEnd, StopWhen::kRateKnown});
+    t.number("stop_rate_rel", c.run.stop_rate_rel);
+    t.number("stop_flat_s", c.run.stop_flat_s);
+    t.number("stop_flat_decades", c.run.stop_flat_decades);
+    t.number("stop_decay_decades", c.run.stop_decay_decades);
+    t.number("stop_check_interval_s", c.run.stop_check_interval_s);
     t.finish();
   }
   {

@@ -185,6 +185,18 @@ void DemRun::start(RunObserver* observer) {
   observer->on_frame(*this);
 }
 
+void DemRun::end_now(RunObserver* observer) {
+  if (phase_ == Phase::kDone) return;
+  phase_ = Phase::kDone;
+  if (!observer) return;
+  observer->on_phase(*this, phase_);
+  // advance() has already reported this step's sample or frame when it is
+  // one of their steps.
+  const std::uint64_t st = sim_->step();
+  if (st % sample_every_ != 0) observer->on_sample(*this, current_sample());
+  if (st % snapshot_every_ != 0) observer->on_frame(*this);
+}
+
 bool DemRun::advance(std::uint64_t max_steps, RunObserver* observer, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const DemConfig& c = sim_->config();

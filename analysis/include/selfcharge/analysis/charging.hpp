@@ -73,6 +73,10 @@ struct ChargingAnalysis {
 ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::span<const FrameObservables> frames,
                                   double sample_interval_s, double gravity_m_s2, double slice_m, std::size_t grains);
 
+// The growth rate of log10 q̄ (ly) over t: the linear region that changes it
+// most, or the whole window when no region passes (fallback).
+ChargeGrowth fit_charge_growth(const std::vector<double>& t, const std::vector<double>& ly);
+
 // The decomposition over [t_begin, t_end] of the samples (agitation only).
 TouchDecomposition touch_decomposition(std::span<const dem::Sample> samples, double t_begin, double t_end,
                                        double rate_log10_per_s, std::size_t grains);

@@ -127,6 +127,9 @@ const char* to_string(KickMode m);
 // The reading named s (to_string's names); false for an unknown name.
 bool kick_mode_from_string(std::string_view s, KickMode& m);
 
+enum class StopWhen { kEnd, kRateKnown };
+const char* to_string(StopWhen s);
+
 struct RunOptions {
   bool settle = true;    // settling phase without kicks first
   bool kick = true;      // the bottom wall kicks after settling
@@ -170,6 +173,20 @@ struct RunOptions {
   // law and the dt choice assume small overlaps; the overlaps seen: docs/dem.md,
   // "The model and the readings taken", Overlap guard).
   double overlap_guard_rel = 0.25;
+  // When a charging run ends. kEnd: at t_end_s. kRateKnown: as soon as the
+  // quantity the run is for is measured (t_end_s stays the cap): the growth
+  // of log10 q̄ fitted with a 95% half-width <= stop_rate_rel of the rate and
+  // followed by stop_flat_s of saturation (q̄ changing by <= stop_flat_decades
+  // over it), or a decay measured to that precision or by stop_decay_decades,
+  // or q̄ flat over 2 stop_flat_s without a growth region. Checked every
+  // stop_check_interval_s of agitation (docs/dem.md, "Runs that stop when
+  // their rate is known").
+  StopWhen stop_when = StopWhen::kEnd;
+  double stop_rate_rel = 0.1;
+  double stop_flat_s = 0.2;
+  double stop_flat_decades = 0.1;
+  double stop_decay_decades = 1.0;
+  double stop_check_interval_s = 0.05;
   bool IsValid(std::string* error) const;
 };
 

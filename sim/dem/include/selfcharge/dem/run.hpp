@@ -111,6 +111,10 @@ class DemRun {
   // Checked every 64 steps; when it returns true, advance() stops there as at
   // max_steps (a continuation point for the observer) and returns false.
   void set_stop_check(std::function<bool()> stop) { stop_ = std::move(stop); }
+  // Ends the run here, before t_end_s, as a run reaching it ends: the phase
+  // becomes done and `observer` gets the final sample and frame (a run that
+  // has measured what it is for: RunOptions::stop_when).
+  void end_now(RunObserver* observer);
 
   RunCheckpoint checkpoint_state() const;
 
