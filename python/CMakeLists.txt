@@ -13,6 +13,7 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+set(SELFCHARGE_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "the interpreter the module is built for")
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.10 CONFIG REQUIRED)
 
@@ -22,12 +23,8 @@ set(_pkg ${CMAKE_BINARY_DIR}/python/selfcharge)
 set_target_properties(_selfcharge PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 
 file(GLOB SELFCHARGE_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/selfcharge/*.py)
-add_custom_command(TARGET _selfcharge POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${_pkg}
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${SELFCHARGE_PY_SOURCES} ${_pkg}
-  COMMENT "python package in ${_pkg}")
-# The .py files are also a dependency of the default target, so editing one
-# refreshes the build tree's package.
+# The .py files are copied beside the extension (editing one refreshes the
+# build tree's package).
 add_custom_target(selfcharge_python_sources ALL
   COMMAND ${CMAKE_COMMAND} -E make_directory ${_pkg}
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${SELFCHARGE_PY_SOURCES} ${_pkg}

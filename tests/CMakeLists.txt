@@ -10,7 +10,7 @@ function(selfcharge_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(suite core io imaging fit turing dem analysis pipeline compare cli hardening viewers install determinism)
+foreach(suite core io imaging fit turing dem analysis pipeline compare cli hardening viewers install determinism python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

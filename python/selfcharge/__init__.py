@@ -141,7 +141,6 @@ class TuringResult:
     def __init__(self, d, out):
         self.summary = _json.loads(d["summary"])
         self.rate_log10 = d["rate_log10"]
-        self.rate_ln = self.summary.get("rate_ln")
         self.rate_dispersion_ln = d["rate_dispersion_ln"]
         self.onset = d["onset"]
         self.out = out
@@ -258,16 +257,18 @@ def fit(t, h, h_err=None, *, no_weights=False, loss="squared", loss_scale=1.0, p
     return FitResult(_json.loads(d["fit"]), d["residuals"], d["report"])
 
 
-def turing(*, out, force=False, A=0.0005, B=0.0006, Dp=1e-05, Dc=4e-05, nx=20, ny=20, nz=10, dx=1.0,
-           z_boundary="cell", solver="exact", dt=0.5, allow_unstable=False, t_end=100000.0, n_out=200,
+def turing(*, out, force=False, A=0.0005, B=0.0006, Dp=1e-05, Dc=4e-05, nx=20, ny=20, nz=10, dx="auto",
+           cells_per_wavelength=8.0, transient_ratio=0.01, agreement_z=1.96, scan_A="auto", z_boundary="cell", solver="exact", dt=0.5, allow_unstable=False, t_end=100000.0, n_out=200,
            snapshots=None, seed=1, amplitude=0.025, fit_tol=0.02, fit_min_change=0.2, transient_A=2.25,
            transient_B=6.25, transient_t_end=3.0, map=False, map_A="0:0.001:11", map_AmB="-0.001:0:11",
            map_fit=False, map_t_end=0.0, quiet=False, progress=None):
     """`selfcharge turing --out DIR`: one run of the paper's Eq. 4 model, its
     growth rate, dispersion relation and transient, optionally the rate map
-    (map=True; map_A, map_AmB "LO:HI:N" or (lo, hi, n))."""
+    (map=True; map_A, map_AmB "LO:HI:N" or (lo, hi, n)). dx takes "auto"
+    or a number, scan_A "auto", "off" or LO:HI:N."""
     opts = dict(locals())
     opts.pop("progress")
+    opts["dx"] = str(dx)
     opts["out"] = _os.fspath(out)
     if snapshots is None:
         opts.pop("snapshots")

@@ -71,7 +71,8 @@ const Names kTuringNames = {
     {"t_end", "t_end"}, {"n_out", "n_out"}, {"amplitude", "amplitude"}, {"seed", "seed"},
     {"tolerance_log10", "fit_tol"}, {"min_change_log10", "fit_min_change"}, {"transient.A", "transient_A"},
     {"transient.B", "transient_B"}, {"transient.t_end", "transient_t_end"}, {"map_A", "map_A"},
-    {"map_AmB", "map_AmB"}, {"map_fit", "map_fit"}};
+    {"map_AmB", "map_AmB"}, {"map_fit", "map_fit"}, {"cells_per_wavelength", "cells_per_wavelength"},
+    {"transient_energy_ratio", "transient_ratio"}, {"agreement_z", "agreement_z"}, {"scan_A", "scan_A"}};
 
 const Names kDemNames = {{"config", "config"}, {"resume", "resume"}, {"threads", "threads"},
                          {"max_steps", "max_steps"}};
@@ -463,7 +464,26 @@ py::dict py_turing(const py::dict& d, py::object progress) {
     get(d, "nx", o.grid.nx);
     get(d, "ny", o.grid.ny);
     get(d, "nz", o.grid.nz);
-    get(d, "dx", o.grid.dx);
+    const std::string dx = get_str(d, "dx", "auto");
+    if (dx == "auto") {
+      o.grid.dx = 0;  // resolved from the parameters (TuringOptions::grid)
+    } else {
+      std::size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(dx, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != dx.size() || !(v > 0)) throw InputError("{dx} must be 'auto' or a number > 0 (got '" + dx + "')");
+      o.grid.dx = v;
+    }
+    get(d, "cells_per_wavelength", o.cells_per_wavelength);
+    get(d, "transient_ratio", o.transient_energy_ratio);
+    get(d, "agreement_z", o.agreement_z);
+    const std::string scan_A = d.contains("scan_A") ? range_text(d["scan_A"]) : "auto";
+    if (scan_A == "off") o.scan_n = 0;
+    else if (scan_A != "auto") parse_range("scan_A", scan_A, &o.scan_A_min, &o.scan_A_max, &o.scan_n);
     o.grid.z_boundary = turing::z_boundary_from_string(get_str(d, "z_boundary", "cell"));
     o.solver = pipeline::turing_solver_from_string(get_str(d, "solver", "exact"));
     get(d, "dt", o.euler.dt);
