@@ -11,6 +11,9 @@ struct CompareArgs {
   pipeline::CompareOptions o;
   std::vector<std::string> measured, sims;
   double time_scale_s = 0;  // 0: none
+  std::vector<std::string> calibrate_on;
+  std::string correspondence = "paper";
+  std::string time_scale_from;
   OutOptions out;
 };
 
@@ -19,7 +22,10 @@ const FlagNames kFlags = {{"measured", "--measured"},
                           {"exponent_n", "--exponent-n"},
                           {"turing_time_scale_s", "--turing-time-scale-s"},
                           {"time_scale_source", "--time-scale-source"},
-                          {"z", "--z"}};
+                          {"z", "--z"},
+                          {"calibrate_on", "--calibrate-on"},
+                          {"calibrate_correspondence", "--calibrate-correspondence"},
+                          {"time_scale_from", "--turing-time-scale-from"}};
 
 void run(CompareArgs& a) {
   for (const std::string& m : a.measured) {
@@ -29,6 +35,9 @@ void run(CompareArgs& a) {
   }
   for (const std::string& s : a.sims) a.o.maps.emplace_back(s);
   if (a.time_scale_s != 0) a.o.conventions.turing_time_scale_s = a.time_scale_s;
+  for (const std::string& c : a.calibrate_on) a.o.calibrate_on.emplace_back(c);
+  a.o.correspondence = compare::correspondence_mode_from_string(a.correspondence);
+  a.o.time_scale_from = a.time_scale_from;
   a.o.output = {a.out.out, a.out.force};
   pipeline::run_compare(a.o, context());
 }
@@ -50,6 +59,14 @@ const RegisterCommand reg{"compare", 80, [](CLI::App& app) {
                   "seconds per Turing model time unit (default: none, Turing maps compared by onset side only)");
   sub->add_option("--time-scale-source", a->o.time_scale_source,
                   "where the Turing time scale comes from, in words (required with --turing-time-scale-s)");
+  sub->add_option("--calibrate-on", a->calibrate_on,
+                  "DEM rate_map.h5 or dem run directory (repeatable): calibrate the Turing time scale on their rates "
+                  "against the first Turing --sim map, and use it");
+  sub->add_option("--calibrate-correspondence", a->correspondence,
+                  "paper (A = 5e-4 chi_e, A - B = -1.1e-3 + 1e-3 eta, the paper's Fig. 5b, c pairs) or linear (fitted "
+                  "with tau)")->capture_default_str();
+  sub->add_option("--turing-time-scale-from", a->time_scale_from,
+                  "calibration.json of an earlier compare run: use its time scale");
   sub->add_option("--z", c.z, "half-width of a map point's interval in standard errors")->capture_default_str();
   sub->callback([a] { with_flag_names(kFlags, [&] { run(*a); }); });
 }};

@@ -4,6 +4,7 @@
 # consistent region and the iso-lines of the report. It computes; the compare
 # job in pipeline/ writes the report.
 add_library(selfcharge_compare STATIC
-  src/measurement.cpp src/rate_map.cpp src/consistency.cpp src/contour.cpp src/plots.cpp)
+  src/measurement.cpp src/rate_map.cpp src/consistency.cpp src/contour.cpp src/plots.cpp
+  src/calibrate.cpp)
 target_include_directories(selfcharge_compare PUBLIC include)
 target_link_libraries(selfcharge_compare PUBLIC selfcharge_core selfcharge_io PRIVATE selfcharge_warnings)

@@ -30,6 +30,9 @@ bool CompareOptions::IsValid(std::string* error) const {
   if (measured.empty()) return fail("{measured} is missing (an analyze output directory or a fit JSON)");
   if (maps.empty()) return fail("{sim} is missing (one or more rate_map.h5)");
   if (!conventions.IsValid(error)) return false;
+  const int scale_sources = conventions.has_time_scale() + !calibrate_on.empty() + !time_scale_from.empty();
+  if (scale_sources > 1)
+    return fail("give one Turing time scale: {turing_time_scale_s}, {calibrate_on} or {time_scale_from}");
   if (conventions.has_time_scale() && time_scale_source.empty())
     return fail("{time_scale_source} is needed with {turing_time_scale_s}: say where the time scale comes from");
   return true;
@@ -208,10 +211,48 @@ io::Json region_json(const RateMap& map, const Consistency& k) {
 
 // Stage 1: every input read (InputError before anything is written), every
 // map judged against every measurement.
-CompareResult judge(const CompareOptions& o) {
+// The time scale from a calibration (here or in an earlier run's
+// calibration.json) goes into the conventions every map is judged with.
+void calibrate(CompareOptions& o, CompareResult& res) {
+  if (!o.time_scale_from.empty()) {
+    if (!fs::is_regular_file(o.time_scale_from))
+      throw InputError("{time_scale_from} " + o.time_scale_from.string() + " does not exist (give a calibration.json)");
+    const io::Json j = io::read_json(o.time_scale_from);
+    if (!j.contains("tau_s") || !j["tau_s"].is_number() || !(j["tau_s"].get<double>() > 0))
+      throw InputError("{time_scale_from} " + o.time_scale_from.string() + " holds no positive tau_s (not a calibration)");
+    o.conventions.turing_time_scale_s = j["tau_s"].get<double>();
+    o.time_scale_source = "calibrated earlier (" + o.time_scale_from.string() + "): " + j.value("sentence", std::string());
+    return;
+  }
+  if (o.calibrate_on.empty()) return;
+  const RateMap* turing = nullptr;
+  for (const RateMap& m : res.maps)
+    if (m.simulator == "turing") {
+      turing = &m;
+      break;
+    }
+  if (!turing) throw InputError("{calibrate_on} needs a Turing map among {sim} to calibrate against");
+  std::vector<compare::DemPoint> pts;
+  for (const auto& p : o.calibrate_on) {
+    auto v = compare::read_dem_points(p);
+    pts.insert(pts.end(), v.begin(), v.end());
+  }
+  res.calibration = compare::calibrate_time_scale(pts, *turing, o.correspondence);
+  res.calibration_map = turing->source.string();
+  if (res.calibration->ok) {
+    o.conventions.turing_time_scale_s = res.calibration->tau_s;
+    std::string on;
+    for (const auto& p : o.calibrate_on) on += (on.empty() ? "" : ", ") + p.string();
+    o.time_scale_source = "calibrated on the DEM rates of " + on + " against " + res.calibration_map + ": " +
+                          res.calibration->sentence;
+  }
+}
+
+CompareResult judge(CompareOptions& o) {
   CompareResult res;
   for (const MeasuredInput& in : o.measured) res.measurements.push_back(compare::read_measurement(in.path, in.label));
   for (const auto& p : o.maps) res.maps.push_back(compare::read_rate_map(p));
+  calibrate(o, res);
   for (const RateMap& map : res.maps) {
     std::vector<Consistency> row;
     for (const Measurement& m : res.measurements)
@@ -301,6 +342,71 @@ io::Json map_json(const CompareResult& res, std::size_t k, const compare::Conven
   return mj;
 }
 
+io::Json calibration_json(const compare::Calibration& c, const std::string& map) {
+  io::Json pts = io::Json::array();
+  for (const auto& p : c.points)
+    pts.push_back({{"source", p.dem.source},
+                   {"chi_e", p.dem.chi_e},
+                   {"eta", p.dem.eta},
+                   {"rate_log10_per_s", p.dem.rate_log10_per_s},
+                   {"rate_log10_stderr_per_s", p.dem.rate_log10_stderr_per_s},
+                   {"A", p.A},
+                   {"A_minus_B", p.AmB},
+                   {"turing_rate_log10_per_unit", p.turing_rate_log10_per_unit},
+                   {"predicted_log10_per_s", p.predicted_log10_per_s},
+                   {"z", p.z},
+                   {"held_out_predicted_log10_per_s", p.held_out_predicted_log10_per_s},
+                   {"held_out_z", p.held_out_z}});
+  return {{"ok", c.ok},
+          {"status", c.status},
+          {"turing_map", map},
+          {"tau_s", c.ok ? io::Json(c.tau_s) : io::Json(nullptr)},
+          {"tau_stderr_s", c.ok ? io::Json(c.tau_stderr_s) : io::Json(nullptr)},
+          {"unit", "seconds per model time unit"},
+          {"correspondence",
+           {{"mode", compare::to_string(c.mode)},
+            {"A", {{"per_chi_e", c.correspondence.a_A}}},
+            {"A_minus_B", {{"at_eta_0", c.correspondence.b_0}, {"per_eta", c.correspondence.b_eta}}}}},
+          {"chi2", c.chi2},
+          {"dof", c.dof},
+          {"chi2_per_dof", c.chi2_per_dof},
+          {"fits", c.fits},
+          {"points_used", c.points_used},
+          {"points_outside_turing_map", c.points_outside},
+          {"held_out", {{"method", "leave-one-out"}, {"rms_z", c.held_out_rms_z}, {"median_rel_err", c.held_out_median_rel_err}}},
+          {"points", pts},
+          {"sentence", c.sentence}};
+}
+
+// DEM rates against the calibrated Turing prediction, y = x drawn.
+bool plot_calibration(const compare::Calibration& c, const fs::path& png) {
+  std::vector<double> x, y, e, hx;
+  for (const auto& p : c.points) {
+    if (!std::isfinite(p.predicted_log10_per_s)) continue;
+    x.push_back(p.predicted_log10_per_s);
+    y.push_back(p.dem.rate_log10_per_s);
+    e.push_back(p.dem.rate_log10_stderr_per_s);
+    hx.push_back(p.held_out_predicted_log10_per_s);
+  }
+  if (x.empty()) return false;
+  double lo = 0, hi = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (double v : {x[i], y[i] - e[i], y[i] + e[i], hx[i]})
+      if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  const double pad = 0.08 * (hi - lo + 1e-30);
+  std::ostringstream s;
+  s << io::datablock("c", {x, y, e, hx});
+  s << "set title " << quoted("DEM rates against the Turing map with tau = " + f4(c.tau_s) + " s/unit (chi2/dof = " +
+                              f4(c.chi2_per_dof) + ")") << " noenhanced\n"
+    << "set xlabel 'Turing prediction R(A, A - B)/tau [decades/s]'\nset ylabel 'DEM rate [decades/s]'\nset grid\n"
+    << "set xrange [" << lo - pad << ":" << hi + pad << "]\nset yrange [" << lo - pad << ":" << hi + pad << "]\n"
+    << "set size ratio -1\nset key top left box opaque noenhanced\n"
+    << "plot x with lines dt 2 lc rgb '#555555' title 'y = x', $c using 1:2:3 with yerrorbars pt 7 ps 1.3 lc rgb "
+       "'#b2182b' title 'fit to all points', $c using 4:2 with points pt 6 ps 1.6 lc rgb '#2166ac' title 'held out "
+       "(fit without the point)'\n";
+  return io::render_png(s.str(), png, {750, 700});
+}
+
 // Stage 3: summary.json (docs/contract.md keys first).
 io::Json summary_json(const CompareOptions& o, const CompareResult& res, const JobContext& ctx, ReportData& rd) {
   const compare::Conventions& c = o.conventions;
@@ -326,6 +432,7 @@ io::Json summary_json(const CompareOptions& o, const CompareResult& res, const J
   io::Json maps = io::Json::array();
   for (std::size_t k = 0; k < res.maps.size(); ++k) maps.push_back(map_json(res, k, c, rd));
   s["maps"] = maps;
+  if (res.calibration) s["calibration"] = calibration_json(*res.calibration, res.calibration_map);
   s["report"] = "report.html";
   s["report_md"] = "report.md";
   s["version"] = version_text();
@@ -335,24 +442,29 @@ io::Json summary_json(const CompareOptions& o, const CompareResult& res, const J
 
 }  // namespace
 
-CompareResult run_compare(const CompareOptions& o, const JobContext& ctx) {
+CompareResult run_compare(const CompareOptions& options, const JobContext& ctx) {
   std::string err;
-  if (!o.IsValid(&err)) throw InputError(err);
+  if (!options.IsValid(&err)) throw InputError(err);
+  CompareOptions o = options;  // the calibration fills in the time scale
   CompareResult res = judge(o);
   OutputDir out(o.output.out_dir, o.output.force);
   ReportData rd;
   rd.options = &o;
   rd.result = &res;
   draw_figures(o, res, out, rd);
+  if (res.calibration && plot_calibration(*res.calibration, out.file("calibration.png")))
+    rd.figures["calibration"] = "calibration.png";
   res.summary = summary_json(o, res, ctx, rd);
   rd.summary = &res.summary;
   write_text_atomic(out.file("report.md"), report_markdown(rd));
   write_text_atomic(out.file("report.html"), report_html(rd, out.path()));
+  if (res.calibration) io::write_json(out.file("calibration.json"), res.summary["calibration"]);
   io::write_json(out.file("summary.json"), res.summary);
   out.commit();
   if (!ctx.quiet) {
     for (const auto& mj : res.summary["maps"])
       std::fprintf(stderr, "compare: %s\n", mj["sentence"].get<std::string>().c_str());
+    if (res.calibration) std::fprintf(stderr, "compare: calibration: %s\n", res.calibration->sentence.c_str());
     std::fprintf(stderr, "compare: wrote %s\n", out.file("report.html").string().c_str());
   }
   return res;

@@ -42,6 +42,7 @@ class Builder {
     conventions();
     measurements();
     fit_and_levels();
+    calibration();
     maps();
     versions();
     return doc_;
@@ -132,6 +133,29 @@ class Builder {
       table(lt);
     }
     figure(figure_file("levels"), "a against the gray level.");
+  }
+
+  void calibration() {
+    if (!r_.calibration) return;
+    const compare::Calibration& c = *r_.calibration;
+    h2("Turing time scale calibrated on DEM rates");
+    para(c.sentence);
+    para("Correspondence " + std::string(compare::to_string(c.mode)) +
+         (c.mode == compare::CorrespondenceMode::kPaper
+              ? ": the paper's A ~ chi_e, A - B ~ eta read as a linear map through its Fig. 5b, c pairs."
+              : ": A = a chi_e, A - B = b0 + b1 eta fitted with tau.") +
+         " Turing map: " + r_.calibration_map + ".");
+    std::vector<std::vector<std::string>> t = {{"DEM point", "chi_e", "eta", "DEM rate [dec/s]", "A", "A - B",
+                                                "Turing [dec/unit]", "predicted [dec/s]", "z", "held out [dec/s]",
+                                                "held-out z"}};
+    for (const auto& p : c.points)
+      t.push_back({p.dem.source, g(p.dem.chi_e), g(p.dem.eta),
+                   g(p.dem.rate_log10_per_s) + " ± " + g(p.dem.rate_log10_stderr_per_s), g(p.A), g(p.AmB),
+                   g(p.turing_rate_log10_per_unit), g(p.predicted_log10_per_s), g(p.z, "%.2f"),
+                   g(p.held_out_predicted_log10_per_s), g(p.held_out_z, "%.2f")});
+    table(t);
+    figure(figure_file("calibration"), "DEM rates against the calibrated Turing prediction (y = x dashed), the "
+                                       "held-out predictions open.");
   }
 
   void maps() {

@@ -6,9 +6,11 @@
 // figures as data URIs), DIR/report.md (figures beside it), the PNGs and
 // DIR/summary.json.
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "selfcharge/compare/calibrate.hpp"
 #include "selfcharge/compare/compare.hpp"
 #include "selfcharge/io/json.hpp"
 #include "selfcharge/pipeline/job.hpp"
@@ -31,6 +33,14 @@ struct CompareOptions {
   // Where the Turing time scale comes from, in words (shown in the report);
   // required when a time scale is given.
   std::string time_scale_source;
+  // Calibrate the Turing time scale on DEM rates (compare/calibrate.hpp):
+  // DEM rate maps or dem run directories, against the first Turing map of
+  // `maps`. The calibrated τ is then used for the Turing maps (its source
+  // named in the report) and written to DIR/calibration.json.
+  std::vector<std::filesystem::path> calibrate_on;
+  compare::CorrespondenceMode correspondence = compare::CorrespondenceMode::kPaper;
+  // A calibration.json of an earlier compare run: use its τ and source.
+  std::filesystem::path time_scale_from;
   bool IsValid(std::string* error) const;
 };
 
@@ -39,6 +49,8 @@ struct CompareResult {
   std::vector<compare::RateMap> maps;
   // [map][measurement]
   std::vector<std::vector<compare::Consistency>> consistency;
+  std::optional<compare::Calibration> calibration;
+  std::string calibration_map;  // the Turing map it was calibrated against
   io::Json summary;
 };
 
