@@ -2,7 +2,7 @@
 # the commands end to end (Python with h5py: hand-made maps, synthetic
 # measurements, serial vs mpirun maps, interrupted sweeps), and report.html
 # rendered by headless Chromium.
-selfcharge_gtest(compare_tests SOURCES compare_test.cpp LIBS selfcharge_compare selfcharge_sweep)
+selfcharge_gtest(compare_tests SOURCES compare_test.cpp calibrate_test.cpp LIBS selfcharge_compare selfcharge_sweep)
 set(PY /usr/bin/python3)
 set(SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/compare_cli_test.py)
 foreach(group handmade_map bad_inputs sweep_mpi_equals_serial sweep_rerun_completes_missing report_in_chromium)

@@ -103,7 +103,7 @@ def group_handmade_map(tmp):
     with h5py.File(tur, "w") as f:
         f["A"] = A
         f["A_minus_B"] = AmB
-        f["rate_dispersion_log10"] = tr
+        f["rate_dispersion_log10_per_unit"] = tr
         f["onset"] = onset
     # Primary: an analyze-like directory (taped plate, with a level
     # sensitivity whose last level flips the DEM judgement); second: a fit JSON.
@@ -254,9 +254,10 @@ def group_sweep_mpi_equals_serial(tmp):
     import xarray as xr
     ds = xr.open_dataset(os.path.join(tmp, "turing_serial", "rate_map.h5"), engine="h5netcdf", phony_dims="access")
     with h5py.File(os.path.join(tmp, "turing_serial", "rate_map.h5")) as f:
-        want = f["rate_dispersion_ln"][2, 1]
-    got = float(ds["rate_dispersion_ln"].sel(A=0.0005, A_minus_B=0.0, method="nearest"))
-    check(got == want and ds["rate_log10"].dims == ("A_minus_B", "A"), "xarray selects the Turing map by A and A - B")
+        want = f["rate_dispersion_ln_per_unit"][2, 1]
+    got = float(ds["rate_dispersion_ln_per_unit"].sel(A=0.0005, A_minus_B=0.0, method="nearest"))
+    check(got == want and ds["rate_fit_log10_per_unit"].dims == ("A_minus_B", "A"),
+          "xarray selects the Turing map by A and A - B")
     ds = xr.open_dataset(os.path.join(tmp, "dem_serial", "rate_map.h5"), engine="h5netcdf", phony_dims="access")
     check(ds["rate_log10_per_s"].dims == ("eta", "chi_e") and int(ds["done"].sel(chi_e=1.0, eta=0.5)) == 1,
           "xarray selects the DEM map by chi_e and eta")

@@ -3,7 +3,7 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 selfcharge_gtest(turing_tests
   SOURCES exact_solver_test.cpp euler_test.cpp dispersion_test.cpp transient_test.cpp
-          validation_test.cpp rate_map_test.cpp
+          validation_test.cpp rate_map_test.cpp run_rate_test.cpp
   LIBS selfcharge_turing selfcharge_pipeline Eigen3::Eigen)
 
 # The CLI's contract: exit 2 with one line for bad input, and the summary.json

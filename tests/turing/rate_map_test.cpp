@@ -73,9 +73,9 @@ TEST(TuringRateMap, FittedRatesFollowTheDispersionRelationWhereOneModeDominates)
   o.run.t_end = 400;
   o.run.n_out = 400;
   o.run.quiet = true;
-  const RateMap m = rate_map(base, g, o, [](const Series& s) {
+  const RateMap m = rate_map(base, g, o, [](const Parameters&, const Grid&, const Series& s) {
     const fit::GrowthRate f = pipeline::fit_series_rate(s, {});
-    return f.found ? f.rate_log10 : std::nan("");
+    return SeriesRateValue{f.found ? f.rate_log10 : std::nan(""), 0.0};
   });
   for (std::size_t k = 0; k < m.onset.size(); ++k) {
     ASSERT_EQ(m.onset[k], 1);
