@@ -16,8 +16,6 @@ namespace selfcharge::pipeline {
 
 using dem::GrainState;
 using dem::PairContact;
-using dem::Sample;
-using dem::Simulation;
 using dem::Vec3;
 using dem::kWall;
 

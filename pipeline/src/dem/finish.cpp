@@ -17,11 +17,7 @@
 namespace selfcharge::pipeline {
 
 using dem::GrainState;
-using dem::PairContact;
-using dem::Sample;
 using dem::Simulation;
-using dem::Vec3;
-using dem::kWall;
 
 namespace {
 // The electrostatics' measurements against the direct sum, one row each,

@@ -11,11 +11,8 @@
 namespace selfcharge::pipeline {
 
 using dem::GrainState;
-using dem::PairContact;
 using dem::Sample;
 using dem::Simulation;
-using dem::Vec3;
-using dem::kWall;
 
 using analysis::FrameObservables;
 

@@ -9,11 +9,8 @@
 namespace selfcharge::pipeline {
 
 using dem::GrainState;
-using dem::PairContact;
-using dem::Sample;
 using dem::Simulation;
 using dem::Vec3;
-using dem::kWall;
 
 io::Json dem_summary(const dem::DemRun& run) {
   using J = io::Json;

@@ -25,9 +25,7 @@ CellGrid make_cell_grid(const std::vector<Vec3>& x, double lx, double ly, int nf
   std::vector<std::uint32_t> cell(n);
   std::vector<Vec3> w(n);
   for (std::size_t i = 0; i < n; ++i) {
-    Vec3 v = x[i];
-    v.x -= lx * std::floor(v.x / lx);
-    v.y -= ly * std::floor(v.y / ly);
+    const Vec3 v = wrapped_xy(x[i], lx, ly);
     w[i] = v;
     const int cx = std::clamp(static_cast<int>(std::floor(v.x / hfx)), 0, nfx - 1) / div;
     const int cy = std::clamp(static_cast<int>(std::floor(v.y / hfy)), 0, nfy - 1) / div;
@@ -100,12 +98,7 @@ void far_pass_cells(const std::vector<CellGrid>& levels, const std::vector<Vec3>
   const std::size_t n = x.size();
   const double cut2 = cut * cut;
   std::vector<Vec3> w(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3 v = x[i];
-    v.x -= lx * std::floor(v.x / lx);
-    v.y -= ly * std::floor(v.y / ly);
-    w[i] = v;
-  }
+  for (std::size_t i = 0; i < n; ++i) w[i] = wrapped_xy(x[i], lx, ly);
   std::vector<CellMoments> cms;
   for (const CellGrid& lv : levels) cms.push_back(cell_moments(lv, w, mp));
   const int nlev = static_cast<int>(levels.size());

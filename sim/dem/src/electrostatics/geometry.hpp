@@ -3,6 +3,7 @@
 // the sources a target sees (grains and their periodic images) and the
 // constants every part of the electrostatics shares.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -29,6 +30,12 @@ struct Geometry {
 
 Geometry make_geometry(const GrainState& s, const ElectrostaticsModel& m,
                        const std::vector<Vec3>* centres = nullptr);
+// A centre with x and y wrapped into the periodic box [0, lx) × [0, ly).
+inline Vec3 wrapped_xy(Vec3 v, double lx, double ly) {
+  v.x -= lx * std::floor(v.x / lx);
+  v.y -= ly * std::floor(v.y / ly);
+  return v;
+}
 // True when any domain of any grain carries charge.
 bool any_charge(const GrainState& s);
 // Σ_i Σ_k |q_ik| (C).
