@@ -5,8 +5,9 @@
 #   3. a small DEM sweep over (chi_e, eta) on 2 MPI ranks               (out/demo/sweep_dem)
 #   4. the charging bed, short: 80 grains, chi_e = eta = 1, 0.1 s kicked (out/demo/dem_charging:
 #      q_bar, charge_by_height, r_cg, spectra, snapshot PNGs; dem.h5, dem.xdmf)
-#   5. compare: the measured a against both maps, conventions stated    (out/demo/report.html,
-#      report.md, summary.json)
+#   5. compare: the measured a against both maps, conventions stated, the Turing
+#      time scale calibrated on the DEM map (out/demo/report.html, report.md,
+#      summary.json, calibration.json)
 # A rerun reuses finished sweep points (the sweeps skip them). docs/compare.md
 # and docs/sweep.md say how to scale each step to paper size and onto a cluster.
 set -euo pipefail
@@ -45,7 +46,8 @@ echo "dem_charging $(stamp)" >> "$TIMES"
 
 echo "== 5/5 compare -> $OUT/report.html" >&2
 "$BIN" compare --measured "sample video=$OUT/analyze" \
-  --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" --out "$OUT" --force
+  --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" \
+  --calibrate-on "$OUT/sweep_dem/rate_map.h5" --out "$OUT" --force
 echo "compare $(stamp)" >> "$TIMES"
 
 /usr/bin/python3 scripts/demo_report.py "$OUT" "$TIMES" > "$OUT/.demo.md.tmp"

@@ -53,5 +53,8 @@ if dc:
 if c:
     for m in c["maps"]:
         print(f"- {m['simulator']}: {m['sentence']}")
+    cal = c.get("calibration")
+    if cal:
+        print(f"- Turing time scale calibrated on the DEM map: {cal['sentence']}")
     conv = c["conventions"]
     print(f"- conventions: exponent n = {conv['exponent_n']}, Turing time scale: {conv['time_scale']['source']}")

@@ -13,7 +13,7 @@ if(TARGET selfcharge)
   add_test(NAME TuringCli.NegativeDiffusivityExitsWithCode2
     COMMAND sh -c "rm -rf '${_tdir}/neg'; $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/neg' --Dp -1 2>'${_tdir}.neg.err'; rc=$?; cat '${_tdir}.neg.err'; test $rc -eq 2 && grep -q 'selfcharge: error: --Dp must be >= 0' '${_tdir}.neg.err' && test ! -e '${_tdir}/neg/summary.json'")
   add_test(NAME TuringCli.UnstableEulerStepExitsWithCode2NamingTheLimit
-    COMMAND sh -c "rm -rf '${_tdir}/unstable'; $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/unstable' --solver euler --A 2.25 --B 6.25 --dt 0.5 --nx 4 --ny 4 --nz 3 2>'${_tdir}.un.err'; rc=$?; cat '${_tdir}.un.err'; test $rc -eq 2 && grep -q 'stability limit 0.4999' '${_tdir}.un.err'")
+    COMMAND sh -c "rm -rf '${_tdir}/unstable'; $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/unstable' --solver euler --A 2.25 --B 6.25 --dt 0.5 --nx 4 --ny 4 --nz 3 --dx 1 2>'${_tdir}.un.err'; rc=$?; cat '${_tdir}.un.err'; test $rc -eq 2 && grep -q 'stability limit 0.4999' '${_tdir}.un.err'")
   add_test(NAME TuringCli.ZeroSizeGridExitsWithCode2
     COMMAND sh -c "$<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/zero' --nx 0 2>&1 | grep -q 'at least one cell'; test $? -eq 0 && { $<TARGET_FILE:selfcharge> -q turing --out '${_tdir}/zero' --nx 0 2>/dev/null; test $? -eq 2; }")
   add_test(NAME TuringCli.WritesTheContractSummary
