@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 export CCACHE_BASEDIR := $(CURDIR)
 
-.PHONY: all deps configure build demo test test-asan test-sanitize fuzz bench clean
+.PHONY: all deps configure build demo test test-asan test-sanitize fuzz bench python-venv clean
 
 all: build
 
@@ -57,6 +57,13 @@ fuzz: deps
 	cmake --preset fuzz >/dev/null
 	cmake --build build-fuzz -j $(JOBS) --target fuzzers
 	FUZZ_SECONDS=$(FUZZ_SECONDS) bash fuzz/run.sh build-fuzz
+
+# The Python module (docs/python.md) into a venv that sees Debian's numpy,
+# xarray and h5py; offline (no package index), built by setup.py's CMake.
+VENV ?= .venv
+python-venv: deps
+	/usr/bin/python3 -m venv --system-site-packages $(VENV)
+	$(VENV)/bin/pip install --no-build-isolation --no-index .
 
 bench: build
 	bash scripts/bench.sh $(BUILD)

@@ -20,6 +20,9 @@ PKGS=(
   ffmpeg                 # synth: H.264 test videos; OpenCV's FFmpeg backend
   python3-numpy python3-h5py python3-scipy  # validation tests (/usr/bin/python3)
   python3-xarray python3-h5netcdf           # tests: HDF5 outputs opened as xarray datasets
+  python3-dev pybind11-dev python3-pybind11 # python/: the `selfcharge` module (pybind11: Debian 12 has no nanobind)
+  python3-pytest python3-matplotlib         # tests/python (pytest) and examples/ (plots)
+  python3-venv python3-pip python3-setuptools  # `pip install .` offline into a venv (docs/python.md)
   paraview python3-paraview                 # tests: dem.xdmf opened by pvbatch (Xdmf3 reader)
   imagej default-jre-headless               # tests: superpositions.tif opened by ImageJ
   libtiff-dev                               # imaging: the ImageJ TIFF stack
