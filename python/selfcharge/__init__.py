@@ -346,11 +346,13 @@ def sweep(simulator, config, *, out, force=False, shard="0/1", max_points=0, poi
 
 
 def compare(measured, sim, *, out, force=False, exponent_n=2.0, turing_time_scale_s=None,
-            time_scale_source="", z=1.96, quiet=False, progress=None):
+            time_scale_source="", calibrate_on=None, calibrate_correspondence="paper",
+            turing_time_scale_from=None, z=1.96, quiet=False, progress=None):
     """`selfcharge compare --measured ... --sim ... --out DIR`. `measured`: an
     analyze directory or fit JSON, a list of them, "LABEL=PATH" strings or a
     {label: path} dict (the first is the primary); `sim`: one rate_map.h5 or
-    a list."""
+    a list; `calibrate_on`: DEM rate maps or dem run directories (one or a
+    list) to calibrate the Turing time scale on."""
     if isinstance(measured, dict):
         pairs = [(str(k), _os.fspath(v)) for k, v in measured.items()]
     else:
@@ -362,7 +364,12 @@ def compare(measured, sim, *, out, force=False, exponent_n=2.0, turing_time_scal
             label, eq, path = m.partition("=")
             pairs.append((label, path) if eq else ("", m))
     sims = [sim] if isinstance(sim, (str, _os.PathLike)) else list(sim)
+    if calibrate_on is not None:
+        calibrate_on = [calibrate_on] if isinstance(calibrate_on, (str, _os.PathLike)) else list(calibrate_on)
+        calibrate_on = [_os.fspath(c) for c in calibrate_on]
     opts = dict(force=force, exponent_n=exponent_n, turing_time_scale_s=turing_time_scale_s,
-                time_scale_source=time_scale_source, z=z, quiet=quiet, out=_os.fspath(out))
+                time_scale_source=time_scale_source, calibrate_on=calibrate_on,
+                calibrate_correspondence=calibrate_correspondence,
+                turing_time_scale_from=_path(turing_time_scale_from), z=z, quiet=quiet, out=_os.fspath(out))
     d = _selfcharge.compare(pairs, [_os.fspath(s) for s in sims], opts, progress)
     return CompareResult(d, opts["out"])

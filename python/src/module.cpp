@@ -87,7 +87,10 @@ const Names kCompareNames = {{"measured", "measured"},
                              {"exponent_n", "exponent_n"},
                              {"turing_time_scale_s", "turing_time_scale_s"},
                              {"time_scale_source", "time_scale_source"},
-                             {"z", "z"}};
+                             {"z", "z"},
+                             {"calibrate_on", "calibrate_on"},
+                             {"calibrate_correspondence", "calibrate_correspondence"},
+                             {"time_scale_from", "turing_time_scale_from"}};
 
 PyObject* g_input_error = nullptr;  // selfcharge.SelfchargeInputError (a ValueError)
 
@@ -601,6 +604,11 @@ py::dict py_compare(const std::vector<std::pair<std::string, std::string>>& meas
     if (get(d, "turing_time_scale_s", ts) && ts != 0) o.conventions.turing_time_scale_s = ts;
     get(d, "time_scale_source", o.time_scale_source);
     get(d, "z", o.conventions.z);
+    std::vector<std::string> calibrate_on;
+    get(d, "calibrate_on", calibrate_on);
+    for (const std::string& c : calibrate_on) o.calibrate_on.emplace_back(c);
+    o.correspondence = compare::correspondence_mode_from_string(get_str(d, "calibrate_correspondence", "paper"));
+    o.time_scale_from = get_str(d, "turing_time_scale_from", "");
     return o;
   });
   const pipeline::JobContext ctx = context_of(d, "compare");
