@@ -183,6 +183,20 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
                 sweep_point_name(i).c_str(), cfg.charging.chi_e, cfg.charging.eta,
                 static_cast<unsigned long long>(cfg.run.seed));
   cfg.source_text += tag;
+  if (cfg.charging.eta == 0.0) {
+    // Neutralisation (Eq. 2, scaled by eta) is the only way a charge
+    // changes: at eta = 0 q_bar keeps its value at the first kick exactly,
+    // so the point's rate is 0 without a run (ChargeModel.EtaZeroChangesNoChargeInAKickedBed).
+    fs::create_directories(pdir);
+    io::write_json(pdir / "summary.json",
+                   io::Json{{"status", "not run: at eta = 0 no charge can change, so q_bar is constant exactly"},
+                            {"charging", {{"chi_e", cfg.charging.chi_e}, {"eta", cfg.charging.eta}}},
+                            {"rate_log10_per_s", 0.0},
+                            {"rate_log10_stderr_per_s", 0.0},
+                            {"rate_ln_per_s", 0.0},
+                            {"stopped_because", "eta = 0: not run"}});
+    return true;
+  }
   DemOptions d;
   d.output = {pdir, true};
   d.resume = dem_resumable(pdir);  // else (nothing, or a run killed while finishing) from the start

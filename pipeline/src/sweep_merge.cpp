@@ -23,6 +23,7 @@ double num(const io::Json& j, const char* key) {
 struct Merged {
   std::size_t nx = 0, ny = 0;
   std::vector<double> rate, stderr_, disp_ln;
+  std::size_t eta_zero_not_run = 0;
   std::vector<std::uint8_t> done, onset;
   std::vector<std::int64_t> seed;
   std::size_t with_rate = 0, done_count = 0;
@@ -62,7 +63,11 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
       m.onset[i] = j.contains("onset") && j["onset"].is_boolean() && j["onset"].get<bool>();
     }
     if (std::isfinite(m.rate[i])) ++m.with_rate;
+    if (dem && j.value("stopped_because", "") == "eta = 0: not run") ++m.eta_zero_not_run;
   }
+  if (m.eta_zero_not_run > 0)
+    notes.push_back(std::to_string(m.eta_zero_not_run) +
+                    " point(s) at eta = 0 were not run: no charge can change there, so their rate is 0 exactly");
   if (dem && m.done_count > 0 && m.with_rate == 0)
     notes.push_back("no DEM point has a charging rate (rate_log10_per_s is null in every point's summary.json): "
                     "the map is all NaN, which says the runs gave no rate, not that the rate is zero");

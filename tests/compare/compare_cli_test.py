@@ -231,6 +231,27 @@ def final_grains(d, n):
     return [json.load(open(os.path.join(d, "points", f"p{i:05d}", "summary.json")))["final_grains"] for i in range(n)]
 
 
+def group_sweep_dem_eta_zero_needs_no_run(tmp):
+    # At eta = 0 no charge can change: the point is finished without a run,
+    # its rate 0 exactly, and the merged map says so; the eta > 0 point runs.
+    f = os.path.join(tmp, "sweep_eta0.toml")
+    open(f, "w").write(
+        "[sweep]\nchi_e = [0.5]\neta = [0.0, 0.5]\nseed_stride = 1\n"
+        "[dem.box]\nlx_m = 0.006\nly_m = 0.006\n[dem.bed]\ngrains = 8\n"
+        "[dem.run]\nsettle_max_s = 0.01\nt_end_s = 0.01\n")
+    out = os.path.join(tmp, "eta0")
+    run([BIN, "-q", "sweep", "dem", "--config", f, "--out", out])
+    p0, p1 = (os.path.join(out, "points", f"p{i:05d}") for i in (0, 1))
+    s0 = json.load(open(os.path.join(p0, "summary.json")))
+    check(s0["rate_log10_per_s"] == 0.0 and s0["stopped_because"] == "eta = 0: not run"
+          and not os.path.exists(os.path.join(p0, "dem.h5")), "the eta = 0 point is finished without a run, rate 0")
+    check(os.path.exists(os.path.join(p1, "dem.h5")), "the eta = 0.5 point ran")
+    notes = json.load(open(os.path.join(out, "summary.json")))["notes"]
+    check(any("eta = 0 were not run" in n for n in notes), f"the map's notes say so ({notes})")
+    with h5py.File(os.path.join(out, "rate_map.h5")) as m:
+        check(m["rate_log10_per_s"][0, 0] == 0.0 and m["done"][0, 0] == 1, "the map holds the exact 0 as done")
+
+
 def group_sweep_mpi_equals_serial(tmp):
     for sim, cfg, n in (("turing", turing_cfg(tmp), 9), ("dem", dem_cfg(tmp), 4)):
         t0 = time.time()
