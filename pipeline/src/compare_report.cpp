@@ -61,6 +61,20 @@ class Builder {
   std::string figure_file(const char* key) const { return d_.figures.count(key) ? d_.figures.at(key) : ""; }
   static std::string sim_name(const RateMap& m) { return m.simulator == "dem" ? "DEM" : "Turing"; }
 
+  // Beside every DEM map: how the DEM's charging time scale compares with
+  // the paper's, as measured (docs/studies/time_scale.md). A DEM rate in
+  // decades per second is only as good as the first-touch reading it was run
+  // with, and the reading moves it by orders of magnitude.
+  static constexpr const char* kDemTimeScale =
+      "DEM time scale against the paper's (measured on the paper's 1000-grain bed, chi_e = 0.6, eta = 1, "
+      "docs/studies/time_scale.md): the paper's bed saturates after about 5 s, of order one decade per second. "
+      "Ours charges at 38 decades/s and saturates within 0.33 s with a pair re-armed after a 0.05 R gap, at "
+      "3.5 decades/s with a 0.25 R gap, and does not grow (-0.03 decades/s) when a pair neutralises once per "
+      "encounter (re-armed beyond 1.5 mean diameters). The gain per grain-touch stays 0.07-0.09 decades where "
+      "the bed grows; what changes is how many touches count (423, 52 and 2.5 first touches per grain per "
+      "second). Read a DEM rate as the rate under its first-touch reading (the map's bed text names it), not "
+      "as the paper's time scale.";
+
   // One sentence per map first.
   void verdict() {
     h2("Verdict");
@@ -188,6 +202,7 @@ class Builder {
                                      ", 95% band " + interval(k0.target_lo, k0.target_hi)
                                : "onset side only (no time scale for model time units)"}});
     for (const auto& n : map.notes) para("Note: " + n);
+    if (map.simulator == "dem") para(kDemTimeScale);
     for (std::size_t j = 0; j < r_.measurements.size(); ++j)
       para(r_.measurements[j].label + ": " + r_.consistency[k][j].sentence);
     if (!d_.flip_sentences[k].empty()) para(d_.flip_sentences[k]);
