@@ -66,6 +66,31 @@ bool point_done(const fs::path& dir, std::size_t i) { return fs::exists(point_di
 
 std::uint64_t point_seed(const SweepConfig& c, std::size_t i) { return c.seed + c.seed_stride * i; }
 
+fs::path shared_bed_path(const fs::path& dir) { return dir / "settled" / "bed.h5"; }
+
+// Rank 0: the sweep's settled bed, made once (a rerun finds it). Its seed,
+// settling and cost go to DIR/settled/settled.json.
+void ensure_shared_bed(const SweepConfig& c, const SweepOptions& o) {
+  const fs::path path = shared_bed_path(o.output.out_dir);
+  if (fs::exists(path)) return;
+  fs::create_directories(path.parent_path());
+  dem::DemConfig cfg = c.dem;
+  cfg.run.seed = c.seed;
+  const auto t0 = std::chrono::steady_clock::now();
+  const dem::RunCheckpoint cp = settle_bed(cfg, path);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  io::write_json(path.parent_path() / "settled.json",
+                 io::Json{{"seed", c.seed},
+                          {"grains", cp.grains.size()},
+                          {"settle_end_s", cp.settle.end_s},
+                          {"settle_end_step", cp.settle.end_step},
+                          {"settle_reason", cp.settle.reason},
+                          {"packing_fraction", cp.settle.packing_fraction},
+                          {"wall_s", wall},
+                          {"note", "every point starts kicking from this bed and draws its initial charges with "
+                                   "its own seed (seed + seed_stride * point)"}});
+}
+
 // Rank 0: check DIR against this config, clear it with force, record the config.
 void prepare_dir(const SweepConfig& c, const SweepOptions& o) {
   const fs::path dir = o.output.out_dir;
@@ -183,6 +208,12 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
                 sweep_point_name(i).c_str(), cfg.charging.chi_e, cfg.charging.eta,
                 static_cast<unsigned long long>(cfg.run.seed));
   cfg.source_text += tag;
+  if (c.shared_bed()) {
+    // The shared settled bed: the sweep's seed makes the bed (radii, drop)
+    // as it settled; the point's seed draws its initial charges.
+    cfg.run.seed = c.seed;
+    cfg.charging.initial_charge_seed = point_seed(c, i);
+  }
   if (cfg.charging.eta == 0.0) {
     // Neutralisation (Eq. 2, scaled by eta) is the only way a charge
     // changes: at eta = 0 q_bar keeps its value at the first kick exactly,
@@ -202,6 +233,7 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
   d.resume = dem_resumable(pdir);  // else (nothing, or a run killed while finishing) from the start
   d.max_steps = so.point_max_steps;
   d.threads = so.threads;
+  if (c.shared_bed()) d.settled_bed = shared_bed_path(so.output.out_dir);
   JobContext ctx;
   ctx.quiet = true;
   ctx.command_line = "selfcharge sweep dem (point " + sweep_point_name(i) + ")";
@@ -229,6 +261,7 @@ Plan plan_sweep(const SweepConfig& c, const SweepOptions& o, const SweepComm& co
           throw InputError("{merge_only}: " + dir.string() + " holds a sweep of another config");
       } else {
         prepare_dir(c, o);
+        if (c.shared_bed()) ensure_shared_bed(c, o);
         for (std::size_t i = 0; i < c.points(); ++i)
           if (i % static_cast<std::size_t>(o.shard_count) == static_cast<std::size_t>(o.shard_index)) {
             if (point_done(dir, i)) ++plan.skipped;

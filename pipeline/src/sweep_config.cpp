@@ -159,6 +159,8 @@ bool SweepConfig::IsValid(std::string* error) const {
   if (points() > kMaxSweepPoints)
     return fail("the sweep grid has " + std::to_string(points()) + " points, more than " +
                 std::to_string(kMaxSweepPoints));
+  if (simulator == SweepSimulator::kDem && bed != "shared" && bed != "per_point")
+    return fail("[sweep] bed must be \"shared\" or \"per_point\" (got \"" + bed + "\")");
   if (simulator == SweepSimulator::kDem) {
     for (const SweepAxis* a : {&x, &y})
       for (double v : a->values)
@@ -212,6 +214,7 @@ SweepConfig parse_sweep_config(std::string_view text, SweepSimulator sim, const 
   }
   r.uint64("seed", c.seed);
   r.uint64("seed_stride", c.seed_stride);
+  if (sim == SweepSimulator::kDem) r.string("bed", c.bed);
   r.finish();
   if (sim == SweepSimulator::kDem) read_dem(root["dem"].as_table(), src, base_dir, c);
   else read_turing(root["turing"].as_table(), src, c.turing);

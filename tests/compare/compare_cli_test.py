@@ -252,6 +252,48 @@ def group_sweep_dem_eta_zero_needs_no_run(tmp):
         check(m["rate_log10_per_s"][0, 0] == 0.0 and m["done"][0, 0] == 1, "the map holds the exact 0 as done")
 
 
+def group_sweep_dem_shares_one_settled_bed(tmp):
+    # [sweep] bed = "shared" (the default): one settled bed for every point,
+    # each point's charges from its own seed; a point equals, bit for bit, a
+    # plain run that settles the same bed itself (run.seed = the sweep's seed,
+    # charging.initial_charge_seed = the point's); "per_point": own beds.
+    base = ("[sweep]\nchi_e = [0.5, 1.0]\neta = [0.5]\nseed = 1\nseed_stride = 1\n{bed}"
+            "[dem.box]\nlx_m = 0.006\nly_m = 0.006\n[dem.bed]\ngrains = 10\n"
+            "[dem.run]\nsettle_max_s = 0.01\nt_end_s = 0.02\n")
+    f = os.path.join(tmp, "shared.toml")
+    open(f, "w").write(base.format(bed=""))
+    out = os.path.join(tmp, "shared")
+    run([BIN, "-q", "sweep", "dem", "--config", f, "--out", out])
+    bed = os.path.join(out, "settled", "bed.h5")
+    info = json.load(open(os.path.join(out, "settled", "settled.json")))
+    check(os.path.exists(bed) and info["seed"] == 1 and info["grains"] == 10, f"the sweep settled one bed ({info})")
+    with h5py.File(os.path.join(out, "points", "p00000", "dem.h5")) as a, \
+            h5py.File(os.path.join(out, "points", "p00001", "dem.h5")) as b:
+        same_bed = np.array_equal(a["/particles/all/position/value"][0], b["/particles/all/position/value"][0])
+        diff_q = not np.array_equal(a["/particles/all/charge/value"][0], b["/particles/all/charge/value"][0])
+    check(same_bed and diff_q, "both points start from the same settled positions with their own charges")
+    plain = os.path.join(tmp, "plain.toml")
+    open(plain, "w").write("[box]\nlx_m = 0.006\nly_m = 0.006\n[bed]\ngrains = 10\n"
+                           "[run]\nsettle_max_s = 0.01\nt_end_s = 0.02\nseed = 1\n"
+                           "[charging]\nchi_e = 1.0\neta = 0.5\ninitial_charge_seed = 2\n")
+    run([BIN, "-q", "dem", "--config", plain, "--out", os.path.join(tmp, "plain")])
+    sp = json.load(open(os.path.join(out, "points", "p00001", "summary.json")))
+    sq = json.load(open(os.path.join(tmp, "plain", "summary.json")))
+    check(sp["final_grains"] == sq["final_grains"] and sp["first_touches"] == sq["first_touches"]
+          and sp["steps"] == sq["steps"], "a point from the shared bed equals a run that settled it itself, bit for bit")
+    before = os.stat(bed).st_mtime_ns
+    run([BIN, "-q", "sweep", "dem", "--config", f, "--out", out])
+    check(os.stat(bed).st_mtime_ns == before, "a rerun finds the settled bed and does not settle again")
+    g = os.path.join(tmp, "per_point.toml")
+    open(g, "w").write(base.format(bed='bed = "per_point"\n'))
+    out2 = os.path.join(tmp, "per_point")
+    run([BIN, "-q", "sweep", "dem", "--config", g, "--out", out2])
+    with h5py.File(os.path.join(out2, "points", "p00000", "dem.h5")) as a, \
+            h5py.File(os.path.join(out2, "points", "p00001", "dem.h5")) as b:
+        own = not np.array_equal(a["/particles/all/radius"][()], b["/particles/all/radius"][()])
+    check(own and not os.path.exists(os.path.join(out2, "settled")), "bed = \"per_point\": each point its own bed")
+
+
 def group_sweep_mpi_equals_serial(tmp):
     for sim, cfg, n in (("turing", turing_cfg(tmp), 9), ("dem", dem_cfg(tmp), 4)):
         t0 = time.time()

@@ -8,6 +8,7 @@
 
 #include "h5_layout.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/io/h5.hpp"
 #include "selfcharge/pipeline/dem.hpp"
@@ -191,6 +192,39 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   w.close();
 }
 
+namespace {
+dem::RunCheckpoint read_state(const io::H5Reader& r, const std::filesystem::path& path, StreamCounts* counts);
+}  // namespace
+
+dem::RunCheckpoint read_settled_bed(const std::filesystem::path& path) {
+  io::H5Reader r(path);
+  if (!r.exists("/meta") || r.attr_string("/meta", "format") != kCheckpointFormat)
+    throw InputError(path.string() + " is not a settled bed of this selfcharge version; remove it to settle again");
+  return read_state(r, path, nullptr);
+}
+
+dem::RunCheckpoint settle_bed(const dem::DemConfig& config, const std::filesystem::path& path) {
+  dem::DemConfig cfg = config;
+  cfg.run.t_end_s = 0;
+  // The neutralisation hook settles with the bed, so that the pairs touching
+  // at the end of settling are disarmed as in a run that settles itself; no
+  // grain carries charge while settling, so chi_e and eta change nothing.
+  cfg.charging.chi_e = 0;
+  cfg.charging.eta = 1;
+  if (!cfg.grains.empty()) throw InputError("a settled bed is of a generated bed ([bed] grains), not of a scene");
+  if (!cfg.run.settle) throw InputError("a settled bed needs [run] settle = true");
+  dem::DemRun run(cfg);
+  while (!run.advance(0, nullptr, nullptr)) {
+    if (interrupt_signal() != 0)
+      throw RuntimeError("interrupted by " + interrupt_signal_name() + " while settling the shared bed");
+  }
+  const dem::RunCheckpoint cp = run.checkpoint_state();
+  const std::filesystem::path tmp = path.string() + ".partial";
+  write_checkpoint(tmp, cfg, cp, {0, 0});
+  std::filesystem::rename(tmp, path);
+  return cp;
+}
+
 dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
                                    StreamCounts* counts) {
   io::H5Reader r(path);
@@ -211,6 +245,11 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
     throw InputError("the config differs from the one " + path.string() +
                      " was written with in more than [run] t_end_s and overlap_guard_rel (the options "
                      "a resume may change); {resume} with that config file");
+  return read_state(r, path, counts);
+}
+
+namespace {
+dem::RunCheckpoint read_state(const io::H5Reader& r, const std::filesystem::path& path, StreamCounts* counts) {
   dem::RunCheckpoint cp;
   const auto n = static_cast<std::size_t>(r.attr_double("/meta", "grains"));
   GrainState& g = cp.grains;
@@ -264,6 +303,7 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
   }
   return cp;
 }
+}  // namespace
 
 bool dem_resumable(const std::filesystem::path& dir) {
   std::error_code ec;

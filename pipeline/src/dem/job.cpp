@@ -78,7 +78,8 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
                    static_cast<unsigned long long>(run->sim().step()), run->sim().time_s());
   } else {
     out = std::make_unique<OutputDir>(dir, o.output.force);
-    run = std::make_unique<dem::DemRun>(cfg);
+    if (!o.settled_bed.empty()) run = dem::DemRun::from_settled(cfg, read_settled_bed(o.settled_bed));
+    else run = std::make_unique<dem::DemRun>(cfg);
     writer = std::make_unique<DemOutput>(dir, cfg, run->sim().state().size(), nullptr);
     run->start(writer.get());
   }

@@ -62,7 +62,8 @@ void assign_initial_charges(GrainState& s, const ChargingOptions& o, std::uint64
 }
 
 void assign_initial_charges(Simulation& sim) {
-  assign_initial_charges(sim.mutable_state(), sim.config().charging, sim.config().run.seed);
+  const auto& o = sim.config().charging;
+  assign_initial_charges(sim.mutable_state(), o, o.initial_charge_seed != 0 ? o.initial_charge_seed : sim.config().run.seed);
   sim.reinitialise();
 }
 

@@ -219,6 +219,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.number("chi_e", c.charging.chi_e);
     t.number("eta", c.charging.eta);
     t.number("initial_charge_pC", c.charging.initial_charge_pC);
+    t.uint64("initial_charge_seed", c.charging.initial_charge_seed);
     t.choice("domain_radius", c.charging.domain_radius,
              {DomainRadius::kMeanTruncated, DomainRadius::kScaledPerGrain});
     t.number("domain_radius_rel", c.charging.domain_radius_rel);

@@ -130,6 +130,11 @@ void DemRun::end_settling(const char* reason, RunObserver* observer) {
       : top > 6 * rbar
           ? packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m, 2 * rbar, top - 2 * rbar)
           : packing_fraction(sim_->state(), c.box.lx_m, c.box.ly_m, 0.0, top);
+  start_agitation(observer);
+}
+
+void DemRun::start_agitation(RunObserver* observer) {
+  const DemConfig& c = sim_->config();
   // Paper Methods: after settling, "we then add charges uniformly
   // distributed on [−10⁻², 10⁻²] pC to all six domains". An explicit scene
   // keeps the charges it gives.
@@ -261,6 +266,37 @@ RunCheckpoint DemRun::checkpoint_state() const {
   if (cp.charging) cp.charge_state = export_charging(charging_);
   cp.initial_total_charge_C = initial_total_charge_C_;
   return cp;
+}
+
+std::unique_ptr<DemRun> DemRun::from_settled(const DemConfig& cfg, const RunCheckpoint& settled) {
+  if (settled.phase != Phase::kDone || !settled.charging || settled.settle.reason.empty())
+    throw InputError("a settled bed must be the end state of a settle-only run ([run] t_end_s = 0) with the "
+                     "first-touch rule installed (pipeline::settle_bed)");
+  RunCheckpoint cp = settled;
+  cp.phase = Phase::kSettling;  // restored as settling, then started as end_settling would
+  cp.kicks_enabled = false;
+  auto sim = std::make_unique<Simulation>(cfg);
+  const std::size_t n = sim->state().size();
+  if (cp.grains.size() != n)
+    throw InputError("the settled bed holds " + std::to_string(cp.grains.size()) + " grains, the config " +
+                     std::to_string(n));
+  std::unique_ptr<DemRun> run(new DemRun(std::move(sim)));
+  GrainState& s = run->sim_->mutable_state();
+  const GrainState& g = cp.grains;
+  s.position_m = g.position_m;
+  s.velocity_m_s = g.velocity_m_s;
+  s.angular_velocity_rad_s = g.angular_velocity_rad_s;
+  s.orientation = g.orientation;
+  s.charges_C = g.charges_C;
+  s.force_N = g.force_N;
+  s.torque_Nm = g.torque_Nm;
+  run->sim_->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
+  // The first-touch memory of the settling (no charge moved while settling).
+  if (run->charging_on()) import_charging(run->charging_, cp.charge_state);
+  run->settle_ = cp.settle;
+  run->phase_ = Phase::kAgitation;
+  run->start_agitation(nullptr);
+  return run;
 }
 
 std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunCheckpoint& cp) {

@@ -28,6 +28,10 @@ struct DemOptions {
   int threads = 0;
   // Stop after this many steps of this invocation, leaving a checkpoint (0: run to the end).
   std::uint64_t max_steps = 0;
+  // A fresh run starts kicking from this settled bed (a checkpoint written by
+  // settle_bed) instead of settling itself; empty: it settles. A resume
+  // ignores it (its checkpoint holds the run).
+  std::filesystem::path settled_bed;
   bool IsValid(std::string* error) const;
 };
 
@@ -59,5 +63,16 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
 // Throws InputError when the file is not a checkpoint of this config.
 dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem::DemConfig& cfg,
                                    StreamCounts* counts = nullptr);
+
+// A settled bed shared by runs that differ in their charge model (a sweep's
+// points): cfg's bed settled once ([run] t_end_s = 0; no charge while
+// settling, the first-touch memory kept) and its end state written to
+// `path` (atomically). The
+// settling info is in the returned state. Runs start from it through
+// DemOptions::settled_bed.
+dem::RunCheckpoint settle_bed(const dem::DemConfig& cfg, const std::filesystem::path& path);
+// The checkpoint at `path` as a settled bed (no config check: its runs'
+// configs differ in the charge model; DemRun::from_settled checks the bed).
+dem::RunCheckpoint read_settled_bed(const std::filesystem::path& path);
 
 }  // namespace selfcharge::pipeline

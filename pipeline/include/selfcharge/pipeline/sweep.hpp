@@ -55,6 +55,15 @@ struct SweepConfig {
   // differ by their parameters only).
   std::uint64_t seed = 1;
   std::uint64_t seed_stride = 0;
+  // DEM: "shared" (default): the generated bed is settled once with `seed`
+  // (DIR/settled/bed.h5) and every point starts kicking from it, drawing its
+  // initial charges with its own seed; "per_point": each point settles its
+  // own bed with its seed. A scene config (explicit grains) always settles
+  // per point.
+  std::string bed = "shared";
+  bool shared_bed() const {
+    return simulator == SweepSimulator::kDem && bed == "shared" && dem.grains.empty() && dem.run.settle;
+  }
   TuringOptions turing;  // Turing: everything but A, B, seed and the output
   dem::DemConfig dem;    // DEM: the base config of every point
   std::string dem_source;  // where the DEM config came from (file or "embedded")

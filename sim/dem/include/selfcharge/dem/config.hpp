@@ -262,6 +262,9 @@ struct ChargingOptions {
   // Initial domain charges after settling: uniform in [−a, a], a in pC
   // (paper: [−10⁻², 10⁻²] pC), counter-based in (seed, grain, domain).
   double initial_charge_pC = 0.01;
+  // Seed of the initial charges (0: run.seed). A sweep's points share one
+  // settled bed (run.seed) and draw their own charges with this.
+  std::uint64_t initial_charge_seed = 0;
   DomainRadius domain_radius = DomainRadius::kMeanTruncated;
   double domain_radius_rel = 2.0 / 3.0;  // R_d / R̄ (or / R_i); paper: 2/3
   double radius_min_rel = 0.75;          // truncation of generated radii (kMeanTruncated)

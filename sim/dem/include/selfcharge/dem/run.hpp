@@ -102,6 +102,12 @@ class DemRun {
   // resumable options (kResumableKeys; the caller checks the rest). Throws
   // InputError when cfg's t_end_s ends at or before the checkpoint.
   static std::unique_ptr<DemRun> from_checkpoint(const DemConfig& cfg, const RunCheckpoint& cp);
+  // Starts agitation from a settled bed: the end state of a settle-only run
+  // ([run] t_end_s = 0) of the same bed with the first-touch rule installed
+  // and no charge, as if that settling had been this run's (initial charges
+  // from cfg's seeds, damping off, kicks on, the release readings' start
+  // kick): bit-identical to a run that settles itself.
+  static std::unique_ptr<DemRun> from_settled(const DemConfig& cfg, const RunCheckpoint& settled);
 
   // Reports the initial sample and frame to `observer` (a fresh run only).
   void start(RunObserver* observer);
@@ -136,6 +142,7 @@ class DemRun {
   void install_charge_model();
   void set_intervals();
   void end_settling(const char* reason, RunObserver* observer);
+  void start_agitation(RunObserver* observer);
   std::unique_ptr<Simulation> sim_;
   std::function<bool()> stop_;
   Charging charging_;
