@@ -73,8 +73,9 @@ def measure(run_dir):
         ta, la = t[ag], np.log10(q[ag])
         t0, l0 = ta[0], la[0]
         m["growth_decades"] = float(la.max() - l0)
-        near_top = np.nonzero(la >= la.max() - 0.1)[0]
-        m["time_to_saturation_s"] = float(ta[near_top[0]] - t0)
+        if m["growth_decades"] >= 0.5:  # a saturation needs a growth to end
+            near_top = np.nonzero(la >= la.max() - 0.1)[0]
+            m["time_to_saturation_s"] = float(ta[near_top[0]] - t0)
         early = ta - t0 <= 0.3
         m["initial_dip_decades"] = float(max(0.0, l0 - la[early].min()))
         m["agitation_s"] = float(ta[-1] - t0)
