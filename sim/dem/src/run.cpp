@@ -268,6 +268,20 @@ RunCheckpoint DemRun::checkpoint_state() const {
   return cp;
 }
 
+namespace {
+// A checkpoint's grain state into a simulation built from the same config:
+// radii and masses come from the config (same config, same bed).
+void copy_motion(const GrainState& g, GrainState& s) {
+  s.position_m = g.position_m;
+  s.velocity_m_s = g.velocity_m_s;
+  s.angular_velocity_rad_s = g.angular_velocity_rad_s;
+  s.orientation = g.orientation;
+  s.charges_C = g.charges_C;
+  s.force_N = g.force_N;
+  s.torque_Nm = g.torque_Nm;
+}
+}  // namespace
+
 std::unique_ptr<DemRun> DemRun::from_settled(const DemConfig& cfg, const RunCheckpoint& settled) {
   if (settled.phase != Phase::kDone || !settled.charging || settled.settle.reason.empty())
     throw InputError("a settled bed must be the end state of a settle-only run ([run] t_end_s = 0) with the "
@@ -281,15 +295,7 @@ std::unique_ptr<DemRun> DemRun::from_settled(const DemConfig& cfg, const RunChec
     throw InputError("the settled bed holds " + std::to_string(cp.grains.size()) + " grains, the config " +
                      std::to_string(n));
   std::unique_ptr<DemRun> run(new DemRun(std::move(sim)));
-  GrainState& s = run->sim_->mutable_state();
-  const GrainState& g = cp.grains;
-  s.position_m = g.position_m;
-  s.velocity_m_s = g.velocity_m_s;
-  s.angular_velocity_rad_s = g.angular_velocity_rad_s;
-  s.orientation = g.orientation;
-  s.charges_C = g.charges_C;
-  s.force_N = g.force_N;
-  s.torque_Nm = g.torque_Nm;
+  copy_motion(cp.grains, run->sim_->mutable_state());
   run->sim_->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
   // The first-touch memory of the settling (no charge moved while settling).
   if (run->charging_on()) import_charging(run->charging_, cp.charge_state);
@@ -320,15 +326,7 @@ std::unique_ptr<DemRun> DemRun::from_checkpoint(const DemConfig& cfg, const RunC
   std::unique_ptr<DemRun> run(new DemRun(std::move(sim)));
   if (run->charging_on() != cp.charging)
     throw InputError("the checkpoint's charge model state does not match the config");
-  GrainState& s = run->sim_->mutable_state();
-  // Radii and masses come from the config (same config, same bed).
-  s.position_m = g.position_m;
-  s.velocity_m_s = g.velocity_m_s;
-  s.angular_velocity_rad_s = g.angular_velocity_rad_s;
-  s.orientation = g.orientation;
-  s.charges_C = g.charges_C;
-  s.force_N = g.force_N;
-  s.torque_Nm = g.torque_Nm;
+  copy_motion(g, run->sim_->mutable_state());
   if (cp.charging) import_charging(run->charging_, cp.charge_state);
   run->initial_total_charge_C_ = cp.initial_total_charge_C;
   run->sim_->restore(cp.time_s, cp.step, cp.total_contacts, cp.total_wall_contacts, cp.contacts);
