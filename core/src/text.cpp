@@ -1,5 +1,6 @@
 // Option marks in messages (error.hpp), number formatting (format.hpp) and the
 // counter-based random numbers (random.hpp).
+#include <sstream>
 #include <cmath>
 #include <cstdio>
 
@@ -55,6 +56,13 @@ std::string format_number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
+}
+
+std::string format_significant(double v, int digits) {
+  std::ostringstream os;
+  os.precision(digits);
+  os << v;
+  return os.str();
 }
 
 double counter_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t index,

@@ -4,16 +4,12 @@
 #include <sstream>
 
 #include "selfcharge/dem/config.hpp"
+#include "selfcharge/core/format.hpp"
 
 namespace selfcharge::dem {
 
 namespace {
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_significant(v, 6); }
 bool fail(std::string* error, const std::string& msg) {
   if (error) *error = msg;
   return false;

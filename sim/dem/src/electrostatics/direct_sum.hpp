@@ -64,6 +64,21 @@ void centre_field_from_dipoles(const Geometry& g, const std::vector<Vec3>& p, So
       [&](std::size_t, const kernels::DipoleBatch& db, double* o) { kernels::add_dipole_field_grad(db, o); });
 }
 
+// The force and torque on domain k of target i from a batch of charges (cb)
+// and dipoles (db), and its half of the pair energy ½ q φ, added to f, t, u.
+inline void add_domain_force(const Geometry& g, std::size_t i, int k, const kernels::ChargeBatch& cb,
+                             const kernels::DipoleBatch& db, double eps2, Vec3& f, Vec3& t, double& u) {
+  const Vec3 atv = g.x[i] + g.off[i][k];
+  const double at[3] = {atv.x, atv.y, atv.z};
+  double o[4] = {0, 0, 0, 0};
+  kernels::add_soft_charge_and_dipole_field(at, cb, eps2, db, o);
+  const double q = g.kq[i][k] / kE;
+  const Vec3 fk = q * Vec3{o[0], o[1], o[2]};
+  f += fk;
+  t += cross(g.off[i][k], fk);
+  u += 0.5 * q * o[3];
+}
+
 // Pass C: forces and torques on the permanent charges, and ½ Σ q φ_qq. The
 // sources of a target are gathered into flat arrays first and the kernels are
 // SIMD reductions (field_kernels.hpp).
@@ -94,18 +109,7 @@ void charge_forces(const Geometry& g, const std::vector<Vec3>& p, double eps2, S
       });
       Vec3 fi{}, ti{};
       double ui = 0;
-      for (int a = 0; a < na; ++a) {
-        const int k = active[a];
-        const Vec3 atv = g.x[i] + g.off[i][k];
-        const double at[3] = {atv.x, atv.y, atv.z};
-        double o[4] = {0, 0, 0, 0};
-        kernels::add_soft_charge_and_dipole_field(at, cb, eps2, db, o);
-        const double q = g.kq[i][k] / kE;
-        const Vec3 fk = q * Vec3{o[0], o[1], o[2]};
-        fi += fk;
-        ti += cross(g.off[i][k], fk);
-        ui += 0.5 * q * o[3];
-      }
+      for (int a = 0; a < na; ++a) add_domain_force(g, i, active[a], cb, db, eps2, fi, ti, ui);
       f[i] = fi;
       t[i] = ti;
       u[i] = ui;

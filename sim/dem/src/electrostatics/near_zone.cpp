@@ -111,18 +111,8 @@ ElectrostaticsTerm::Impl::InnerForces ElectrostaticsTerm::Impl::inner_target(
     if (kp.x != 0.0 || kp.y != 0.0 || kp.z != 0.0) db.push(src.c.x, src.c.y, src.c.z, kp.x, kp.y, kp.z);
   }
   if (cb.size() == 0 && db.size() == 0) return o;
-  for (int k = 0; k < 6; ++k) {
-    if (g.kq[i][k] == 0.0) continue;
-    const Vec3 atv = g.x[i] + g.off[i][k];
-    const double at[3] = {atv.x, atv.y, atv.z};
-    double e[4] = {0, 0, 0, 0};
-    kernels::add_soft_charge_and_dipole_field(at, cb, eps2, db, e);
-    const double q = g.kq[i][k] / kE;
-    const Vec3 fk = q * Vec3{e[0], e[1], e[2]};
-    o.f += fk;
-    o.t += cross(g.off[i][k], fk);
-    o.u += 0.5 * q * e[3];
-  }
+  for (int k = 0; k < 6; ++k)
+    if (g.kq[i][k] != 0.0) add_domain_force(g, i, k, cb, db, eps2, o.f, o.t, o.u);
   const Vec3 pi = p[i];
   if (cb.size() > 0 && (pi.x != 0.0 || pi.y != 0.0 || pi.z != 0.0)) {
     double fg[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};

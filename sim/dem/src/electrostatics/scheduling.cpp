@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 #include "selfcharge/dem/charge.hpp"
 #include "direct_sum.hpp"
 #include "far_tree.hpp"
@@ -21,12 +22,7 @@ namespace selfcharge::dem {
 using namespace es;
 
 namespace {
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(3);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return format_significant(v, 3); }
 }  // namespace
 
 bool ElectrostaticsTerm::Impl::refresh_due(const GrainState& s, std::uint64_t step) const {
