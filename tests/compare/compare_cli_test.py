@@ -231,6 +231,49 @@ def final_grains(d, n):
     return [json.load(open(os.path.join(d, "points", f"p{i:05d}", "summary.json")))["final_grains"] for i in range(n)]
 
 
+def group_calibrate_recovers_a_known_time_scale(tmp):
+    # A DEM map made from a Turing map with a known tau (seconds per model
+    # time unit) under the paper's correspondence A = 5e-4 chi_e,
+    # A - B = -1.1e-3 + 1e-3 eta, with noise of its stated stderr: `compare
+    # --calibrate-on` recovers tau within its interval, chi2/dof near 1, and a
+    # saved calibration.json is taken back by --turing-time-scale-from.
+    tau = 2.0e-4
+    A = 5e-4 * np.linspace(0, 1, 6)
+    AmB = -1.1e-3 + 1e-3 * np.linspace(0, 1, 6)
+    tr = np.add.outer(40.0 * (AmB + 1.1e-3), 60.0 * A) + 0.01   # decades per unit, [AmB][A], bilinear
+    tur = os.path.join(tmp, "turing_map.h5")
+    with h5py.File(tur, "w") as f:
+        f["A"] = A
+        f["A_minus_B"] = AmB
+        f["rate_dispersion_log10_per_unit"] = tr
+        f["onset"] = (tr > 0).astype(np.uint8)
+    chi = np.linspace(0, 1, 6)
+    eta = np.linspace(0, 1, 6)
+    rng = np.random.default_rng(3)
+    truth = tr / tau
+    se = np.full_like(truth, 0.02 * truth.mean())
+    rate = truth + se * rng.standard_normal(truth.shape)
+    dem = os.path.join(tmp, "dem_map.h5")
+    write_dem_map(dem, chi, eta, rate, se, np.ones_like(rate, dtype=np.uint8))
+    bare = os.path.join(tmp, "bare.json")
+    json.dump({"converged": True, "a_per_s": 1.31, "a_stderr": 0.03, "a_ci95": [1.25, 1.37]}, open(bare, "w"))
+    out = os.path.join(tmp, "cal")
+    run([BIN, "-q", "compare", "--measured", bare, "--sim", tur, "--calibrate-on", dem, "--out", out])
+    c = json.load(open(os.path.join(out, "calibration.json")))
+    est, err = c["tau_s"], c["tau_stderr_s"]
+    print(f"     tau {est:.5g} +- {err:.2g} (truth {tau}), chi2/dof {c['chi2_per_dof']:.3g}, "
+          f"held-out rms z {c['held_out']['rms_z']:.3g}")
+    check(est is not None and abs(est - tau) < 3 * err and err < 0.05 * tau, "tau recovered within 3 stderr (and to 5%)")
+    check(0.4 < c["chi2_per_dof"] < 2.0, "chi2/dof near 1 for noise of the stated size")
+    check(0.5 < c["held_out"]["rms_z"] < 2.0, "the leave-one-out predictions err by their stated errors")
+    out2 = os.path.join(tmp, "reuse")
+    run([BIN, "-q", "compare", "--measured", bare, "--sim", tur, "--turing-time-scale-from",
+         os.path.join(out, "calibration.json"), "--out", out2])
+    s = json.load(open(os.path.join(out2, "summary.json")))
+    check(abs(s["conventions"]["time_scale"]["turing_s_per_model_time_unit"] - est) < 1e-15 * est,
+          "--turing-time-scale-from takes the calibrated tau")
+
+
 def group_sweep_dem_eta_zero_needs_no_run(tmp):
     # At eta = 0 no charge can change: the point is finished without a run,
     # its rate 0 exactly, and the merged map says so; the eta > 0 point runs.
