@@ -68,12 +68,12 @@ class Builder {
   static constexpr const char* kDemTimeScale =
       "DEM time scale against the paper's (measured on the paper's 1000-grain bed, chi_e = 0.6, eta = 1, "
       "docs/studies/time_scale.md): the paper's bed saturates after about 5 s, of order one decade per second. "
-      "Ours charges at 38 decades/s and saturates within 0.33 s with a pair re-armed after a 0.05 R gap, at "
-      "3.5 decades/s with a 0.25 R gap, and does not grow (-0.03 decades/s) when a pair neutralises once per "
-      "encounter (re-armed beyond 1.5 mean diameters). The gain per grain-touch stays 0.07-0.09 decades where "
-      "the bed grows; what changes is how many touches count (423, 52 and 2.5 first touches per grain per "
-      "second). Read a DEM rate as the rate under its first-touch reading (the map's bed text names it), not "
-      "as the paper's time scale.";
+      "Ours charges at 38 decades/s and saturates within 0.33 s when a pair is re-armed after a 0.05 R gap "
+      "(the default), at 3.5 decades/s after 0.25 R, and does not grow after 0.5 R or once per encounter: the "
+      "paper's time scale lies between the 0.25 R and 0.5 R readings. The counted touches set the rate (the gain "
+      "per grain-touch stays 0.04-0.09 decades where the bed grows), and no reading reproduces the paper's "
+      "saturation at R_cg ~ 1 in the fastest-charging layers (ours 0.03-0.12). Read a DEM rate as the rate under "
+      "its first-touch reading (the map's bed text names it), not as the paper's time scale.";
 
   // One sentence per map first.
   void verdict() {
