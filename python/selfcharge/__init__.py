@@ -134,14 +134,15 @@ class AnalyzeResult:
 
 
 class TuringResult:
-    """One run of the reaction-diffusion model: `rate_log10` (None when no
-    linear region qualifies), `rate_dispersion_ln`, `onset`, `summary`,
-    `out`; to_xarray() opens turing.h5 (time, mean_abs_C, mean_abs_P, ...)."""
+    """One run of the reaction-diffusion model: `rate_fit_log10_per_unit`
+    (the run's fitted rate, decades per model time unit; None when the run is
+    too short), `rate_dispersion_ln_per_unit` (the prediction), `onset`,
+    `summary`, `out`; to_xarray() opens turing.h5 (time, mean_abs_C, ...)."""
 
     def __init__(self, d, out):
         self.summary = _json.loads(d["summary"])
-        self.rate_log10 = d["rate_log10"]
-        self.rate_dispersion_ln = d["rate_dispersion_ln"]
+        self.rate_fit_log10_per_unit = d["rate_fit_log10_per_unit"]
+        self.rate_dispersion_ln_per_unit = d["rate_dispersion_ln_per_unit"]
         self.onset = d["onset"]
         self.out = out
 
@@ -153,7 +154,8 @@ class TuringResult:
         return _open_h5(_os.path.join(self.out, "rate_map.h5"))
 
     def __repr__(self):
-        return f"TuringResult(rate_log10={self.rate_log10!r}, onset={self.onset!r}, out={self.out!r})"
+        return (f"TuringResult(rate_fit_log10_per_unit={self.rate_fit_log10_per_unit!r}, onset={self.onset!r}, "
+                f"out={self.out!r})")
 
 
 class DemResult:

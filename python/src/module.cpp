@@ -523,8 +523,8 @@ py::dict py_turing(const py::dict& d, py::object progress) {
       run_job(kTuringNames, std::move(progress), true, [&] { return pipeline::run_turing(o, ctx); });
   py::dict out;
   out["summary"] = r.summary.dump();
-  out["rate_log10"] = r.rate.found ? py::object(py::float_(r.rate.rate_log10)) : py::object(py::none());
-  out["rate_dispersion_ln"] = r.rate_dispersion_ln;
+  out["rate_fit_log10_per_unit"] = r.rate.found ? py::object(py::float_(r.rate.rate_log10)) : py::object(py::none());
+  out["rate_dispersion_ln_per_unit"] = r.rate_dispersion_ln;
   out["onset"] = r.onset;
   return out;
 }

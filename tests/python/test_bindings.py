@@ -107,6 +107,8 @@ def test_turing_matches_cli(work):
     s = read_json(work / "turing_cli" / "summary.json")
     assert same_json(s, r.summary) == []
     assert r.onset == s["onset"]
+    assert r.rate_fit_log10_per_unit == s["rate_fit_log10_per_unit"]
+    assert r.rate_dispersion_ln_per_unit == s["rate_dispersion_ln_per_unit"]
     assert h5_equal(work / "turing_cli" / "turing.h5", work / "turing_py" / "turing.h5", "/") == []
     ds = r.to_xarray()
     assert ds.mean_abs_C.dims == ("time",)
