@@ -1,5 +1,7 @@
 // checkpoint.h5: the plain RunCheckpoint of a DEM run, written and read back
 // (the continuation is bit-identical to the uninterrupted run).
+#include <unistd.h>
+
 #include <filesystem>
 #include <span>
 #include <string>
@@ -219,7 +221,9 @@ dem::RunCheckpoint settle_bed(const dem::DemConfig& config, const std::filesyste
       throw RuntimeError("interrupted by " + interrupt_signal_name() + " while settling the shared bed");
   }
   const dem::RunCheckpoint cp = run.checkpoint_state();
-  const std::filesystem::path tmp = path.string() + ".partial";
+  // Shards of one sweep (--shard, Slurm arrays) may settle at the same time:
+  // each writes its own temporary, and the renames land the same bed.
+  const std::filesystem::path tmp = path.string() + ".partial-" + std::to_string(::getpid());
   write_checkpoint(tmp, cfg, cp, {0, 0});
   std::filesystem::rename(tmp, path);
   return cp;
