@@ -72,11 +72,6 @@ fs::path shared_bed_path(const fs::path& dir) { return dir / "settled" / "bed.h5
 // settling and cost go to DIR/settled/settled.json.
 void ensure_shared_bed(const SweepConfig& c, const SweepOptions& o) {
   const fs::path path = shared_bed_path(o.output.out_dir);
-  // A settling killed before its rename leaves its temporary: it goes.
-  std::error_code ec;
-  if (fs::is_directory(path.parent_path(), ec))
-    for (const auto& e : fs::directory_iterator(path.parent_path(), ec))
-      if (e.path().filename().string().rfind("bed.h5.partial-", 0) == 0) fs::remove(e.path(), ec);
   if (fs::exists(path)) return;
   fs::create_directories(path.parent_path());
   dem::DemConfig cfg = c.dem;
