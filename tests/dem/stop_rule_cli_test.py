@@ -1,7 +1,7 @@
 """[run] stop_when = "rate_known" through the binary on a 20-grain charging
 bed: the run ends itself before t_end_s, says why in summary.json
 (stopped_because), its last sample is the stop, and a run stopped part-way
-(--max-steps) and resumed stops at the same step with the same outputs
+(--max-steps, at several points) and resumed stops at the same step with the same outputs
 (every dataset bit-identical, tests/determinism/h5compare.py)."""
 import json
 import os
@@ -63,20 +63,20 @@ with h5py.File(os.path.join(one, "dem.h5")) as f:
 check(len(set(steps.tolist())) == len(steps), "no step is sampled twice")
 check(abs(t[-1] - (s["agitation_s"] + s["settle"]["end_s"])) < 1e-12, "the last sample is the stop")
 
-cut = os.path.join(d, "cut")
-# Stopped 40 steps before the stop (after the last boundary the rule judged
-# "go on" at), then resumed.
-subprocess.run([BIN, "-q", "dem", "--config", cfg, "--out", cut, "--max-steps", str(s["steps"] - 40)],
-               capture_output=True, text=True)
-check(os.path.exists(os.path.join(cut, "checkpoint.h5")) and not os.path.exists(os.path.join(cut, "summary.json")),
-      "--max-steps leaves a checkpoint before the rule stops the run")
-r = subprocess.run([BIN, "-q", "dem", "--config", cfg, "--out", cut, "--resume"], capture_output=True, text=True)
-check(r.returncode == 0, f"the resumed run exits 0 ({r.stderr.strip()[-200:]})")
-for name in ("dem.h5",):
-    diffs, n = compare(os.path.join(one, name), os.path.join(cut, name))
-    check(n > 0 and not diffs, f"{name}: {n} datasets bit-identical to the uninterrupted run {diffs[:4]}")
-with open(os.path.join(cut, "summary.json")) as f:
-    s2 = json.load(f)
-check(strip_wall(s) == strip_wall(s2), "summary.json equal apart from wall-clock keys")
+# Stopped part-way (--max-steps) at several points before the stop, some
+# inside the interval the rule stopped in, then resumed: the same stop.
+for back in (40, 700, 2100):
+    cut = os.path.join(d, f"cut{back}")
+    subprocess.run([BIN, "-q", "dem", "--config", cfg, "--out", cut, "--max-steps", str(s["steps"] - back)],
+                   capture_output=True, text=True)
+    check(os.path.exists(os.path.join(cut, "checkpoint.h5")) and not os.path.exists(os.path.join(cut, "summary.json")),
+          f"--max-steps {s['steps'] - back} leaves a checkpoint before the rule stops the run")
+    r = subprocess.run([BIN, "-q", "dem", "--config", cfg, "--out", cut, "--resume"], capture_output=True, text=True)
+    check(r.returncode == 0, f"the resumed run exits 0 ({r.stderr.strip()[-200:]})")
+    diffs, n = compare(os.path.join(one, "dem.h5"), os.path.join(cut, "dem.h5"))
+    check(n > 0 and not diffs, f"cut {back} steps before: dem.h5 bit-identical to the uninterrupted run {diffs[:4]}")
+    with open(os.path.join(cut, "summary.json")) as f:
+        s2 = json.load(f)
+    check(strip_wall(s) == strip_wall(s2), f"cut {back} steps before: summary.json equal apart from wall-clock keys")
 print("FAILED" if failures else "all stop-rule checks passed")
 sys.exit(1 if failures else 0)

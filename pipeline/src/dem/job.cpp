@@ -98,12 +98,23 @@ DemResult run_dem(const dem::DemConfig& config, const DemOptions& o, const JobCo
   rule.flat_decades = cfg.run.stop_flat_decades;
   rule.decay_decades = cfg.run.stop_decay_decades;
   std::string stopped_because;
+  // Boundary k of step s: whole stop_check_interval_s of agitation since the
+  // settling's end step, from step counts alone (the same in any run).
+  auto boundary = [&](std::uint64_t s) {
+    const std::uint64_t e = run->settle().end_step;
+    return s < e ? std::int64_t{-1}
+                 : static_cast<std::int64_t>(std::floor(static_cast<double>(s - e) * run->sim().dt_s() /
+                                                        cfg.run.stop_check_interval_s));
+  };
+  // The checks run every 64 steps: a resumed run has had every check up to
+  // the last multiple of 64 at or before its checkpoint.
   std::int64_t last_check = -1;
+  if (o.resume && run->phase() == dem::Phase::kAgitation)
+    last_check = boundary(run->sim().step() & ~std::uint64_t{63});
   run->set_stop_check([&] {
     if (interrupt_signal() != 0) return true;
     if (!rule_on || run->phase() != dem::Phase::kAgitation) return false;
-    const double ta = run->sim().time_s() - run->settle().end_s;
-    const auto k = static_cast<std::int64_t>(std::floor(ta / cfg.run.stop_check_interval_s));
+    const std::int64_t k = boundary(run->sim().step());
     if (k <= last_check) return false;
     last_check = k;
     if (k < 1) return false;
