@@ -186,16 +186,7 @@ TEST(ChargeModel, ContactClosingAgainBeforeSeparatingIsARetouchNotANewCollision)
   c.charging.separation_gap_rel = 0.05;
   Simulation sim(c);
   Charging ch = install_charging(sim);
-  auto approach = [&](double gap) {
-    auto& s = sim.mutable_state();
-    s.position_m[0] = {x0, 0.004, 0.004};
-    s.position_m[1] = {x0 + 2 * r + gap, 0.004, 0.004};
-    s.velocity_m_s[0] = {0, 0, 0};
-    s.velocity_m_s[1] = {-0.02, 0, 0};
-    sim.reinitialise();
-    for (int k = 0; k < 3000 && sim.contacts().empty(); ++k) sim.step_forward();
-    for (int k = 0; k < 3000 && !sim.contacts().empty(); ++k) sim.step_forward();
-  };
+  auto approach = [&](double gap) { approach_pair(sim, x0, r, gap, 0.02, 3000); };
   approach(1e-6);
   EXPECT_EQ(ch.neutralisation->first_touches(), 1);
   approach(5e-6);  // back before the gap reached 0.05 R = 37.5 µm

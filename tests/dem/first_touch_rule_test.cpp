@@ -29,16 +29,7 @@ Counts touches(FirstTouchRule rule, std::initializer_list<double> gaps) {
   c.grains[0].charges_pC = {1, 0, 0, 0, 0, 0};
   Simulation sim(c);
   Charging ch = install_charging(sim);
-  auto approach = [&](double gap) {
-    auto& s = sim.mutable_state();
-    s.position_m[0] = {x0, 0.004, 0.004};
-    s.position_m[1] = {x0 + 2 * r + gap, 0.004, 0.004};
-    s.velocity_m_s[0] = {0, 0, 0};
-    s.velocity_m_s[1] = {-0.5, 0, 0};
-    sim.reinitialise();
-    for (int k = 0; k < 20000 && sim.contacts().empty(); ++k) sim.step_forward();
-    for (int k = 0; k < 20000 && !sim.contacts().empty(); ++k) sim.step_forward();
-  };
+  auto approach = [&](double gap) { approach_pair(sim, x0, r, gap, 0.5, 20000); };
   approach(1e-6);
   for (double g : gaps) approach(g);
   return {ch.neutralisation->first_touches(), ch.neutralisation->retouches()};
