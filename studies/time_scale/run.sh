@@ -17,6 +17,8 @@ for n in "${names[@]}"; do
   args=(dem --config "$here/$n.toml" --out "$out" --threads 1)
   [ -f "$out/checkpoint.h5" ] && args+=(--resume)
   echo "$n: start $(date -u +%FT%TZ) ${args[*]}" >> "$root/$n.log"
-  /usr/bin/time -v nice -n 10 "$bin" "${args[@]}" >> "$root/$n.log" 2>&1
+  # GNU time (Debian package "time") adds CPU time and memory to the log when present.
+  timer=(); [ -x /usr/bin/time ] && timer=(/usr/bin/time -v)
+  "${timer[@]}" nice -n 10 "$bin" "${args[@]}" >> "$root/$n.log" 2>&1
   echo "$n: exit $? $(date -u +%FT%TZ)" >> "$root/$n.log"
 done

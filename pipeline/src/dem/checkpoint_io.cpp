@@ -216,10 +216,10 @@ dem::RunCheckpoint settle_bed(const dem::DemConfig& config, const std::filesyste
   if (!cfg.grains.empty()) throw InputError("a settled bed is of a generated bed ([bed] grains), not of a scene");
   if (!cfg.run.settle) throw InputError("a settled bed needs [run] settle = true");
   dem::DemRun run(cfg);
-  while (!run.advance(0, nullptr, nullptr)) {
-    if (interrupt_signal() != 0)
-      throw RuntimeError("interrupted by " + interrupt_signal_name() + " while settling the shared bed");
-  }
+  // SIGINT/SIGTERM stop the settling (nothing is written: the rerun settles again).
+  run.set_stop_check([] { return interrupt_signal() != 0; });
+  if (!run.advance(0, nullptr, nullptr))
+    throw RuntimeError("interrupted by " + interrupt_signal_name() + " while settling the shared bed");
   const dem::RunCheckpoint cp = run.checkpoint_state();
   // Shards of one sweep (--shard, Slurm arrays) may settle at the same time:
   // each writes its own temporary, and the renames land the same bed.

@@ -286,9 +286,7 @@ std::unique_ptr<DemRun> DemRun::from_settled(const DemConfig& cfg, const RunChec
   if (settled.phase != Phase::kDone || !settled.charging || settled.settle.reason.empty())
     throw InputError("a settled bed must be the end state of a settle-only run ([run] t_end_s = 0) with the "
                      "first-touch rule installed (pipeline::settle_bed)");
-  RunCheckpoint cp = settled;
-  cp.phase = Phase::kSettling;  // restored as settling, then started as end_settling would
-  cp.kicks_enabled = false;
+  const RunCheckpoint& cp = settled;
   auto sim = std::make_unique<Simulation>(cfg);
   const std::size_t n = sim->state().size();
   if (cp.grains.size() != n)
