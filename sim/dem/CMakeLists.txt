@@ -8,7 +8,8 @@ add_library(selfcharge_dem STATIC
   src/charge.cpp src/field_kernels.cpp
   src/electrostatics/multipole.cpp src/electrostatics/geometry.cpp src/electrostatics/far_tree.cpp
   src/electrostatics/direct_sum.cpp src/electrostatics/term.cpp src/electrostatics/near_zone.cpp
-  src/electrostatics/refresh.cpp src/electrostatics/scheduling.cpp src/electrostatics/charge_changes.cpp)
+  src/electrostatics/refresh.cpp src/electrostatics/scheduling.cpp src/electrostatics/charge_changes.cpp
+  src/electrostatics/image_flips.cpp)
 target_include_directories(selfcharge_dem PUBLIC include)
 # sqrt without the errno branch (results are unchanged: IEEE sqrt either way).
 target_compile_options(selfcharge_dem PRIVATE -fno-math-errno)

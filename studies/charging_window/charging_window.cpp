@@ -9,7 +9,7 @@
 // far_interval_steps, near_interval_steps, max_far_interval_steps,
 // far_max_displacement_rel, tolerance, error_check_interval_s,
 // adapt_intervals_apart (0/1), far_widen_rel, far_rate_theta_rel,
-// far_dipole_theta_rel, near_inner_rel, near_extrapolate (0/1),
+// far_dipole_theta_rel, far_theta, far_image_flips (0/1), near_inner_rel, near_extrapolate (0/1),
 // near_rate (0/1), near_cutoff_rel (from the next
 // refresh on); reset_intervals=1 (start from the options' intervals instead of the
 // checkpoint's adapted ones) and no_checks=1 (no error measurements in the
@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
       else if (k == "far_rate_theta_rel") e.far_rate_theta_rel = v;
       else if (k == "far_dipole_theta_rel") e.far_dipole_theta_rel = v;
       else if (k == "near_inner_rel") e.near_inner_rel = v;
+      else if (k == "far_theta") e.far_theta = v;
+      else if (k == "far_image_flips") e.far_image_flips = v != 0;
       else if (k == "near_extrapolate") e.near_extrapolate = v != 0;
       else if (k == "near_rate") e.near_rate = v != 0;
       else if (k == "near_cutoff_rel") e.near_cutoff_rel = v;
@@ -130,7 +132,8 @@ int main(int argc, char** argv) {
       const auto& tm = term.timings();
       out["time_s"] = {{"refresh", tm.refresh_s - tm0.refresh_s}, {"check", tm.check_s - tm0.check_s},
                        {"near", tm.near_s - tm0.near_s}, {"charge_updates", tm.charge_updates_s - tm0.charge_updates_s},
-                       {"apply", tm.apply_s - tm0.apply_s}};
+                       {"apply", tm.apply_s - tm0.apply_s},
+                       {"image_flips", tm.image_flips_s - tm0.image_flips_s}};
       out["near_evaluations"] = tm.near_evaluations - tm0.near_evaluations;
       out["charge_update_calls"] = tm.charge_update_calls - tm0.charge_update_calls;
     }

@@ -859,6 +859,47 @@ TEST(Electrostatics, NearFarFarCacheRateFollowsMovingSourcesToSecondOrder) {
   EXPECT_LT(fresh, 0.2 * r1);        // the expansion itself is not what is measured
 }
 
+TEST(Electrostatics, NearFarFarCacheFollowsANearestImageFlip) {
+  // Two charged grains whose x separation crosses half the box length between
+  // refreshes: the 3 × 3 sum's window jumps by one box length (the copies at
+  // one end leave, copies at the other enter) and the direct sum jumps with
+  // it. The far cache is made at step 0 only; 12 steps later the source has
+  // moved 0.12 mm across L/2. With far_image_flips the term follows the jump
+  // (error against the direct sum there as small as for a move that flips
+  // nothing); without, it keeps the old window and errs by the jump.
+  const double r = 0.00075, L = 0.012, dt = 1e-5;
+  const Vec3 v{1.0, 0.0, 0.0};
+  auto error = [&](bool flips, double chi_e, double start_gap) {
+    const Vec3 x0{0.001, 0.003, 0.01};
+    DemConfig c = Scene({Grain(x0, {}, r), Grain(x0 + Vec3{0.5 * L - start_gap, 0.002, 0.001}, v, r)}, L);
+    c.charging.chi_e = chi_e;
+    c.charging.softening_rel = 0.0;
+    c.grains[0].charges_pC = {3, -1, 2, 0.5, -2, 1};
+    c.grains[1].charges_pC = {1, 0.2, -1, 0.7, 0.3, 0.9};
+    hold_after_first_step(c.electrostatics, false);
+    c.electrostatics.far_max_displacement_rel = 0.5;  // 0.375 mm: the move stays below it
+    c.electrostatics.far_image_flips = flips;
+    GrainState s = state_of(c);
+    s.velocity_m_s[1] = v;
+    const ElectrostaticsModel m = model_for(c, s);
+    const Replayed rp =
+        evaluate_then_replay(c, m, r, dt, s, 12, [&](GrainState& st, double tau) { move_uniformly(st, 1, v, Vec3{0.0, 0.0, 1.0}, tau); });
+    EXPECT_EQ(rp.term->refreshes(), 1);
+    const ElectrostaticsResult ref = evaluate_direct(s, m);
+    return std::max(norm(rp.f[0] - ref.force_N[0]) / norm(ref.force_N[0]),
+                    norm(rp.f[1] - ref.force_N[1]) / norm(ref.force_N[1]));
+  };
+  for (const double chi : {0.0, 1.0}) {
+    const double with = error(true, chi, 6e-5), without = error(false, chi, 6e-5);
+    const double no_flip = error(true, chi, 3e-4);  // the same move, ending 0.18 mm short of L/2
+    std::printf("chi_e %.0f: force error after a flip %.2e followed, %.2e not; the same move without a flip %.2e\n",
+                chi, with, without, no_flip);
+    EXPECT_GT(without, 1e-2) << "the flip must matter in this scene";
+    EXPECT_LT(with, 0.05 * without);
+    EXPECT_LT(with, 3.0 * no_flip + 1e-6);
+  }
+}
+
 namespace {
 // Two charged grains 1.1 D̄ apart (an inner pair at near_inner_rel 1.25),
 // moving and spinning uniformly (no forces act in this replay), in a box so

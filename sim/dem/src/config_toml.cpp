@@ -252,6 +252,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.boolean("far_charge_updates", c.electrostatics.far_charge_updates);
     t.number("dipole_follow_rel", c.electrostatics.dipole_follow_rel);
     t.number("near_inner_rel", c.electrostatics.near_inner_rel);
+    t.boolean("far_image_flips", c.electrostatics.far_image_flips);
     t.boolean("far_dipole_updates", c.electrostatics.far_dipole_updates);
     t.boolean("far_rate", c.electrostatics.far_rate);
     t.boolean("adapt_intervals_apart", c.electrostatics.adapt_intervals_apart);

@@ -24,6 +24,7 @@ void ElectrostaticsTerm::Impl::refresh(const GrainState& s, std::uint64_t step) 
   const int nit = model.dipole_iterations;
   const Geometry g = make_geometry(s, model);
   build_near_list(g);
+  list_flip_pairs(g);
   auto near = [&](std::size_t i, auto&& emit) {
     for (auto e = st.near_offset[i]; e < st.near_offset[i + 1]; ++e) {
       emit(near_entry(st.near_source[static_cast<std::size_t>(e)], g, lx, ly));

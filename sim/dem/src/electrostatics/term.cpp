@@ -89,15 +89,19 @@ void ElectrostaticsTerm::add_forces_at_step(const GrainState& state, std::uint64
   if (!m.st.cache_valid && m.st.refreshes == 0)
     m.st.next_check_step = step + std::min<std::uint64_t>(
         m.check_every, static_cast<std::uint64_t>(std::max(1, m.opt.far_interval_steps)));
-  const bool far_due = m.refresh_due(state, step);
-  const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
-                        step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
   double t0 = omp_get_wtime();
   auto lap = [&t0](double& acc) {
     const double t1 = omp_get_wtime();
     acc += t1 - t0;
     t0 = t1;
   };
+  // Flips of nearest images since the last step, before anything reads the
+  // far cache or the held forces (an error measurement included).
+  m.follow_image_flips(state, step);
+  lap(m.timings.image_flips_s);
+  const bool far_due = m.refresh_due(state, step);
+  const bool near_due = far_due || !m.st.near_valid || step < m.st.last_near_step ||
+                        step - m.st.last_near_step >= static_cast<std::uint64_t>(m.st.near_interval_steps);
   if (far_due) {
     const double sq = sum_abs_charge(state);
     if (m.check_due(step, sq)) {
@@ -272,6 +276,10 @@ std::span<const ElectrostaticsStateField> electrostatics_state_fields() {
        "error measurements: step, time_s, before, after, before (fresh near), before (held), far and "
        "near interval (steps), near cutoff (m), sum |q| (C)",
        true, kCheckColumns},
+      {"flip_pair", &S::flip_pair, "1", "far_image_flips: pairs near a nearest-image flip, i * N + j", true},
+      {"flip_margin_m", &S::flip_margin_m, "m", "far_image_flips: each pair's distance from a flip at the refresh", true},
+      {"flip_reach_m", &S::flip_reach_m, "m", "far_image_flips: twice the largest displacement since the refresh", true},
+      {"flip_shift", &S::flip_shift, "1", "far_image_flips: the image shift each pair's far field carries", true},
       {"near_fields", &S::near_fields, "V/m, V/m^2", "E0 and total field gradient at each centre (9 per grain)", true},
       {"far_rate", &S::far_rate, "per s", "time derivative of the far cache (far_rate; empty when off)", true},
       {"held_rate", &S::held_rate, "N, N m per step",

@@ -62,6 +62,11 @@ struct ElectrostaticsTerm::Impl {
     return u;
   }
 
+  // far_image_flips (image_flips.cpp): the pairs that may flip, listed at a
+  // refresh, and the flips since applied to the far cache and held forces.
+  void list_flip_pairs(const es::Geometry& g);
+  void follow_image_flips(const GrainState& s, std::uint64_t step);
+
   void refresh(const GrainState& s, std::uint64_t step);
   void build_near_list(const es::Geometry& g);
   // Forces from the near zone now + the far cache.

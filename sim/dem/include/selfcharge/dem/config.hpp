@@ -303,6 +303,14 @@ struct ElectrostaticsOptions {
   // Near zone: grain pairs (and periodic images) whose centres are closer
   // than near_cutoff_rel · D̄ at the last far refresh, exact every step.
   double near_cutoff_rel = 3.0;
+  // The far cache follows the pairs whose nearest image flips between
+  // refreshes (a pair's separation crossing ±L/2 in x or y swaps the copy at
+  // one end of its 3×3 window for one at the other): the swapped copies'
+  // fields go into both grains' far rows and held forces at the step of the
+  // flip. Off, the flips since the refresh are the largest part of the
+  // stale far cache's error (docs/charging.md, "Options and their
+  // measurements").
+  bool far_image_flips = true;
   // Initial far-refresh interval (steps); the run adapts it, up to
   // max_far_interval_steps (docs/charging.md, "Options and their measurements").
   int far_interval_steps = 256;

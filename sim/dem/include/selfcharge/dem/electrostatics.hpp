@@ -186,6 +186,16 @@ struct ElectrostaticsState {
   // the held near forces, the far and near intervals and
   // near cutoff it left, and the bed's Σ|q| (C) at it.
   std::vector<double> checks;
+  // far_image_flips: the pairs (i < j) that may change their nearest image
+  // before the next refresh (their separation within the grains' allowed
+  // motion of ±L/2 in x or y at the refresh), each as i · N + j, by their
+  // distance from a flip, and the
+  // image shift their far fields now carry, (sx + 2) · 5 + (sy + 2) of the
+  // nearest image's lattice offset from the continuous separation.
+  std::vector<std::int64_t> flip_pair;
+  std::vector<std::int64_t> flip_shift;
+  std::vector<double> flip_margin_m;       // their distance from a flip at the refresh, ascending
+  double flip_reach_m = 0;                 // twice the largest displacement since the refresh, so far
   // Per grain (9): E⁰ at the centre (3) and the total field gradient there
   // (6: xx yy zz xy xz yz) of the last near evaluation, kept up to date with
   // charge changes so that the induced dipoles can follow them.
@@ -277,7 +287,7 @@ class ElectrostaticsTerm : public ForceTerm {
   // measurements, near evaluations, the corrections for charges changed by
   // neutralisation, and the per-step application of the held forces.
   struct Timings {
-    double refresh_s = 0, check_s = 0, near_s = 0, charge_updates_s = 0, apply_s = 0;
+    double refresh_s = 0, check_s = 0, near_s = 0, charge_updates_s = 0, apply_s = 0, image_flips_s = 0;
     std::int64_t near_evaluations = 0, charge_update_calls = 0;
   };
   const Timings& timings() const;
