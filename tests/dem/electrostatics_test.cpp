@@ -462,10 +462,12 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
   }
   // With the default near zone, with the inner zone following the motion
   // between near evaluations (near_inner_rel), and with the held forces'
-  // rate (near_rate, inner zone off).
-  for (const double inner : {0.0, 1.25, -1.0}) {
+  // rate (near_rate, inner zone off), and with the rate and the far cache
+  // following nearest-image flips (far_image_flips).
+  for (const double inner : {0.0, 1.25, -1.0, -2.0}) {
     c.electrostatics.near_inner_rel = std::max(inner, 0.0);
     c.electrostatics.near_rate = inner < 0;
+    c.electrostatics.far_image_flips = inner < -1.5;
     auto run = [&](int threads) {
       omp_set_num_threads(threads);
       ElectrostaticsTerm term(c, make_electrostatics_model(c, base.state(), base.radius_mean_m()),
@@ -484,7 +486,8 @@ TEST(Electrostatics, NearFarIsBitIdenticalOnOneAndTwoThreads) {
     ASSERT_GE(replay.front().size(), 200u);
     std::size_t differ = 0;
     for (std::size_t i = 0; i < one.size(); ++i) differ += !(one[i] == two[i]);
-    EXPECT_EQ(differ, 0u) << "near_inner_rel = " << inner << ", near_rate = " << c.electrostatics.near_rate;
+    EXPECT_EQ(differ, 0u) << "near_inner_rel = " << inner << ", near_rate = " << c.electrostatics.near_rate
+                         << ", far_image_flips = " << c.electrostatics.far_image_flips;
   }
 }
 
@@ -878,7 +881,7 @@ TEST(Electrostatics, NearFarFarCacheFollowsANearestImageFlip) {
     c.grains[1].charges_pC = {1, 0.2, -1, 0.7, 0.3, 0.9};
     hold_after_first_step(c.electrostatics, false);
     c.electrostatics.far_max_displacement_rel = 0.5;  // 0.375 mm: the move stays below it
-    c.electrostatics.far_image_flips = flips;
+    c.electrostatics.far_image_flips = flips;  // off by default
     GrainState s = state_of(c);
     s.velocity_m_s[1] = v;
     const ElectrostaticsModel m = model_for(c, s);

@@ -307,10 +307,12 @@ struct ElectrostaticsOptions {
   // refreshes (a pair's separation crossing ±L/2 in x or y swaps the copy at
   // one end of its 3×3 window for one at the other): the swapped copies'
   // fields go into both grains' far rows and held forces at the step of the
-  // flip. Off, the flips since the refresh are the largest part of the
-  // stale far cache's error (docs/charging.md, "Options and their
-  // measurements").
-  bool far_image_flips = true;
+  // flip. The flips since the refresh are the largest part of the stale far
+  // cache's error, and following them halves it; off by default because
+  // the intervals the run adapts to stay the same (the saturated bed's
+  // refreshes are forced by far_max_displacement_rel), so it only costs
+  // (docs/charging.md, "Options and their measurements").
+  bool far_image_flips = false;
   // Initial far-refresh interval (steps); the run adapts it, up to
   // max_far_interval_steps (docs/charging.md, "Options and their measurements").
   int far_interval_steps = 256;
