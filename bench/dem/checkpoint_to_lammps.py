@@ -1,24 +1,29 @@
 #!/usr/bin/python3
-"""selfcharge DEM checkpoint.h5 -> LAMMPS data file (atom_style sphere) + dt.
+"""selfcharge DEM run -> LAMMPS data file (atom_style sphere) + dt.
 
-Usage: checkpoint_to_lammps.py CHECKPOINT.h5 OUT.data
-Prints "dt_s skin_m vkick_m_s" on stdout for the run script.
+Usage: checkpoint_to_lammps.py RUN_DIR OUT.data
+RUN_DIR holds a `selfcharge dem` checkpoint.h5 (the grains' state) and a
+finished dem.h5 of the same bed (radii, box, time step and kick speed: H5MD
+particles/all/radius and box/edges, root attributes dt_s, kick_speed_m_s).
+The Verlet skin is selfcharge's default, 0.3 mean radii ([neighbors]
+skin_rel). Prints "dt_s skin_m vkick_m_s" on stdout for the run script.
 """
+import os
 import sys
 
 import h5py
 import numpy as np
 
-ck, out = sys.argv[1], sys.argv[2]
-with h5py.File(ck, "r") as f:
+run, out = sys.argv[1], sys.argv[2]
+with h5py.File(os.path.join(run, "checkpoint.h5"), "r") as f:
     x = f["/state/position_m"][...]
     v = f["/state/velocity_m_s"][...]
     w = f["/state/angular_velocity_rad_s"][...]
-    r = f["/state/radius_m"][...]
-    meta = f["/meta"].attrs
-    dt = float(meta["dt_s"])
-    lx, ly = float(meta["box_lx_m"]), float(meta["box_ly_m"])
-    skin, vkick = float(meta["skin_m"]), float(meta["kick_speed_m_s"])
+with h5py.File(os.path.join(run, "dem.h5"), "r") as f:
+    r = f["/particles/all/radius"][...]
+    lx, ly = (float(e) for e in f["/particles/all/box/edges"][:2])
+    dt, vkick = float(f.attrs["dt_s"]), float(f.attrs["kick_speed_m_s"])
+skin = 0.3 * float(np.mean(r))
 n = len(r)
 zmax = max(float(np.max(x[:, 2] + r)) * 1.5, 0.05)
 with open(out, "w") as o:

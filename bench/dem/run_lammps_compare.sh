@@ -19,9 +19,15 @@ grep -q "gran/hooke/history" "$work/lmp_help.txt" || { echo "lmp lacks pair gran
 cmake --build "$build" --target selfcharge dem_benchmark >&2 ||
   { [ -x "$build/bin/selfcharge" ] && [ -x "$build/bin/dem_benchmark" ] || exit 1; echo "build failed; using the existing binaries" >&2; }
 
-# 1. The agitated bed: 60000 steps (~0.17 s) of kicking from the first step.
-"$build/bin/selfcharge" -q dem --config "$here/bed_1000.toml" --out "$work/prep" --max-steps 60000 --threads 1 2>/dev/null
-read -r dt skin vkick < <(/usr/bin/python3 "$here/checkpoint_to_lammps.py" "$work/prep/checkpoint.h5" "$work/bed.data")
+# 1. The agitated bed: 60000 steps of kicking from the first step, stopped
+# there (its checkpoint.h5 holds the state); the same bed run to a short end
+# gives dem.h5 with the radii, the box and the time step.
+"$build/bin/selfcharge" -q dem --config "$here/bed_1000.toml" --out "$work/prep" --max-steps 60000 --threads 1
+sed 's/^t_end_s = .*/t_end_s = 0.001/' "$here/bed_1000.toml" > "$work/bed_short.toml"
+"$build/bin/selfcharge" -q dem --config "$work/bed_short.toml" --out "$work/short" --threads 1
+cp "$work/short/dem.h5" "$work/prep/dem.h5"
+read -r dt skin vkick < <(/usr/bin/python3 "$here/checkpoint_to_lammps.py" "$work/prep" "$work/bed.data")
+[ -n "${dt:-}" ] || { echo "converting the prepared bed failed" >&2; exit 1; }
 
 # 2./3. Alternately (so both see the same machine load), REPS times each:
 # selfcharge at 1 and 2 threads from the checkpoint, LAMMPS with 1 process.
