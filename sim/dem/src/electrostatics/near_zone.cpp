@@ -30,17 +30,81 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
   // be near (every other copy is at least L/2 away in x or y): one test per
   // pair, the same expression and order as the general loop below.
   const bool nearest_only = st.near_cutoff_m < 0.5 * std::min(lx, ly);
+  // The pair test and code of the nearest image (the same expression on
+  // every path).
+  auto near_code = [&](std::size_t i, std::size_t j, std::int64_t& code) {
+    const Vec3 raw = g.x[j] - g.x[i];
+    const Vec3 d = min_image(raw, lx, ly);
+    const Vec3 r = d + Vec3{0 * lx, 0 * ly, 0.0};
+    if (!(dot(r, r) < cut2)) return false;
+    const int wx = static_cast<int>(std::lround((d.x - raw.x) / lx)),
+              wy = static_cast<int>(std::lround((d.y - raw.y) / ly));
+    code = static_cast<std::int64_t>(j) * 25 + (wx + 2) * 5 + (wy + 2);
+    return true;
+  };
+  const double cut = st.near_cutoff_m;
+  const int ncx = cut > 0 ? static_cast<int>(std::floor(lx / cut)) : 0,
+            ncy = cut > 0 ? static_cast<int>(std::floor(ly / cut)) : 0;
+  if (nearest_only && ncx >= 3 && ncy >= 3 && n > 0) {
+    // A cell grid of cells at least the cutoff wide: a target's candidates
+    // are the grains of its 3 × 3 × 3 cells (x, y periodic), tested as in the
+    // loop below and taken in ascending j, so the list is the same.
+    double zlo = g.x[0].z, zhi = zlo;
+    for (const Vec3& v : g.x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
+    const int ncz = std::max(1, static_cast<int>(std::floor((zhi - zlo) / cut)));
+    const double hx = lx / ncx, hy = ly / ncy, hz = std::max((zhi - zlo) * (1.0 + 1e-12) / ncz, 1e-300);
+    std::vector<int> cx(n), cy(n), cz(n);
+    std::vector<std::uint32_t> start(static_cast<std::size_t>(ncx) * ncy * ncz + 1, 0), order(n);
+    auto cell = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * ncy + y) * ncx + x; };
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 v = wrapped_xy(g.x[i], lx, ly);
+      cx[i] = std::clamp(static_cast<int>(std::floor(v.x / hx)), 0, ncx - 1);
+      cy[i] = std::clamp(static_cast<int>(std::floor(v.y / hy)), 0, ncy - 1);
+      cz[i] = std::clamp(static_cast<int>(std::floor((v.z - zlo) / hz)), 0, ncz - 1);
+      ++start[cell(cx[i], cy[i], cz[i]) + 1];
+    }
+    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::size_t i = 0; i < n; ++i) order[fill[cell(cx[i], cy[i], cz[i])]++] = static_cast<std::uint32_t>(i);
+    }
+    std::vector<std::vector<std::int64_t>> lists(n);
+    const long ln = static_cast<long>(n);
+#pragma omp parallel if (n >= kParallelTargets)
+    {
+      std::vector<std::uint32_t> cand;
+#pragma omp for schedule(static)
+      for (long li = 0; li < ln; ++li) {
+        const auto i = static_cast<std::size_t>(li);
+        cand.clear();
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int z = cz[i] + dz;
+          if (z < 0 || z >= ncz) continue;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const std::size_t c = cell((cx[i] + dx + ncx) % ncx, (cy[i] + dy + ncy) % ncy, z);
+              cand.insert(cand.end(), order.begin() + start[c], order.begin() + start[c + 1]);
+            }
+        }
+        std::sort(cand.begin(), cand.end());
+        auto& out = lists[i];
+        for (const std::uint32_t j : cand) {
+          std::int64_t code;
+          if (j != i && near_code(i, j, code)) out.push_back(code);
+        }
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      st.near_source.insert(st.near_source.end(), lists[i].begin(), lists[i].end());
+      st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
+    }
+    return;
+  }
   if (nearest_only) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = 0; j < n; ++j) {
-        if (j == i) continue;
-        const Vec3 raw = g.x[j] - g.x[i];
-        const Vec3 d = min_image(raw, lx, ly);
-        const Vec3 r = d + Vec3{0 * lx, 0 * ly, 0.0};
-        if (!(dot(r, r) < cut2)) continue;
-        const int wx = static_cast<int>(std::lround((d.x - raw.x) / lx)),
-                  wy = static_cast<int>(std::lround((d.y - raw.y) / ly));
-        st.near_source.push_back(static_cast<std::int64_t>(j) * 25 + (wx + 2) * 5 + (wy + 2));
+        std::int64_t code;
+        if (j != i && near_code(i, j, code)) st.near_source.push_back(code);
       }
       st.near_offset[i + 1] = static_cast<std::int64_t>(st.near_source.size());
     }
