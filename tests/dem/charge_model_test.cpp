@@ -259,6 +259,44 @@ TEST(ChargeModel, ResumeFromExportedStateContinuesBitIdentically) {
   EXPECT_GT(cw.neutralisation->first_touches(), 5);
 }
 
+TEST(ChargeModel, ResumeWithNearestImageFlipsFollowedContinuesBitIdentically) {
+  // A box wide enough (10 D̄) for far_image_flips to list pairs: the flip
+  // list, the images carried and the largest displacement travel in the
+  // exported state.
+  DemConfig c = small_bed(1.0, 1.0);
+  c.bed.grains = 100;
+  c.box.lx_m = c.box.ly_m = 0.015;
+  c.electrostatics.method = ElectrostaticsMethod::kNearFar;
+  c.electrostatics.far_image_flips = true;
+  c.electrostatics.far_max_displacement_rel = 0.5;
+  c.electrostatics.error_check_interval_s = 2e-4;
+  Simulation whole(c), first(c);
+  Charging cw = install_charging(whole), cf = install_charging(first);
+  kicked(whole, 6000);
+  kicked(first, 6000);
+  for (int k = 0; k < 8000; ++k) whole.step_forward();
+  for (int k = 0; k < 5000; ++k) first.step_forward();
+  const ChargingCheckpoint cp = export_charging(cf);
+  EXPECT_FALSE(cp.electrostatics.flip_pair.empty());
+  Simulation resumed(c);
+  Charging cr = install_charging(resumed);
+  resumed.mutable_state() = first.state();
+  resumed.set_kicks_enabled(true);
+  import_charging(cr, cp);
+  resumed.restore(first.time_s(), first.step(), first.total_contacts(), first.total_wall_contacts(),
+                  first.contacts());
+  for (int k = 0; k < 3000; ++k) resumed.step_forward();
+  std::size_t diff = 0;
+  for (std::size_t i = 0; i < whole.state().size(); ++i)
+    diff += !(whole.state().position_m[i] == resumed.state().position_m[i]) ||
+            whole.state().charges_C[i] != resumed.state().charges_C[i];
+  EXPECT_EQ(diff, 0u);
+  EXPECT_EQ(cw.electrostatics->refreshes(), cr.electrostatics->refreshes());
+  EXPECT_GT(cw.electrostatics->timings().image_flips, 0) << "no flip happened: the test would not test them";
+  EXPECT_EQ(cw.electrostatics->timings().image_flips,
+            cf.electrostatics->timings().image_flips + cr.electrostatics->timings().image_flips);
+}
+
 TEST(ChargeModel, PolarisabilityAndEfficiencyOutsideTheUnitIntervalAreRefusedByName) {
   try {
     parse_dem_config("[charging]\nchi_e = 1.5\n", "t.toml");

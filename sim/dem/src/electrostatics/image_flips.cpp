@@ -116,6 +116,7 @@ void ElectrostaticsTerm::Impl::follow_image_flips(const GrainState& s, std::uint
   for (std::size_t k = 0; k < end; ++k)
     if (flag[k]) flipped.push_back(k);
   if (flipped.empty()) return;
+  timings.image_flips += static_cast<std::int64_t>(flipped.size());
   const Geometry g = make_geometry(s, model, &u);
   const std::size_t o = FarRow::totals(model.dipole_iterations);
   auto offset = [&](std::int64_t code) { return std::array<int, 2>{static_cast<int>(code / 5) - 2, static_cast<int>(code % 5) - 2}; };

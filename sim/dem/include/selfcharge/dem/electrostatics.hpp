@@ -289,6 +289,7 @@ class ElectrostaticsTerm : public ForceTerm {
   struct Timings {
     double refresh_s = 0, check_s = 0, near_s = 0, charge_updates_s = 0, apply_s = 0, image_flips_s = 0;
     std::int64_t near_evaluations = 0, charge_update_calls = 0;
+    std::int64_t image_flips = 0;  // pairs whose nearest-image flip the far cache followed (far_image_flips)
   };
   const Timings& timings() const;
 
