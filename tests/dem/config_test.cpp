@@ -201,20 +201,3 @@ TEST(DemConfig, ResumeFingerprintIgnoresExactlyTheResumableOptions) {
   c.source_text += "\n# point 3\n";
   EXPECT_NE(config_resume_fingerprint(c), base.second);
 }
-
-TEST(DemConfig, ElectrostaticsPresetSetsItsDefaultsAndGivenKeysWin) {
-  const DemConfig d = parse_dem_config("", "t.toml");
-  EXPECT_EQ(d.electrostatics.preset, ElectrostaticsPreset::kDefault);
-  const DemConfig m = parse_dem_config("[electrostatics]\npreset = \"maps\"\n", "t.toml");
-  EXPECT_EQ(m.electrostatics.preset, ElectrostaticsPreset::kMaps);
-  EXPECT_EQ(m.electrostatics.tolerance, kMapsTolerance);
-  EXPECT_NE(m.electrostatics.tolerance, d.electrostatics.tolerance);
-  EXPECT_EQ(m.electrostatics.far_max_displacement_rel, 0.5);
-  EXPECT_TRUE(m.electrostatics.far_image_flips);
-  EXPECT_FALSE(d.electrostatics.far_image_flips);
-  // A key beside the preset wins, whichever line comes first.
-  const DemConfig o = parse_dem_config("[electrostatics]\ntolerance = 0.05\npreset = \"maps\"\n", "t.toml");
-  EXPECT_EQ(o.electrostatics.tolerance, 0.05);
-  EXPECT_EQ(o.electrostatics.far_max_displacement_rel, 0.5);
-  EXPECT_NE(ErrorOf("[electrostatics]\npreset = \"fast\"\n").find("must be \"default\" or \"maps\""), std::string::npos);
-}

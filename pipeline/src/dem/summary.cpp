@@ -122,7 +122,6 @@ ChargingSummary charging_summary(const dem::DemRun& run, const analysis::Chargin
   const bool within = es->error_after_refresh() <= es->tolerance() &&
                       es->error_before_refresh() <= es->tolerance();
   j["electrostatics"] = {{"method", dem::to_string(es->method())},
-                         {"preset", dem::to_string(run.sim().config().electrostatics.preset)},
                          {"tolerance", es->tolerance()},
                          {"within_tolerance", within},
                          {"measured_rel_force_error", es->measured_rel_force_error()},

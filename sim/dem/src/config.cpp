@@ -177,14 +177,6 @@ const char* to_string(FirstTouchRule r) {
   return "?";
 }
 
-const char* to_string(ElectrostaticsPreset p) {
-  switch (p) {
-    case ElectrostaticsPreset::kDefault: return "default";
-    case ElectrostaticsPreset::kMaps: return "maps";
-  }
-  return "?";
-}
-
 const char* to_string(ElectrostaticsMethod m) {
   switch (m) {
     case ElectrostaticsMethod::kAuto: return "auto";

@@ -235,13 +235,6 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
   }
   {
     Table t = section("electrostatics");
-    // The preset first: it sets defaults that the keys below may override.
-    t.choice("preset", c.electrostatics.preset, {ElectrostaticsPreset::kDefault, ElectrostaticsPreset::kMaps});
-    if (c.electrostatics.preset == ElectrostaticsPreset::kMaps) {
-      c.electrostatics.tolerance = kMapsTolerance;
-      c.electrostatics.far_max_displacement_rel = 0.5;
-      c.electrostatics.far_image_flips = true;
-    }
     t.choice("method", c.electrostatics.method,
              {ElectrostaticsMethod::kAuto, ElectrostaticsMethod::kDirect, ElectrostaticsMethod::kNearFar});
     t.integer("direct_max_grains", c.electrostatics.direct_max_grains);

@@ -292,18 +292,7 @@ enum class ElectrostaticsMethod {
 };
 const char* to_string(ElectrostaticsMethod m);
 
-// Named sets of [electrostatics] defaults (config key `preset`; keys given
-// beside it win). kMaps: for rate maps, where the observables (the growth
-// rate of log10 q̄ and q̄ at saturation) stay within their seed-to-seed
-// scatter at a looser force error for less time (docs/charging.md,
-// "Presets"): tolerance kMapsTolerance, far_max_displacement_rel 0.5,
-// far_image_flips on.
-enum class ElectrostaticsPreset { kDefault, kMaps };
-const char* to_string(ElectrostaticsPreset p);
-inline constexpr double kMapsTolerance = 3e-2;
-
 struct ElectrostaticsOptions {
-  ElectrostaticsPreset preset = ElectrostaticsPreset::kDefault;
   ElectrostaticsMethod method = ElectrostaticsMethod::kAuto;
   int direct_max_grains = 64;
   // Bound on the RMS relative force error of near_far against the direct sum,
