@@ -29,6 +29,7 @@ PKGS=(
   libavformat-dev libavcodec-dev libavutil-dev  # imaging: the libav video reader (luma plane, threads)
   openmpi-bin libopenmpi-dev                # sweep: points over MPI ranks (mpirun)
   chromium                                  # tests: report.html rendered headless, every image loaded
+  slurm-wlm munge                           # tests: docs/slurm_sweep.sh on a one-node Slurm started by the test
   clang-14 libclang-rt-14-dev libomp-14-dev # make fuzz: libFuzzer, ASan/UBSan runtimes, OpenMP for clang
 )
 

@@ -11,3 +11,9 @@ foreach(group handmade_map bad_inputs calibrate_recovers_a_known_time_scale swee
     ENVIRONMENT "SELFCHARGE_BIN=${CMAKE_BINARY_DIR}/bin/selfcharge;SELFCHARGE_SOURCE=${CMAKE_SOURCE_DIR}"
     TIMEOUT 600)
 endforeach()
+# docs/slurm_sweep.sh on a one-node Slurm the test starts (skipped, with its
+# reason, only where Slurm cannot start: exit 77).
+add_test(NAME compare_slurm_job_array_equals_serial COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.py)
+set_tests_properties(compare_slurm_job_array_equals_serial PROPERTIES
+  ENVIRONMENT "SELFCHARGE_BIN=${CMAKE_BINARY_DIR}/bin/selfcharge;SELFCHARGE_SOURCE=${CMAKE_SOURCE_DIR}"
+  SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
