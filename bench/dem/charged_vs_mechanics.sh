@@ -24,7 +24,6 @@ done
 import json, sys
 w = sys.argv[1]
 s = {n: json.load(open("%s/%s/summary.json" % (w, n))) for n in ("settle", "off", "charged")}
-
 out = {}
 for n in ("off", "charged"):
     kicked = s[n]["steps"] - s[n]["settle"]["end_step"]

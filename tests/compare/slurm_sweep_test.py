@@ -24,6 +24,9 @@ import time
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_cli_test import dem_cfg, same_maps  # noqa: E402  (the CLI tests' tiny DEM sweep and map equality)
+
 BIN = os.path.abspath(os.environ.get("SELFCHARGE_BIN", "build/bin/selfcharge"))
 SRC = os.path.abspath(os.environ.get("SELFCHARGE_SOURCE", "."))
 SKIP = 77
@@ -165,12 +168,7 @@ PartitionName=test Nodes={host} Default=YES MaxTime=INFINITE State=UP
         skip("the one-node Slurm did not come up within 30 s" + logs)
     print(f"slurm up on {host} ({ncpu} CPUs)")
 
-    cfg = os.path.join(tmp, "sweep_dem_tiny.toml")
-    open(cfg, "w").write(
-        "[sweep]\nchi_e = [0.5, 1.0]\neta = [0.5, 1.0]\nseed_stride = 1\n"
-        "[dem.box]\nlx_m = 0.006\nly_m = 0.006\n[dem.bed]\ngrains = 8\n"
-        "[dem.run]\nsettle_max_s = 0.01\nt_end_s = 0.01\n"
-        "[dem.output]\nsample_interval_s = 0.001\nsnapshot_interval_s = 0.005\ncheckpoint_interval_s = 0.002\n")
+    cfg = dem_cfg(tmp)
     serial, sharded = os.path.join(tmp, "serial"), os.path.join(tmp, "slurm")
     p = subprocess.run([BIN, "-q", "sweep", "dem", "--config", cfg, "--out", serial], capture_output=True, text=True)
     if p.returncode != 0:
@@ -201,15 +199,11 @@ PartitionName=test Nodes={host} Default=YES MaxTime=INFINITE State=UP
     got = os.path.join(sharded, "rate_map.h5")
     if not os.path.exists(got):
         fail("no merged map; task logs:\n" + "".join(open(os.path.join(tmp, o)).read()[-2000:] for o in outs))
-    with h5py.File(got) as fa, h5py.File(os.path.join(serial, "rate_map.h5")) as fb:
-        nsets = len(fa.keys())
-        if set(fa.keys()) != set(fb.keys()):
-            fail(f"datasets differ: {sorted(fa.keys())} against {sorted(fb.keys())}")
-        for k in fa:
-            if not np.array_equal(fa[k][()], fb[k][()], equal_nan=True):
-                fail(f"{k} differs between the Slurm map and the serial one")
-        done = fa["done"][()]
-        if not np.all(done):
+    if not same_maps(got, os.path.join(serial, "rate_map.h5")):
+        fail("the Slurm map differs from the serial one")
+    with h5py.File(got) as f:
+        nsets = len(f.keys())
+        if not np.all(f["done"][()]):
             fail("not every point done in the Slurm map")
     print(f"PASS: job array {job} (2 shards x {ranks} ranks, srun --mpi=pmix) + merge job {merge}: "
           f"the map equals the serial one in all {nsets} datasets")

@@ -230,33 +230,59 @@ TEST(ChargeModel, WithoutContactsKineticPlusElectrostaticEnergyIsConserved) {
   EXPECT_LT(drift, 1e-7 * ke_max);
 }
 
+namespace {
+// One run of c kicked for `total` steps, and the same run exported after
+// `cut` steps and resumed into a fresh Simulation for the rest: the
+// checkpoint, the counters of the three terms (whole, first part, resumed
+// part) and the number of grains whose position or charges differ at the end.
+struct Counters {
+  std::int64_t first_touches = 0, refreshes = 0, image_flips = 0;
+};
+struct Resumed {
+  ChargingCheckpoint cp;
+  Counters whole, first, resumed;
+  std::size_t differ = 0;
+};
+Counters counters_of(const Charging& ch) {
+  return {static_cast<std::int64_t>(ch.neutralisation->first_touches()), ch.electrostatics->refreshes(),
+          ch.electrostatics->timings().image_flips};
+}
+Resumed whole_and_resumed(const DemConfig& c, int total, int cut) {
+  Simulation whole(c), first(c);
+  Resumed r;
+  const Charging cw = install_charging(whole), cf = install_charging(first);
+  kicked(whole, 6000);
+  kicked(first, 6000);
+  for (int k = 0; k < total; ++k) whole.step_forward();
+  for (int k = 0; k < cut; ++k) first.step_forward();
+  r.cp = export_charging(cf);
+  Simulation resumed(c);
+  const Charging cr = install_charging(resumed);
+  resumed.mutable_state() = first.state();
+  resumed.set_kicks_enabled(true);
+  import_charging(cr, r.cp);
+  resumed.restore(first.time_s(), first.step(), first.total_contacts(), first.total_wall_contacts(),
+                  first.contacts());
+  for (int k = cut; k < total; ++k) resumed.step_forward();
+  for (std::size_t i = 0; i < whole.state().size(); ++i)
+    r.differ += !(whole.state().position_m[i] == resumed.state().position_m[i]) ||
+                whole.state().charges_C[i] != resumed.state().charges_C[i];
+  r.whole = counters_of(cw);
+  r.first = counters_of(cf);
+  r.resumed = counters_of(cr);
+  return r;
+}
+}  // namespace
+
 TEST(ChargeModel, ResumeFromExportedStateContinuesBitIdentically) {
   DemConfig c = small_bed(1.0, 1.0);
   c.electrostatics.method = ElectrostaticsMethod::kNearFar;  // a far cache to carry over
   c.electrostatics.error_check_interval_s = 2e-4;
-  Simulation whole(c), first(c);
-  Charging cw = install_charging(whole), cf = install_charging(first);
-  kicked(whole, 6000);
-  kicked(first, 6000);
-  for (int k = 0; k < 3000; ++k) whole.step_forward();
-  for (int k = 0; k < 1300; ++k) first.step_forward();
-  const ChargingCheckpoint cp = export_charging(cf);
-  Simulation resumed(c);
-  Charging cr = install_charging(resumed);
-  resumed.mutable_state() = first.state();
-  resumed.set_kicks_enabled(true);
-  import_charging(cr, cp);
-  resumed.restore(first.time_s(), first.step(), first.total_contacts(), first.total_wall_contacts(),
-                  first.contacts());
-  for (int k = 0; k < 1700; ++k) resumed.step_forward();
-  std::size_t diff = 0;
-  for (std::size_t i = 0; i < whole.state().size(); ++i)
-    diff += !(whole.state().position_m[i] == resumed.state().position_m[i]) ||
-            whole.state().charges_C[i] != resumed.state().charges_C[i];
-  EXPECT_EQ(diff, 0u);
-  EXPECT_EQ(cw.neutralisation->first_touches(), cr.neutralisation->first_touches());
-  EXPECT_EQ(cw.electrostatics->refreshes(), cr.electrostatics->refreshes());
-  EXPECT_GT(cw.neutralisation->first_touches(), 5);
+  const Resumed r = whole_and_resumed(c, 3000, 1300);
+  EXPECT_EQ(r.differ, 0u);
+  EXPECT_EQ(r.whole.first_touches, r.resumed.first_touches);
+  EXPECT_EQ(r.whole.refreshes, r.resumed.refreshes);
+  EXPECT_GT(r.whole.first_touches, 5);
 }
 
 TEST(ChargeModel, ResumeWithNearestImageFlipsFollowedContinuesBitIdentically) {
@@ -270,31 +296,12 @@ TEST(ChargeModel, ResumeWithNearestImageFlipsFollowedContinuesBitIdentically) {
   c.electrostatics.far_image_flips = true;
   c.electrostatics.far_max_displacement_rel = 0.5;
   c.electrostatics.error_check_interval_s = 2e-4;
-  Simulation whole(c), first(c);
-  Charging cw = install_charging(whole), cf = install_charging(first);
-  kicked(whole, 6000);
-  kicked(first, 6000);
-  for (int k = 0; k < 8000; ++k) whole.step_forward();
-  for (int k = 0; k < 5000; ++k) first.step_forward();
-  const ChargingCheckpoint cp = export_charging(cf);
-  EXPECT_FALSE(cp.electrostatics.flip_pair.empty());
-  Simulation resumed(c);
-  Charging cr = install_charging(resumed);
-  resumed.mutable_state() = first.state();
-  resumed.set_kicks_enabled(true);
-  import_charging(cr, cp);
-  resumed.restore(first.time_s(), first.step(), first.total_contacts(), first.total_wall_contacts(),
-                  first.contacts());
-  for (int k = 0; k < 3000; ++k) resumed.step_forward();
-  std::size_t diff = 0;
-  for (std::size_t i = 0; i < whole.state().size(); ++i)
-    diff += !(whole.state().position_m[i] == resumed.state().position_m[i]) ||
-            whole.state().charges_C[i] != resumed.state().charges_C[i];
-  EXPECT_EQ(diff, 0u);
-  EXPECT_EQ(cw.electrostatics->refreshes(), cr.electrostatics->refreshes());
-  EXPECT_GT(cw.electrostatics->timings().image_flips, 0) << "no flip happened: the test would not test them";
-  EXPECT_EQ(cw.electrostatics->timings().image_flips,
-            cf.electrostatics->timings().image_flips + cr.electrostatics->timings().image_flips);
+  const Resumed r = whole_and_resumed(c, 8000, 5000);
+  EXPECT_FALSE(r.cp.electrostatics.flip_pair.empty());
+  EXPECT_EQ(r.differ, 0u);
+  EXPECT_EQ(r.whole.refreshes, r.resumed.refreshes);
+  EXPECT_GT(r.whole.image_flips, 0) << "no flip happened: the test would not test them";
+  EXPECT_EQ(r.whole.image_flips, r.first.image_flips + r.resumed.image_flips);
 }
 
 TEST(ChargeModel, PolarisabilityAndEfficiencyOutsideTheUnitIntervalAreRefusedByName) {
