@@ -46,51 +46,43 @@ void ElectrostaticsTerm::Impl::build_near_list(const Geometry& g) {
   const int ncx = cut > 0 ? static_cast<int>(std::floor(lx / cut)) : 0,
             ncy = cut > 0 ? static_cast<int>(std::floor(ly / cut)) : 0;
   if (nearest_only && ncx >= 3 && ncy >= 3 && n > 0) {
-    // A cell grid of cells at least the cutoff wide: a target's candidates
-    // are the grains of its 3 × 3 × 3 cells (x, y periodic), tested as in the
-    // loop below and taken in ascending j, so the list is the same.
+    // The far zone's cell grid (far_tree.hpp) with cells at least the cutoff
+    // wide: a target's candidates are the grains of its 3 × 3 × 3 cells (x, y
+    // periodic), tested as in the loop below and taken in ascending j, so the
+    // list is the same.
     double zlo = g.x[0].z, zhi = zlo;
     for (const Vec3& v : g.x) { zlo = std::min(zlo, v.z); zhi = std::max(zhi, v.z); }
     const int ncz = std::max(1, static_cast<int>(std::floor((zhi - zlo) / cut)));
-    const double hx = lx / ncx, hy = ly / ncy, hz = std::max((zhi - zlo) * (1.0 + 1e-12) / ncz, 1e-300);
-    std::vector<int> cx(n), cy(n), cz(n);
-    std::vector<std::uint32_t> start(static_cast<std::size_t>(ncx) * ncy * ncz + 1, 0), order(n);
-    auto cell = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * ncy + y) * ncx + x; };
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3 v = wrapped_xy(g.x[i], lx, ly);
-      cx[i] = std::clamp(static_cast<int>(std::floor(v.x / hx)), 0, ncx - 1);
-      cy[i] = std::clamp(static_cast<int>(std::floor(v.y / hy)), 0, ncy - 1);
-      cz[i] = std::clamp(static_cast<int>(std::floor((v.z - zlo) / hz)), 0, ncz - 1);
-      ++start[cell(cx[i], cy[i], cz[i]) + 1];
-    }
-    for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-    {
-      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-      for (std::size_t i = 0; i < n; ++i) order[fill[cell(cx[i], cy[i], cz[i])]++] = static_cast<std::uint32_t>(i);
-    }
+    const double hz = std::max((zhi - zlo) * (1.0 + 1e-12) / ncz, 1e-300);
+    const CellGrid cg = make_cell_grid(g.x, lx, ly, ncx, ncy, ncz, zlo, hz, 1);
     std::vector<std::vector<std::int64_t>> lists(n);
-    const long ln = static_cast<long>(n);
+    const long ncell = static_cast<long>(cg.centre.size());
 #pragma omp parallel if (n >= kParallelTargets)
     {
       std::vector<std::uint32_t> cand;
 #pragma omp for schedule(static)
-      for (long li = 0; li < ln; ++li) {
-        const auto i = static_cast<std::size_t>(li);
+      for (long lc = 0; lc < ncell; ++lc) {
+        const int cx = static_cast<int>(lc % ncx), cy = static_cast<int>((lc / ncx) % ncy),
+                  cz = static_cast<int>(lc / (static_cast<long>(ncx) * ncy));
         cand.clear();
         for (int dz = -1; dz <= 1; ++dz) {
-          const int z = cz[i] + dz;
+          const int z = cz + dz;
           if (z < 0 || z >= ncz) continue;
           for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
-              const std::size_t c = cell((cx[i] + dx + ncx) % ncx, (cy[i] + dy + ncy) % ncy, z);
-              cand.insert(cand.end(), order.begin() + start[c], order.begin() + start[c + 1]);
+              const std::size_t c =
+                  (static_cast<std::size_t>(z) * ncy + (cy + dy + ncy) % ncy) * ncx + (cx + dx + ncx) % ncx;
+              cand.insert(cand.end(), cg.by_x.begin() + cg.start[c], cg.by_x.begin() + cg.start[c + 1]);
             }
         }
         std::sort(cand.begin(), cand.end());
-        auto& out = lists[i];
-        for (const std::uint32_t j : cand) {
-          std::int64_t code;
-          if (j != i && near_code(i, j, code)) out.push_back(code);
+        for (std::uint32_t k = cg.start[static_cast<std::size_t>(lc)]; k < cg.start[static_cast<std::size_t>(lc) + 1]; ++k) {
+          const std::size_t i = cg.by_x[k];
+          auto& out = lists[i];
+          for (const std::uint32_t j : cand) {
+            std::int64_t code;
+            if (j != i && near_code(i, j, code)) out.push_back(code);
+          }
         }
       }
     }
