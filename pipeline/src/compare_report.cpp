@@ -71,7 +71,9 @@ class Builder {
       "Ours charges at 38 decades/s and saturates within 0.33 s when a pair is re-armed after a 0.05 R gap "
       "(the default), at 3.0-4.8 decades/s (three seeds) after 0.25 R, and does not grow after 0.5 R or once per "
       "encounter: the "
-      "paper's time scale lies between the 0.25 R and 0.5 R readings. The counted touches set the rate (the gain "
+      "paper's time scale lies between the 0.25 R and 0.5 R readings. After 0.25 R, chi_e = 0.2 decays while 0.6 "
+      "grows, as in the paper's Fig. 2b; after 0.05 R even chi_e = 0.2 grows (11.6 decades/s). The counted touches "
+      "set the rate (the gain "
       "per grain-touch stays 0.04-0.09 decades where the bed grows), and no reading reproduces the paper's "
       "saturation at R_cg ~ 1 in the fastest-charging layers (ours 0.03-0.12). Read a DEM rate as the rate under "
       "its first-touch reading (the map's bed text names it), not as the paper's time scale.";
