@@ -52,6 +52,30 @@ def summary(path):
     return {k: v for k, v in s.items() if k not in WALL}
 
 
+STREAM, STREAM_COPY = ".dem.h5.partial", ".dem.h5.checkpointed"
+
+
+def opens(path):
+    try:
+        with h5py.File(path, "r"):
+            return True
+    except OSError:
+        return False
+
+
+def ruin_streams(top):
+    """Cuts every partial stream below `top` that has a checkpoint beside it to a third of its
+    length (the worst a kill during an HDF5 metadata write can leave). Returns how many."""
+    n = 0
+    for root, _, files in os.walk(top):
+        if STREAM in files and "checkpoint.h5" in files:
+            path = os.path.join(root, STREAM)
+            with open(path, "r+b") as f:
+                f.truncate(os.path.getsize(path) // 3)
+            n += 1
+    return n
+
+
 def kill_at(args, moment, out):
     """Runs the job; SIGKILLs it at `moment`: ("after", seconds) or ("checkpoint", n), the latter as
     soon as the n-th checkpoint temporary appears (a kill inside the checkpoint write).
@@ -140,6 +164,27 @@ if GROUP == "dem":
         check(r.returncode == 0, f"a fresh run in its directory completes ({r.stderr.strip()[-200:]})")
         same_h5(os.path.join(whole, "dem.h5"), os.path.join(out, "dem.h5"), "dem.h5 of the fresh run")
 
+        # A kill while the library writes the stream's metadata can leave
+        # .dem.h5.partial unopenable (seen under load). Made by hand: kill after a
+        # checkpoint, cut the stream to a third; --resume must start from the
+        # stream's copy at the checkpoint and end equal to the uninterrupted run.
+        cut = os.path.join(d, "cut_stream")
+        p = subprocess.Popen([BIN, "-q", "dem", "--config", cfg, "--out", cut], stderr=subprocess.DEVNULL)
+        deadline = time.time() + 300
+        while p.poll() is None and time.time() < deadline and not (
+                os.path.exists(os.path.join(cut, "checkpoint.h5")) and
+                os.path.exists(os.path.join(cut, STREAM_COPY))):
+            time.sleep(0.002)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        ruin_streams(cut)
+        check(not opens(os.path.join(cut, STREAM)), "the cut stream does not open in h5py")
+        r = run(["dem", "--config", cfg, "--out", cut, "--resume"], timeout=900)
+        check(r.returncode == 0, f"--resume over an unopenable stream completes ({r.stderr.strip()[-300:]})")
+        if r.returncode == 0:
+            same_h5(os.path.join(whole, "dem.h5"), os.path.join(cut, "dem.h5"), "dem.h5 after the cut stream")
+            check(sorted(listing(whole)) == sorted(listing(cut)), "the same files, no temporaries, no stream copy")
+
 elif GROUP == "sweep":
     cfg = write(os.path.join(d, "sweep.toml"),
                 "[sweep]\nchi_e = [0.5, 1.0]\neta = [0.5, 1.0]\nseed_stride = 1\n"
@@ -152,7 +197,7 @@ elif GROUP == "sweep":
     whole_s = time.time() - t0
     check(r.returncode == 0, f"uninterrupted sweep exits 0 in {whole_s:.1f} s ({r.stderr.strip()[-200:]})")
     out = os.path.join(d, "killed")
-    kills = 0
+    kills, ruined = 0, 0
     # Each rerun resumes the finished points and checkpoints, so it has less
     # left to do: kills early in each run (5–20% of the whole) keep five
     # attempts from finishing the sweep before three kills landed, also when
@@ -161,7 +206,8 @@ elif GROUP == "sweep":
         killed, _ = kill_at(["sweep", "dem", "--config", cfg, "--out", out], ("after", rng.uniform(0.05, 0.2) * whole_s),
                             out)
         kills += killed
-    print(f"     {kills} kills")
+        ruined += ruin_streams(out) if killed else 0
+    print(f"     {kills} kills, {ruined} point streams cut to a third after them")
     check(kills >= 3, f"the sweep was killed {kills} times (>= 3)")
     r = run(["sweep", "dem", "--config", cfg, "--out", out], timeout=900)
     check(r.returncode == 0, f"the rerun completes ({r.stderr.strip()[-300:]})")

@@ -311,7 +311,8 @@ dem::RunCheckpoint read_state(const io::H5Reader& r, const std::filesystem::path
 
 bool dem_resumable(const std::filesystem::path& dir) {
   std::error_code ec;
-  return std::filesystem::exists(dir / "checkpoint.h5", ec) && std::filesystem::exists(dir / kStreamName, ec);
+  return std::filesystem::exists(dir / "checkpoint.h5", ec) &&
+         (std::filesystem::exists(dir / kStreamAtCheckpointName, ec) || std::filesystem::exists(dir / kStreamName, ec));
 }
 
 }  // namespace selfcharge::pipeline

@@ -137,6 +137,7 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
   write_text_atomic(dir / "dem_xdmf2.xmf", xdmf_text("dem.h5", frame_t_s_, n, XdmfSlices::HyperSlab));
   std::error_code ec;
   std::filesystem::remove(dir / kStreamName, ec);  // closed and renamed: nothing left
+  std::filesystem::remove(dir / kStreamAtCheckpointName, ec);
   io::write_json(dir / "summary.json", summary);
   return summary;
 }

@@ -9,6 +9,11 @@ namespace selfcharge::pipeline {
 
 inline constexpr const char* kCheckpointFormat = "selfcharge-dem-checkpoint-2";
 inline constexpr const char* kStreamName = ".dem.h5.partial";
+// The stream as it stood at the last checkpoint, copied right after a flush:
+// an HDF5 file being appended is not crash-consistent (a kill -9 while the
+// library writes metadata can leave it unopenable), so a resume starts from
+// this copy, never from the stream itself.
+inline constexpr const char* kStreamAtCheckpointName = ".dem.h5.checkpointed";
 
 inline std::vector<double> flat3(const std::vector<dem::Vec3>& v) {
   std::vector<double> o;

@@ -43,6 +43,7 @@ class DemOutput : public dem::RunObserver {
  private:
   void create_stream();
   void flush_samples();
+  void copy_stream_at_checkpoint();
   std::filesystem::path dir_;
   const dem::DemConfig& cfg_;
   std::size_t n_;

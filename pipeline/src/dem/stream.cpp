@@ -2,9 +2,11 @@
 // frame observables written into DIR/.dem.h5.partial as the run produces
 // them, and the checkpoint with them.
 #include <cmath>
+#include <filesystem>
 
 #include "h5_layout.hpp"
 #include "output.hpp"
+#include "selfcharge/core/atomic_file.hpp"
 #include "selfcharge/core/error.hpp"
 #include "selfcharge/io/h5.hpp"
 
@@ -141,7 +143,13 @@ DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg
     create_stream();
     return;
   }
-  if (!std::filesystem::exists(tmp))
+  // The stream restarts from its copy at the checkpoint (the stream itself
+  // may have been killed mid-write); runs checkpointed before that copy
+  // existed resume from the stream, as they always did.
+  const auto snap = dir_ / kStreamAtCheckpointName;
+  if (std::filesystem::exists(snap))
+    std::filesystem::copy_file(snap, tmp, std::filesystem::copy_options::overwrite_existing);
+  else if (!std::filesystem::exists(tmp))
     throw InputError(dir_.string() + " has a checkpoint but no partial output " + kStreamName +
                      "; start the run again without {resume}");
   {
@@ -278,10 +286,25 @@ void DemOutput::on_frame(const dem::DemRun& run) {
   frame_obs_.push_back(std::move(o));
 }
 
+void DemOutput::copy_stream_at_checkpoint() {
+  // A temporary renamed into place: a kill during the copy leaves the
+  // previous copy, which matches the previous checkpoint (and the temporary,
+  // which the next start in DIR removes).
+  AtomicFile copy(dir_ / kStreamAtCheckpointName);
+  std::error_code ec;
+  std::filesystem::copy_file(dir_ / kStreamName, copy.tmp_path(), std::filesystem::copy_options::overwrite_existing,
+                             ec);
+  if (ec)
+    throw RuntimeError("cannot copy the output stream for the checkpoint in " + dir_.string() + ": " +
+                       ec.message());
+  copy.commit();
+}
+
 void DemOutput::on_checkpoint(const dem::DemRun& run) {
   // The stream first: a checkpoint never covers rows that are not on disk.
   flush_samples();
   h5_->flush();
+  copy_stream_at_checkpoint();
   write_checkpoint(dir_ / "checkpoint.h5", cfg_, run.checkpoint_state(),
                    {samples_.size(), frame_t_s_.size()});
 }
