@@ -21,6 +21,7 @@ struct SweepArgs {
 const FlagNames kFlags = {{"config", "--config"},           {"shard", "--shard"},
                           {"max_points", "--max-points"},   {"point_max_steps", "--point-max-steps"},
                           {"merge_only", "--merge-only"},   {"threads", "--threads"},
+                          {"points_from", "--points-from"},
                           {"simulator", "SIMULATOR (turing or dem)"}};
 
 // "i/n" -> (i, n).
@@ -56,6 +57,9 @@ const RegisterCommand reg{"sweep", 70, [](CLI::App& app) {
                   "dem: stop each point after this many steps, leaving its checkpoint (0: run to the end)");
   sub->add_flag("--merge-only", a->o.merge_only, "run no point; merge the finished points into the map");
   sub->add_option("--threads", a->o.threads, "OpenMP threads of each DEM point (0: default)");
+  sub->add_option("--points-from", a->o.points_from,
+                  "take the finished points of this sweep directory (same config, e.g. committed results) instead "
+                  "of running them");
   sub->callback([a] { with_flag_names(kFlags, [&] { run(*a); }); });
 }};
 

@@ -170,4 +170,22 @@ ChargingAnalysis analyse_charging(std::span<const dem::Sample> samples, std::spa
   return a;
 }
 
+CoarseSeries coarse_log10_q_bar(std::span<const dem::Sample> samples, double first_kick_s, double interval_s) {
+  CoarseSeries c;
+  c.interval_s = interval_s;
+  if (!(interval_s > 0)) return c;
+  double next = 0;  // the next multiple of interval_s to take, from the first kick
+  for (const dem::Sample& r : samples) {
+    if (r.phase != 1) continue;
+    const double t = r.t_s - first_kick_s;
+    // A sample within a rounding of a multiple belongs to it (the sample
+    // clock and the multiples are both sums of steps).
+    if (t < next - 1e-9 * interval_s) continue;
+    c.t_s.push_back(t);
+    c.log10_q_bar_C.push_back(r.q_bar_C > 0 ? std::log10(r.q_bar_C) : nan());
+    next = (std::floor(t / interval_s + 1e-9) + 1) * interval_s;
+  }
+  return c;
+}
+
 }  // namespace selfcharge::analysis

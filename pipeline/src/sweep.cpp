@@ -32,6 +32,10 @@ bool SweepOptions::IsValid(std::string* error) const {
   if (threads < 0) return fail("{threads} must be >= 0");
   if (merge_only && (max_points || point_max_steps))
     return fail("{merge_only} runs no point; it does not take {max_points} or {point_max_steps}");
+  if (merge_only && !points_from.empty())
+    return fail("{merge_only} merges the points already in {out_dir}; run without it to take {points_from}");
+  if (!points_from.empty() && !std::filesystem::is_directory(points_from))
+    return fail("{points_from} " + points_from.string() + " is not a directory");
   return true;
 }
 
@@ -246,7 +250,34 @@ bool run_dem_point(const SweepConfig& c, const SweepOptions& so, std::size_t i, 
 struct Plan {
   std::vector<std::uint64_t> pending;
   std::size_t skipped = 0;
+  std::size_t taken = 0;  // of skipped: copied from points_from now
 };
+
+// Rank 0: the finished points of o.points_from (a sweep directory of the
+// same config) that DIR lacks, copied in (summary.json, written atomically).
+// Their results are taken as they are: a point's record is its summary.
+std::size_t take_points(const SweepConfig& c, const SweepOptions& o) {
+  const fs::path from = o.points_from;
+  const fs::path record = from / "sweep.json";
+  if (!fs::exists(record))
+    throw InputError("{points_from} " + from.string() + " holds no sweep (no sweep.json)");
+  if (io::read_json(record).value("fingerprint", "") != fingerprint(c))
+    throw InputError("{points_from} " + from.string() +
+                     " holds points of another sweep config (its sweep.json fingerprint differs)");
+  std::size_t taken = 0;
+  for (std::size_t i = 0; i < c.points(); ++i) {
+    if (i % static_cast<std::size_t>(o.shard_count) != static_cast<std::size_t>(o.shard_index)) continue;
+    const fs::path src = point_dir(from, i) / "summary.json";
+    if (point_done(o.output.out_dir, i) || !fs::exists(src)) continue;
+    const fs::path pdir = point_dir(o.output.out_dir, i);
+    fs::create_directories(pdir);
+    // A half-run point of this DIR is replaced by the finished one.
+    remove_dem_continuation(pdir);
+    io::write_json(pdir / "summary.json", io::read_json(src));
+    ++taken;
+  }
+  return taken;
+}
 
 Plan plan_sweep(const SweepConfig& c, const SweepOptions& o, const SweepComm& comm) {
   const fs::path dir = o.output.out_dir;
@@ -261,6 +292,7 @@ Plan plan_sweep(const SweepConfig& c, const SweepOptions& o, const SweepComm& co
           throw InputError("{merge_only}: " + dir.string() + " holds a sweep of another config");
       } else {
         prepare_dir(c, o);
+        if (!o.points_from.empty()) plan.taken = take_points(c, o);
         if (c.shared_bed()) ensure_shared_bed(c, o);
         for (std::size_t i = 0; i < c.points(); ++i)
           if (i % static_cast<std::size_t>(o.shard_count) == static_cast<std::size_t>(o.shard_index)) {
@@ -283,6 +315,9 @@ Plan plan_sweep(const SweepConfig& c, const SweepOptions& o, const SweepComm& co
   std::vector<std::uint64_t> skipped{plan.skipped};
   comm.broadcast(skipped);
   plan.skipped = skipped[0];
+  std::vector<std::uint64_t> taken{plan.taken};
+  comm.broadcast(taken);
+  plan.taken = taken[0];
   return plan;
 }
 
@@ -378,6 +413,9 @@ SweepResult run_sweep(const SweepOptions& o, const JobContext& ctx) {
   const Plan plan = plan_sweep(c, o, comm);
   r.skipped = plan.skipped;
   const bool talk = !ctx.quiet && comm.rank() == 0;
+  if (talk && plan.taken > 0)
+    std::fprintf(stderr, "sweep: %zu finished point%s taken from %s\n", plan.taken, plan.taken == 1 ? "" : "s",
+                 o.points_from.string().c_str());
   if (talk && !o.merge_only)
     std::fprintf(stderr, "sweep %s: %zu points (%s x %s), shard %d/%d: %zu finished before, %zu to run on %d rank%s\n",
                  to_string(c.simulator), c.points(), c.x.name.c_str(), c.y.name.c_str(), o.shard_index, o.shard_count,

@@ -1,8 +1,10 @@
 // The sweep's merge step (sweep.hpp): every finished point on disk into
 // rate_map.h5 (dimension scales on both axes, so xarray selects by χe/η or
 // A/A−B), rate_map.png and the summary.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 
 #include "selfcharge/compare/plots.hpp"
 #include "selfcharge/core/constants.hpp"
@@ -20,6 +22,49 @@ double num(const io::Json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
 }
 
+// j[a][b]... as a number, NaN where absent or not a number.
+double num_at(const io::Json& j, std::initializer_list<const char*> path) {
+  const io::Json* at = &j;
+  for (const char* k : path) {
+    if (!at->is_object() || !at->contains(k)) return std::nan("");
+    at = &(*at)[k];
+  }
+  return at->is_number() ? at->get<double>() : std::nan("");
+}
+
+// What ended a DEM point's run, as CF flag values (flag_meanings below).
+constexpr const char* kStopMeanings =
+    "not_finished t_end_s rate_known_growth_then_saturation rate_known_decay rate_known_flat eta_zero_not_run other";
+std::uint8_t stop_code(const std::string& why) {
+  if (why == "t_end_s") return 1;
+  if (why == "rate_known: growth then saturation") return 2;
+  if (why == "rate_known: decay") return 3;
+  if (why == "rate_known: flat") return 4;
+  if (why == "eta = 0: not run") return 5;
+  return 6;
+}
+
+// A DEM point's record beyond its rate (summary.json keys), one 2-D dataset each.
+struct DemColumn {
+  const char* name;
+  std::initializer_list<const char*> key;
+  const char* units;
+  const char* long_name;
+};
+const DemColumn kDemColumns[] = {
+    {"touches_per_grain_per_s", {"touches_per_grain_per_s"}, "1/s",
+     "first touches a grain takes part in per second, over the fit window"},
+    {"retouch_fraction", {"retouch_fraction"}, "1", "share of contact starts that were re-touches, over the fit window"},
+    {"log10_gain_per_touch", {"log10_gain_per_touch"}, "decades", "decades of q-bar per grain-touch (rate / touches)"},
+    {"q_bar_final_C", {"q_bar_final_C"}, "C", "q-bar at the end of the run (saturation where the run saturated)"},
+    {"r_cg_bed_final", {"r_cg", "bed_final"}, "1", "R_cg over the whole bed at the end of the run"},
+    {"r_cg_fastest_layers_final", {"r_cg", "fastest_layers_final"}, "1",
+     "R_cg over the three fastest-charging slices at the end of the run"},
+    {"most_charged_layer_D", {"bed_state", "most_charged_layer_D"}, "mean diameters",
+     "height of the most-charged one-diameter slice over the charging window"},
+    {"agitation_s", {"agitation_s"}, "s", "simulated time kicked"},
+};
+
 struct Merged {
   std::size_t nx = 0, ny = 0;
   std::vector<double> rate, stderr_, disp_ln;
@@ -27,6 +72,12 @@ struct Merged {
   std::vector<std::uint8_t> done, onset;
   std::vector<std::int64_t> seed;
   std::size_t with_rate = 0, done_count = 0;
+  // DEM: the record beyond the rate, and log10 q-bar on a common coarse clock.
+  std::vector<std::vector<double>> columns;
+  std::vector<std::uint8_t> stop;
+  std::vector<double> wall_s;  // provenance, not data: an attribute (maps of equal runs stay equal)
+  double coarse_interval_s = 0;
+  std::vector<std::vector<double>> coarse;  // per point, index k: t = k * interval
 };
 
 }  // namespace
@@ -61,6 +112,30 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
       m.stderr_[i] = num(j, "rate_fit_log10_stderr_per_unit");
       m.disp_ln[i] = num(j, "rate_dispersion_ln_per_unit");
       m.onset[i] = j.contains("onset") && j["onset"].is_boolean() && j["onset"].get<bool>();
+    }
+    if (dem) {
+      if (m.columns.empty()) m.columns.assign(std::size(kDemColumns), std::vector<double>(n, std::nan("")));
+      if (m.stop.empty()) m.stop.assign(n, 0);
+      if (m.coarse.empty()) m.coarse.resize(n);
+      for (std::size_t k = 0; k < std::size(kDemColumns); ++k) m.columns[k][i] = num_at(j, kDemColumns[k].key);
+      m.stop[i] = stop_code(j.value("stopped_because", ""));
+      if (m.wall_s.empty()) m.wall_s.assign(n, std::nan(""));
+      m.wall_s[i] = num_at(j, {"wall_s"});
+      if (j.contains("q_bar_coarse") && j["q_bar_coarse"].is_object()) {
+        const io::Json& q = j["q_bar_coarse"];
+        const double dt = num_at(q, {"interval_s"});
+        if (m.coarse_interval_s == 0 && dt > 0) m.coarse_interval_s = dt;
+        if (dt > 0 && q.contains("t_from_first_kick_s") && q.contains("log10_q_bar_C")) {
+          const auto& ts = q["t_from_first_kick_s"];
+          const auto& ys = q["log10_q_bar_C"];
+          for (std::size_t r = 0; r < ts.size() && r < ys.size(); ++r) {
+            if (!ts[r].is_number()) continue;
+            const auto k = static_cast<std::size_t>(std::llround(ts[r].get<double>() / m.coarse_interval_s));
+            if (m.coarse[i].size() <= k) m.coarse[i].resize(k + 1, std::nan(""));
+            m.coarse[i][k] = ys[r].is_number() ? ys[r].get<double>() : std::nan("");
+          }
+        }
+      }
     }
     if (std::isfinite(m.rate[i])) ++m.with_rate;
     if (dem && j.value("stopped_because", "") == "eta = 0: not run") ++m.eta_zero_not_run;
@@ -108,6 +183,37 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
               {"1", "paper's onset predicate A*Dc - B*Dp > 0 or A > B (0 = violet no-growth region)"});
       names.push_back("onset");
     }
+    if (dem && !m.columns.empty()) {
+      for (std::size_t k = 0; k < std::size(kDemColumns); ++k)
+        put(kDemColumns[k].name, m.columns[k], kDemColumns[k].units, kDemColumns[k].long_name);
+      w.write("stop_reason", std::span<const std::uint8_t>(m.stop), {m.ny, m.nx},
+              {"1", "what ended the point's run (flag_meanings)"});
+      std::vector<std::int64_t> flags;
+      for (std::int64_t f = 0; f <= 6; ++f) flags.push_back(f);
+      w.set_attr("stop_reason", "flag_values", flags);
+      w.set_attr("stop_reason", "flag_meanings", std::string(kStopMeanings));
+      names.push_back("stop_reason");
+      // Wall time per point ([y][x] flattened; NaN: not run here) and in all.
+      double total = 0;
+      for (double v : m.wall_s) total += std::isfinite(v) ? v : 0.0;
+      w.set_attr("/", "point_wall_s", m.wall_s);
+      w.set_attr("/", "points_wall_s", total);
+      std::size_t nt = 0;
+      for (const auto& v : m.coarse) nt = std::max(nt, v.size());
+      if (nt > 0) {
+        std::vector<double> tt(nt), q(n * nt, std::nan(""));
+        for (std::size_t k = 0; k < nt; ++k) tt[k] = static_cast<double>(k) * m.coarse_interval_s;
+        for (std::size_t i = 0; i < n; ++i)
+          for (std::size_t k = 0; k < m.coarse[i].size(); ++k) q[i * nt + k] = m.coarse[i][k];
+        w.write("time_from_first_kick_s", std::span<const double>(tt), {nt},
+                {"s", "time since the first kick of log10_q_bar_C"});
+        w.write("log10_q_bar_C", std::span<const double>(q), {m.ny, m.nx, nt},
+                {"log10(C)", "log10 q-bar every interval of agitation (NaN: no sample, or the run ended)"});
+        w.attach_scale("log10_q_bar_C", 0, ys);
+        w.attach_scale("log10_q_bar_C", 1, xs);
+        w.attach_scale("log10_q_bar_C", 2, "time_from_first_kick_s");
+      }
+    }
     w.write("done", std::span<const std::uint8_t>(m.done), {m.ny, m.nx}, {"1", "1: the point's run finished"});
     w.write("seed", std::span<const std::int64_t>(m.seed), {m.ny, m.nx}, {"1", "seed of the point's run"});
     names.push_back("done");
@@ -127,6 +233,7 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
     w.set_attr("/", "points", static_cast<std::int64_t>(n));
     w.set_attr("/", "points_done", static_cast<std::int64_t>(m.done_count));
     w.set_attr("/", "sweep_config", c.source_text);
+    w.set_attr("/", "version", std::string(version_text()));
     if (dem) {
       w.set_attr("/", "dem_config", c.dem.source_text);
       w.set_attr("/", "dem_config_source", c.dem_source);

@@ -436,6 +436,61 @@ def group_sweep_rerun_completes_missing(tmp):
     print("ok  a different config in the same DIR is refused without --force")
 
 
+def group_sweep_takes_committed_points(tmp):
+    # A map made in pieces: two finished points of a whole sweep are kept the
+    # way a repository keeps them (sweep.json and points/pXXXXX/summary.json,
+    # nothing else); a new sweep with --points-from takes them without a run,
+    # runs the other two, and its map equals the whole sweep's. The map's
+    # record beyond the rate (touch decomposition, R_cg, stop reason, coarse
+    # log10 q-bar) equals each point's summary.json.
+    cfg = dem_cfg(tmp)
+    whole = os.path.join(tmp, "whole")
+    run([BIN, "-q", "sweep", "dem", "--config", cfg, "--out", whole])
+    kept = os.path.join(tmp, "kept")
+    os.makedirs(os.path.join(kept, "points"))
+    shutil.copy(os.path.join(whole, "sweep.json"), kept)
+    for p in ("p00000", "p00003"):
+        os.makedirs(os.path.join(kept, "points", p))
+        shutil.copy(os.path.join(whole, "points", p, "summary.json"), os.path.join(kept, "points", p))
+    out = os.path.join(tmp, "pieces")
+    r = run([BIN, "sweep", "dem", "--config", cfg, "--out", out, "--points-from", kept])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["computed_now"] == 2, f"two points run, two taken ({s['computed_now']} run)")
+    check("2 finished points taken from" in r.stderr, "the log says which points were taken")
+    check(not os.path.exists(os.path.join(out, "points", "p00000", "dem.h5")) and
+          os.path.exists(os.path.join(out, "points", "p00001", "dem.h5")), "taken points were not run")
+    check(same_maps(os.path.join(whole, "rate_map.h5"), os.path.join(out, "rate_map.h5")),
+          "the map from pieces equals the whole sweep's, every dataset")
+    with h5py.File(os.path.join(whole, "rate_map.h5")) as m:
+        meanings = m["stop_reason"].attrs["flag_meanings"].split()
+        chi, eta = m["chi_e"][()], m["eta"][()]
+        for i in range(4):
+            ps = json.load(open(os.path.join(whole, "points", f"p{i:05d}", "summary.json")))
+            iy, ix = divmod(i, len(chi))
+            check(ps["charging"]["chi_e"] == chi[ix] and ps["charging"]["eta"] == eta[iy], f"p{i:05d} at its (chi_e, eta)")
+            check(m["touches_per_grain_per_s"][iy, ix] == ps["touches_per_grain_per_s"] and
+                  m["r_cg_bed_final"][iy, ix] == ps["r_cg"]["bed_final"] and
+                  m["q_bar_final_C"][iy, ix] == ps["q_bar_final_C"], f"p{i:05d}: the record equals its summary")
+            check(meanings[m["stop_reason"][iy, ix]] == ps["stopped_because"].replace(": ", "_").replace(" ", "_"),
+                  f"p{i:05d}: stop reason {meanings[m['stop_reason'][iy, ix]]}")
+            c = ps["q_bar_coarse"]
+            q = m["log10_q_bar_C"][iy, ix, :]
+            k = np.rint(np.array(c["t_from_first_kick_s"]) / c["interval_s"]).astype(int)
+            check(np.array_equal(q[k], np.array(c["log10_q_bar_C"], dtype=float), equal_nan=True) and
+                  np.isnan(np.delete(q, k)).all(), f"p{i:05d}: its coarse log10 q-bar ({len(k)} rows) and only it")
+        t = m["time_from_first_kick_s"][()]
+        check(np.allclose(np.diff(t), c["interval_s"]), "the coarse clock is the points' interval")
+    # Bad sources: another config's points, a directory without sweep.json, a file.
+    other = os.path.join(tmp, "other.toml")
+    open(other, "w").write(open(cfg).read().replace("t_end_s = 0.01", "t_end_s = 0.011"))
+    for src, what in ((kept, "another sweep config"), (os.path.join(kept, "points"), "no sweep.json"),
+                      (cfg, "not a directory")):
+        r = run([BIN, "sweep", "dem", "--config", other if what == "another sweep config" else cfg, "--out",
+                 os.path.join(tmp, "bad_" + what.replace(" ", "_")), "--points-from", src], expect=2)
+        line = r.stderr.strip()
+        check(len(line.splitlines()) == 1 and what in line and "--points-from" in line, f"--points-from {what}: {line}")
+
+
 def group_report_in_chromium(tmp):
     chromium = shutil.which("chromium")
     if not chromium:

@@ -315,4 +315,9 @@ bool dem_resumable(const std::filesystem::path& dir) {
          (std::filesystem::exists(dir / kStreamAtCheckpointName, ec) || std::filesystem::exists(dir / kStreamName, ec));
 }
 
+void remove_dem_continuation(const std::filesystem::path& dir) {
+  std::error_code ec;
+  for (const char* name : {"checkpoint.h5", kStreamName, kStreamAtCheckpointName}) std::filesystem::remove(dir / name, ec);
+}
+
 }  // namespace selfcharge::pipeline

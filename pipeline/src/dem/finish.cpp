@@ -1,6 +1,7 @@
 // The end of a dem job (output.hpp): the static datasets, the analysis of a
 // charging run, dem.h5 renamed from the stream, the XDMF index, the plots
 // and summary.json.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -80,6 +81,13 @@ io::Json DemOutput::finish(const dem::DemRun& run, const JobContext& ctx) {
     const ChargingSummary cs = charging_summary(run, charging);
     for (auto it = cs.summary.begin(); it != cs.summary.end(); ++it) summary[it.key()] = it.value();
     if (cfg_.grains.empty() && !cs.bed_state.is_null()) summary["bed_state"] = cs.bed_state;
+    // The run's record for a rate map (committed per point): log10 q̄ every 10 ms of agitation.
+    constexpr double kCoarseInterval_s = 0.01;
+    const analysis::CoarseSeries coarse =
+        analysis::coarse_log10_q_bar(samples_, run.settle().end_s, std::max(kCoarseInterval_s, c.output.sample_interval_s));
+    summary["q_bar_coarse"] = {{"interval_s", coarse.interval_s},
+                               {"t_from_first_kick_s", coarse.t_s},
+                               {"log10_q_bar_C", coarse.log10_q_bar_C}};
     summary["notes"] =
         "rate_log10_per_s is the slope of log10 q_bar over the fit window (fit.rule), decades per "
         "second; rate_ln_per_s = rate_log10_per_s * ln 10. q_bar = (1/N) sum_i |sum_k q_ik|. "

@@ -81,4 +81,14 @@ ChargeGrowth fit_charge_growth(const std::vector<double>& t, const std::vector<d
 TouchDecomposition touch_decomposition(std::span<const dem::Sample> samples, double t_begin, double t_end,
                                        double rate_log10_per_s, std::size_t grains);
 
+// log10 q̄ of the agitation at a coarse spacing: the first sample at or after
+// each multiple of interval_s since the first kick (t_s counts from the first
+// kick). The record a rate map keeps of each point's run, small enough to
+// commit (150 rows for 1.5 s at 10 ms).
+struct CoarseSeries {
+  double interval_s = 0;
+  std::vector<double> t_s, log10_q_bar_C;
+};
+CoarseSeries coarse_log10_q_bar(std::span<const dem::Sample> samples, double first_kick_s, double interval_s);
+
 }  // namespace selfcharge::analysis

@@ -43,9 +43,12 @@ struct DemResult {
 };
 
 // DIR holds what a resume continues from: checkpoint.h5 and the partial
-// stream it covers. (A run killed in the instant between the stream becoming
-// dem.h5 and summary.json has the checkpoint only; it must start again.)
+// stream it covers (or its copy at the checkpoint). (A run killed after the stream became
+// dem.h5 and its copy was removed, before summary.json, has the checkpoint only; it must start again.)
 bool dem_resumable(const std::filesystem::path& dir);
+// Removes what a run in DIR keeps to be continued (checkpoint.h5, the partial
+// stream and its copy at the checkpoint), e.g. when a finished result replaces it.
+void remove_dem_continuation(const std::filesystem::path& dir);
 
 DemResult run_dem(const DemOptions& options, const JobContext& context);
 

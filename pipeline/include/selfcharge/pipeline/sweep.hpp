@@ -101,6 +101,11 @@ struct SweepOptions {
   bool merge_only = false;
   // OpenMP threads of each DEM point (0: default).
   int threads = 0;
+  // A sweep directory of the same config (its sweep.json's fingerprint)
+  // whose finished points are taken as they are (their summary.json copied
+  // into DIR) instead of run: points committed to a repository, or finished
+  // on another machine. Empty: none.
+  std::filesystem::path points_from;
   bool IsValid(std::string* error) const;
 };
 
