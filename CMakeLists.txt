@@ -51,14 +51,6 @@ endif()
 
 find_package(OpenMP REQUIRED)
 
-# Git revision for --version, taken at configure time.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SELFCHARGE_GIT_REV
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SELFCHARGE_GIT_REV)
-  set(SELFCHARGE_GIT_REV "unknown")
-endif()
-
 # Modules, bottom-up. Each is one static library with a narrow public header
 # in <module>/include/selfcharge/<module>/ and its dependencies PRIVATE.
 foreach(module core io imaging fit sim/turing sim/dem analysis compare pipeline app)

@@ -2,5 +2,4 @@
 
 namespace selfcharge {
 const char* project_version() { return SELFCHARGE_VERSION; }
-const char* git_revision() { return SELFCHARGE_GIT_REV; }
 }  // namespace selfcharge
