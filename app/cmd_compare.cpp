@@ -52,7 +52,9 @@ const RegisterCommand reg{"compare", 80, [](CLI::App& app) {
   sub->add_option("--measured", a->measured,
                   "analyze output directory or fit JSON, optionally LABEL=PATH; repeat for several (the first is "
                   "the primary)")->required();
-  sub->add_option("--sim", a->sims, "rate_map.h5 of selfcharge sweep or turing --map; repeat for several")->required();
+  sub->add_option("--sim", a->sims,
+                  "rate_map.h5 of selfcharge sweep or turing --map; repeat for several (none: the paper-size DEM map "
+                  "shipped with selfcharge, sample_data/maps/dem_paper_map.h5)");
   add_out_options(sub, a->out);
   sub->add_option("--exponent-n", c.exponent_n, "n of a_h = n a_q (2: F ~ q^2)")->capture_default_str();
   sub->add_option("--turing-time-scale-s", a->time_scale_s,

@@ -15,6 +15,9 @@ target_link_libraries(selfcharge_pipeline
          selfcharge_dem selfcharge_analysis selfcharge_compare
   PRIVATE selfcharge_warnings)
 
+# The shipped DEM map is found in the source tree when the program runs from its build tree.
+set_source_files_properties(src/compare.cpp PROPERTIES COMPILE_DEFINITIONS "SELFCHARGE_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
+
 # selfcharge_sweep: the sweep job (parameter grids over the turing and dem
 # jobs, MPI ranks and shards, the merged rate map). MPI is PRIVATE here and
 # seen by src/sweep_mpi.cpp only; toml++ by src/sweep_config.cpp only.

@@ -3,6 +3,7 @@
 #include "selfcharge/pipeline/compare.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -28,7 +29,6 @@ bool CompareOptions::IsValid(std::string* error) const {
   };
   if (output.out_dir.empty()) return fail("{out_dir} is empty");
   if (measured.empty()) return fail("{measured} is missing (an analyze output directory or a fit JSON)");
-  if (maps.empty()) return fail("{sim} is missing (one or more rate_map.h5)");
   if (!conventions.IsValid(error)) return false;
   const int scale_sources = conventions.has_time_scale() + !calibrate_on.empty() + !time_scale_from.empty();
   if (scale_sources > 1)
@@ -313,6 +313,7 @@ io::Json map_json(const CompareResult& res, std::size_t k, const compare::Conven
   const Consistency& k0 = res.consistency[k][0];
   io::Json mj;
   mj["file"] = map.source.string();
+  mj["shipped_with_selfcharge"] = !res.shipped_map.empty() && map.source == res.shipped_map;
   mj["simulator"] = map.simulator;
   mj["bed"] = map.bed;
   mj["parameters"] = {map.x_name, map.y_name};
@@ -442,11 +443,37 @@ io::Json summary_json(const CompareOptions& o, const CompareResult& res, const J
 
 }  // namespace
 
+std::filesystem::path shipped_dem_map() {
+  namespace fs = std::filesystem;
+  const fs::path rel = fs::path("maps") / "dem_paper_map.h5";
+  std::error_code ec;
+  if (const char* d = std::getenv("SELFCHARGE_DATA_DIR"); d && *d) {
+    const fs::path p = fs::path(d) / rel;
+    return fs::exists(p, ec) ? p : fs::path();
+  }
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path p = exe.parent_path().parent_path() / "share" / "selfcharge" / "sample_data" / rel;
+    if (fs::exists(p, ec)) return p;
+  }
+  const fs::path p = fs::path(SELFCHARGE_SOURCE_DIR) / "sample_data" / rel;
+  return fs::exists(p, ec) ? p : fs::path();
+}
+
 CompareResult run_compare(const CompareOptions& options, const JobContext& ctx) {
   std::string err;
   if (!options.IsValid(&err)) throw InputError(err);
   CompareOptions o = options;  // the calibration fills in the time scale
+  std::filesystem::path shipped;
+  if (o.maps.empty()) {
+    shipped = shipped_dem_map();
+    if (shipped.empty())
+      throw InputError("no {sim} given, and the DEM map shipped with selfcharge (sample_data/maps/dem_paper_map.h5) "
+                       "is not installed here; give {sim} MAP.h5");
+    o.maps.push_back(shipped);
+  }
   CompareResult res = judge(o);
+  res.shipped_map = shipped;
   OutputDir out(o.output.out_dir, o.output.force);
   ReportData rd;
   rd.options = &o;

@@ -5,7 +5,7 @@
 selfcharge_gtest(compare_tests SOURCES compare_test.cpp calibrate_test.cpp LIBS selfcharge_compare selfcharge_sweep)
 set(PY /usr/bin/python3)
 set(SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/compare_cli_test.py)
-foreach(group handmade_map bad_inputs calibrate_recovers_a_known_time_scale sweep_dem_eta_zero_needs_no_run sweep_dem_shares_one_settled_bed sweep_mpi_equals_serial sweep_rerun_completes_missing sweep_takes_committed_points report_in_chromium)
+foreach(group handmade_map bad_inputs calibrate_recovers_a_known_time_scale sweep_dem_eta_zero_needs_no_run sweep_dem_shares_one_settled_bed sweep_mpi_equals_serial sweep_rerun_completes_missing sweep_takes_committed_points compare_without_sim_uses_the_shipped_map report_in_chromium)
   add_test(NAME compare_${group} COMMAND ${PY} ${SCRIPT} ${group})
   set_tests_properties(compare_${group} PROPERTIES
     ENVIRONMENT "SELFCHARGE_BIN=${CMAKE_BINARY_DIR}/bin/selfcharge;SELFCHARGE_SOURCE=${CMAKE_SOURCE_DIR}"

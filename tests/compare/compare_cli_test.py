@@ -491,6 +491,56 @@ def group_sweep_takes_committed_points(tmp):
         check(len(line.splitlines()) == 1 and what in line and "--points-from" in line, f"--points-from {what}: {line}")
 
 
+def group_compare_without_sim_uses_the_shipped_map(tmp):
+    # No --sim: compare takes the DEM map shipped with selfcharge, from
+    # $SELFCHARGE_DATA_DIR/maps/, else from PREFIX/share/selfcharge/sample_data/maps/
+    # beside an installed program; the report and summary name it, and the
+    # judgement equals the same map given with --sim. None found: exit 2.
+    chi = np.linspace(0, 1, 3)
+    eta = np.linspace(0, 1, 3)
+    rate = 0.6 * np.outer(eta, chi)
+    se = np.full_like(rate, 0.005)
+    data = os.path.join(tmp, "data")
+    os.makedirs(os.path.join(data, "maps"))
+    shipped = os.path.join(data, "maps", "dem_paper_map.h5")
+    write_dem_map(shipped, chi, eta, rate, se)
+    meas = os.path.join(tmp, "meas")
+    fake_analyze(meas, 1.31, 1.25, 1.37, 0.03)
+    run([BIN, "-q", "compare", "--measured", meas, "--out", os.path.join(tmp, "implicit")],
+        env={"SELFCHARGE_DATA_DIR": data})
+    run([BIN, "-q", "compare", "--measured", meas, "--sim", shipped, "--out", os.path.join(tmp, "explicit")])
+    si = json.load(open(os.path.join(tmp, "implicit", "summary.json")))
+    se_ = json.load(open(os.path.join(tmp, "explicit", "summary.json")))
+    m = si["maps"][0]
+    check(len(si["maps"]) == 1 and m["file"] == shipped and m["shipped_with_selfcharge"] is True,
+          f"the shipped map is the one map, named ({m['file']})")
+    check(se_["maps"][0]["shipped_with_selfcharge"] is False, "a map given with --sim is not called shipped")
+    check(m["consistent"] == se_["maps"][0]["consistent"], "the same judgement as with --sim")
+    rep = open(os.path.join(tmp, "implicit", "report.md")).read()
+    check("No map was given (--sim), so this is the paper-size DEM map shipped with selfcharge: " + shipped in rep,
+          "report.md says the shipped map was used and names it")
+    os.makedirs(os.path.join(tmp, "empty"))
+    r = run([BIN, "compare", "--measured", meas, "--out", os.path.join(tmp, "none")], expect=2,
+            env={"SELFCHARGE_DATA_DIR": os.path.join(tmp, "empty")})
+    line = r.stderr.strip()
+    check(len(line.splitlines()) == 1 and "--sim" in line and "dem_paper_map.h5" in line, f"none shipped: {line}")
+    check(not os.path.exists(os.path.join(tmp, "none")), "nothing written")
+    # Installed: the map beside the program in PREFIX/share.
+    build = os.path.dirname(os.path.dirname(BIN))
+    prefix = os.path.join(tmp, "prefix")
+    subprocess.run(["cmake", "--install", build, "--prefix", prefix], check=True, capture_output=True)
+    there = os.path.join(prefix, "share", "selfcharge", "sample_data", "maps", "dem_paper_map.h5")
+    os.makedirs(os.path.dirname(there), exist_ok=True)
+    write_dem_map(there, chi, eta, rate, se)
+    env = {k: v for k, v in os.environ.items() if k != "SELFCHARGE_DATA_DIR"}
+    p = subprocess.run([os.path.join(prefix, "bin", "selfcharge"), "-q", "compare", "--measured", meas, "--out",
+                        os.path.join(tmp, "installed")], capture_output=True, text=True, env=env)
+    check(p.returncode == 0, f"the installed program runs compare without --sim ({p.stderr.strip()[-200:]})")
+    if p.returncode == 0:
+        f = json.load(open(os.path.join(tmp, "installed", "summary.json")))["maps"][0]["file"]
+        check(os.path.realpath(f) == os.path.realpath(there), f"it takes the map installed beside it ({f})")
+
+
 def group_report_in_chromium(tmp):
     chromium = shutil.which("chromium")
     if not chromium:

@@ -23,6 +23,11 @@ if(TARGET selfcharge)
     TIMEOUT 600)
 endif()
 
+# scripts/plot_fig2.py: Fig. 2a-c from a hand-made DEM rate map.
+add_test(NAME DemCli.Fig2FromAMapDrawsItsSeriesAndRates COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fig2_test.py)
+set_tests_properties(DemCli.Fig2FromAMapDrawsItsSeriesAndRates PROPERTIES
+  ENVIRONMENT "FIG2_SCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_fig2.py" TIMEOUT 120)
+
 # A run stopped by the overlap guard keeps its checkpoint; a resume with a
 # wider guard ends bit-identical to a run that had it from the start.
 if(TARGET selfcharge)

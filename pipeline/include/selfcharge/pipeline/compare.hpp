@@ -26,7 +26,9 @@ struct CompareOptions {
   // One or more measurements; the first is the one summary.json "measured"
   // and each map's "consistent" refer to (all are in "measurements").
   std::vector<MeasuredInput> measured;
-  std::vector<std::filesystem::path> maps;  // one or more rate_map.h5
+  // One or more rate_map.h5. None: the paper-size DEM map shipped with
+  // selfcharge (shipped_dem_map()), and the report says so.
+  std::vector<std::filesystem::path> maps;
   OutputOptions output;
   // Exponent n of a_h = n·a_q, Turing time scale, z of the intervals.
   compare::Conventions conventions;
@@ -45,6 +47,7 @@ struct CompareOptions {
 };
 
 struct CompareResult {
+  std::filesystem::path shipped_map;  // the shipped map, when no map was given (else empty)
   std::vector<compare::Measurement> measurements;
   std::vector<compare::RateMap> maps;
   // [map][measurement]
@@ -53,6 +56,12 @@ struct CompareResult {
   std::string calibration_map;  // the Turing map it was calibrated against
   io::Json summary;
 };
+
+// The paper-size DEM rate map shipped with selfcharge (maps/dem_paper_map.h5):
+// under $SELFCHARGE_DATA_DIR if set, else beside the installed program
+// (PREFIX/share/selfcharge/sample_data/maps/), else in the source tree the
+// program was built from. Empty when none exists.
+std::filesystem::path shipped_dem_map();
 
 // Reads every input first (InputError, nothing written, on a bad one), then
 // writes the report. Throws RuntimeError when an output cannot be written.
