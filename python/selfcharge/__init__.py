@@ -336,24 +336,26 @@ def dem(config, *, out, force=False, resume=False, threads=0, max_steps=0, quiet
 
 
 def sweep(simulator, config, *, out, force=False, shard="0/1", max_points=0, point_max_steps=0,
-          merge_only=False, threads=0, quiet=False, progress=None):
+          merge_only=False, threads=0, points_from=None, quiet=False, progress=None):
     """`selfcharge sweep turing|dem --config FILE --out DIR`: a rate map over
     (A, A - B) or (chi_e, eta), one job per point; a rerun skips finished
     points. Ctrl-C stops it, keeping the finished points (and the running DEM
-    point's checkpoint)."""
+    point's checkpoint). `points_from`: a sweep directory of the same config
+    whose finished points are taken instead of run."""
     opts = dict(force=force, shard=str(shard), max_points=max_points, point_max_steps=point_max_steps,
-                merge_only=merge_only, threads=threads, quiet=quiet, out=_os.fspath(out))
+                merge_only=merge_only, threads=threads, points_from=_path(points_from) or "", quiet=quiet,
+                out=_os.fspath(out))
     d = _selfcharge.sweep(simulator, _os.fspath(config), opts, progress)
     return SweepResult(d, opts["out"])
 
 
-def compare(measured, sim, *, out, force=False, exponent_n=2.0, turing_time_scale_s=None,
+def compare(measured, sim=None, *, out, force=False, exponent_n=2.0, turing_time_scale_s=None,
             time_scale_source="", calibrate_on=None, calibrate_correspondence="paper",
             turing_time_scale_from=None, z=1.96, quiet=False, progress=None):
     """`selfcharge compare --measured ... --sim ... --out DIR`. `measured`: an
     analyze directory or fit JSON, a list of them, "LABEL=PATH" strings or a
     {label: path} dict (the first is the primary); `sim`: one rate_map.h5 or
-    a list; `calibrate_on`: DEM rate maps or dem run directories (one or a
+    a list (None: the paper-size DEM map shipped with selfcharge); `calibrate_on`: DEM rate maps or dem run directories (one or a
     list) to calibrate the Turing time scale on."""
     if isinstance(measured, dict):
         pairs = [(str(k), _os.fspath(v)) for k, v in measured.items()]
@@ -365,7 +367,7 @@ def compare(measured, sim, *, out, force=False, exponent_n=2.0, turing_time_scal
             m = _os.fspath(m)
             label, eq, path = m.partition("=")
             pairs.append((label, path) if eq else ("", m))
-    sims = [sim] if isinstance(sim, (str, _os.PathLike)) else list(sim)
+    sims = [] if sim is None else [sim] if isinstance(sim, (str, _os.PathLike)) else list(sim)
     if calibrate_on is not None:
         calibrate_on = [calibrate_on] if isinstance(calibrate_on, (str, _os.PathLike)) else list(calibrate_on)
         calibrate_on = [_os.fspath(c) for c in calibrate_on]

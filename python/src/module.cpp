@@ -80,7 +80,7 @@ const Names kDemNames = {{"config", "config"}, {"resume", "resume"}, {"threads",
 const Names kSweepNames = {{"config", "config"},         {"shard", "shard"},
                            {"max_points", "max_points"}, {"point_max_steps", "point_max_steps"},
                            {"merge_only", "merge_only"}, {"threads", "threads"},
-                           {"simulator", "simulator"}};
+                           {"points_from", "points_from"}, {"simulator", "simulator"}};
 
 const Names kCompareNames = {{"measured", "measured"},
                              {"sim", "sim"},
@@ -575,6 +575,7 @@ py::dict py_sweep(const std::string& simulator, const std::string& config, const
     get(d, "point_max_steps", o.point_max_steps);
     get(d, "merge_only", o.merge_only);
     get(d, "threads", o.threads);
+    o.points_from = get_str(d, "points_from", "");
     return o;
   });
   const pipeline::JobContext ctx = context_of(d, "sweep");

@@ -239,7 +239,12 @@ const char* to_string(DomainRadius r);
 // a re-touch is counted but does not neutralise.
 enum class FirstTouchRule {
   // Default. A pair is armed again once its surface gap has exceeded
-  // separation_gap_rel · min(R_i, R_j) since it last touched.
+  // separation_gap_rel · min(R_i, R_j) since it last touched. The default
+  // gap, 0.25, is a reading chosen by measurement: on the paper's bed it is
+  // the measured gap at which small χe decays and χe ≥ 0.6 grows at a few
+  // decades per second, as the paper's Fig. 2b, c; at 0.05 (the earlier
+  // default) every χe grows, at tens of decades per second
+  // (docs/studies/time_scale.md, "The default").
   kGap,
   // A pair is armed again once it has been apart for separation_time_s.
   kTimeApart,
@@ -276,7 +281,7 @@ struct ChargingOptions {
   // Jacobi sweeps of secondary-dipole feedback after p⁰ = α E⁰ (paper: two).
   int dipole_iterations = 2;
   FirstTouchRule first_touch = FirstTouchRule::kGap;
-  double separation_gap_rel = 0.05;  // kGap: gap / min(R_i, R_j)
+  double separation_gap_rel = 0.25;  // kGap: gap / min(R_i, R_j)
   double separation_time_s = 1e-4;   // kTimeApart
   double encounter_gap_D = 1.5;      // kEncounter: surface gap / mean diameter D̄
   bool IsValid(std::string* error) const;
