@@ -5,7 +5,7 @@
 #   3. a small DEM sweep over (chi_e, eta) on 2 MPI ranks               (out/demo/sweep_dem)
 #   4. the charging bed, short: 80 grains, chi_e = eta = 1, 0.1 s kicked (out/demo/dem_charging:
 #      q_bar, charge_by_height, r_cg, spectra, snapshot PNGs; dem.h5, dem.xdmf)
-#   5. compare: the measured a against both maps, conventions stated, the Turing
+#   5. compare: the measured a against the maps (and the shipped paper-size DEM map), conventions stated, the Turing
 #      time scale calibrated on the DEM map (out/demo/report.html, report.md,
 #      summary.json, calibration.json)
 # A rerun reuses finished sweep points (the sweeps skip them). docs/compare.md
@@ -45,8 +45,11 @@ echo "== 4/5 dem charging bed (sample_data/dem_charging_small.toml) -> $OUT/dem_
 echo "dem_charging $(stamp)" >> "$TIMES"
 
 echo "== 5/5 compare -> $OUT/report.html" >&2
+# The paper-size DEM map shipped with selfcharge, beside the demo's small live one.
+SHIPPED=(); [ -f sample_data/maps/dem_paper_map.h5 ] && SHIPPED=(--sim sample_data/maps/dem_paper_map.h5)
+[ ${#SHIPPED[@]} -eq 0 ] && echo "demo: sample_data/maps/dem_paper_map.h5 is not there; the report has the small maps only" >&2
 "$BIN" compare --measured "sample video=$OUT/analyze" \
-  --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" \
+  --sim "$OUT/sweep_turing/rate_map.h5" --sim "$OUT/sweep_dem/rate_map.h5" "${SHIPPED[@]}" \
   --calibrate-on "$OUT/sweep_dem/rate_map.h5" --out "$OUT" --force
 echo "compare $(stamp)" >> "$TIMES"
 

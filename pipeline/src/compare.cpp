@@ -313,7 +313,7 @@ io::Json map_json(const CompareResult& res, std::size_t k, const compare::Conven
   const Consistency& k0 = res.consistency[k][0];
   io::Json mj;
   mj["file"] = map.source.string();
-  mj["shipped_with_selfcharge"] = !res.shipped_map.empty() && map.source == res.shipped_map;
+  mj["shipped_with_selfcharge"] = res.is_shipped(map);
   mj["simulator"] = map.simulator;
   mj["bed"] = map.bed;
   mj["parameters"] = {map.x_name, map.y_name};
@@ -464,9 +464,9 @@ CompareResult run_compare(const CompareOptions& options, const JobContext& ctx) 
   std::string err;
   if (!options.IsValid(&err)) throw InputError(err);
   CompareOptions o = options;  // the calibration fills in the time scale
-  std::filesystem::path shipped;
-  if (o.maps.empty()) {
-    shipped = shipped_dem_map();
+  const std::filesystem::path shipped = shipped_dem_map();
+  const bool implicit = o.maps.empty();
+  if (implicit) {
     if (shipped.empty())
       throw InputError("no {sim} given, and the DEM map shipped with selfcharge (sample_data/maps/dem_paper_map.h5) "
                        "is not installed here; give {sim} MAP.h5");
@@ -474,6 +474,7 @@ CompareResult run_compare(const CompareOptions& options, const JobContext& ctx) 
   }
   CompareResult res = judge(o);
   res.shipped_map = shipped;
+  res.shipped_map_implicit = implicit;
   OutputDir out(o.output.out_dir, o.output.force);
   ReportData rd;
   rd.options = &o;

@@ -204,9 +204,10 @@ class Builder {
                                ? "rate: the measured a is " + g(k0.target) + " decades per " + map.time_unit +
                                      ", 95% band " + interval(k0.target_lo, k0.target_hi)
                                : "onset side only (no time scale for model time units)"}});
-    if (!r_.shipped_map.empty() && map.source == r_.shipped_map)
-      para("No map was given (--sim), so this is the paper-size DEM map shipped with selfcharge: " +
-           map.source.string() + " (how it was made: its sweep_config and dem_config attributes, below).");
+    if (r_.is_shipped(map))
+      para(std::string(r_.shipped_map_implicit ? "No map was given (--sim), so this is the" : "This is the") +
+           " paper-size DEM map shipped with selfcharge: " + map.source.string() +
+           " (how it was made: its sweep and DEM configs, below; docs/studies/dem_paper_map.md).");
     for (const auto& n : map.notes) para("Note: " + n);
     if (map.simulator == "dem") para(kDemTimeScale);
     for (std::size_t j = 0; j < r_.measurements.size(); ++j)

@@ -515,6 +515,12 @@ def group_compare_without_sim_uses_the_shipped_map(tmp):
     check(len(si["maps"]) == 1 and m["file"] == shipped and m["shipped_with_selfcharge"] is True,
           f"the shipped map is the one map, named ({m['file']})")
     check(se_["maps"][0]["shipped_with_selfcharge"] is False, "a map given with --sim is not called shipped")
+    run([BIN, "-q", "compare", "--measured", meas, "--sim", shipped, "--out", os.path.join(tmp, "given")],
+        env={"SELFCHARGE_DATA_DIR": data})
+    sg = json.load(open(os.path.join(tmp, "given", "summary.json")))["maps"][0]
+    rg = open(os.path.join(tmp, "given", "report.md")).read()
+    check(sg["shipped_with_selfcharge"] is True and "This is the paper-size DEM map shipped with selfcharge" in rg,
+          "the shipped map given with --sim is called shipped too")
     check(m["consistent"] == se_["maps"][0]["consistent"], "the same judgement as with --sim")
     rep = open(os.path.join(tmp, "implicit", "report.md")).read()
     check("No map was given (--sim), so this is the paper-size DEM map shipped with selfcharge: " + shipped in rep,

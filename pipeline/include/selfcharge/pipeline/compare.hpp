@@ -47,7 +47,13 @@ struct CompareOptions {
 };
 
 struct CompareResult {
-  std::filesystem::path shipped_map;  // the shipped map, when no map was given (else empty)
+  std::filesystem::path shipped_map;  // shipped_dem_map() (empty: none installed)
+  bool shipped_map_implicit = false;  // it was taken because no map was given
+  // The map is the shipped file (given or taken).
+  bool is_shipped(const compare::RateMap& m) const {
+    std::error_code ec;
+    return !shipped_map.empty() && std::filesystem::equivalent(m.source, shipped_map, ec);
+  }
   std::vector<compare::Measurement> measurements;
   std::vector<compare::RateMap> maps;
   // [map][measurement]
