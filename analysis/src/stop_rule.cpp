@@ -30,6 +30,32 @@ double slope_from(const std::vector<double>& t, const std::vector<double>& y, do
   return stt > 0 ? sty / stt : std::nan("");
 }
 
+// The last `span` of y(t) is rising: its least-squares line climbs by more
+// than three times the scatter about it over the span. A dip that turns into
+// growth (the paper's transient; measured at chi_e = 0.4 on the paper's bed,
+// where growth starts 0.3-0.5 s after the first kick) is then neither flat
+// nor a decay, whatever the rest of the series says.
+bool rising_tail(const std::vector<double>& t, const std::vector<double>& y, double span) {
+  const double t_from = t.back() - span;
+  const double b = slope_from(t, y, t_from);
+  if (!std::isfinite(b) || b <= 0) return false;
+  double st = 0, sy = 0, n = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t_from) {
+      st += t[i];
+      sy += y[i];
+      n += 1;
+    }
+  const double mt = st / n, my = sy / n;
+  double ss = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t_from) {
+      const double r = y[i] - (my + b * (t[i] - mt));
+      ss += r * r;
+    }
+  return b * span > 3.0 * std::sqrt(ss / n);
+}
+
 }  // namespace
 
 StopDecision rate_known(std::span<const dem::Sample> samples, const RateKnownRule& rule) {
@@ -58,6 +84,7 @@ StopDecision rate_known(std::span<const dem::Sample> samples, const RateKnownRul
     }
     return d;
   }
+  if (rising_tail(t, ly, rule.flat_s)) return d;  // growth may be starting: neither decay nor flat
   if (r.found && r.rate_log10 < 0) {
     double top = ly.front();
     for (double v : ly) top = std::max(top, v);

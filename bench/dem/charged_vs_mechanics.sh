@@ -4,8 +4,10 @@
 # saturation of q̄), the same config with the charge model off
 # (chi_e = eta = 0), and the settling alone (both runs settle the same bed
 # without charges), one after the other with the same build and threads:
-#   bench/dem/charged_vs_mechanics.sh [BIN] [THREADS]
-# Prints ms per kicked step for both and their ratio.
+#   bench/dem/charged_vs_mechanics.sh [BIN] [THREADS] [CONFIG]
+# Prints ms per kicked step for both and their ratio. CONFIG (default
+# sample_data/dem_charging.toml) is another reading of the same bed, e.g.
+# with [charging] separation_gap_rel = 0.05.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -13,7 +15,7 @@ bin=${1:-$root/build/bin/selfcharge}
 threads=${2:-2}
 work=$(mktemp -d /tmp/selfcharge_charged_step.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-cfg="$root/sample_data/dem_charging.toml"
+cfg=${3:-$root/sample_data/dem_charging.toml}
 sed 's/^t_end_s = .*/t_end_s = 0.15/' "$cfg" > "$work/charged.toml"
 sed -e 's/^t_end_s = .*/t_end_s = 0.15/' -e 's/^chi_e = .*/chi_e = 0.0/' -e 's/^eta = .*/eta = 0.0/' "$cfg" > "$work/off.toml"
 sed -e 's/^t_end_s = .*/t_end_s = 1e-5/' -e 's/^chi_e = .*/chi_e = 0.0/' -e 's/^eta = .*/eta = 0.0/' "$cfg" > "$work/settle.toml"

@@ -72,6 +72,23 @@ TEST(StopRule, FlatNoiseStopsAsFlatAfterTwiceFlatS) {
   EXPECT_EQ(d.reason, "flat");
 }
 
+TEST(StopRule, ADipThatTurnsIntoGrowthIsNeitherFlatNorADecay) {
+  // As measured on the paper's bed at chi_e = 0.4 (0.25 R gap): log10 q̄
+  // falls at -0.4 decades/s for 0.2 s, is flat to 0.3 s, then climbs at
+  // +0.25 decades/s (0.05 decades over the last 0.2 s, ten times the noise
+  // of 0.003 decades); the rule stopped such runs as "flat" before.
+  auto late = [](double ta) {
+    return ta < 0.2 ? -14.0 - 0.4 * ta : (ta < 0.3 ? -14.08 : -14.08 + 0.25 * (ta - 0.3));
+  };
+  for (double t : {0.5, 0.6, 0.8})
+    EXPECT_FALSE(rate_known(series(t, late, 0.003), rule()).stop) << t;
+  // The same dip followed by a flat q̄ does stop (as flat).
+  auto dip_flat = [](double ta) { return ta < 0.2 ? -14.0 - 0.4 * ta : -14.08; };
+  const StopDecision d = rate_known(series(0.6, dip_flat, 0.003), rule());
+  EXPECT_TRUE(d.stop);
+  EXPECT_EQ(d.reason, "flat");
+}
+
 TEST(StopRule, SettlingSamplesAreNotJudged) {
   std::vector<dem::Sample> s = series(0.6, grow_then_flat);
   for (auto& r : s) r.phase = 0;

@@ -17,6 +17,9 @@ struct RateKnownRule {
   double decay_decades = 1.0;   // a decay by this many decades is measured whatever its precision
 };
 
+// Neither a decay nor a flat q̄ is accepted while the last flat_s is rising
+// (its line climbs by more than three times the scatter about it): a dip
+// that turns into growth goes on.
 struct StopDecision {
   bool stop = false;
   std::string reason;  // "growth then saturation", "decay", "flat" (empty: go on)
