@@ -66,17 +66,16 @@ class Builder {
   // decades per second is only as good as the first-touch reading it was run
   // with, and the reading moves it by orders of magnitude.
   static constexpr const char* kDemTimeScale =
-      "DEM time scale against the paper's (measured on the paper's 1000-grain bed, chi_e = 0.6, eta = 1, "
-      "docs/studies/time_scale.md): the paper's bed saturates after about 5 s, of order one decade per second. "
-      "Ours charges at 38 decades/s and saturates within 0.33 s when a pair is re-armed after a 0.05 R gap "
-      "(the default), at 3.0-4.8 decades/s (three seeds) after 0.25 R, and does not grow after 0.5 R or once per "
-      "encounter: the "
-      "paper's time scale lies between the 0.25 R and 0.5 R readings. After 0.25 R, chi_e = 0.2 decays while 0.6 "
-      "grows, as in the paper's Fig. 2b; after 0.05 R even chi_e = 0.2 grows (11.6 decades/s). The counted touches "
-      "set the rate (the gain "
-      "per grain-touch stays 0.04-0.09 decades where the bed grows), and no reading reproduces the paper's "
+      "DEM time scale against the paper's (measured on the paper's 1000-grain bed, eta = 1, "
+      "docs/studies/time_scale.md): the paper's bed saturates after about 5 s, of order one decade per second, "
+      "and small chi_e decays. At the default first-touch reading (a pair re-armed after a 0.25 R gap) ours "
+      "charges at 3.8 +- 0.9 decades/s at chi_e = 0.6 (three seeds) and 6.3 at chi_e = 1, saturating 0.8-1.3 s "
+      "after the first kick; chi_e = 0.4 grows late (1.2-2.8) and chi_e = 0.2 decays, as in the paper's Fig. 2b, c. "
+      "After a 0.05 R gap every chi_e grows (38 decades/s at 0.6, saturated within 0.33 s); after 0.5 R or once "
+      "per encounter nothing grows. The counted touches set the rate, and no reading reproduces the paper's "
       "saturation at R_cg ~ 1 in the fastest-charging layers (ours 0.03-0.12). Read a DEM rate as the rate under "
-      "its first-touch reading (the map's bed text names it), not as the paper's time scale.";
+      "its first-touch reading (the map's bed text names it), and a growing point's seed-to-seed spread as about "
+      "a quarter of its rate (0.9 decades/s at chi_e = 0.6), larger than its fit error.";
 
   // One sentence per map first.
   void verdict() {

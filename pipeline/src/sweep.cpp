@@ -135,7 +135,7 @@ void prepare_dir(const SweepConfig& c, const SweepOptions& o) {
 
 // The bed or model a map's rates come from, in words (the report quotes it).
 std::string sweep_bed_text(const SweepConfig& c) {
-  char b[512];
+  char b[768];
   if (c.simulator == SweepSimulator::kTuring) {
     std::snprintf(b, sizeof b,
                   "linear reaction-diffusion model (paper Eq. 4), Dp = %g, Dc = %g, grid %dx%dx%d, dx = %s, "
@@ -161,11 +161,18 @@ std::string sweep_bed_text(const SweepConfig& c) {
     const std::string box = d.box.reading == dem::BoxReading::kExplicit
                                 ? format_number(d.box.lx_m * 1e3) + " x " + format_number(d.box.ly_m * 1e3) + " mm"
                                 : std::string("reading ") + dem::to_string(d.box.reading);
+    const dem::ChargingOptions& ch = d.charging;
+    const std::string touch =
+        ch.first_touch == dem::FirstTouchRule::kGap
+            ? "gap " + format_number(ch.separation_gap_rel) + " R"
+            : ch.first_touch == dem::FirstTouchRule::kTimeApart
+                  ? "time apart " + format_number(ch.separation_time_s) + " s"
+                  : "once per encounter (" + format_number(ch.encounter_gap_D) + " D)";
     std::snprintf(b, sizeof b,
                   "DEM bed of %d grains, mean radius %g mm (sd %g%%), density %g kg/m^3, box %s, "
-                  "|g| = %g m/s^2, kick %s, t_end = %g s (config %s)",
+                  "|g| = %g m/s^2, kick %s, first touch %s, t_end = %g s (config %s)",
                   d.bed.grains, d.bed.radius_mean_m * 1e3, d.bed.radius_sd_rel * 100, d.bed.density_kg_m3,
-                  box.c_str(), g, kick.c_str(), d.run.t_end_s, c.dem_source.c_str());
+                  box.c_str(), g, kick.c_str(), touch.c_str(), d.run.t_end_s, c.dem_source.c_str());
   }
   return b;
 }
