@@ -28,10 +28,13 @@ keep_point() {  # copy a finished point's summary into the repository (and commi
   local p="$1"
   local src="$out/points/$p/summary.json" dst="$here/points/$p"
   [ -f "$src" ] || return 0
-  [ -f "$dst/summary.json" ] && cmp -s "$src" "$dst/summary.json" && return 0
-  mkdir -p "$dst"
-  cp "$src" "$dst/summary.json.tmp" && mv "$dst/summary.json.tmp" "$dst/summary.json"
-  if [ "$commit" = 1 ]; then
+  if ! { [ -f "$dst/summary.json" ] && cmp -s "$src" "$dst/summary.json"; }; then
+    mkdir -p "$dst"
+    cp "$src" "$dst/summary.json.tmp" && mv "$dst/summary.json.tmp" "$dst/summary.json"
+  fi
+  # Committed unless git already has it as it is.
+  if [ "$commit" = 1 ] && [ -n "$(git -C "$repo" status --porcelain -- "studies/dem_paper_map/points/$p" \
+        studies/dem_paper_map/sweep.json 2>/dev/null)" ]; then
     for try in 1 2 3 4 5 6 7 8 9 10; do
       git -C "$repo" add "studies/dem_paper_map/points/$p" "studies/dem_paper_map/sweep.json" 2>/dev/null &&
         git -C "$repo" commit -q --only -m "paper-size DEM map: point $p finished" \
