@@ -23,6 +23,14 @@ if(TARGET selfcharge)
     TIMEOUT 600)
 endif()
 
+# A checkpoint from before the first-touch gap was recorded resumes only under that gap.
+if(TARGET selfcharge)
+  add_test(NAME DemCli.OldCheckpointResumesOnlyUnderTheGapItRanWith
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_defaults_test.py)
+  set_tests_properties(DemCli.OldCheckpointResumesOnlyUnderTheGapItRanWith PROPERTIES
+    ENVIRONMENT "SELFCHARGE_BIN=$<TARGET_FILE:selfcharge>" TIMEOUT 600)
+endif()
+
 # scripts/plot_fig2.py: Fig. 2a-c from a hand-made DEM rate map.
 add_test(NAME DemCli.Fig2FromAMapDrawsItsSeriesAndRates COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fig2_test.py)
 set_tests_properties(DemCli.Fig2FromAMapDrawsItsSeriesAndRates PROPERTIES

@@ -10,6 +10,7 @@
 #include <string>
 #include <variant>
 
+#include "selfcharge/core/error.hpp"
 #include "selfcharge/dem/config.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/io/h5.hpp"
@@ -74,6 +75,27 @@ TEST(DemCheckpoint, EveryElectrostaticsFieldRoundTrips) {
   ASSERT_TRUE(back.charging);
   for (const auto& f : dem::electrostatics_state_fields())
     EXPECT_TRUE(same(e, back.charge_state.electrostatics, f)) << f.name;
+}
+
+TEST(DemCheckpoint, AResumeUnderAnotherFirstTouchGapIsRefused) {
+  // The same config text resolving to another gap (a changed default): the
+  // fingerprints agree, the model does not.
+  dem::DemConfig cfg;
+  const auto path = temp_path("gap");
+  write_checkpoint(path, cfg, checkpoint_with(distinct_state()), {0, 0});
+  EXPECT_NO_THROW(read_checkpoint(path, cfg));
+  dem::DemConfig other = cfg;
+  other.charging.separation_gap_rel = 0.05;
+  try {
+    read_checkpoint(path, other);
+    ADD_FAILURE() << "resumed under another first-touch gap";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("first-touch gap 0.25 R"), std::string::npos) << e.what();
+  }
+  // Another first-touch rule has no gap to disagree on.
+  other.charging.first_touch = dem::FirstTouchRule::kEncounter;
+  EXPECT_NO_THROW(read_checkpoint(path, other));
+  std::filesystem::remove(path);
 }
 
 TEST(DemCheckpoint, FieldNamesAreUniqueAndTwoDimensionalFieldsAreWrittenAsRows) {

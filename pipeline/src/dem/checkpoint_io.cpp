@@ -10,6 +10,7 @@
 
 #include "h5_layout.hpp"
 #include "selfcharge/core/error.hpp"
+#include "selfcharge/core/format.hpp"
 #include "selfcharge/core/interrupt.hpp"
 #include "selfcharge/dem/electrostatics.hpp"
 #include "selfcharge/io/h5.hpp"
@@ -141,6 +142,7 @@ void write_checkpoint(const std::filesystem::path& path, const dem::DemConfig& c
   w.set_attr("/meta", "config_fnv1a", dem::config_fingerprint(cfg));
   // The same without the options a resume may change (dem::kResumableKeys).
   w.set_attr("/meta", "config_fnv1a_resumable", dem::config_resume_fingerprint(cfg));
+  w.set_attr("/meta", "first_touch_gap_rel", cfg.charging.separation_gap_rel);
   w.set_attr("/meta", "step", static_cast<std::int64_t>(cp.step));
   w.set_attr("/meta", "time_s", cp.time_s);
   w.set_attr("/meta", "phase", static_cast<std::int64_t>(cp.phase));
@@ -249,6 +251,21 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
     throw InputError("the config differs from the one " + path.string() +
                      " was written with in more than [run] t_end_s and overlap_guard_rel (the options "
                      "a resume may change); {resume} with that config file");
+  // The same text can mean another model when a default changed between the
+  // build that wrote the checkpoint and this one: the first-touch gap's
+  // default went from 0.05 to 0.25. The checkpoint records the gap it ran
+  // with (before it did, the default was 0.05); a resume under another gap
+  // would continue with other physics, so it is refused.
+  if (cfg.charging.first_touch == dem::FirstTouchRule::kGap) {
+    const bool recorded = r.has_attr("/meta", "first_touch_gap_rel");
+    const double ran = recorded ? r.attr_double("/meta", "first_touch_gap_rel") : 0.05;
+    if (ran != cfg.charging.separation_gap_rel)
+      throw InputError(path.string() + " ran with the first-touch gap " + format_number(ran) + " R" +
+                       (recorded ? "" : " (the default of the build that wrote it)") + "; this config gives " +
+                       format_number(cfg.charging.separation_gap_rel) +
+                       " R, so a resume would change the model: finish it with that build, or start again without "
+                       "{resume}");
+  }
   return read_state(r, path, counts);
 }
 
