@@ -254,11 +254,13 @@ dem::RunCheckpoint read_checkpoint(const std::filesystem::path& path, const dem:
   // The same text can mean another model when a default changed between the
   // build that wrote the checkpoint and this one: the first-touch gap's
   // default went from 0.05 to 0.25. The checkpoint records the gap it ran
-  // with (before it did, the default was 0.05); a resume under another gap
-  // would continue with other physics, so it is refused.
+  // with; before it did, the gap was the text's own, or else the default of
+  // then, 0.05. A resume under another gap would continue with other
+  // physics, so it is refused.
   if (cfg.charging.first_touch == dem::FirstTouchRule::kGap) {
     const bool recorded = r.has_attr("/meta", "first_touch_gap_rel");
-    const double ran = recorded ? r.attr_double("/meta", "first_touch_gap_rel") : 0.05;
+    const double ran = recorded ? r.attr_double("/meta", "first_touch_gap_rel")
+                                : (cfg.charging.separation_gap_given ? cfg.charging.separation_gap_rel : 0.05);
     if (ran != cfg.charging.separation_gap_rel)
       throw InputError(path.string() + " ran with the first-touch gap " + format_number(ran) + " R" +
                        (recorded ? "" : " (the default of the build that wrote it)") + "; this config gives " +

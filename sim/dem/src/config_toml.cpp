@@ -228,6 +228,7 @@ DemConfig parse_dem_config(std::string_view text, std::string_view source_view) 
     t.integer("dipole_iterations", c.charging.dipole_iterations);
     t.choice("first_touch", c.charging.first_touch,
              {FirstTouchRule::kGap, FirstTouchRule::kTimeApart, FirstTouchRule::kEncounter});
+    c.charging.separation_gap_given = t.has("separation_gap_rel");
     t.number("separation_gap_rel", c.charging.separation_gap_rel);
     t.number("separation_time_s", c.charging.separation_time_s);
     t.number("encounter_gap_D", c.charging.encounter_gap_D);

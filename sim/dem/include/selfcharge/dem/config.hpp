@@ -282,6 +282,9 @@ struct ChargingOptions {
   int dipole_iterations = 2;
   FirstTouchRule first_touch = FirstTouchRule::kGap;
   double separation_gap_rel = 0.25;  // kGap: gap / min(R_i, R_j)
+  // The config text sets separation_gap_rel itself (a resume of a checkpoint
+  // from before the checkpoints recorded the gap trusts a given value only).
+  bool separation_gap_given = false;
   double separation_time_s = 1e-4;   // kTimeApart
   double encounter_gap_D = 1.5;      // kEncounter: surface gap / mean diameter D̄
   bool IsValid(std::string* error) const;
