@@ -147,9 +147,12 @@ DemOutput::DemOutput(const std::filesystem::path& dir, const dem::DemConfig& cfg
   // may have been killed mid-write); runs checkpointed before that copy
   // existed resume from the stream, as they always did.
   const auto snap = dir_ / kStreamAtCheckpointName;
-  if (std::filesystem::exists(snap))
-    std::filesystem::copy_file(snap, tmp, std::filesystem::copy_options::overwrite_existing);
-  else if (!std::filesystem::exists(tmp))
+  if (std::filesystem::exists(snap)) {
+    std::error_code ec;
+    std::filesystem::copy_file(snap, tmp, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec)
+      throw RuntimeError("cannot restore the output stream from " + snap.string() + ": " + ec.message());
+  } else if (!std::filesystem::exists(tmp))
     throw InputError(dir_.string() + " has a checkpoint but no partial output " + kStreamName +
                      "; start the run again without {resume}");
   {
