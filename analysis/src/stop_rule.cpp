@@ -10,8 +10,12 @@ namespace selfcharge::analysis {
 
 namespace {
 
-// Least-squares slope of y over t for t >= t_from (NaN with < 3 points).
-double slope_from(const std::vector<double>& t, const std::vector<double>& y, double t_from) {
+// Least-squares line of y over t for t >= t_from: its slope (NaN with < 3
+// points) and the RMS scatter of y about it.
+struct Line {
+  double slope = std::nan(""), scatter = std::nan("");
+};
+Line line_from(const std::vector<double>& t, const std::vector<double>& y, double t_from) {
   double st = 0, sy = 0, n = 0;
   for (std::size_t i = 0; i < t.size(); ++i)
     if (t[i] >= t_from) {
@@ -19,7 +23,8 @@ double slope_from(const std::vector<double>& t, const std::vector<double>& y, do
       sy += y[i];
       n += 1;
     }
-  if (n < 3) return std::nan("");
+  Line l;
+  if (n < 3) return l;
   const double mt = st / n, my = sy / n;
   double stt = 0, sty = 0;
   for (std::size_t i = 0; i < t.size(); ++i)
@@ -27,7 +32,19 @@ double slope_from(const std::vector<double>& t, const std::vector<double>& y, do
       stt += (t[i] - mt) * (t[i] - mt);
       sty += (t[i] - mt) * (y[i] - my);
     }
-  return stt > 0 ? sty / stt : std::nan("");
+  if (!(stt > 0)) return l;
+  l.slope = sty / stt;
+  double ss = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t_from) {
+      const double r = y[i] - (my + l.slope * (t[i] - mt));
+      ss += r * r;
+    }
+  l.scatter = std::sqrt(ss / n);
+  return l;
+}
+double slope_from(const std::vector<double>& t, const std::vector<double>& y, double t_from) {
+  return line_from(t, y, t_from).slope;
 }
 
 // The last `span` of y(t) is rising: its least-squares line climbs by more
@@ -36,24 +53,8 @@ double slope_from(const std::vector<double>& t, const std::vector<double>& y, do
 // where growth starts 0.3-0.5 s after the first kick) is then neither flat
 // nor a decay, whatever the rest of the series says.
 bool rising_tail(const std::vector<double>& t, const std::vector<double>& y, double span) {
-  const double t_from = t.back() - span;
-  const double b = slope_from(t, y, t_from);
-  if (!std::isfinite(b) || b <= 0) return false;
-  double st = 0, sy = 0, n = 0;
-  for (std::size_t i = 0; i < t.size(); ++i)
-    if (t[i] >= t_from) {
-      st += t[i];
-      sy += y[i];
-      n += 1;
-    }
-  const double mt = st / n, my = sy / n;
-  double ss = 0;
-  for (std::size_t i = 0; i < t.size(); ++i)
-    if (t[i] >= t_from) {
-      const double r = y[i] - (my + b * (t[i] - mt));
-      ss += r * r;
-    }
-  return b * span > 3.0 * std::sqrt(ss / n);
+  const Line l = line_from(t, y, t.back() - span);
+  return std::isfinite(l.slope) && l.slope > 0 && l.slope * span > 3.0 * l.scatter;
 }
 
 }  // namespace

@@ -32,16 +32,24 @@ double num_at(const io::Json& j, std::initializer_list<const char*> path) {
   return at->is_number() ? at->get<double>() : std::nan("");
 }
 
-// What ended a DEM point's run, as CF flag values (flag_meanings below).
-constexpr const char* kStopMeanings =
-    "not_finished t_end_s rate_known_growth_then_saturation rate_known_decay rate_known_flat eta_zero_not_run other";
+// What ended a DEM point's run (summary.json stopped_because) as CF flag
+// values: the index in this table; the last is anything else.
+struct StopReason {
+  const char* stopped_because;
+  const char* meaning;
+};
+constexpr StopReason kStopReasons[] = {{"", "not_finished"},
+                                       {"t_end_s", "t_end_s"},
+                                       {"rate_known: growth then saturation", "rate_known_growth_then_saturation"},
+                                       {"rate_known: decay", "rate_known_decay"},
+                                       {"rate_known: flat", "rate_known_flat"},
+                                       {"eta = 0: not run", "eta_zero_not_run"},
+                                       {"", "other"}};
+constexpr std::size_t kStopOther = std::size(kStopReasons) - 1;
 std::uint8_t stop_code(const std::string& why) {
-  if (why == "t_end_s") return 1;
-  if (why == "rate_known: growth then saturation") return 2;
-  if (why == "rate_known: decay") return 3;
-  if (why == "rate_known: flat") return 4;
-  if (why == "eta = 0: not run") return 5;
-  return 6;
+  for (std::size_t f = 1; f < kStopOther; ++f)
+    if (why == kStopReasons[f].stopped_because) return static_cast<std::uint8_t>(f);
+  return static_cast<std::uint8_t>(kStopOther);
 }
 
 // A DEM point's record beyond its rate (summary.json keys), one 2-D dataset each.
@@ -94,6 +102,12 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
   m.onset.assign(n, 0);
   m.seed.assign(n, 0);
   const bool dem = c.simulator == SweepSimulator::kDem;
+  if (dem) {
+    m.columns.assign(std::size(kDemColumns), std::vector<double>(n, std::nan("")));
+    m.stop.assign(n, 0);
+    m.wall_s.assign(n, std::nan(""));
+    m.coarse.resize(n);
+  }
   std::vector<std::string> notes;
   for (std::size_t i = 0; i < n; ++i) {
     m.seed[i] = static_cast<std::int64_t>(c.seed + c.seed_stride * i);
@@ -114,12 +128,8 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
       m.onset[i] = j.contains("onset") && j["onset"].is_boolean() && j["onset"].get<bool>();
     }
     if (dem) {
-      if (m.columns.empty()) m.columns.assign(std::size(kDemColumns), std::vector<double>(n, std::nan("")));
-      if (m.stop.empty()) m.stop.assign(n, 0);
-      if (m.coarse.empty()) m.coarse.resize(n);
       for (std::size_t k = 0; k < std::size(kDemColumns); ++k) m.columns[k][i] = num_at(j, kDemColumns[k].key);
       m.stop[i] = stop_code(j.value("stopped_because", ""));
-      if (m.wall_s.empty()) m.wall_s.assign(n, std::nan(""));
       m.wall_s[i] = num_at(j, {"wall_s"});
       if (j.contains("q_bar_coarse") && j["q_bar_coarse"].is_object()) {
         const io::Json& q = j["q_bar_coarse"];
@@ -183,15 +193,19 @@ io::Json merge_sweep(const SweepConfig& c, const fs::path& dir, const JobContext
               {"1", "paper's onset predicate A*Dc - B*Dp > 0 or A > B (0 = violet no-growth region)"});
       names.push_back("onset");
     }
-    if (dem && !m.columns.empty()) {
+    if (dem) {
       for (std::size_t k = 0; k < std::size(kDemColumns); ++k)
         put(kDemColumns[k].name, m.columns[k], kDemColumns[k].units, kDemColumns[k].long_name);
       w.write("stop_reason", std::span<const std::uint8_t>(m.stop), {m.ny, m.nx},
               {"1", "what ended the point's run (flag_meanings)"});
       std::vector<std::int64_t> flags;
-      for (std::int64_t f = 0; f <= 6; ++f) flags.push_back(f);
+      std::string meanings;
+      for (std::size_t f = 0; f < std::size(kStopReasons); ++f) {
+        flags.push_back(static_cast<std::int64_t>(f));
+        meanings += (f ? " " : "") + std::string(kStopReasons[f].meaning);
+      }
       w.set_attr("stop_reason", "flag_values", flags);
-      w.set_attr("stop_reason", "flag_meanings", std::string(kStopMeanings));
+      w.set_attr("stop_reason", "flag_meanings", meanings);
       names.push_back("stop_reason");
       // Wall time per point ([y][x] flattened; NaN: not run here) and in all.
       double total = 0;
